@@ -1,0 +1,51 @@
+cmake_minimum_required(VERSION 3.25)
+project(testbed LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+
+# Debian 12 packages only (see README): nothing is downloaded, nothing vendored.
+find_package(embree 3 CONFIG REQUIRED)
+find_package(TBB CONFIG REQUIRED)
+find_package(OpenEXR 3 CONFIG REQUIRED)
+find_package(PNG REQUIRED)
+find_package(CLI11 CONFIG REQUIRED)
+find_package(nlohmann_json 3 CONFIG REQUIRED)
+find_package(tomlplusplus CONFIG REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LZ4 REQUIRED IMPORTED_TARGET liblz4)
+find_path(FLANN_INCLUDE_DIR flann/flann.hpp REQUIRED)
+find_package(GTest CONFIG REQUIRED)
+find_package(benchmark CONFIG REQUIRED)
+
+# core/: the scene core every integrator shares.
+add_library(testbed_core STATIC
+  core/bsdf.cpp core/camera.cpp core/film.cpp core/image_io.cpp core/params.cpp
+  core/parser.cpp core/render.cpp core/sampling.cpp core/scene.cpp core/subpath.cpp)
+target_include_directories(testbed_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(testbed_core PUBLIC TESTBED_SCENE_DIR="${CMAKE_CURRENT_SOURCE_DIR}/scenes")
+target_link_libraries(testbed_core PUBLIC embree TBB::tbb OpenEXR::OpenEXR PNG::PNG)
+
+# integrators/: one file pair each, depending on core/ only.
+add_library(testbed_integrators STATIC
+  integrators/registry.cpp integrators/pt.cpp integrators/bdpt.cpp integrators/lt.cpp)
+target_link_libraries(testbed_integrators PUBLIC testbed_core)
+
+# experiments/: jobs, the CLI, benchmarks.
+add_library(testbed_jobs STATIC experiments/job.cpp)
+target_compile_definitions(testbed_jobs PRIVATE TESTBED_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+target_link_libraries(testbed_jobs PUBLIC testbed_integrators PRIVATE nlohmann_json::nlohmann_json)
+
+add_executable(testbed experiments/testbed.cpp)
+target_link_libraries(testbed PRIVATE testbed_jobs CLI11::CLI11)
+
+add_executable(testbed_bench experiments/bench/bench_main.cpp)
+target_link_libraries(testbed_bench PRIVATE testbed_integrators benchmark::benchmark)
+
+enable_testing()
+add_subdirectory(tests)

@@ -1,0 +1,37 @@
+// One float channel per pixel, accumulated in double, in one or more layers
+// (layer 0 is the image; integrators may add research layers, e.g. BDPT's
+// per-strategy images). Camera samples add to their own pixel; splats (light
+// tracing) are buffered per tile and merged in tile order, so the result is
+// bit-identical for any thread count.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace tb {
+
+struct Splat {
+    uint32_t layer;
+    uint32_t pixel;
+    float value;
+};
+
+class Film {
+public:
+    Film(int width, int height, int layers = 1);
+    int width() const { return width_; }
+    int height() const { return height_; }
+    int layers() const { return static_cast<int>(sum_.size()); }
+    void add(int layer, int pixel, double v) { sum_[layer][pixel] += v; }
+    void addSplats(const std::vector<Splat>& s);
+    // Pixel values for `spp` samples per pixel (camera sums and splats alike
+    // are per-sample-per-pixel estimates).
+    std::vector<float> image(int layer, int64_t spp) const;
+
+private:
+    int width_, height_;
+    std::vector<std::vector<double>> sum_;
+};
+
+}  // namespace tb

@@ -1,0 +1,31 @@
+// Image files: linear EXR (one "Y" channel, metadata in string attributes),
+// PNG previews (white point and gamma), and an EXR reader for references.
+// Every writer goes to a temporary file renamed into place when complete.
+#pragma once
+
+#include <map>
+#include <string>
+#include <vector>
+
+namespace tb {
+
+using Metadata = std::map<std::string, std::string>;
+
+struct Image {
+    int width = 0, height = 0;
+    std::vector<float> pixels;
+    Metadata metadata;
+};
+
+void writeExr(const std::string& path, const Image& img);
+Image readExr(const std::string& path);
+// 8-bit grey PNG: v = clamp((x / white)^(1/gamma)) * 255, rounded.
+void writePng(const std::string& path, const Image& img, float white = 1.0f, float gamma = 1.0f);
+// Text file written atomically (JSON sidecars, CSV).
+void writeTextFile(const std::string& path, const std::string& text);
+
+// A temporary name beside `path` and the rename that publishes it.
+std::string temporaryPathFor(const std::string& path);
+void publish(const std::string& tmp, const std::string& path);
+
+}  // namespace tb

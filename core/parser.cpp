@@ -1,0 +1,213 @@
+#include "parser.h"
+
+#include <cerrno>
+#include <cstring>
+#include <cfloat>
+#include <charconv>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <vector>
+
+namespace tb {
+
+int SceneDesc::luminaireCount() const {
+    int n = 0;
+    for (const auto& q : quads) n += q.material.type == MaterialType::Luminaire;
+    for (const auto& s : spheres) n += s.material.type == MaterialType::Luminaire;
+    return n;
+}
+
+namespace {
+
+[[noreturn]] void fail(const std::string& file, int line, const std::string& what) {
+    throw ParseError(file + ":" + std::to_string(line) + ": " + what);
+}
+
+std::vector<std::string> tokenize(const std::string& line) {
+    std::vector<std::string> out;
+    std::istringstream in(line);
+    std::string tok;
+    while (in >> tok) out.push_back(tok);
+    return out;
+}
+
+bool isNumberToken(const std::string& tok) {
+    const char c = tok[0];
+    return (c >= '0' && c <= '9') || c == '-' || c == '+' || c == '.';
+}
+
+class LineParser {
+public:
+    LineParser(const std::string& file, int line, std::vector<std::string> toks)
+        : file_(file), line_(line), toks_(std::move(toks)) {}
+
+    // Numbers from position `pos` up to the material letter.
+    std::vector<float> numbers(size_t& pos, size_t expected, const char* what) {
+        std::vector<float> v;
+        while (pos < toks_.size() && isNumberToken(toks_[pos])) v.push_back(number(toks_[pos++]));
+        if (v.size() != expected) {
+            std::ostringstream m;
+            m << what << " needs " << expected << " numbers, got " << v.size();
+            if (pos < toks_.size()) m << " before '" << toks_[pos] << "'";
+            fail(file_, line_, m.str());
+        }
+        return v;
+    }
+
+    Material material(size_t pos) {
+        if (pos >= toks_.size()) fail(file_, line_, "missing material (expected d R, s R, t ETA or l R Le)");
+        const std::string& m = toks_[pos++];
+        Material mat;
+        size_t count = 0;
+        if (m == "d") mat.type = MaterialType::Diffuse, count = 1;
+        else if (m == "s") mat.type = MaterialType::Mirror, count = 1;
+        else if (m == "t") mat.type = MaterialType::Dielectric, count = 1;
+        else if (m == "l") mat.type = MaterialType::Luminaire, count = 2;
+        else if (isNumberToken(m)) fail(file_, line_, "too many numbers: '" + m + "' where the material letter (d, s, t or l) was expected");
+        else fail(file_, line_, "unknown material '" + m + "' (expected d, s, t or l)");
+        std::vector<float> v;
+        while (pos < toks_.size() && isNumberToken(toks_[pos])) v.push_back(number(toks_[pos++]));
+        if (pos < toks_.size()) fail(file_, line_, "unexpected '" + toks_[pos] + "' after the material");
+        if (v.size() != count)
+            fail(file_, line_, "material '" + m + "' needs " + std::to_string(count) + " number" + (count > 1 ? "s" : "") +
+                                   ", got " + std::to_string(v.size()));
+        if (mat.type == MaterialType::Dielectric) {
+            if (!(v[0] > 0)) fail(file_, line_, "refractive index must be > 0, got " + toks_[pos - 1]);
+            mat.eta = v[0];
+        } else {
+            if (v[0] < 0 || v[0] > 1) fail(file_, line_, "reflectance must be in [0, 1], got " + std::to_string(v[0]));
+            mat.R = v[0];
+            if (count == 2) {
+                if (v[1] < 0) fail(file_, line_, "emitted radiance must be >= 0, got " + std::to_string(v[1]));
+                mat.Le = v[1];
+            }
+        }
+        return mat;
+    }
+
+    float number(const std::string& tok) {
+        const char* b = tok.data();
+        const char* e = b + tok.size();
+        if (*b == '+') ++b;
+        double d = 0;
+        auto [ptr, ec] = std::from_chars(b, e, d);
+        if (ec == std::errc::result_out_of_range) fail(file_, line_, "number '" + tok + "' is out of range");
+        if (ec != std::errc() || ptr != e) fail(file_, line_, "'" + tok + "' is not a number");
+        if (!std::isfinite(d)) fail(file_, line_, "'" + tok + "' is not a finite number");
+        if (std::fabs(d) > FLT_MAX) fail(file_, line_, "number '" + tok + "' overflows a float");
+        return static_cast<float>(d);
+    }
+
+    const std::vector<std::string>& tokens() const { return toks_; }
+
+private:
+    const std::string& file_;
+    int line_;
+    std::vector<std::string> toks_;
+};
+
+void checkQuad(const QuadDesc& q, const std::string& file, int line) {
+    // Newell's normal: robust for any planar polygon, sign = right-handed order.
+    Vec3 n{};
+    for (int i = 0; i < 4; ++i) {
+        const Vec3 a = q.v[i], b = q.v[(i + 1) % 4];
+        n += Vec3{(a.y - b.y) * (a.z + b.z), (a.z - b.z) * (a.x + b.x), (a.x - b.x) * (a.y + b.y)};
+    }
+    const float diag = std::max(length(q.v[2] - q.v[0]), length(q.v[3] - q.v[1]));
+    const float area = 0.5f * length(n);
+    if (!(diag > 0) || !(area > 1e-10f * diag * diag))
+        fail(file, line, "degenerate quad (zero area)");
+    const Vec3 nn = normalize(n);
+    const Vec3 c = (q.v[0] + q.v[1] + q.v[2] + q.v[3]) * 0.25f;
+    for (int i = 0; i < 4; ++i) {
+        const float dist = std::fabs(dot(q.v[i] - c, nn));
+        if (dist > kPlanarityTolerance * diag)
+            fail(file, line, "non-planar quad: vertex " + std::to_string(i + 1) + " is " + std::to_string(dist) +
+                                 " from the plane (tolerance 1e-4 x diagonal = " + std::to_string(kPlanarityTolerance * diag) + ")");
+    }
+    for (int i = 0; i < 4; ++i) {
+        const Vec3 e0 = q.v[(i + 1) % 4] - q.v[i], e1 = q.v[(i + 2) % 4] - q.v[(i + 1) % 4];
+        if (dot(cross(e0, e1), nn) < -1e-6f * diag * diag)
+            fail(file, line, "non-convex quad (or vertices not in order) at vertex " + std::to_string((i + 1) % 4 + 1));
+    }
+}
+
+}  // namespace
+
+SceneDesc parseSceneText(const std::string& text, const std::string& file) {
+    SceneDesc desc;
+    desc.path = file;
+    std::istringstream in(text);
+    std::string raw;
+    int lineNo = 0;
+    while (std::getline(in, raw)) {
+        ++lineNo;
+        for (unsigned char ch : raw)
+            if (ch == 0 || (ch < 0x20 && ch != '\t' && ch != '\r' && ch != '\f' && ch != '\v') || ch == 0x7f) {
+                char buf[8];
+                std::snprintf(buf, sizeof buf, "0x%02x", ch);
+                fail(file, lineNo, std::string("binary or non-text file (byte ") + buf + "); expected a text scene file");
+            }
+        std::string line = raw;
+        if (auto h = line.find('#'); h != std::string::npos) line.resize(h);
+        if (auto s = line.find("//"); s != std::string::npos) line.resize(s);
+        auto toks = tokenize(line);
+        if (toks.empty()) continue;
+        LineParser lp(file, lineNo, toks);
+        const std::string& kind = toks[0];
+        size_t pos = 1;
+        if (kind == "q") {
+            QuadDesc q;
+            const auto v = lp.numbers(pos, 12, "quad 'q'");
+            for (int i = 0; i < 4; ++i) q.v[i] = {v[3 * i], v[3 * i + 1], v[3 * i + 2]};
+            q.material = lp.material(pos);
+            q.line = lineNo;
+            checkQuad(q, file, lineNo);
+            desc.quads.push_back(q);
+        } else if (kind == "s") {
+            SphereDesc s;
+            const auto v = lp.numbers(pos, 4, "sphere 's'");
+            s.center = {v[0], v[1], v[2]};
+            s.radius = v[3];
+            if (!(s.radius > 0)) fail(file, lineNo, "sphere radius must be > 0, got " + toks[4]);
+            s.material = lp.material(pos);
+            s.line = lineNo;
+            desc.spheres.push_back(s);
+        } else if (kind == "v") {
+            fail(file, lineNo, "'v' (volume) is reserved for participating media and not supported yet");
+        } else {
+            fail(file, lineNo, "unknown primitive '" + kind + "' (expected 'q' quad or 's' sphere)");
+        }
+    }
+    if (desc.quads.empty() && desc.spheres.empty())
+        fail(file, lineNo, "no primitives (expected at least one 'q' or 's' line)");
+    return desc;
+}
+
+SceneDesc parseSceneFile(const std::string& path) {
+    std::error_code ec;
+    if (std::filesystem::is_directory(path, ec)) throw ParseError(path + ":0: is a directory, expected a scene file");
+    std::ifstream f(path, std::ios::binary);
+    if (!f) throw ParseError(path + ":0: cannot open for reading (" + std::strerror(errno) + ")");
+    std::ostringstream ss;
+    ss << f.rdbuf();
+    if (f.bad()) throw ParseError(path + ":0: read error");
+    return parseSceneText(ss.str(), path);
+}
+
+std::string resolveScenePath(const std::string& name) {
+    namespace fs = std::filesystem;
+    std::error_code ec;
+    if (fs::exists(name, ec)) return name;
+#ifdef TESTBED_SCENE_DIR
+    const fs::path p = fs::path(TESTBED_SCENE_DIR) / name;
+    if (fs::exists(p, ec)) return p.string();
+    throw ParseError(name + ":0: no such scene file (looked here and in " TESTBED_SCENE_DIR ")");
+#else
+    throw ParseError(name + ":0: no such scene file");
+#endif
+}
+
+}  // namespace tb

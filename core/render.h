@@ -1,0 +1,45 @@
+// The driver: owns tiles, passes, threads, the time budget, progress and film
+// accumulation. A pass takes one sample in every pixel; the RNG of sample k in
+// pixel i is Rng(seed, i, k), so the image after k passes is independent of
+// the thread count and of the time budget that decided k.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string>
+
+#include "film.h"
+#include "integrator.h"
+#include "stats.h"
+
+namespace tb {
+
+struct RenderSettings {
+    int spp = 16;            // passes; with timeLimit > 0 an upper bound (0 = none)
+    double timeLimit = 0;    // seconds; 0 = run exactly spp passes
+    int threads = 0;         // 0 = all cores
+    bool progress = false;   // progress bar with ETA on stderr
+    int tileSize = 16;
+};
+
+struct RenderStats {
+    int64_t spp = 0;
+    double seconds = 0;     // wall time of the passes (excludes scene build)
+    Counters counters;
+    int64_t samples() const;
+    int width = 0, height = 0;
+};
+
+struct RenderOutput {
+    Film film;
+    RenderStats stats;
+};
+
+// Called after each completed pass with (passes done, seconds so far); used by
+// experiments to snapshot error-vs-time without restarting.
+using PassCallback = std::function<void(const Film&, int64_t spp, double seconds)>;
+
+RenderOutput render(const RenderContext& ctx, Integrator& integrator, const RenderSettings& settings,
+                    const PassCallback& onPass = {});
+
+}  // namespace tb

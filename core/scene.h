@@ -1,0 +1,103 @@
+// The scene core that integrators see: ray queries, materials, luminaires and
+// the analysis of which effects the scene calls for. Embree stays behind this
+// interface (scene.cpp); a brute-force intersector (intersectBruteForce) gives
+// the same answers for tests.
+#pragma once
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "math.h"
+#include "sampling.h"
+#include "scene_desc.h"
+
+namespace tb {
+
+// What the scene calls for; integrators compile paths for what is present.
+struct SceneFeatures {
+    bool mirrors = false;
+    bool dielectrics = false;
+    bool spheres = false;
+    bool media = false;  // no medium primitive exists yet ('v' is reserved)
+    int luminaires = 0;
+    bool specular() const { return mirrors || dielectrics; }
+    bool multipleLights() const { return luminaires > 1; }
+    std::string describe() const;
+};
+
+// Forcing an effect on lets benchmarks measure what skipping it saves.
+struct ForcedEffects {
+    bool specular = false;  // run the general material code on an all-diffuse scene
+};
+
+struct SurfaceHit {
+    Vec3 p;      // refined onto the surface
+    Vec3 ng;     // front normal (not flipped toward the ray)
+    float t = 0;
+    int prim = -1;  // quads first, then spheres
+};
+
+// A point on a luminaire. pdfA includes the probability of picking the luminaire.
+struct LightPoint {
+    Vec3 p, ng;
+    float Le = 0;
+    float pdfA = 0;
+    int prim = -1;
+};
+
+struct Primitive {
+    enum class Kind : uint8_t { Quad, Sphere } kind;
+    Material material;
+    Vec3 v[4];        // quad vertices, or v[0] = sphere centre
+    float radius = 0;
+    Vec3 n;           // quad front normal
+    float area = 0;
+    float triArea0 = 0;  // area of triangle (v0, v1, v2); the other is (v0, v2, v3)
+};
+
+class Scene {
+public:
+    explicit Scene(const SceneDesc& desc);
+    ~Scene();
+    Scene(const Scene&) = delete;
+    Scene& operator=(const Scene&) = delete;
+
+    std::optional<SurfaceHit> intersect(const Ray& ray) const;
+    bool occluded(const Ray& ray) const;  // anything in (0, ray.tMax)
+    std::optional<SurfaceHit> intersectBruteForce(const Ray& ray) const;
+
+    const Primitive& primitive(int i) const { return prims_[i]; }
+    const Material& material(int i) const { return prims_[i].material; }
+    int primitiveCount() const { return static_cast<int>(prims_.size()); }
+    const SceneFeatures& features() const { return features_; }
+    const std::string& path() const { return path_; }
+
+    // Luminaires, chosen by power Le * pi * area (front face only).
+    int lightCount() const { return static_cast<int>(lights_.size()); }
+    LightPoint sampleLightPoint(float uLight, Vec2 u) const;
+    float lightPdfA(int prim) const;  // pick probability / area, 0 if not a light
+    float lightPickPmf(int prim) const;
+    double totalLightPower() const { return lightPower_; }
+
+    Vec3 boundsMin() const { return bmin_; }
+    Vec3 boundsMax() const { return bmax_; }
+
+private:
+    struct EmbreeState;
+    std::string path_;
+    std::vector<Primitive> prims_;
+    std::vector<int> lights_;            // light index -> primitive
+    std::vector<int> lightOfPrim_;       // primitive -> light index or -1
+    Distribution1D lightDistribution_;
+    double lightPower_ = 0;
+    SceneFeatures features_;
+    Vec3 bmin_, bmax_;
+    std::unique_ptr<EmbreeState> embree_;
+};
+
+// Uniform point on a primitive's surface, density 1 / area.
+void samplePrimitiveArea(const Primitive& prim, Vec2 u, Vec3* p, Vec3* n);
+
+}  // namespace tb

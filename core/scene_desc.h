@@ -1,0 +1,46 @@
+// The scene as the file describes it: primitives with materials, before any
+// acceleration structure is built. Format: ../scenes/README.md and SCENES.md.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "math.h"
+
+namespace tb {
+
+enum class MaterialType : uint8_t { Diffuse, Mirror, Dielectric, Luminaire };
+
+// One achromatic material. R: reflectance (d, s, l); eta: refractive index (t);
+// Le: emitted radiance from the front face (l only).
+struct Material {
+    MaterialType type = MaterialType::Diffuse;
+    float R = 0;
+    float eta = 1;
+    float Le = 0;
+    bool isDelta() const { return type == MaterialType::Mirror || type == MaterialType::Dielectric; }
+    bool isEmissive() const { return type == MaterialType::Luminaire && Le > 0; }
+};
+
+struct QuadDesc {
+    Vec3 v[4];
+    Material material;
+    int line = 0;
+};
+
+struct SphereDesc {
+    Vec3 center;
+    float radius = 1;
+    Material material;
+    int line = 0;
+};
+
+struct SceneDesc {
+    std::string path;
+    std::vector<QuadDesc> quads;
+    std::vector<SphereDesc> spheres;
+    int luminaireCount() const;
+};
+
+}  // namespace tb

@@ -1,0 +1,84 @@
+// Path vertices, subpath random walks and the bidirectional estimator pieces
+// that BDPT, the light tracer (and later photon mapping) share.
+//
+// Densities (Veach 1997, ch. 10): every vertex stores pdfFwd, the area density
+// with which its own subpath generated it, and pdfRev, the area density with
+// which the other direction would generate it. Delta scattering (mirror,
+// glass) stores its discrete lobe probability as a solid-angle "pdf"; the
+// implicit Dirac factors cancel in every ratio between valid strategies, and
+// strategies that would connect at a delta vertex are excluded.
+//
+// A full path of n vertices is indexed 0 (on a luminaire) .. n-1 (the eye).
+// Strategy s takes vertices 0..s-1 from the light subpath and s..n-1 from the
+// camera subpath (t = n - s); p_{s+1} / p_s = pL[s] / pC[s].
+#pragma once
+
+#include <array>
+
+#include "bsdf.h"
+#include "camera.h"
+#include "integrator.h"
+#include "scene.h"
+
+namespace tb {
+
+inline constexpr int kMaxPathVertices = 66;  // --max-bounces up to 64
+
+struct PathVertex {
+    enum class Type : uint8_t { Camera, Light, Surface } type = Type::Surface;
+    Vec3 p, ng;
+    Vec3 wo;            // unit direction toward the previous vertex (surfaces)
+    float beta = 0;     // throughput of the subpath up to, not including, this vertex's scattering
+    float pdfFwd = 0;   // area density from its own subpath
+    float pdfRev = 0;   // area density from the other direction
+    int prim = -1;
+    bool delta = false;
+    const Material* material = nullptr;
+    bool onSurface() const { return type != Type::Camera; }
+};
+
+struct Subpath {
+    std::array<PathVertex, kMaxPathVertices> v;
+    int size = 0;
+};
+
+// Camera subpath through raster point (x, y) with at most maxVertices vertices.
+void cameraSubpath(const RenderContext& ctx, float x, float y, Rng& rng, int maxVertices, bool specular, Subpath& out);
+// Light subpath: luminaire chosen by power, point by area, cosine direction.
+void lightSubpath(const RenderContext& ctx, Rng& rng, int maxVertices, bool specular, Subpath& out);
+
+// Area density with which vertex `v` (reached from `prev`, which may be null
+// for endpoints) generates `next`. Endpoints: the camera's image pdf, a
+// luminaire's cosine emission. Delta surfaces: the discrete lobe probability.
+float pdfArea(const RenderContext& ctx, const PathVertex& v, const PathVertex* prev, const PathVertex& next,
+              bool vIsLightEndpoint = false);
+
+// Densities of a full path formed by strategy (s, t), from the stored subpath
+// values with the four entries around the connection recomputed.
+struct PathDensities {
+    std::array<float, kMaxPathVertices> pL{}, pC{};
+    std::array<bool, kMaxPathVertices> delta{};
+    int n = 0;
+};
+void connectionDensities(const RenderContext& ctx, const Subpath& light, int s, const Subpath& camera, int t,
+                         PathDensities& out);
+// The same densities computed from scratch along the vertex chain (tests, debugging).
+void recomputeDensities(const RenderContext& ctx, const Subpath& light, int s, const Subpath& camera, int t,
+                        PathDensities& out);
+
+// Weight of strategy s among all valid strategies of the path: balance
+// (exponent 1) or power (exponent 2) heuristic, Veach 1997 eq. 10.9 / 9.13.
+float misWeight(const PathDensities& d, int s, float exponent);
+bool strategyValid(const PathDensities& d, int i);
+
+// Unweighted contribution of strategy (s, t), t >= 2; the caller has checked
+// validity. Includes the visibility test for s >= 1.
+float connectContribution(const RenderContext& ctx, const Subpath& light, int s, const Subpath& camera, int t);
+
+// Strategy (s >= 1, t = 1): light vertex s-1 seen by the camera.
+struct CameraSplat {
+    float x = 0, y = 0, value = 0;
+};
+CameraSplat connectToCamera(const RenderContext& ctx, const Subpath& light, int s);
+
+}  // namespace tb

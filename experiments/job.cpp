@@ -1,0 +1,134 @@
+#include "job.h"
+
+#include <nlohmann/json.hpp>
+
+#include <cstdio>
+#include <ctime>
+#include <filesystem>
+#include <stdexcept>
+
+#include "../core/image_io.h"
+#include "../core/parser.h"
+#include "../core/scene.h"
+#include "../integrators/registry.h"
+
+namespace tb {
+
+std::string gitRevision() {
+#ifdef TESTBED_SOURCE_DIR
+    std::string rev;
+    if (FILE* p = popen("git -C \"" TESTBED_SOURCE_DIR "\" rev-parse --short=12 HEAD 2>/dev/null", "r")) {
+        char buf[64] = {};
+        if (std::fgets(buf, sizeof buf, p)) rev = buf;
+        pclose(p);
+    }
+    while (!rev.empty() && (rev.back() == '\n' || rev.back() == '\r')) rev.pop_back();
+    if (rev.empty()) return "unknown";
+    if (FILE* p = popen("git -C \"" TESTBED_SOURCE_DIR "\" status --porcelain --untracked-files=no 2>/dev/null", "r")) {
+        char buf[8] = {};
+        if (std::fgets(buf, sizeof buf, p)) rev += "-dirty";
+        pclose(p);
+    }
+    return rev;
+#else
+    return "unknown";
+#endif
+}
+
+namespace {
+nlohmann::json vec(Vec3 v) { return {v.x, v.y, v.z}; }
+std::string siblingPath(const std::string& exr, const std::string& suffix) {
+    std::filesystem::path p(exr);
+    p.replace_extension("");
+    return p.string() + suffix;
+}
+}  // namespace
+
+JobResult runJob(const JobSpec& spec) {
+    if (!spec.out.empty() && std::filesystem::path(spec.out).extension() != ".exr")
+        throw std::runtime_error("--out " + spec.out + ": expected a file name ending in .exr");
+    if (spec.width <= 0 || spec.height <= 0) throw std::runtime_error("--width and --height must be positive");
+    if (spec.maxBounces < 0) throw std::runtime_error("--max-bounces must be >= 0");
+    if (spec.render.spp <= 0 && spec.render.timeLimit <= 0) throw std::runtime_error("--spp must be positive (or give --time)");
+    auto integrator = makeIntegrator(spec.integrator, ParamMap::fromStrings(spec.params));
+    ParamMap shown = ParamMap::fromStrings(spec.params);
+    for (const auto& info : integratorRegistry())
+        if (info.name == spec.integrator) shown.validate(info.name, info.params);
+
+    const std::string path = resolveScenePath(spec.scene);
+    const SceneDesc desc = parseSceneFile(path);
+    if (desc.luminaireCount() == 0) std::fprintf(stderr, "warning: %s has no luminaires; the image will be black\n", path.c_str());
+    const Scene scene(desc);
+    const Camera camera(spec.camera, spec.width, spec.height);
+    RenderContext ctx{scene, camera, spec.maxBounces, spec.forced, spec.seed};
+
+    RenderOutput ro = render(ctx, *integrator, spec.render);
+    JobResult res;
+    res.stats = ro.stats;
+    res.image = ro.film.image(0, ro.stats.spp);
+    res.extraLayerNames = integrator->extraLayers();
+    for (int l = 1; l < ro.film.layers(); ++l) res.extraLayers.push_back(ro.film.image(l, ro.stats.spp));
+    double sum = 0;
+    for (float v : res.image) sum += v;
+    res.meanRadiance = sum / double(res.image.size());
+    res.sceneFeatures = scene.features().describe();
+    res.effects = integrator->effects();
+
+    const double secs = std::max(res.stats.seconds, 1e-9);
+    const auto& c = res.stats.counters;
+    nlohmann::json j;
+    j["integrator"] = spec.integrator;
+    j["params"] = shown.values();
+    j["scene"] = path;
+    j["scene_counts"] = {{"quads", desc.quads.size()}, {"spheres", desc.spheres.size()}, {"luminaires", desc.luminaireCount()}};
+    j["scene_features"] = res.sceneFeatures;
+    j["effects_simulated"] = res.effects;
+    j["forced_effects"] = {{"specular", spec.forced.specular}};
+    j["seed"] = spec.seed;
+    j["spp"] = res.stats.spp;
+    j["time_limit_s"] = spec.render.timeLimit;
+    j["width"] = spec.width;
+    j["height"] = spec.height;
+    j["max_bounces"] = spec.maxBounces;
+    j["threads"] = spec.render.threads;
+    j["camera"] = {{"lookfrom", vec(spec.camera.lookfrom)}, {"lookat", vec(spec.camera.lookat)},
+                   {"vup", vec(spec.camera.vup)}, {"vfov_deg", spec.camera.vfovDeg}};
+    j["wall_time_s"] = res.stats.seconds;
+    j["samples_per_s"] = double(res.stats.samples()) / secs;
+    j["rays"] = c.rays;
+    j["shadow_rays"] = c.shadowRays;
+    j["rays_per_s"] = double(c.rays + c.shadowRays) / secs;
+    j["invalid_samples"] = c.invalidSamples;
+    j["mean_radiance"] = res.meanRadiance;
+    j["git_revision"] = gitRevision();
+    j["command_line"] = spec.commandLine;
+    {
+        std::time_t t = std::time(nullptr);
+        char buf[32];
+        std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
+        j["finished_utc"] = buf;
+    }
+    if (!spec.out.empty()) {
+        std::vector<std::string> files{spec.out, siblingPath(spec.out, ".png"), siblingPath(spec.out, ".json")};
+        for (size_t l = 0; l < res.extraLayers.size(); ++l) files.push_back(siblingPath(spec.out, "." + res.extraLayerNames[l] + ".exr"));
+        j["files"] = files;
+    }
+    res.sidecarJson = j.dump(2) + "\n";
+
+    if (!spec.out.empty()) {
+        std::filesystem::path dir = std::filesystem::path(spec.out).parent_path();
+        if (!dir.empty()) std::filesystem::create_directories(dir);
+        Image img{spec.width, spec.height, res.image, {}};
+        for (auto& [k, v] : j.items()) img.metadata[k] = v.is_string() ? v.get<std::string>() : v.dump();
+        writeExr(spec.out, img);
+        writePng(siblingPath(spec.out, ".png"), img, spec.white, spec.gamma);
+        for (size_t l = 0; l < res.extraLayers.size(); ++l) {
+            Image layer{spec.width, spec.height, res.extraLayers[l], {{"layer", res.extraLayerNames[l]}}};
+            writeExr(siblingPath(spec.out, "." + res.extraLayerNames[l] + ".exr"), layer);
+        }
+        writeTextFile(siblingPath(spec.out, ".json"), res.sidecarJson);
+    }
+    return res;
+}
+
+}  // namespace tb

@@ -1,0 +1,44 @@
+// One render job: scene + integrator + settings -> image files and a JSON
+// sidecar. Shared by the `testbed` CLI, the experiment scripts and the tests.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "../core/camera.h"
+#include "../core/render.h"
+
+namespace tb {
+
+struct JobSpec {
+    std::string scene;                // path or name in scenes/
+    std::string integrator = "bdpt";
+    std::vector<std::string> params;  // key=value
+    int width = 640, height = 480;
+    int maxBounces = 5;
+    uint64_t seed = 1;
+    CameraParams camera;
+    ForcedEffects forced;
+    RenderSettings render;
+    std::string out;                  // .exr path; empty = render only
+    float gamma = 1, white = 1;       // PNG preview mapping
+    std::string commandLine;
+};
+
+struct JobResult {
+    RenderStats stats;
+    std::vector<float> image;
+    std::vector<std::vector<float>> extraLayers;
+    std::vector<std::string> extraLayerNames;
+    double meanRadiance = 0;
+    std::string sceneFeatures, effects, sidecarJson;
+};
+
+// Throws std::runtime_error (ParseError, ParamError) with a clear message on
+// bad input; writes nothing in that case.
+JobResult runJob(const JobSpec& spec);
+
+std::string gitRevision();
+
+}  // namespace tb

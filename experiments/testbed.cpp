@@ -1,0 +1,118 @@
+// testbed: render one scene with one integrator.
+//   testbed --integrator bdpt --scene scene4.geom --spp 64 --out results/s4.exr
+#include <CLI/CLI.hpp>
+
+#include <cstdio>
+#include <iostream>
+#include <sstream>
+
+#include "../integrators/registry.h"
+#include "job.h"
+
+namespace {
+
+std::string integratorHelp() {
+    std::ostringstream s;
+    s << "Integrators and their --param keys:\n";
+    for (const auto& info : tb::integratorRegistry()) {
+        s << "  " << info.name << ": " << info.summary << "\n";
+        for (const auto& p : info.params) s << "      " << p.name << "=" << p.defaultValue << "  " << p.help << "\n";
+    }
+    return s.str();
+}
+
+tb::Vec3 toVec(const std::vector<float>& v) { return {v[0], v[1], v[2]}; }
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    CLI::App app{"testbed: light-transport research renderer for the 1994 Eurographics rendering-workshop scenes.\n"
+                 "Renders one scene with one integrator and writes FILE.exr (linear radiance), FILE.png\n"
+                 "(preview) and FILE.json (everything needed to reproduce and judge the run)."};
+    app.footer(integratorHelp());
+    tb::JobSpec spec;
+    std::vector<float> lookfrom, lookat, vup;
+    std::vector<std::string> force;
+    bool quiet = false, list = false;
+    double timeLimit = 0;
+    int spp = 16;
+
+    const auto names = tb::integratorNames();
+    app.add_option("--integrator,-i", spec.integrator, "light-transport algorithm")
+        ->check(CLI::IsMember(names))
+        ->capture_default_str();
+    app.add_option("--scene,-s", spec.scene, "scene file, as given or in the project's scenes/ folder");
+    app.add_option("--spp", spp, "samples per pixel (with --time: an upper bound)")->capture_default_str()->check(CLI::PositiveNumber);
+    app.add_option("--time", timeLimit, "time budget in seconds (whole passes; the run reports the spp reached)")
+        ->check(CLI::PositiveNumber);
+    app.add_option("--width", spec.width, "image width in pixels")->capture_default_str()->check(CLI::PositiveNumber);
+    app.add_option("--height", spec.height, "image height in pixels")->capture_default_str()->check(CLI::PositiveNumber);
+    app.add_option("--max-bounces", spec.maxBounces, "scattering events per path (directly seen emission is bounce 0)")
+        ->capture_default_str()
+        ->check(CLI::NonNegativeNumber);
+    app.add_option("--seed", spec.seed, "random seed (same seed, same image, any thread count)")->capture_default_str();
+    app.add_option("--threads", spec.render.threads, "worker threads (0 = all cores)")->capture_default_str()->check(CLI::NonNegativeNumber);
+    app.add_option("--lookfrom", lookfrom, "eye position X Y Z (default 2.6 2.04 -2.8)")->expected(3);
+    app.add_option("--lookat", lookat, "point looked at X Y Z (default 0 0.8 0)")->expected(3);
+    app.add_option("--vup", vup, "view-up vector X Y Z (default 0 1 0)")->expected(3);
+    app.add_option("--vfov", spec.camera.vfovDeg, "vertical field of view in degrees")->capture_default_str()->check(CLI::Range(0.01, 179.0));
+    app.add_option("--out,-o", spec.out, "output EXR (PNG preview and JSON sidecar are written beside it); "
+                                          "default SCENE_INTEGRATOR.exr");
+    app.add_option("--param,-p", spec.params, "integrator parameter key=value (repeatable; see below)");
+    app.add_option("--gamma", spec.gamma, "PNG preview gamma (EXR is always linear)")->capture_default_str()->check(CLI::PositiveNumber);
+    app.add_option("--white", spec.white, "radiance mapped to white in the PNG preview")->capture_default_str()->check(CLI::PositiveNumber);
+    app.add_option("--force-effects", force, "simulate effects the scene analysis would skip (for measurements): specular")
+        ->check(CLI::IsMember({"specular"}));
+    app.add_flag("--quiet,-q", quiet, "no progress bar");
+    app.add_flag("--list", list, "list integrators and their parameters, then exit");
+
+    try {
+        app.parse(argc, argv);
+    } catch (const CLI::ParseError& e) {
+        return app.exit(e);
+    }
+    if (list) {
+        std::cout << integratorHelp();
+        return 0;
+    }
+    if (spec.scene.empty()) {
+        std::cerr << "error: --scene is required (e.g. --scene scene4.geom)\nRun with --help for more information.\n";
+        return 2;
+    }
+    if (!lookfrom.empty()) spec.camera.lookfrom = toVec(lookfrom);
+    if (!lookat.empty()) spec.camera.lookat = toVec(lookat);
+    if (!vup.empty()) spec.camera.vup = toVec(vup);
+    for (const auto& f : force)
+        if (f == "specular") spec.forced.specular = true;
+    spec.render.spp = spp;
+    spec.render.timeLimit = timeLimit;
+    if (timeLimit > 0 && app.count("--spp") == 0) spec.render.spp = 0;  // time alone decides
+    spec.render.progress = !quiet;
+    if (spec.out.empty()) {
+        std::string stem = spec.scene.substr(spec.scene.find_last_of('/') + 1);
+        stem = stem.substr(0, stem.find_last_of('.'));
+        spec.out = stem + "_" + spec.integrator + ".exr";
+    }
+    for (int i = 0; i < argc; ++i) spec.commandLine += (i ? " " : "") + std::string(argv[i]);
+
+    try {
+        const tb::JobResult r = tb::runJob(spec);
+        const double secs = std::max(r.stats.seconds, 1e-9);
+        const auto& c = r.stats.counters;
+        std::printf("integrator   %s\n", spec.integrator.c_str());
+        std::printf("scene        %s  (%s)\n", spec.scene.c_str(), r.sceneFeatures.c_str());
+        std::printf("effects      %s\n", r.effects.c_str());
+        std::printf("image        %dx%d, %lld spp, max bounces %d, seed %llu\n", spec.width, spec.height,
+                    (long long)r.stats.spp, spec.maxBounces, (unsigned long long)spec.seed);
+        std::printf("time         %.3f s, %.3g samples/s, %.3g rays/s (%llu closest + %llu shadow)\n", r.stats.seconds,
+                    double(r.stats.samples()) / secs, double(c.rays + c.shadowRays) / secs, (unsigned long long)c.rays,
+                    (unsigned long long)c.shadowRays);
+        std::printf("mean         %.6g\n", r.meanRadiance);
+        if (c.invalidSamples) std::printf("WARNING      %llu invalid (NaN/Inf/negative) samples dropped\n", (unsigned long long)c.invalidSamples);
+        std::printf("wrote        %s (+ .png, .json)\n", spec.out.c_str());
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "error: %s\n", e.what());
+        return 1;
+    }
+    return 0;
+}

@@ -1,0 +1,28 @@
+// bdpt: bidirectional path tracing (Veach 1997, ch. 10) with every strategy
+// (s, t): s = 0 (the camera path reaches a luminaire), t = 1 (light vertices
+// seen by the camera, splatted), and the connections in between, combined by
+// multiple importance sampling over all valid strategies of each path.
+//
+// Parameters (--param key=value):
+//   mis=power            power (beta = 2) or balance heuristic. Power is the
+//                        default: Veach (1997, sec. 9.2) shows it lowers
+//                        variance where one strategy is much better than the
+//                        others (small, bright lights: scene4's case).
+//   strategies=false     also write one image per strategy (s, t), weighted and
+//                        unweighted (NAME.s1_t2_w.exr, NAME.s1_t2_u.exr), as in
+//                        Veach's fig. 10.3
+//   strategies_max=5     longest path (vertices s + t) given its own images
+// --max-bounces N has the pt meaning: paths of at most N scattering events.
+#pragma once
+
+#include <memory>
+
+#include "../core/integrator.h"
+#include "../core/params.h"
+
+namespace tb {
+
+std::vector<ParamSpec> bdptParams();
+std::unique_ptr<Integrator> makeBdpt(const ParamMap& params);
+
+}  // namespace tb

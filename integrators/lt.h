@@ -1,0 +1,19 @@
+// lt: light tracing, BDPT's t = 1 strategies alone (Veach 1997, sec. 10.2):
+// one light path per camera sample, each non-delta vertex connected to the
+// eye and splatted. Camera-seen specular chains (e.g. a luminaire seen in a
+// mirror) are not reachable by this estimator and stay black.
+//
+// Parameters: none. --max-bounces N as for pt.
+#pragma once
+
+#include <memory>
+
+#include "../core/integrator.h"
+#include "../core/params.h"
+
+namespace tb {
+
+std::vector<ParamSpec> lightTracerParams();
+std::unique_ptr<Integrator> makeLightTracer(const ParamMap& params);
+
+}  // namespace tb

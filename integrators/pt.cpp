@@ -1,0 +1,106 @@
+#include "pt.h"
+
+#include "../core/bsdf.h"
+
+namespace tb {
+
+namespace {
+
+class PathTracer final : public Integrator {
+public:
+    explicit PathTracer(const ParamMap& p)
+        : nee_(p.getBool("nee")), rr_(p.getBool("rr")), rrDepth_(p.getInt("rr_depth")) {}
+
+    std::string name() const override { return "pt"; }
+
+    void prepare(const RenderContext& ctx) override {
+        specular_ = ctx.scene.features().specular() || ctx.forced.specular;
+    }
+
+    std::string effects() const override {
+        std::string e = nee_ ? "nee+mis(power)" : "bsdf-sampling-only";
+        e += specular_ ? " specular-paths" : " diffuse-only-paths";
+        if (rr_) e += " russian-roulette";
+        return e;
+    }
+
+    float sample(const RenderContext& ctx, int px, int py, Rng& rng, SampleSink&) const override {
+        const float ux = rng.uniform(), uy = rng.uniform();
+        const Ray ray = ctx.camera.generateRay(float(px) + ux, float(py) + uy);
+        return specular_ ? Li<true>(ctx, ray, rng) : Li<false>(ctx, ray, rng);
+    }
+
+private:
+    // kSpecular = false compiles out the delta-material branches (the scene has none).
+    template <bool kSpecular>
+    float Li(const RenderContext& ctx, Ray ray, Rng& rng) const {
+        const Scene& scene = ctx.scene;
+        float L = 0, beta = 1, prevPdfW = 0;
+        bool prevDelta = false;
+        for (int depth = 0;; ++depth) {
+            const auto hit = scene.intersect(ray);
+            if (!hit) break;
+            const Material& m = scene.material(hit->prim);
+            const Vec3 wo = -ray.d;
+            if (const float Le = emittedRadiance(m, hit->ng, wo); Le > 0) {
+                if (depth == 0 || !nee_ || (kSpecular && prevDelta)) {
+                    L += beta * Le;
+                } else {
+                    // The light sampler could have produced this point: weigh both (eq. 9.13).
+                    const float pdfLightW = scene.lightPdfA(hit->prim) * hit->t * hit->t / dot(hit->ng, wo);
+                    L += beta * Le * powerHeuristic(prevPdfW, pdfLightW);
+                }
+            }
+            if (depth >= ctx.maxBounces) break;
+            const float uLight = rng.uniform(), ul0 = rng.uniform(), ul1 = rng.uniform();
+            if (nee_ && !(kSpecular && m.isDelta())) L += beta * directLight(scene, *hit, m, wo, uLight, {ul0, ul1});
+            const float uLobe = rng.uniform(), u0 = rng.uniform(), u1 = rng.uniform();
+            const auto bs = kSpecular ? bsdfSample(m, hit->ng, wo, uLobe, {u0, u1}, TransportMode::Radiance)
+                                      : sampleDiffuse(m.R, hit->ng, wo, {u0, u1});
+            if (!bs || bs->weight <= 0) break;
+            beta *= bs->weight;
+            prevPdfW = bs->pdfW;
+            prevDelta = bs->delta;
+            if (rr_ && depth + 1 >= rrDepth_) {
+                const float q = std::min(1.0f, beta);
+                if (rng.uniform() >= q) break;
+                beta /= q;
+            }
+            ray = spawnRay(hit->p, hit->ng, bs->wi);
+        }
+        return L;
+    }
+
+    // One light sample, MIS-weighted against BSDF sampling of the same direction.
+    static float directLight(const Scene& scene, const SurfaceHit& hit, const Material& m, Vec3 wo, float uLight, Vec2 u) {
+        const LightPoint lp = scene.sampleLightPoint(uLight, u);
+        if (lp.pdfA <= 0) return 0;
+        const Vec3 d = lp.p - hit.p;
+        const float dist2 = lengthSquared(d);
+        const Vec3 wi = d / std::sqrt(dist2);
+        const float cosL = -dot(lp.ng, wi);
+        if (cosL <= 0) return 0;
+        const float f = bsdfEval(m, hit.ng, wo, wi, TransportMode::Radiance);
+        if (f <= 0) return 0;
+        if (scene.occluded(spawnRayTo(hit.p, hit.ng, lp.p, lp.ng))) return 0;
+        const float pdfLightW = lp.pdfA * dist2 / cosL;
+        const float w = powerHeuristic(pdfLightW, bsdfPdf(m, hit.ng, wo, wi));
+        return f * std::fabs(dot(hit.ng, wi)) * lp.Le * w / pdfLightW;
+    }
+
+    bool nee_, rr_;
+    int rrDepth_;
+    bool specular_ = true;
+};
+
+}  // namespace
+
+std::vector<ParamSpec> pathTracerParams() {
+    return {{"nee", "true", "next-event estimation with MIS (false: BSDF sampling only)"},
+            {"rr", "false", "Russian roulette"},
+            {"rr_depth", "3", "first bounce at which Russian roulette may end a path"}};
+}
+
+std::unique_ptr<Integrator> makePathTracer(const ParamMap& params) { return std::make_unique<PathTracer>(params); }
+
+}  // namespace tb

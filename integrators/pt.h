@@ -1,0 +1,22 @@
+// pt: unidirectional path tracing with next-event estimation, BSDF and light
+// samples combined by the power heuristic (Veach 1997, sec. 9.2.4).
+//
+// Parameters (--param key=value):
+//   nee=true       next-event estimation; false = BSDF sampling only
+//   rr=false       Russian roulette on the path throughput
+//   rr_depth=3     first bounce at which roulette may end a path
+// Bounce counting: directly seen emission is bounce 0; --max-bounces N keeps
+// paths with at most N scattering events.
+#pragma once
+
+#include <memory>
+
+#include "../core/integrator.h"
+#include "../core/params.h"
+
+namespace tb {
+
+std::vector<ParamSpec> pathTracerParams();
+std::unique_ptr<Integrator> makePathTracer(const ParamMap& params);
+
+}  // namespace tb
