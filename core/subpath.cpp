@@ -6,14 +6,6 @@ namespace tb {
 
 namespace {
 
-// Solid-angle density to area density at `next`: |cos theta_next| / r^2.
-inline float toArea(float pdfW, Vec3 from, const PathVertex& next) {
-    const Vec3 d = next.p - from;
-    const float dist2 = lengthSquared(d);
-    if (!(dist2 > 0)) return 0;
-    return pdfW * std::fabs(dot(next.ng, d)) / (dist2 * std::sqrt(dist2));
-}
-
 // Discrete lobe probability of a delta surface scattering wo into wi.
 float deltaLobeProb(const Material& m, Vec3 ng, Vec3 wo, Vec3 wi) {
     if (m.type == MaterialType::Mirror) return 1;
@@ -22,14 +14,18 @@ float deltaLobeProb(const Material& m, Vec3 ng, Vec3 wo, Vec3 wi) {
 }
 
 template <bool kSpecular>
-void randomWalk(const RenderContext& ctx, Ray ray, Rng& rng, float beta, float pdfW, int maxVertices,
-                TransportMode mode, Subpath& path) {
+void randomWalk(const RenderContext& ctx, Ray ray, Rng& rng, float beta, int maxVertices, TransportMode mode,
+                Subpath& path) {
+    // Densities are evaluated from vertex positions (pdfArea), not from the
+    // sampled directions, so the MIS weight of a path is one function of its
+    // vertices whichever strategy produced it.
     const Scene& scene = ctx.scene;
     while (path.size < maxVertices) {
         const auto hit = scene.intersect(ray);
         if (!hit) break;
-        PathVertex& prev = path.v[path.size - 1];
-        PathVertex& v = path.v[path.size++];
+        const int k = path.size++;
+        PathVertex& v = path.v[k];
+        PathVertex& prev = path.v[k - 1];
         v.type = PathVertex::Type::Surface;
         v.p = hit->p;
         v.ng = hit->ng;
@@ -38,16 +34,15 @@ void randomWalk(const RenderContext& ctx, Ray ray, Rng& rng, float beta, float p
         v.prim = hit->prim;
         v.material = &scene.material(hit->prim);
         v.delta = kSpecular && v.material->isDelta();
-        v.pdfFwd = toArea(pdfW, prev.p, v);
+        v.pdfFwd = pdfArea(ctx, prev, k >= 2 ? &path.v[k - 2] : nullptr, v);
         v.pdfRev = 0;
+        if (k >= 2) path.v[k - 2].pdfRev = pdfArea(ctx, prev, &v, path.v[k - 2]);
         if (path.size >= maxVertices) break;
         const float uLobe = rng.uniform(), u0 = rng.uniform(), u1 = rng.uniform();
         const auto bs = kSpecular ? bsdfSample(*v.material, v.ng, v.wo, uLobe, {u0, u1}, mode)
                                   : sampleDiffuse(v.material->R, v.ng, v.wo, {u0, u1});
         if (!bs || bs->weight <= 0) break;
         beta *= bs->weight;
-        pdfW = bs->pdfW;
-        prev.pdfRev = prev.type == PathVertex::Type::Camera ? 0.0f : toArea(bs->pdfRevW, v.p, prev);
         ray = spawnRay(v.p, v.ng, bs->wi);
     }
 }
@@ -64,9 +59,8 @@ void cameraSubpath(const RenderContext& ctx, float x, float y, Rng& rng, int max
     e.pdfFwd = 1;
     out.size = 1;
     const Ray ray = ctx.camera.generateRay(x, y);
-    const float pdfW = ctx.camera.pdfW(ray.d);
-    if (specular) randomWalk<true>(ctx, ray, rng, 1.0f, pdfW, maxVertices, TransportMode::Radiance, out);
-    else randomWalk<false>(ctx, ray, rng, 1.0f, pdfW, maxVertices, TransportMode::Radiance, out);
+    if (specular) randomWalk<true>(ctx, ray, rng, 1.0f, maxVertices, TransportMode::Radiance, out);
+    else randomWalk<false>(ctx, ray, rng, 1.0f, maxVertices, TransportMode::Radiance, out);
 }
 
 void lightSubpath(const RenderContext& ctx, Rng& rng, int maxVertices, bool specular, Subpath& out) {
@@ -89,11 +83,10 @@ void lightSubpath(const RenderContext& ctx, Rng& rng, int maxVertices, bool spec
     const Vec3 local = sampleCosineHemisphere({u2, u3});
     if (local.z <= 0) return;
     const Vec3 dir = Frame(lp.ng).toWorld(local);
-    const float pdfDirW = local.z * kInvPi;
-    const float beta = lp.Le * kPi / lp.pdfA;  // Le cos / (pdfA pdfDirW)
+    const float beta = lp.Le * kPi / lp.pdfA;  // Le cos / (pdfA pdfDirW), pdfDirW = cos / pi
     const Ray ray = spawnRay(lp.p, lp.ng, dir);
-    if (specular) randomWalk<true>(ctx, ray, rng, beta, pdfDirW, maxVertices, TransportMode::Importance, out);
-    else randomWalk<false>(ctx, ray, rng, beta, pdfDirW, maxVertices, TransportMode::Importance, out);
+    if (specular) randomWalk<true>(ctx, ray, rng, beta, maxVertices, TransportMode::Importance, out);
+    else randomWalk<false>(ctx, ray, rng, beta, maxVertices, TransportMode::Importance, out);
 }
 
 float pdfArea(const RenderContext& ctx, const PathVertex& v, const PathVertex* prev, const PathVertex& next,

@@ -3,7 +3,8 @@
 //
 // Densities (Veach 1997, ch. 10): every vertex stores pdfFwd, the area density
 // with which its own subpath generated it, and pdfRev, the area density with
-// which the other direction would generate it. Delta scattering (mirror,
+// which the other direction would generate it. Both are evaluated from vertex
+// positions (pdfArea), so a path's MIS weights depend on its vertices only. Delta scattering (mirror,
 // glass) stores its discrete lobe probability as a solid-angle "pdf"; the
 // implicit Dirac factors cancel in every ratio between valid strategies, and
 // strategies that would connect at a delta vertex are excluded.

@@ -1,6 +1,8 @@
 include(GoogleTest)
-add_executable(testbed_tests
-  parser_test.cpp)
-target_link_libraries(testbed_tests PRIVATE testbed_jobs GTest::gtest_main)
-target_compile_definitions(testbed_tests PRIVATE TESTBED_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
-gtest_discover_tests(testbed_tests DISCOVERY_TIMEOUT 60)
+# One executable per area keeps rebuilds small; all share testbed_jobs.
+foreach(t parser_test scene_files_test sampling_test integrator_test mis_test)
+  add_executable(${t} ${t}.cpp)
+  target_link_libraries(${t} PRIVATE testbed_jobs GTest::gtest_main)
+  target_compile_definitions(${t} PRIVATE TESTBED_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+  gtest_discover_tests(${t} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endforeach()

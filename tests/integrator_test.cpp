@@ -1,0 +1,296 @@
+// Correctness of every registered integrator: closed-form furnaces, agreement
+// between estimators, numerical stability on every seed scene, light leaks,
+// and determinism across thread counts.
+//
+// Statistical tolerances: block means are compared with a z-test whose
+// standard error is estimated from the per-pass values of the same render
+// (passes are i.i.d.), with a Bonferroni correction for the number of blocks:
+// family-wise false-alarm rate 1e-3 per test case. Seeds are fixed (RenderSpec
+// default 7), so a run is reproducible. Each test also checks that its standard
+// error is small enough for the comparison to mean something.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstring>
+
+#include "core/camera.h"
+#include "test_util.h"
+
+namespace {
+
+using tbtest::BlockImage;
+using tbtest::RenderSpec;
+
+constexpr double kAlpha = 1e-3;
+
+// Every block of `b` within z_Bonferroni standard errors (plus `bias` for a
+// known truncation bound) of `expected`.
+void expectBlocksNear(const BlockImage& b, double expected, double bias, const std::string& what) {
+    int m = 0;
+    for (int p : b.pixels) m += p > 0;
+    const double z = tbtest::bonferroniZ(kAlpha, m);
+    for (size_t k = 0; k < b.mean.size(); ++k) {
+        if (b.pixels[k] == 0) continue;
+        // 1e-6 relative floor: float rounding of the accumulated samples.
+        const double se = std::max(b.stderr_[k], 1e-6 * expected);
+        EXPECT_LE(std::fabs(b.mean[k] - expected), z * se + bias)
+            << what << " block " << k << ": mean " << b.mean[k] << " expected " << expected << " stderr " << se << " z " << z;
+    }
+    EXPECT_LE(std::fabs(b.imageMean - expected), 4 * std::max(b.imageStderr, 1e-6 * expected) + bias)
+        << what << ": image mean " << b.imageMean << " expected " << expected << " stderr " << b.imageStderr;
+}
+
+double medianRelativeStderr(const BlockImage& b) {
+    std::vector<double> r;
+    for (size_t k = 0; k < b.mean.size(); ++k)
+        if (b.pixels[k] > 0 && b.mean[k] > 0) r.push_back(b.stderr_[k] / b.mean[k]);
+    std::sort(r.begin(), r.end());
+    return r.empty() ? 1.0 : r[r.size() / 2];
+}
+
+class AllIntegrators : public testing::TestWithParam<std::string> {};
+
+// scene0: every surface l 0.5 0.25, so L = 0.25 sum_{k=0..N} 0.5^k = 0.5 (1 - 0.5^(N+1))
+// in every pixel for N levels of reflection (SCENES.md).
+TEST_P(AllIntegrators, Scene0FurnaceMatchesClosedForm) {
+    const auto scene = tbtest::loadScene("scene0.geom");
+    for (int N : {1, 5, 18}) {
+        RenderSpec rs;
+        rs.integrator = GetParam();
+        rs.maxBounces = N;
+        rs.spp = 32;
+        const BlockImage b = tbtest::renderBlocks(*scene, rs);
+        const double expected = 0.5 * (1 - std::pow(0.5, N + 1));
+        ASSERT_LT(b.imageStderr, 0.01 * expected) << "test too noisy to detect a 1% bias";
+        expectBlocksNear(b, expected, 0, GetParam() + " N=" + std::to_string(N));
+        EXPECT_EQ(b.stats.counters.invalidSamples, 0u);
+    }
+}
+
+// scene0's material around a glass sphere and a mirror sphere of reflectance 1:
+// specular surfaces conserve energy, so the image stays uniform at 0.5 in the
+// limit. With N = 20 levels, truncation removes at most 0.5 * 0.5^(21 - K) for
+// paths with K specular events; we allow K <= 8: bias bound 6.2e-5.
+// The light tracer cannot see a specular surface next to the eye: for it we
+// test the pixels whose first hit is diffuse (which still see light that went
+// through the glass, so the adjoint 1/eta^2 handling is exercised).
+TEST_P(AllIntegrators, GlassAndMirrorFurnaceStaysUniform) {
+    std::string text =
+        "q -3 0 -3  -3 0 3  3 0 3  3 0 -3  l 0.5 0.25\n"
+        "q -3 3 -3  3 3 -3  3 3 3  -3 3 3  l 0.5 0.25\n"
+        "q -3 0 -3  3 0 -3  3 3 -3  -3 3 -3  l 0.5 0.25\n"
+        "q -3 0 3  -3 3 3  3 3 3  3 0 3  l 0.5 0.25\n"
+        "q -3 0 -3  -3 3 -3  -3 3 3  -3 0 3  l 0.5 0.25\n"
+        "q 3 0 -3  3 0 3  3 3 3  3 3 -3  l 0.5 0.25\n"
+        "s 0.6 0.8 0.2 0.6 t 1.5\n"
+        "s -1.0 1.0 0.9 0.6 s 1\n";
+    const auto scene = tbtest::loadScene(text, true);
+    RenderSpec rs;
+    rs.integrator = GetParam();
+    rs.maxBounces = 20;
+    rs.spp = GetParam() == "bdpt" ? 24 : 64;
+    std::vector<char> mask;
+    if (GetParam() == "lt") {
+        mask = tbtest::nonDeltaFirstHitMask(*scene, rs.width, rs.height);
+        rs.mask = &mask;
+    }
+    const BlockImage b = tbtest::renderBlocks(*scene, rs);
+    ASSERT_LT(b.imageStderr, 0.005);
+    expectBlocksNear(b, 0.5, 6.2e-5, GetParam() + " glass+mirror furnace");
+    EXPECT_EQ(b.stats.counters.invalidSamples, 0u);
+}
+
+INSTANTIATE_TEST_SUITE_P(Registry, AllIntegrators, testing::ValuesIn(tb::integratorNames()),
+                         [](const auto& info) { return info.param; });
+
+// bdpt and lt converge to pt's image: per-block z-test of the difference,
+// se = sqrt(se_a^2 + se_b^2), Bonferroni over blocks, alpha 1e-3 per pair.
+struct AgreementCase {
+    std::string scene, integrator;
+};
+
+void PrintTo(const AgreementCase& c, std::ostream* os) { *os << c.scene << " " << c.integrator; }
+
+class Agreement : public testing::TestWithParam<AgreementCase> {};
+
+// A luminaire inside a glass sphere, in scene3's room: light paths start in
+// glass and refract out (importance: no 1/eta^2), camera paths refract in
+// (radiance: 1/eta^2). With either scaling applied in the wrong mode the
+// estimators disagree by eta^2 = 2.25; in the seed scenes every refracted
+// path enters and leaves the glass, so the factors cancel there.
+const char* kGlassLamp =
+    "q -3 0 -3  -3 0 3  3 0 3  3 0 -3  d 0.3\n"
+    "q -3 3 -3  3 3 -3  3 3 3  -3 3 3  d 0.7\n"
+    "q -3 0 -3  3 0 -3  3 3 -3  -3 3 -3  d 0.7\n"
+    "q -3 0 3  -3 3 3  3 3 3  3 0 3  d 0.7\n"
+    "q -3 0 -3  -3 3 -3  -3 3 3  -3 0 3  d 0.7\n"
+    "q 3 0 -3  3 0 3  3 3 3  3 3 -3  d 0.7\n"
+    "s 0 1.6 0 0.6 t 1.5\n"
+    "s 0 1.6 0 0.3 l 0.5 20\n";
+
+TEST_P(Agreement, ConvergesToPathTracer) {
+    const auto& c = GetParam();
+    const bool inline_ = c.scene == "glass-lamp";
+    const auto scene = tbtest::loadScene(inline_ ? kGlassLamp : c.scene, inline_);
+    RenderSpec rs;
+    rs.block = 12;
+    rs.spp = 512;
+    std::vector<char> mask;
+    if (c.integrator == "lt") {
+        mask = tbtest::nonDeltaFirstHitMask(*scene, rs.width, rs.height);
+        rs.mask = &mask;
+    }
+    rs.integrator = "pt";
+    const BlockImage ref = tbtest::renderBlocks(*scene, rs);
+    rs.integrator = c.integrator;
+    rs.seed = 11;
+    rs.spp = c.integrator == "bdpt" ? 256 : 512;
+    const BlockImage b = tbtest::renderBlocks(*scene, rs);
+    // Power: the median block must be known to 2% so that a few-percent bias fails.
+    // (The image mean itself may be noisy where a small luminaire is directly seen.)
+    ASSERT_LT(medianRelativeStderr(ref), 0.02) << "reference too noisy";
+    ASSERT_LT(medianRelativeStderr(b), 0.02) << c.integrator << " too noisy";
+    int m = 0;
+    for (int p : b.pixels) m += p > 0;
+    const double z = tbtest::bonferroniZ(kAlpha, m + 1);
+    for (size_t k = 0; k < b.mean.size(); ++k) {
+        if (b.pixels[k] == 0) continue;
+        const double se = std::hypot(ref.stderr_[k], b.stderr_[k]);
+        EXPECT_LE(std::fabs(b.mean[k] - ref.mean[k]), z * se)
+            << c.scene << " " << c.integrator << " block " << k << ": " << b.mean[k] << " vs pt " << ref.mean[k] << " se " << se;
+    }
+    EXPECT_LE(std::fabs(b.imageMean - ref.imageMean), z * std::hypot(ref.imageStderr, b.imageStderr))
+        << c.scene << " " << c.integrator << " image mean " << b.imageMean << " vs pt " << ref.imageMean;
+}
+
+INSTANTIATE_TEST_SUITE_P(Scenes, Agreement,
+                         testing::Values(AgreementCase{"scene3.geom", "bdpt"}, AgreementCase{"scene3.geom", "lt"},
+                                         AgreementCase{"scene4.geom", "bdpt"}, AgreementCase{"scene4.geom", "lt"},
+                                         AgreementCase{"scene2.geom", "bdpt"}, AgreementCase{"scene2.geom", "lt"},
+                                         AgreementCase{"scene5.geom", "bdpt"}, AgreementCase{"scene5.geom", "lt"},
+                                         AgreementCase{"glass-lamp", "bdpt"}, AgreementCase{"glass-lamp", "lt"}),
+                         [](const auto& info) {
+                             std::string s = info.param.scene.substr(0, info.param.scene.find('.'));
+                             if (s == "glass-lamp") s = "glassLamp";
+                             return s + "_" + info.param.integrator;
+                         });
+
+// No NaN, Inf or negative value on any seed scene (scene4's 0.1 m light at
+// radiance 1800 and scene5's tangent glass sphere included), and light reaches the film.
+class Stability : public testing::TestWithParam<std::string> {};
+
+TEST_P(Stability, NoInvalidValuesOnAnySeedScene) {
+    for (int i = 0; i <= 10; ++i) {
+        const std::string name = "scene" + std::to_string(i) + ".geom";
+        const auto scene = tbtest::loadScene(name);
+        RenderSpec rs;
+        rs.integrator = GetParam();
+        rs.width = 40, rs.height = 30, rs.spp = 4;
+        const BlockImage b = tbtest::renderBlocks(*scene, rs);
+        EXPECT_EQ(b.stats.counters.invalidSamples, 0u) << name;
+        for (float v : b.image) ASSERT_TRUE(std::isfinite(v) && v >= 0) << name << " pixel value " << v;
+        EXPECT_GT(b.imageMean, 0.0) << name << " rendered black";
+    }
+}
+
+// Seen from outside, a closed room must be exactly black: any light there
+// leaked through an edge or corner. Cameras look at a room corner from outside
+// (scene3, scene5, scene7) and at the outer corner of the 10 x 10 grid (scene9,
+// coordinates ~ 57 m), with the rays grazing along the walls.
+TEST_P(Stability, NoLightLeaksOutOfClosedRooms) {
+    struct View {
+        std::string scene;
+        tb::CameraParams cam;
+    };
+    const std::vector<View> views = {
+        {"scene3.geom", {{4.5f, 1.5f, -4.5f}, {3.0f, 1.5f, -3.0f}, {0, 1, 0}, 40}},
+        {"scene5.geom", {{3.2f, 3.3f, -3.2f}, {3.0f, 3.0f, -3.0f}, {0, 1, 0}, 60}},
+        {"scene7.geom", {{3.3f, 0.2f, 0.0f}, {3.0f, 0.0f, -3.0f}, {0, 1, 0}, 90}},
+        {"scene9.geom", {{-58.0f, 1.5f, 59.5f}, {-57.0f, 1.5f, 57.0f}, {0, 1, 0}, 50}},
+    };
+    for (const auto& v : views) {
+        const auto scene = tbtest::loadScene(v.scene);
+        const tb::Camera camera(v.cam, 40, 30);
+        tb::RenderContext ctx{*scene, camera, 5, {}, 3};
+        auto integrator = tb::makeIntegrator(GetParam(), {});
+        tb::RenderSettings settings;
+        settings.spp = 16;
+        const auto out = tb::render(ctx, *integrator, settings);
+        const auto img = out.film.image(0, out.stats.spp);
+        double maxv = 0;
+        for (float x : img) maxv = std::max(maxv, double(x));
+        EXPECT_EQ(maxv, 0.0) << v.scene << ": light leaked outside the room";
+        // The view must actually see the room: a ray through the centre hits it.
+        EXPECT_TRUE(scene->intersect(camera.generateRay(20, 15)).has_value()) << v.scene;
+    }
+}
+
+INSTANTIATE_TEST_SUITE_P(Registry, Stability, testing::ValuesIn(tb::integratorNames()),
+                         [](const auto& info) { return info.param; });
+
+// Same seed, same bits, for any thread count (splats included).
+class Determinism : public testing::TestWithParam<std::string> {};
+
+TEST_P(Determinism, BitIdenticalAcrossThreadCounts) {
+    const auto scene = tbtest::loadScene("scene5.geom");
+    std::vector<float> first;
+    for (int threads : {1, 2, 3}) {
+        RenderSpec rs;
+        rs.integrator = GetParam();
+        rs.width = 40, rs.height = 30, rs.spp = 6, rs.threads = threads;
+        const BlockImage b = tbtest::renderBlocks(*scene, rs);
+        if (first.empty()) first = b.image;
+        else ASSERT_EQ(0, std::memcmp(first.data(), b.image.data(), first.size() * sizeof(float))) << threads << " threads";
+    }
+    RenderSpec other;
+    other.integrator = GetParam();
+    other.width = 40, other.height = 30, other.spp = 6, other.seed = 8;
+    const BlockImage b = tbtest::renderBlocks(*scene, other);
+    EXPECT_NE(0, std::memcmp(first.data(), b.image.data(), first.size() * sizeof(float))) << "seed has no effect";
+}
+
+// Skipping the specular code on an all-diffuse scene changes speed, not the image.
+TEST_P(Determinism, ForcedSpecularGivesTheSameImageOnDiffuseScenes) {
+    const auto scene = tbtest::loadScene("scene3.geom");
+    ASSERT_FALSE(scene->features().specular());
+    RenderSpec rs;
+    rs.integrator = GetParam();
+    rs.width = 40, rs.height = 30, rs.spp = 4;
+    const BlockImage a = tbtest::renderBlocks(*scene, rs);
+    rs.forced.specular = true;
+    const BlockImage b = tbtest::renderBlocks(*scene, rs);
+    EXPECT_EQ(0, std::memcmp(a.image.data(), b.image.data(), a.image.size() * sizeof(float)));
+}
+
+INSTANTIATE_TEST_SUITE_P(Registry, Determinism, testing::ValuesIn(tb::integratorNames()),
+                         [](const auto& info) { return info.param; });
+
+TEST(Effects, IntegratorsReportWhatTheSceneCallsFor) {
+    const auto diffuse = tbtest::loadScene("scene3.geom");
+    const auto glass = tbtest::loadScene("scene5.geom");
+    for (const auto& name : tb::integratorNames()) {
+        const tb::Camera cam(tb::CameraParams{}, 8, 6);
+        auto a = tb::makeIntegrator(name, {});
+        a->prepare(tb::RenderContext{*diffuse, cam, 5, {}, 1});
+        EXPECT_NE(a->effects().find("diffuse-only-paths"), std::string::npos) << name << ": " << a->effects();
+        auto b = tb::makeIntegrator(name, {});
+        b->prepare(tb::RenderContext{*glass, cam, 5, {}, 1});
+        EXPECT_NE(b->effects().find("specular-paths"), std::string::npos) << name << ": " << b->effects();
+    }
+    EXPECT_EQ(glass->features().describe(), "luminaires=1 mirrors=no dielectrics=yes spheres=yes media=no");
+}
+
+TEST(Params, UnknownKeyListsTheValidOnes) {
+    try {
+        tb::makeIntegrator("pt", tb::ParamMap::fromStrings({"bogus=1"}));
+        FAIL() << "no error";
+    } catch (const tb::ParamError& e) {
+        EXPECT_NE(std::string(e.what()).find("valid: nee, rr, rr_depth"), std::string::npos) << e.what();
+    }
+    EXPECT_THROW(tb::makeIntegrator("nope", {}), tb::ParamError);
+    EXPECT_THROW(tb::makeIntegrator("pt", tb::ParamMap::fromStrings({"nee=maybe"})), tb::ParamError);
+    EXPECT_THROW(tb::makeIntegrator("bdpt", tb::ParamMap::fromStrings({"mis=cubic"})), tb::ParamError);
+    EXPECT_THROW(tb::ParamMap::fromStrings({"novalue"}), tb::ParamError);
+}
+
+}  // namespace
