@@ -32,20 +32,6 @@ float bsdfPdf(const Material& m, Vec3 ng, Vec3 wo, Vec3 wi) {
     return sameSide(ng, wo, wi) ? std::fabs(dot(ng, wi)) * kInvPi : 0.0f;
 }
 
-std::optional<BsdfSample> sampleDiffuse(float R, Vec3 ng, Vec3 wo, Vec2 u) {
-    const float cosO = dot(ng, wo);
-    if (cosO == 0) return std::nullopt;
-    const Vec3 n = cosO > 0 ? ng : -ng;
-    const Vec3 local = sampleCosineHemisphere(u);
-    if (local.z <= 0) return std::nullopt;
-    BsdfSample s;
-    s.wi = Frame(n).toWorld(local);
-    s.weight = R;  // (R/pi) cos / (cos/pi)
-    s.pdfW = local.z * kInvPi;
-    s.pdfRevW = std::fabs(cosO) * kInvPi;
-    return s;
-}
-
 std::optional<BsdfSample> bsdfSample(const Material& m, Vec3 ng, Vec3 wo, float uLobe, Vec2 u, TransportMode mode) {
     switch (m.type) {
         case MaterialType::Diffuse:

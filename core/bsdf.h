@@ -37,8 +37,20 @@ float bsdfEval(const Material& m, Vec3 ng, Vec3 wo, Vec3 wi, TransportMode mode)
 float bsdfPdf(const Material& m, Vec3 ng, Vec3 wo, Vec3 wi);
 std::optional<BsdfSample> bsdfSample(const Material& m, Vec3 ng, Vec3 wo, float uLobe, Vec2 u, TransportMode mode);
 
-// Diffuse-only fast path for scenes without delta materials.
-std::optional<BsdfSample> sampleDiffuse(float R, Vec3 ng, Vec3 wo, Vec2 u);
+// Two-sided Lambertian sampling (cosine-weighted on wo's side); also the
+// whole BSDF on scenes without delta materials, hence inline.
+inline std::optional<BsdfSample> sampleDiffuse(float R, Vec3 ng, Vec3 wo, Vec2 u) {
+    const float cosO = dot(ng, wo);
+    if (cosO == 0) return std::nullopt;
+    const Vec3 local = sampleCosineHemisphere(u);
+    if (local.z <= 0) return std::nullopt;
+    BsdfSample s;
+    s.wi = Frame(cosO > 0 ? ng : -ng).toWorld(local);
+    s.weight = R;  // (R / pi) cos / (cos / pi)
+    s.pdfW = local.z * kInvPi;
+    s.pdfRevW = std::fabs(cosO) * kInvPi;
+    return s;
+}
 
 // Radiance leaving a luminaire toward w (front face only).
 inline float emittedRadiance(const Material& m, Vec3 ng, Vec3 w) {

@@ -36,7 +36,7 @@ inline float lengthSquared(Vec3 a) { return dot(a, a); }
 inline float length(Vec3 a) { return std::sqrt(dot(a, a)); }
 inline Vec3 normalize(Vec3 a) { return a / length(a); }
 inline float maxAbsComponent(Vec3 a) {
-    return std::max({std::fabs(a.x), std::fabs(a.y), std::fabs(a.z)});
+    return std::max(std::max(std::fabs(a.x), std::fabs(a.y)), std::fabs(a.z));
 }
 inline bool isFinite(Vec3 a) {
     return std::isfinite(a.x) && std::isfinite(a.y) && std::isfinite(a.z);

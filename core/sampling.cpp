@@ -5,24 +5,6 @@
 
 namespace tb {
 
-Vec3 sampleCosineHemisphere(Vec2 u) {
-    // Concentric disk (Shirley & Chiu 1997), lifted to the hemisphere.
-    const float sx = 2 * u.x - 1, sy = 2 * u.y - 1;
-    float r = 0, phi = 0;
-    if (sx != 0 || sy != 0) {
-        if (std::fabs(sx) > std::fabs(sy)) {
-            r = sx;
-            phi = (kPi / 4) * (sy / sx);
-        } else {
-            r = sy;
-            phi = kPi / 2 - (kPi / 4) * (sx / sy);
-        }
-    }
-    const float x = r * std::cos(phi), y = r * std::sin(phi);
-    const float z = std::sqrt(std::max(0.0f, 1 - x * x - y * y));
-    return {x, y, z};
-}
-
 Vec3 sampleUniformSphere(Vec2 u) {
     const float z = 1 - 2 * u.x;
     const float r = std::sqrt(std::max(0.0f, 1 - z * z));

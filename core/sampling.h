@@ -2,6 +2,8 @@
 // with the same measure; tests/sampling_test.cpp checks each by chi-square.
 #pragma once
 
+#include <algorithm>
+#include <cmath>
 #include <span>
 #include <vector>
 
@@ -13,8 +15,32 @@ struct Vec2 {
     float x = 0, y = 0;
 };
 
-// Cosine-weighted hemisphere around +z (Malley's method, concentric disk).
-Vec3 sampleCosineHemisphere(Vec2 u);
+// sin and cos of a in [-pi/4, pi/4] by Taylor polynomials (truncation error
+// below 3e-8, under float rounding): the concentric map only needs that range.
+inline void sinCosQuarter(float a, float* s, float* c) {
+    const float a2 = a * a;
+    *s = a * (1 + a2 * (-1.0f / 6 + a2 * (1.0f / 120 + a2 * (-1.0f / 5040 + a2 * (1.0f / 362880)))));
+    *c = 1 + a2 * (-0.5f + a2 * (1.0f / 24 + a2 * (-1.0f / 720 + a2 * (1.0f / 40320))));
+}
+
+// Cosine-weighted hemisphere around +z: Malley's method on Shirley and Chiu's
+// (1997) concentric disk. Hot in every integrator, hence inline.
+inline Vec3 sampleCosineHemisphere(Vec2 u) {
+    const float sx = 2 * u.x - 1, sy = 2 * u.y - 1;
+    if (sx == 0 && sy == 0) return {0, 0, 1};
+    float x, y;
+    if (std::fabs(sx) > std::fabs(sy)) {
+        float s, c;
+        sinCosQuarter((kPi / 4) * (sy / sx), &s, &c);  // phi in [-pi/4, pi/4]
+        x = sx * c, y = sx * s;
+    } else {
+        float s, c;
+        sinCosQuarter((kPi / 4) * (sx / sy), &s, &c);  // phi = pi/2 - a: cos phi = sin a
+        x = sy * s, y = sy * c;
+    }
+    const float z = std::sqrt(std::max(0.0f, 1 - x * x - y * y));
+    return {x, y, z};
+}
 inline float pdfCosineHemisphere(float cosTheta) { return cosTheta > 0 ? cosTheta * kInvPi : 0; }
 
 // Uniform point on the unit sphere.

@@ -140,6 +140,8 @@ Scene::Scene(const SceneDesc& desc) : path_(desc.path), embree_(std::make_unique
         p.triArea0 = 0.5f * length(c0);
         p.area = p.triArea0 + 0.5f * length(c1);
         p.n = normalize(c0 + c1);
+        const Vec3 gap = q.v[3] - (q.v[0] + q.v[2] - q.v[1]);
+        p.parallelogram = length(gap) <= 1e-6f * std::max(1.0f, maxAbsComponent(q.v[0]));
         prims_.push_back(p);
         for (const auto& v : q.v) grow(v);
     }
@@ -210,6 +212,8 @@ Scene::Scene(const SceneDesc& desc) : path_(desc.path), embree_(std::make_unique
 }
 
 Scene::~Scene() = default;
+
+void* Scene::embreeHandle() const { return embree_->scene; }
 
 std::optional<SurfaceHit> Scene::intersect(const Ray& ray) const {
     ++threadCounters().rays;
@@ -290,6 +294,11 @@ void samplePrimitiveArea(const Primitive& prim, Vec2 u, Vec3* p, Vec3* n) {
         const Vec3 d = sampleUniformSphere(u);
         *p = prim.v[0] + d * prim.radius;
         *n = d;
+        return;
+    }
+    if (prim.parallelogram) {  // uniform by a linear map: density 1 / area
+        *p = prim.v[0] + (prim.v[1] - prim.v[0]) * u.x + (prim.v[3] - prim.v[0]) * u.y;
+        *n = prim.n;
         return;
     }
     // Pick one of the two triangles by area, reusing u.x.

@@ -55,6 +55,7 @@ struct Primitive {
     Vec3 n;           // quad front normal
     float area = 0;
     float triArea0 = 0;  // area of triangle (v0, v1, v2); the other is (v0, v2, v3)
+    bool parallelogram = false;  // v3 = v0 + (v2 - v1): sampled by a linear map
 };
 
 class Scene {
@@ -80,6 +81,10 @@ public:
     float lightPdfA(int prim) const;  // pick probability / area, 0 if not a light
     float lightPickPmf(int prim) const;
     double totalLightPower() const { return lightPower_; }
+
+    // The RTCScene, for benchmarks that time Embree alone (opaque here so that
+    // Embree's headers stay out of the integrators).
+    void* embreeHandle() const;
 
     Vec3 boundsMin() const { return bmin_; }
     Vec3 boundsMax() const { return bmax_; }

@@ -53,7 +53,7 @@ private:
             }
             if (depth >= ctx.maxBounces) break;
             const float uLight = rng.uniform(), ul0 = rng.uniform(), ul1 = rng.uniform();
-            if (nee_ && !(kSpecular && m.isDelta())) L += beta * directLight(scene, *hit, m, wo, uLight, {ul0, ul1});
+            if (nee_ && !(kSpecular && m.isDelta())) L += beta * directLight<kSpecular>(scene, *hit, m, wo, uLight, {ul0, ul1});
             const float uLobe = rng.uniform(), u0 = rng.uniform(), u1 = rng.uniform();
             const auto bs = kSpecular ? bsdfSample(m, hit->ng, wo, uLobe, {u0, u1}, TransportMode::Radiance)
                                       : sampleDiffuse(m.R, hit->ng, wo, {u0, u1});
@@ -72,19 +72,23 @@ private:
     }
 
     // One light sample, MIS-weighted against BSDF sampling of the same direction.
+    template <bool kSpecular>
     static float directLight(const Scene& scene, const SurfaceHit& hit, const Material& m, Vec3 wo, float uLight, Vec2 u) {
         const LightPoint lp = scene.sampleLightPoint(uLight, u);
         if (lp.pdfA <= 0) return 0;
         const Vec3 d = lp.p - hit.p;
         const float dist2 = lengthSquared(d);
-        const Vec3 wi = d / std::sqrt(dist2);
+        const Vec3 wi = d * (1 / std::sqrt(dist2));
         const float cosL = -dot(lp.ng, wi);
         if (cosL <= 0) return 0;
-        const float f = bsdfEval(m, hit.ng, wo, wi, TransportMode::Radiance);
+        const float cosWo = dot(hit.ng, wo), cosWi = dot(hit.ng, wi);
+        if (!kSpecular && cosWo * cosWi <= 0) return 0;  // Lambertian: f = R / pi on wo's side
+        const float f = kSpecular ? bsdfEval(m, hit.ng, wo, wi, TransportMode::Radiance) : m.R * kInvPi;
         if (f <= 0) return 0;
         if (scene.occluded(spawnRayTo(hit.p, hit.ng, lp.p, lp.ng))) return 0;
         const float pdfLightW = lp.pdfA * dist2 / cosL;
-        const float w = powerHeuristic(pdfLightW, bsdfPdf(m, hit.ng, wo, wi));
+        const float pdfBsdfW = kSpecular ? bsdfPdf(m, hit.ng, wo, wi) : std::fabs(cosWi) * kInvPi;
+        const float w = powerHeuristic(pdfLightW, pdfBsdfW);
         return f * std::fabs(dot(hit.ng, wi)) * lp.Le * w / pdfLightW;
     }
 
