@@ -2,6 +2,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cmath>
 #include <cstdio>
 #include <ctime>
 #include <filesystem>
@@ -44,6 +45,20 @@ std::string siblingPath(const std::string& exr, const std::string& suffix) {
 }
 }  // namespace
 
+ImageError compareImages(const std::vector<float>& img, const std::vector<float>& ref) {
+    ImageError e;
+    double se = 0, ae = 0, sum = 0;
+    for (size_t i = 0; i < img.size(); ++i) {
+        const double d = double(img[i]) - ref[i];
+        se += d * d, ae += std::fabs(d), sum += ref[i];
+    }
+    const double n = double(img.size());
+    e.rmse = std::sqrt(se / n);
+    e.mae = ae / n;
+    e.relRmse = sum > 0 ? e.rmse / (sum / n) : 0;
+    return e;
+}
+
 JobResult runJob(const JobSpec& spec) {
     if (!spec.out.empty() && std::filesystem::path(spec.out).extension() != ".exr")
         throw std::runtime_error("--out " + spec.out + ": expected a file name ending in .exr");
@@ -55,6 +70,14 @@ JobResult runJob(const JobSpec& spec) {
     for (const auto& info : integratorRegistry())
         if (info.name == spec.integrator) shown.validate(info.name, info.params);
 
+    Image reference;
+    if (!spec.reference.empty()) {
+        reference = readExr(spec.reference);
+        if (reference.width != spec.width || reference.height != spec.height)
+            throw std::runtime_error("--reference " + spec.reference + ": image is " + std::to_string(reference.width) + "x" +
+                                     std::to_string(reference.height) + ", expected " + std::to_string(spec.width) + "x" +
+                                     std::to_string(spec.height));
+    }
     const std::string path = resolveScenePath(spec.scene);
     const SceneDesc desc = parseSceneFile(path);
     if (desc.luminaireCount() == 0) std::fprintf(stderr, "warning: %s has no luminaires; the image will be black\n", path.c_str());
@@ -100,6 +123,11 @@ JobResult runJob(const JobSpec& spec) {
     j["rays_per_s"] = double(c.rays + c.shadowRays) / secs;
     j["invalid_samples"] = c.invalidSamples;
     j["mean_radiance"] = res.meanRadiance;
+    if (!spec.reference.empty()) {
+        res.hasError = true;
+        res.error = compareImages(res.image, reference.pixels);
+        j["reference"] = {{"path", spec.reference}, {"rmse", res.error.rmse}, {"rel_rmse", res.error.relRmse}, {"mae", res.error.mae}};
+    }
     j["git_revision"] = gitRevision();
     j["command_line"] = spec.commandLine;
     {

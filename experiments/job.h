@@ -24,7 +24,14 @@ struct JobSpec {
     std::string out;                  // .exr path; empty = render only
     float gamma = 1, white = 1;       // PNG preview mapping
     std::string commandLine;
+    std::string reference;            // EXR to compare against (RMSE in the sidecar)
 };
+
+// Error of an image against a reference of the same size.
+struct ImageError {
+    double rmse = 0, relRmse = 0, mae = 0;  // relRmse = rmse / mean(reference)
+};
+ImageError compareImages(const std::vector<float>& img, const std::vector<float>& ref);
 
 struct JobResult {
     RenderStats stats;
@@ -33,6 +40,8 @@ struct JobResult {
     std::vector<std::string> extraLayerNames;
     double meanRadiance = 0;
     std::string sceneFeatures, effects, sidecarJson;
+    bool hasError = false;
+    ImageError error;
 };
 
 // Throws std::runtime_error (ParseError, ParamError) with a clear message on

@@ -63,9 +63,21 @@ int main(int argc, char** argv) {
     app.add_option("--white", spec.white, "radiance mapped to white in the PNG preview")->capture_default_str()->check(CLI::PositiveNumber);
     app.add_option("--force-effects", force, "simulate effects the scene analysis would skip (for measurements): specular")
         ->check(CLI::IsMember({"specular"}));
+    app.add_option("--reference", spec.reference, "EXR of the same size to compare with: RMSE goes to stdout and the sidecar")
+        ->check(CLI::ExistingFile);
     app.add_flag("--quiet,-q", quiet, "no progress bar");
     app.add_flag("--list", list, "list integrators and their parameters, then exit");
 
+    // An unknown flag is an error that lists the valid ones.
+    app.failure_message([](const CLI::App* a, const CLI::Error& e) {
+        std::string msg = CLI::FailureMessage::simple(a, e);
+        if (dynamic_cast<const CLI::ExtrasError*>(&e)) {
+            msg += "Valid flags:";
+            for (const CLI::Option* o : a->get_options()) msg += " " + o->get_name();
+            msg += "\n";
+        }
+        return msg;
+    });
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
@@ -108,6 +120,8 @@ int main(int argc, char** argv) {
                     double(r.stats.samples()) / secs, double(c.rays + c.shadowRays) / secs, (unsigned long long)c.rays,
                     (unsigned long long)c.shadowRays);
         std::printf("mean         %.6g\n", r.meanRadiance);
+        if (r.hasError)
+            std::printf("vs reference rmse %.6g, relative rmse %.6g, mae %.6g\n", r.error.rmse, r.error.relRmse, r.error.mae);
         if (c.invalidSamples) std::printf("WARNING      %llu invalid (NaN/Inf/negative) samples dropped\n", (unsigned long long)c.invalidSamples);
         std::printf("wrote        %s (+ .png, .json)\n", spec.out.c_str());
     } catch (const std::exception& e) {

@@ -6,3 +6,6 @@ foreach(t parser_test scene_files_test sampling_test integrator_test mis_test)
   target_compile_definitions(${t} PRIVATE TESTBED_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
   gtest_discover_tests(${t} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endforeach()
+
+add_test(NAME cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:testbed>)
+set_tests_properties(cli PROPERTIES TIMEOUT 300)
