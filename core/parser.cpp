@@ -3,6 +3,7 @@
 #include <cerrno>
 #include <cstring>
 #include <cfloat>
+#include <cctype>
 #include <charconv>
 #include <cmath>
 #include <filesystem>
@@ -33,9 +34,13 @@ std::vector<std::string> tokenize(const std::string& line) {
     return out;
 }
 
+// Starts like a number, or is a spelling of NaN/Inf (rejected later as non-finite).
 bool isNumberToken(const std::string& tok) {
     const char c = tok[0];
-    return (c >= '0' && c <= '9') || c == '-' || c == '+' || c == '.';
+    if ((c >= '0' && c <= '9') || c == '-' || c == '+' || c == '.') return true;
+    std::string low;
+    for (char ch : tok) low += char(std::tolower((unsigned char)ch));
+    return low == "nan" || low == "inf" || low == "infinity";
 }
 
 class LineParser {
@@ -121,6 +126,10 @@ void checkQuad(const QuadDesc& q, const std::string& file, int line) {
         fail(file, line, "degenerate quad (zero area)");
     const Vec3 nn = normalize(n);
     const Vec3 c = (q.v[0] + q.v[1] + q.v[2] + q.v[3]) * 0.25f;
+    for (int i = 0; i < 4; ++i)
+        if (!(length(q.v[(i + 1) % 4] - q.v[i]) > 1e-6f * diag))
+            fail(file, line, "degenerate quad: vertices " + std::to_string(i + 1) + " and " + std::to_string((i + 1) % 4 + 1) +
+                                 " coincide (a quad needs four distinct corners)");
     for (int i = 0; i < 4; ++i) {
         const float dist = std::fabs(dot(q.v[i] - c, nn));
         if (dist > kPlanarityTolerance * diag)
@@ -139,17 +148,24 @@ void checkQuad(const QuadDesc& q, const std::string& file, int line) {
 SceneDesc parseSceneText(const std::string& text, const std::string& file) {
     SceneDesc desc;
     desc.path = file;
+    // Binary check over the whole file first, so a binary file is reported as
+    // such (at the line of its first control byte) and not as a syntax error.
+    {
+        int l = 1;
+        for (unsigned char ch : text) {
+            if (ch == '\n') ++l;
+            else if (ch == 0 || (ch < 0x20 && ch != '\t' && ch != '\r' && ch != '\f' && ch != '\v') || ch == 0x7f) {
+                char buf[8];
+                std::snprintf(buf, sizeof buf, "0x%02x", ch);
+                fail(file, l, std::string("binary or non-text file (byte ") + buf + "); expected a text scene file");
+            }
+        }
+    }
     std::istringstream in(text);
     std::string raw;
     int lineNo = 0;
     while (std::getline(in, raw)) {
         ++lineNo;
-        for (unsigned char ch : raw)
-            if (ch == 0 || (ch < 0x20 && ch != '\t' && ch != '\r' && ch != '\f' && ch != '\v') || ch == 0x7f) {
-                char buf[8];
-                std::snprintf(buf, sizeof buf, "0x%02x", ch);
-                fail(file, lineNo, std::string("binary or non-text file (byte ") + buf + "); expected a text scene file");
-            }
         std::string line = raw;
         if (auto h = line.find('#'); h != std::string::npos) line.resize(h);
         if (auto s = line.find("//"); s != std::string::npos) line.resize(s);
