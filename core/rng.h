@@ -14,30 +14,30 @@ constexpr uint64_t mix64(uint64_t z) {
     return z ^ (z >> 31);
 }
 
-// PCG32 (O'Neill 2014), seeded from a hash of the sample's coordinates.
+// SplitMix64 (Steele et al. 2014) started at a hash of the sample's
+// coordinates: the state is a counter, each output its mixed value (passes
+// BigCrush). One 64-bit output gives two 24-bit uniforms.
 class Rng {
 public:
-    Rng(uint64_t seed, uint64_t stream, uint64_t index) {
-        const uint64_t h = mix64(mix64(seed ^ 0x9e3779b97f4a7c15ull) ^ mix64(stream + 0x632be59bd9b4e019ull)
-                                 ^ (index * 0xd1b54a32d192ed03ull));
-        inc_ = (mix64(h ^ 0xda942042e4dd58b5ull) << 1u) | 1u;
-        state_ = 0;
-        next();
-        state_ += h;
-        next();
+    Rng(uint64_t seed, uint64_t stream, uint64_t index)
+        : state_(mix64(mix64(seed ^ 0x9e3779b97f4a7c15ull) ^ mix64(stream + 0x632be59bd9b4e019ull) ^
+                       (index * 0xd1b54a32d192ed03ull))) {}
+    uint64_t next64() { return mix64(state_ += 0x9e3779b97f4a7c15ull); }
+    // Uniform in [0, 1): 24 random bits, so the value is exactly representable.
+    float uniform() {
+        if (spare_) {
+            spare_ = false;
+            return float(bits_ >> 40) * 0x1p-24f;
+        }
+        bits_ = next64();
+        spare_ = true;
+        return float((bits_ >> 8) & 0xffffffu) * 0x1p-24f;
     }
-    uint32_t next() {
-        const uint64_t old = state_;
-        state_ = old * 6364136223846793005ull + inc_;
-        const auto xorshifted = static_cast<uint32_t>(((old >> 18u) ^ old) >> 27u);
-        const auto rot = static_cast<uint32_t>(old >> 59u);
-        return (xorshifted >> rot) | (xorshifted << ((32u - rot) & 31u));
-    }
-    // Uniform in [0, 1): 24 random bits so the result is exactly representable.
-    float uniform() { return static_cast<float>(next() >> 8) * 0x1p-24f; }
 
 private:
-    uint64_t state_ = 0, inc_ = 1;
+    uint64_t state_;
+    uint64_t bits_ = 0;
+    bool spare_ = false;
 };
 
 }  // namespace tb

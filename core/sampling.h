@@ -26,21 +26,19 @@ inline void sinCosQuarter(float a, float* s, float* c) {
 // Cosine-weighted hemisphere around +z: Malley's method on Shirley and Chiu's
 // (1997) concentric disk. Hot in every integrator, hence inline.
 inline Vec3 sampleCosineHemisphere(Vec2 u) {
+    // Branch-free: which wedge of the square u falls in is a coin toss, and a
+    // mispredicted branch costs more than computing with selects.
     const float sx = 2 * u.x - 1, sy = 2 * u.y - 1;
-    if (sx == 0 && sy == 0) return {0, 0, 1};
-    float x, y;
-    if (std::fabs(sx) > std::fabs(sy)) {
-        float s, c;
-        sinCosQuarter((kPi / 4) * (sy / sx), &s, &c);  // phi in [-pi/4, pi/4]
-        x = sx * c, y = sx * s;
-    } else {
-        float s, c;
-        sinCosQuarter((kPi / 4) * (sx / sy), &s, &c);  // phi = pi/2 - a: cos phi = sin a
-        x = sy * s, y = sy * c;
-    }
+    const bool wedgeX = std::fabs(sx) > std::fabs(sy);
+    const float r = wedgeX ? sx : sy, other = wedgeX ? sy : sx;
+    const float ratio = r != 0 ? other / r : 0.0f;
+    float s, c;
+    sinCosQuarter((kPi / 4) * ratio, &s, &c);  // wedge X: phi = a; wedge Y: phi = pi/2 - a
+    const float x = r * (wedgeX ? c : s), y = r * (wedgeX ? s : c);
     const float z = std::sqrt(std::max(0.0f, 1 - x * x - y * y));
     return {x, y, z};
 }
+
 inline float pdfCosineHemisphere(float cosTheta) { return cosTheta > 0 ? cosTheta * kInvPi : 0; }
 
 // Uniform point on the unit sphere.

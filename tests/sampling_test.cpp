@@ -331,7 +331,7 @@ TEST(Rng, DeterministicAndDistinct) {
     auto seq = [](uint64_t s, uint64_t st, uint64_t i) {
         Rng r(s, st, i);
         std::vector<uint32_t> v(64);
-        for (auto& x : v) x = r.next();
+        for (auto& x : v) x = uint32_t(r.next64() >> 32);
         return v;
     };
     EXPECT_EQ(seq(1, 2, 3), seq(1, 2, 3));
@@ -346,7 +346,7 @@ TEST(Rng, DeterministicAndDistinct) {
     std::vector<uint64_t> firsts;
     for (uint64_t i = 0; i < 100000; ++i) {
         Rng r(kSeed, 7, i);
-        firsts.push_back(uint64_t(r.next()) << 32 | r.next());
+        firsts.push_back(r.next64());
     }
     std::sort(firsts.begin(), firsts.end());
     EXPECT_EQ(std::adjacent_find(firsts.begin(), firsts.end()), firsts.end());

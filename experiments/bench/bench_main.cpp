@@ -1,7 +1,7 @@
 // testbed_bench: Google Benchmark suite. Single-threaded throughout, so the
 // numbers are per core and comparable within one run (the machines are shared:
 // compare ratios from one run, not absolute values across runs).
-//   Embree/<scene>        raw rtcIntersect1 on incoherent rays      (rays/s)
+//   Embree/<scene>        raw rtcIntersect1 on the incoherent rays PT traces (rays/s)
 //   PT/<scene>            the path tracer, 64x48 image per iteration (samples/s, rays/s)
 //   BDPT/<scene>, LT/<scene>
 //   *_ForcedSpecular      the same with the specular code forced on: what
@@ -15,6 +15,8 @@
 #include <string>
 #include <vector>
 
+#include "core/bsdf.h"
+#include "core/camera.h"
 #include "core/parser.h"
 #include "core/render.h"
 #include "core/sampling.h"
@@ -30,24 +32,32 @@ const tb::Scene& scene(const std::string& name) {
     return *s;
 }
 
-// Incoherent rays: origins uniform in the scene's bounds (shrunk 2%), directions
-// uniform on the sphere, as bounced paths in a closed room produce them.
-std::vector<tb::Ray> incoherentRays(const tb::Scene& s, int n) {
-    std::vector<tb::Ray> rays(n);
-    const tb::Vec3 lo = s.boundsMin(), hi = s.boundsMax();
-    const tb::Vec3 c = (lo + hi) * 0.5f, h = (hi - lo) * 0.49f;
-    for (int i = 0; i < n; ++i) {
-        tb::Rng rng(5, 0, uint64_t(i));
-        const tb::Vec3 o{c.x + h.x * (2 * rng.uniform() - 1), c.y + h.y * (2 * rng.uniform() - 1),
-                         c.z + h.z * (2 * rng.uniform() - 1)};
-        rays[i] = {o, tb::sampleUniformSphere({rng.uniform(), rng.uniform()}), INFINITY};
+// The closest-hit rays the path tracer itself traces (camera rays and
+// cosine-sampled bounces, up to 6 per path, in path order), so that the raw
+// Embree figure and PT's figure time the same kind of query.
+std::vector<tb::Ray> pathTracerRays(const tb::Scene& s, size_t n) {
+    std::vector<tb::Ray> rays;
+    rays.reserve(n);
+    const tb::Camera camera(tb::CameraParams{}, 64, 48);
+    for (uint64_t k = 0; rays.size() < n; ++k) {
+        tb::Rng rng(5, k % (64 * 48), k / (64 * 48));
+        tb::Ray ray = camera.generateRay(float(k % 64) + rng.uniform(), float((k / 64) % 48) + rng.uniform());
+        for (int depth = 0; depth < 6 && rays.size() < n; ++depth) {
+            rays.push_back(ray);
+            const auto hit = s.intersect(ray);
+            if (!hit) break;
+            const auto bs = tb::bsdfSample(s.material(hit->prim), hit->ng, -ray.d, rng.uniform(),
+                                           {rng.uniform(), rng.uniform()}, tb::TransportMode::Radiance);
+            if (!bs) break;
+            ray = tb::spawnRay(hit->p, hit->ng, bs->wi);
+        }
     }
     return rays;
 }
 
 void Embree(benchmark::State& state, const std::string& name) {
     const tb::Scene& s = scene(name);
-    const auto rays = incoherentRays(s, 1 << 18);
+    const auto rays = pathTracerRays(s, 1 << 18);
     auto* rtc = static_cast<RTCScene>(s.embreeHandle());
     size_t i = 0, hits = 0;
     for (auto _ : state) {
