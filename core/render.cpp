@@ -10,6 +10,8 @@
 #include <cstdio>
 #include <mutex>
 
+#include <unistd.h>
+
 namespace tb {
 
 int64_t RenderStats::samples() const { return spp * int64_t(width) * height; }
@@ -18,29 +20,31 @@ namespace {
 
 class Progress {
 public:
-    explicit Progress(bool on) : on_(on), start_(std::chrono::steady_clock::now()) {}
+    explicit Progress(bool on) : on_(on), tty_(isatty(2)), start_(std::chrono::steady_clock::now()) {}
+    // A redrawn bar on a terminal; one line per 10% into a log file.
     void update(double fraction) {
         if (!on_) return;
         std::lock_guard<std::mutex> lock(m_);
-        const int pct = static_cast<int>(fraction * 100);
+        int pct = static_cast<int>(fraction * 100);
+        if (!tty_) pct -= pct % 10;
         if (pct == last_) return;
         last_ = pct;
         const double el = elapsed();
         const double eta = fraction > 0 ? el * (1 - fraction) / fraction : 0;
         const int bar = pct * 30 / 100;
-        std::fprintf(stderr, "\r[%.*s%*s] %3d%%  %6.1fs elapsed  ETA %6.1fs", bar, "==============================",
-                     30 - bar, "", pct, el, eta);
+        std::fprintf(stderr, "%s[%.*s%*s] %3d%%  %6.1fs elapsed  ETA %6.1fs%s", tty_ ? "\r" : "", bar,
+                     "==============================", 30 - bar, "", pct, el, eta, tty_ ? "" : "\n");
         std::fflush(stderr);
     }
     void done() {
-        if (on_) std::fprintf(stderr, "\n");
+        if (on_ && tty_) std::fprintf(stderr, "\n");
     }
     double elapsed() const {
         return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
     }
 
 private:
-    bool on_;
+    bool on_, tty_;
     std::chrono::steady_clock::time_point start_;
     std::mutex m_;
     int last_ = -1;

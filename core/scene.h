@@ -102,7 +102,42 @@ private:
     std::unique_ptr<EmbreeState> embree_;
 };
 
-// Uniform point on a primitive's surface, density 1 / area.
-void samplePrimitiveArea(const Primitive& prim, Vec2 u, Vec3* p, Vec3* n);
+// Uniform point on a primitive's surface, density 1 / area. Inline with
+// sampleLightPoint: both run at every bounce of every integrator.
+inline void samplePrimitiveArea(const Primitive& prim, Vec2 u, Vec3* p, Vec3* n) {
+    if (prim.kind == Primitive::Kind::Sphere) {
+        const Vec3 d = sampleUniformSphere(u);
+        *p = prim.v[0] + d * prim.radius;
+        *n = d;
+        return;
+    }
+    if (prim.parallelogram) {  // uniform by a linear map: density 1 / area
+        *p = prim.v[0] + (prim.v[1] - prim.v[0]) * u.x + (prim.v[3] - prim.v[0]) * u.y;
+        *n = prim.n;
+        return;
+    }
+    // Pick one of the two triangles by area, reusing u.x.
+    const float f = prim.triArea0 / prim.area;
+    if (u.x < f) {
+        *p = sampleTriangle(prim.v[0], prim.v[1], prim.v[2], {u.x / f, u.y});
+    } else {
+        *p = sampleTriangle(prim.v[0], prim.v[2], prim.v[3], {std::min((u.x - f) / (1 - f), 0x1.fffffep-1f), u.y});
+    }
+    *n = prim.n;
+}
+
+inline LightPoint Scene::sampleLightPoint(float uLight, Vec2 u) const {
+    LightPoint lp;
+    if (lights_.empty()) return lp;
+    float pmf = 1;
+    const int li = lights_.size() == 1 ? 0 : lightDistribution_.sample(uLight, &pmf);
+    const Primitive& prim = prims_[lights_[li]];
+    samplePrimitiveArea(prim, u, &lp.p, &lp.ng);
+    lp.Le = prim.material.Le;
+    lp.pdfA = pmf / prim.area;
+    lp.prim = lights_[li];
+    return lp;
+}
+
 
 }  // namespace tb

@@ -18,7 +18,8 @@ def main():
     os.makedirs(out, exist_ok=True)
     raw = os.path.join(out, "bench.json")
     subprocess.run([os.path.join(build, "testbed_bench"), "--benchmark_repetitions=5",
-                    "--benchmark_report_aggregates_only=true", "--benchmark_format=json",
+                    "--benchmark_report_aggregates_only=true",
+                    "--benchmark_enable_random_interleaving=true", "--benchmark_format=json",
                     "--benchmark_out=" + raw + ".tmp", "--benchmark_out_format=json"],
                    check=True, stdout=subprocess.DEVNULL)
     os.replace(raw + ".tmp", raw)
@@ -28,7 +29,7 @@ def main():
     def c(name, key):
         return med[name][key]
 
-    lines = [f"testbed_bench, one thread, medians of 5 repetitions ({data['context']['date']}, "
+    lines = [f"testbed_bench, one thread, medians of 5 randomly interleaved repetitions ({data['context']['date']}, "
              f"{data['context']['num_cpus']} CPUs). Regenerate: experiments/bench_report.py", "",
              "| scene | raw Embree closest-hit rays/s | PT rays/s (closest + shadow) | PT / Embree | PT samples/s |",
              "|---|---|---|---|---|"]

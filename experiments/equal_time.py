@@ -55,6 +55,7 @@ def main():
                     j = json.load(open(out[:-4] + ".json"))
                     rows.append({"scene": stem, "integrator": integ, "seed": seed, "seconds": round(j["wall_time_s"], 3),
                                  "spp": j["spp"], "rmse": j["reference"]["rmse"], "rel_rmse": j["reference"]["rel_rmse"],
+                                 "rmse_indirect": j["reference"]["rmse_indirect"],
                                  "reference_spp": ref_spp})
                     print(f"  {integ} seed {seed}: {j['spp']} spp, rmse {j['reference']['rmse']:.5g}", file=sys.stderr)
     csv_path = os.path.join(a.out, "equal_time.csv")
@@ -65,16 +66,20 @@ def main():
     os.replace(csv_path + ".tmp", csv_path)
     lines = [f"Equal time: {a.seconds:g} s per run, {a.width}x{a.height}, median of {a.seeds} seeds; "
              f"reference bdpt {a.ref_seconds:g} s (seed 1000). Regenerate: experiments/equal_time.py", "",
-             "| scene | integrator | spp reached | RMSE | relative RMSE | RMSE / best |", "|---|---|---|---|---|---|"]
+             "RMSE counts every pixel; RMSE, indirect leaves out the pixels that see a luminaire directly "
+             "(their antialiased edge dominates the total).", "",
+             "| scene | integrator | spp reached | RMSE | relative RMSE | RMSE / best | RMSE, indirect | indirect / best |",
+             "|---|---|---|---|---|---|---|---|"]
     for scene in sorted({r["scene"] for r in rows}):
         med = {}
         for integ in ["pt", "bdpt", "lt"]:
             rs = [r for r in rows if r["scene"] == scene and r["integrator"] == integ]
             med[integ] = (statistics.median(r["spp"] for r in rs), statistics.median(r["rmse"] for r in rs),
-                          statistics.median(r["rel_rmse"] for r in rs))
+                          statistics.median(r["rel_rmse"] for r in rs), statistics.median(r["rmse_indirect"] for r in rs))
         best = min(v[1] for v in med.values())
-        for integ, (spp, rmse, rel) in med.items():
-            lines.append(f"| {scene} | {integ} | {spp:g} | {rmse:.4g} | {rel:.4g} | {rmse / best:.2f} |")
+        besti = min(v[3] for v in med.values())
+        for integ, (spp, rmse, rel, ind) in med.items():
+            lines.append(f"| {scene} | {integ} | {spp:g} | {rmse:.4g} | {rel:.4g} | {rmse / best:.2f} | {ind:.4g} | {ind / besti:.2f} |")
     md = os.path.join(a.out, "summary.md")
     with open(md + ".tmp", "w") as f:
         f.write("\n".join(lines) + "\n")

@@ -38,6 +38,22 @@ std::string gitRevision() {
 
 namespace {
 nlohmann::json vec(Vec3 v) { return {v.x, v.y, v.z}; }
+
+// Pixels none of whose five probe rays (centre, corners) hits a luminaire: a
+// directly seen small light dominates an image's RMSE through its
+// antialiased edge, so the error elsewhere is reported apart.
+std::vector<char> indirectMask(const Scene& scene, const Camera& camera) {
+    const int W = camera.width(), H = camera.height();
+    std::vector<char> mask(size_t(W) * H, 1);
+    const float off[5][2] = {{0.5f, 0.5f}, {0.01f, 0.01f}, {0.99f, 0.01f}, {0.01f, 0.99f}, {0.99f, 0.99f}};
+    for (int y = 0; y < H; ++y)
+        for (int x = 0; x < W; ++x)
+            for (const auto& o : off) {
+                const auto hit = scene.intersect(camera.generateRay(float(x) + o[0], float(y) + o[1]));
+                if (hit && scene.material(hit->prim).isEmissive()) mask[size_t(y) * W + x] = 0;
+            }
+    return mask;
+}
 std::string siblingPath(const std::string& exr, const std::string& suffix) {
     std::filesystem::path p(exr);
     p.replace_extension("");
@@ -45,13 +61,15 @@ std::string siblingPath(const std::string& exr, const std::string& suffix) {
 }
 }  // namespace
 
-ImageError compareImages(const std::vector<float>& img, const std::vector<float>& ref) {
+ImageError compareImages(const std::vector<float>& img, const std::vector<float>& ref, const std::vector<char>* mask) {
     ImageError e;
-    double se = 0, ae = 0, sum = 0;
+    double se = 0, ae = 0, sum = 0, seIndirect = 0;
     for (size_t i = 0; i < img.size(); ++i) {
         const double d = double(img[i]) - ref[i];
         se += d * d, ae += std::fabs(d), sum += ref[i];
+        if (mask && (*mask)[i]) seIndirect += d * d, ++e.indirectPixels;
     }
+    e.rmseIndirect = e.indirectPixels > 0 ? std::sqrt(seIndirect / e.indirectPixels) : 0;
     const double n = double(img.size());
     e.rmse = std::sqrt(se / n);
     e.mae = ae / n;
@@ -125,8 +143,11 @@ JobResult runJob(const JobSpec& spec) {
     j["mean_radiance"] = res.meanRadiance;
     if (!spec.reference.empty()) {
         res.hasError = true;
-        res.error = compareImages(res.image, reference.pixels);
-        j["reference"] = {{"path", spec.reference}, {"rmse", res.error.rmse}, {"rel_rmse", res.error.relRmse}, {"mae", res.error.mae}};
+        const std::vector<char> mask = indirectMask(scene, camera);
+        res.error = compareImages(res.image, reference.pixels, &mask);
+        j["reference"] = {{"path", spec.reference}, {"rmse", res.error.rmse}, {"rel_rmse", res.error.relRmse},
+                          {"mae", res.error.mae}, {"rmse_indirect", res.error.rmseIndirect},
+                          {"indirect_pixels", res.error.indirectPixels}};
     }
     j["git_revision"] = gitRevision();
     j["command_line"] = spec.commandLine;

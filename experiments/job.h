@@ -30,8 +30,12 @@ struct JobSpec {
 // Error of an image against a reference of the same size.
 struct ImageError {
     double rmse = 0, relRmse = 0, mae = 0;  // relRmse = rmse / mean(reference)
+    double rmseIndirect = 0;  // over pixels that do not see a luminaire directly
+    int indirectPixels = 0;
 };
-ImageError compareImages(const std::vector<float>& img, const std::vector<float>& ref);
+// mask (optional): pixels counted in rmseIndirect.
+ImageError compareImages(const std::vector<float>& img, const std::vector<float>& ref,
+                         const std::vector<char>* mask = nullptr);
 
 struct JobResult {
     RenderStats stats;

@@ -121,7 +121,8 @@ int main(int argc, char** argv) {
                     (unsigned long long)c.shadowRays);
         std::printf("mean         %.6g\n", r.meanRadiance);
         if (r.hasError)
-            std::printf("vs reference rmse %.6g, relative rmse %.6g, mae %.6g\n", r.error.rmse, r.error.relRmse, r.error.mae);
+            std::printf("vs reference rmse %.6g, relative rmse %.6g, mae %.6g; rmse %.6g over the %d pixels not seeing a luminaire\n",
+                        r.error.rmse, r.error.relRmse, r.error.mae, r.error.rmseIndirect, r.error.indirectPixels);
         if (c.invalidSamples) std::printf("WARNING      %llu invalid (NaN/Inf/negative) samples dropped\n", (unsigned long long)c.invalidSamples);
         std::printf("wrote        %s (+ .png, .json)\n", spec.out.c_str());
     } catch (const std::exception& e) {

@@ -21,7 +21,11 @@ public:
             for (int n = 2; n <= strategiesMax_; ++n)
                 for (int s = 0; s < n; ++s) {
                     const int t = n - s;
-                    const std::string id = "s" + std::to_string(s) + "_t" + std::to_string(t);
+                    // Appended piecewise: GCC 12 warns falsely (-Wrestrict, bug 105329) on "s" + to_string(s).
+                    std::string id = "s";
+                    id += std::to_string(s);
+                    id += "_t";
+                    id += std::to_string(t);
                     layerIndex_[n][s] = static_cast<int>(layers_.size()) + 1;
                     layers_.push_back(id + "_w");
                     layers_.push_back(id + "_u");

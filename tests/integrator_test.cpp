@@ -134,7 +134,7 @@ TEST_P(Agreement, ConvergesToPathTracer) {
     const auto scene = tbtest::loadScene(inline_ ? kGlassLamp : c.scene, inline_);
     RenderSpec rs;
     rs.block = 12;
-    rs.spp = 512;
+    rs.spp = 2048;
     std::vector<char> mask;
     if (c.integrator == "lt") {
         mask = tbtest::nonDeltaFirstHitMask(*scene, rs.width, rs.height);
@@ -144,12 +144,12 @@ TEST_P(Agreement, ConvergesToPathTracer) {
     const BlockImage ref = tbtest::renderBlocks(*scene, rs);
     rs.integrator = c.integrator;
     rs.seed = 11;
-    rs.spp = c.integrator == "bdpt" ? 256 : 512;
+    rs.spp = c.integrator == "bdpt" ? 1024 : 2048;
     const BlockImage b = tbtest::renderBlocks(*scene, rs);
-    // Power: the median block must be known to 2% so that a few-percent bias fails.
-    // (The image mean itself may be noisy where a small luminaire is directly seen.)
-    ASSERT_LT(medianRelativeStderr(ref), 0.02) << "reference too noisy";
-    ASSERT_LT(medianRelativeStderr(b), 0.02) << c.integrator << " too noisy";
+    // Power: the median block must be known to 1% so that a bias of a few percent
+    // fails. (The image mean itself may be noisy where a small luminaire is seen.)
+    ASSERT_LT(medianRelativeStderr(ref), 0.01) << "reference too noisy";
+    ASSERT_LT(medianRelativeStderr(b), 0.01) << c.integrator << " too noisy";
     int m = 0;
     for (int p : b.pixels) m += p > 0;
     const double z = tbtest::bonferroniZ(kAlpha, m + 1);
@@ -168,6 +168,7 @@ INSTANTIATE_TEST_SUITE_P(Scenes, Agreement,
                                          AgreementCase{"scene4.geom", "bdpt"}, AgreementCase{"scene4.geom", "lt"},
                                          AgreementCase{"scene2.geom", "bdpt"}, AgreementCase{"scene2.geom", "lt"},
                                          AgreementCase{"scene5.geom", "bdpt"}, AgreementCase{"scene5.geom", "lt"},
+                                         AgreementCase{"scene6.geom", "bdpt"}, AgreementCase{"scene6.geom", "lt"},
                                          AgreementCase{"glass-lamp", "bdpt"}, AgreementCase{"glass-lamp", "lt"}),
                          [](const auto& info) {
                              std::string s = info.param.scene.substr(0, info.param.scene.find('.'));

@@ -91,7 +91,9 @@ void checkScene(const tb::Scene& scene, bool specular, int maxBounces, int paths
             }
     }
     EXPECT_GT(checked, 1000) << "too few connections exercised";
-    if (specular) EXPECT_GT(withDelta, 100) << "too few paths through mirrors or glass";
+    if (specular) {
+        EXPECT_GT(withDelta, 100) << "too few paths through mirrors or glass";
+    }
 }
 
 TEST(BidirectionalDensities, DiffuseScene3) {
