@@ -39,21 +39,31 @@ std::string gitRevision() {
 namespace {
 nlohmann::json vec(Vec3 v) { return {v.x, v.y, v.z}; }
 
-// Pixels none of whose five probe rays (centre, corners) hits a luminaire: a
-// directly seen small light dominates an image's RMSE through its
-// antialiased edge, so the error elsewhere is reported apart.
+// Pixels away from any directly seen luminaire: a small bright light
+// dominates an image's RMSE through its antialiased edge, so the error
+// elsewhere is reported apart. A pixel is excluded if any of 8 x 8 probe rays
+// in it, or in a neighbouring pixel, hits a luminaire (the 0.1 m fixture of
+// scene4 is seen nearly edge-on: a sliver thinner than a pixel).
 std::vector<char> indirectMask(const Scene& scene, const Camera& camera) {
     const int W = camera.width(), H = camera.height();
-    std::vector<char> mask(size_t(W) * H, 1);
-    const float off[5][2] = {{0.5f, 0.5f}, {0.01f, 0.01f}, {0.99f, 0.01f}, {0.01f, 0.99f}, {0.99f, 0.99f}};
+    std::vector<char> seesLight(size_t(W) * H, 0), mask(size_t(W) * H, 1);
     for (int y = 0; y < H; ++y)
         for (int x = 0; x < W; ++x)
-            for (const auto& o : off) {
-                const auto hit = scene.intersect(camera.generateRay(float(x) + o[0], float(y) + o[1]));
-                if (hit && scene.material(hit->prim).isEmissive()) mask[size_t(y) * W + x] = 0;
+            for (int k = 0; k < 64 && !seesLight[size_t(y) * W + x]; ++k) {
+                const auto hit = scene.intersect(
+                    camera.generateRay(float(x) + (float(k % 8) + 0.5f) / 8, float(y) + (float(k / 8) + 0.5f) / 8));
+                if (hit && scene.material(hit->prim).isEmissive()) seesLight[size_t(y) * W + x] = 1;
             }
+    for (int y = 0; y < H; ++y)
+        for (int x = 0; x < W; ++x)
+            for (int dy = -1; dy <= 1; ++dy)
+                for (int dx = -1; dx <= 1; ++dx) {
+                    const int xx = x + dx, yy = y + dy;
+                    if (xx >= 0 && yy >= 0 && xx < W && yy < H && seesLight[size_t(yy) * W + xx]) mask[size_t(y) * W + x] = 0;
+                }
     return mask;
 }
+
 std::string siblingPath(const std::string& exr, const std::string& suffix) {
     std::filesystem::path p(exr);
     p.replace_extension("");
