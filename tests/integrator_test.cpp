@@ -14,6 +14,7 @@
 #include <cstring>
 
 #include "core/camera.h"
+#include "core/sampling.h"
 #include "test_util.h"
 
 namespace {
@@ -292,6 +293,74 @@ TEST(Params, UnknownKeyListsTheValidOnes) {
     EXPECT_THROW(tb::makeIntegrator("pt", tb::ParamMap::fromStrings({"nee=maybe"})), tb::ParamError);
     EXPECT_THROW(tb::makeIntegrator("bdpt", tb::ParamMap::fromStrings({"mis=cubic"})), tb::ParamError);
     EXPECT_THROW(tb::ParamMap::fromStrings({"novalue"}), tb::ParamError);
+}
+
+}  // namespace
+
+namespace {
+
+// Embree (quads; double-precision user-geometry spheres) agrees with the
+// brute-force double-precision reference on random rays: same primitive, same
+// distance to 1e-4 relative (float vertex data). Rays start on the surfaces,
+// as bounced paths do, and in free space. Seed: Rng(41, scene, ray).
+TEST(Geometry, EmbreeMatchesBruteForce) {
+    int compared = 0;
+    for (const char* name : {"scene5.geom", "scene6.geom", "scene2.geom"}) {
+        const auto scene = tbtest::loadScene(name);
+        for (int k = 0; k < 20000; ++k) {
+            tb::Rng rng(41, uint64_t(name[5]), uint64_t(k));
+            tb::Ray ray;
+            if (k % 2 == 0) {
+                ray.o = {-2.9f + 5.8f * rng.uniform(), 0.05f + 2.9f * rng.uniform(), -2.9f + 5.8f * rng.uniform()};
+                ray.d = tb::sampleUniformSphere({rng.uniform(), rng.uniform()});
+            } else {
+                const int prim = int(rng.uniform() * float(scene->primitiveCount()));
+                tb::Vec3 p, n;
+                tb::samplePrimitiveArea(scene->primitive(prim), {rng.uniform(), rng.uniform()}, &p, &n);
+                tb::Vec3 d = tb::sampleUniformSphere({rng.uniform(), rng.uniform()});
+                ray = tb::spawnRay(p, n, d);
+            }
+            const auto a = scene->intersect(ray);
+            const auto b = scene->intersectBruteForce(ray);
+            ASSERT_EQ(a.has_value(), b.has_value()) << name << " ray " << k;
+            if (!a) continue;
+            EXPECT_NEAR(a->t, b->t, 1e-4f * std::max(1.0f, b->t)) << name << " ray " << k;
+            if (std::fabs(a->t - b->t) > 1e-5f * std::max(1.0f, b->t)) continue;
+            // Different primitives only where two meet (edges, table legs on the floor).
+            if (a->prim != b->prim) {
+                EXPECT_LT(tb::length(a->p - b->p), 1e-3f) << name << " ray " << k;
+            }
+            ++compared;
+        }
+    }
+    EXPECT_GT(compared, 50000);
+}
+
+// No self-intersection: a ray leaving a planar quad cannot meet the quad
+// again, so its first hit is another primitive at a positive distance. Checked
+// at every room of scene10 (coordinates to 57 m) and on the small furniture
+// boxes there. Seed: Rng(43, 0, ray).
+TEST(Geometry, SpawnedRaysNeverHitTheirOwnQuad) {
+    const auto scene = tbtest::loadScene("scene10.geom");
+    int selfHits = 0, escaped = 0;
+    const int n = 200000;
+    for (int k = 0; k < n; ++k) {
+        tb::Rng rng(43, 0, uint64_t(k));
+        const int prim = int(rng.uniform() * float(scene->primitiveCount()));
+        tb::Vec3 p, ng;
+        tb::samplePrimitiveArea(scene->primitive(prim), {rng.uniform(), rng.uniform()}, &p, &ng);
+        const tb::Vec3 side = rng.uniform() < 0.5f ? ng : -ng;
+        const tb::Vec3 local = tb::sampleCosineHemisphere({rng.uniform(), rng.uniform()});
+        const tb::Ray ray = tb::spawnRay(p, ng, tb::Frame(side).toWorld(local));
+        const auto hit = scene->intersect(ray);
+        if (!hit) {
+            ++escaped;  // outer faces of the outer walls look into black space
+            continue;
+        }
+        selfHits += hit->prim == prim;
+    }
+    EXPECT_EQ(selfHits, 0);
+    EXPECT_LT(escaped, n / 4);
 }
 
 }  // namespace
