@@ -1,6 +1,7 @@
 #include "job.h"
 
 #include <nlohmann/json.hpp>
+#include <tbb/info.h>
 
 #include <cmath>
 #include <cstdio>
@@ -142,6 +143,7 @@ JobResult runJob(const JobSpec& spec) {
     j["height"] = spec.height;
     j["max_bounces"] = spec.maxBounces;
     j["threads"] = spec.render.threads;
+    j["threads_used"] = spec.render.threads > 0 ? spec.render.threads : tbb::info::default_concurrency();
     j["camera"] = {{"lookfrom", vec(spec.camera.lookfrom)}, {"lookat", vec(spec.camera.lookat)},
                    {"vup", vec(spec.camera.vup)}, {"vfov_deg", spec.camera.vfovDeg}};
     j["wall_time_s"] = res.stats.seconds;
