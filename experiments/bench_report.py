@@ -2,8 +2,11 @@
 """Runs testbed_bench (medians of 5 repetitions) and writes results/bench/:
 bench.json (Google Benchmark's own output) and summary.md, with the ratios the
 README quotes: PT rays/s over raw Embree rays/s per scene, and what forcing the
-specular code onto an all-diffuse scene costs. Usage: experiments/bench_report.py
+specular code onto an all-diffuse scene costs.
+Usage: experiments/bench_report.py [--quick] [--out DIR]   (--quick: one short
+repetition, a smoke test, not a measurement)
 """
+import argparse
 import json
 import os
 import subprocess
@@ -13,11 +16,16 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
 def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--out", default=os.path.join(ROOT, "results", "bench"))
+    a = ap.parse_args()
     build = os.environ.get("TESTBED_BUILD", os.path.join(ROOT, "build"))
-    out = os.path.join(ROOT, "results", "bench")
+    out = a.out
     os.makedirs(out, exist_ok=True)
     raw = os.path.join(out, "bench.json")
-    subprocess.run([os.path.join(build, "testbed_bench"), "--benchmark_repetitions=5",
+    reps = ["--benchmark_repetitions=2", "--benchmark_min_time=0.01"] if a.quick else ["--benchmark_repetitions=5"]
+    subprocess.run([os.path.join(build, "testbed_bench"), *reps,
                     "--benchmark_report_aggregates_only=true",
                     "--benchmark_enable_random_interleaving=true", "--benchmark_format=json",
                     "--benchmark_out=" + raw + ".tmp", "--benchmark_out_format=json"],
@@ -29,7 +37,7 @@ def main():
     def c(name, key):
         return med[name][key]
 
-    lines = [f"testbed_bench, one thread, medians of 5 randomly interleaved repetitions ({data['context']['date']}, "
+    lines = [f"testbed_bench, one thread, medians of {'2 quick' if a.quick else '5'} randomly interleaved repetitions ({data['context']['date']}, "
              f"{data['context']['num_cpus']} CPUs). Regenerate: experiments/bench_report.py", "",
              "| scene | raw Embree closest-hit rays/s | PT rays/s (closest + shadow) | PT / Embree | PT samples/s |",
              "|---|---|---|---|---|"]

@@ -4,5 +4,6 @@
 # results/demo/ (EXR, PNG preview, JSON sidecar).
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/setup.sh"
-"$TESTBED_BUILD/testbed" --integrator bdpt --scene scene4.geom --spp 128 \
-  --out "$TESTBED_ROOT/results/demo/scene4_bdpt.exr" "$@"
+# DEMO_SPP and DEMO_OUT override the defaults; other testbed flags may follow.
+"$TESTBED_BUILD/testbed" --integrator bdpt --scene scene4.geom --spp "${DEMO_SPP:-128}" \
+  --out "${DEMO_OUT:-$TESTBED_ROOT/results/demo/scene4_bdpt.exr}" "$@"

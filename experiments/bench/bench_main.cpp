@@ -104,9 +104,9 @@ void Render(benchmark::State& state, const std::string& integrator, const std::s
 const int registered = [] {
     for (const char* sc : {"scene3.geom", "scene7.geom", "scene10.geom"}) {
         const std::string s = sc, id = s.substr(0, s.find('.'));
-        benchmark::RegisterBenchmark(("Embree/" + id).c_str(), [s](benchmark::State& st) { Embree(st, s); })->MinTime(0.5);
+        benchmark::RegisterBenchmark(("Embree/" + id).c_str(), [s](benchmark::State& st) { Embree(st, s); });
         benchmark::RegisterBenchmark(("PT/" + id).c_str(), [s](benchmark::State& st) { Render(st, "pt", s, false); })
-            ->Unit(benchmark::kMillisecond)->MinTime(0.5);
+            ->Unit(benchmark::kMillisecond);
     }
     for (const char* sc : {"scene4.geom", "scene7.geom"}) {
         const std::string s = sc, id = s.substr(0, s.find('.'));
@@ -115,7 +115,7 @@ const int registered = [] {
             std::string up = in;
             for (auto& ch : up) ch = char(std::toupper(ch));
             benchmark::RegisterBenchmark((up + "/" + id).c_str(), [s, in](benchmark::State& st) { Render(st, in, s, false); })
-                ->Unit(benchmark::kMillisecond)->MinTime(0.5);
+                ->Unit(benchmark::kMillisecond);
         }
     }
     // What the scene analysis saves: the same all-diffuse scene with the specular code forced on.
@@ -125,10 +125,10 @@ const int registered = [] {
         for (auto& ch : up) ch = char(std::toupper(ch));
         benchmark::RegisterBenchmark((up + "/scene3_ForcedSpecular").c_str(),
                                      [in](benchmark::State& st) { Render(st, in, "scene3.geom", true); })
-            ->Unit(benchmark::kMillisecond)->MinTime(0.5);
+            ->Unit(benchmark::kMillisecond);
         if (in == "bdpt")
             benchmark::RegisterBenchmark("BDPT/scene3", [](benchmark::State& st) { Render(st, "bdpt", "scene3.geom", false); })
-                ->Unit(benchmark::kMillisecond)->MinTime(0.5);
+                ->Unit(benchmark::kMillisecond);
     }
     return 0;
 }();

@@ -1,0 +1,37 @@
+#!/usr/bin/env bash
+# Every command the README shows, run as shown or at a small size: the
+# testbed examples verbatim (from the README itself), the demo, the gallery,
+# the equal-time and benchmark reports in quick form, and the scene
+# generator's byte-for-byte check. Usage: scripts_test.sh SOURCE_DIR BUILD_DIR
+set -u
+src=$1 build=$2
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+pass=0 fail=0
+check() {  # check NAME COMMAND...
+  local name=$1; shift
+  if "$@" > "$work/log.txt" 2>&1; then pass=$((pass + 1)); else fail=$((fail + 1)); echo "FAIL: $name"; tail -5 "$work/log.txt"; fi
+}
+
+# The README's testbed examples, verbatim, in a scratch directory.
+mkdir -p "$work/examples/results"
+n=0
+while IFS= read -r line; do
+  n=$((n + 1))
+  check "README example: $line" bash -c "cd '$work/examples' && ${line/#build\/testbed/$build/testbed} -q"
+done < <(grep -E '^build/testbed ' "$src/README.md")
+[[ $n -ge 4 ]] && pass=$((pass + 1)) || { fail=$((fail + 1)); echo "FAIL: only $n README examples found"; }
+
+export TESTBED_BUILD=$build
+check demo env DEMO_SPP=1 DEMO_OUT="$work/demo/d.exr" bash "$src/experiments/run_demo.sh" --width 32 --height 24 -q
+[[ -s $work/demo/d.exr && -s $work/demo/d.png && -s $work/demo/d.json ]] && pass=$((pass + 1)) || { fail=$((fail + 1)); echo "FAIL: demo files"; }
+check gallery bash "$src/experiments/gallery.sh" 1 16 12 "$work/gallery"
+[[ $(ls "$work/gallery"/*.png 2>/dev/null | wc -l) -eq 11 ]] && pass=$((pass + 1)) || { fail=$((fail + 1)); echo "FAIL: gallery has $(ls "$work/gallery" | wc -l) files"; }
+check equal-time python3 "$src/experiments/equal_time.py" --seconds 0.2 --ref-seconds 0.5 --seeds 1 --width 16 --height 12 --out "$work/eq"
+[[ -s $work/eq/equal_time.csv && -s $work/eq/summary.md ]] && pass=$((pass + 1)) || { fail=$((fail + 1)); echo "FAIL: equal-time outputs"; }
+check bench-report python3 "$src/experiments/bench_report.py" --quick --out "$work/bench"
+grep -q 'PT / Embree' "$work/bench/summary.md" 2>/dev/null && pass=$((pass + 1)) || { fail=$((fail + 1)); echo "FAIL: bench summary"; }
+check scene-generator python3 "$src/scenes/generate.py" --check
+
+echo "$pass passed, $fail failed"
+[[ $fail -eq 0 ]]
