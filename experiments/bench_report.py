@@ -1,4 +1,4 @@
-#!/usr/bin/env python3
+#!/usr/bin/python3
 """Runs testbed_bench (medians of 5 repetitions) and writes results/bench/:
 bench.json (Google Benchmark's own output) and summary.md, with the ratios the
 README quotes: PT rays/s over raw Embree rays/s per scene, and what forcing the

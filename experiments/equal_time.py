@@ -1,4 +1,4 @@
-#!/usr/bin/env python3
+#!/usr/bin/python3
 """Quick equal-time comparison of pt, bdpt and lt on scene4 and scene7.
 
 For each scene: a long bdpt reference (independent seed), then each integrator
@@ -35,7 +35,11 @@ def main():
     ap.add_argument("--scenes", nargs="+", default=["scene4.geom", "scene7.geom"])
     ap.add_argument("--out", default=os.path.join(ROOT, "results", "equal_time"))
     ap.add_argument("--build", default=os.environ.get("TESTBED_BUILD", os.path.join(ROOT, "build")))
+    ap.add_argument("--plot-only", action="store_true", help="redraw equal_time.png from the CSV, render nothing")
     a = ap.parse_args()
+    if a.plot_only:
+        plot(os.path.join(a.out, "equal_time.csv"), os.path.join(a.out, "equal_time.png"))
+        return
     tb = os.path.join(a.build, "testbed")
     os.makedirs(a.out, exist_ok=True)
     size = ["--width", str(a.width), "--height", str(a.height)]
@@ -85,6 +89,37 @@ def main():
         f.write("\n".join(lines) + "\n")
     os.replace(md + ".tmp", md)
     print("\n".join(lines))
+    plot(csv_path, os.path.join(a.out, "equal_time.png"))
+
+
+def plot(csv_path, png_path):
+    """Bar chart of median RMSE, whole image and indirect, log scale."""
+    try:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        print("matplotlib not available: no plot", file=sys.stderr)
+        return
+    rows = list(csv.DictReader(open(csv_path)))
+    scenes = sorted({r["scene"] for r in rows})
+    integs = ["pt", "bdpt", "lt"]
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.6))
+    for ax, key, title in [(axes[0], "rmse", "RMSE, whole image"), (axes[1], "rmse_indirect", "RMSE, away from the luminaire")]:
+        for k, integ in enumerate(integs):
+            vals = [statistics.median(float(r[key]) for r in rows if r["scene"] == sc and r["integrator"] == integ)
+                    for sc in scenes]
+            ax.bar([x + (k - 1) * 0.27 for x in range(len(scenes))], vals, width=0.27, label=integ)
+        ax.set_yscale("log")
+        ax.set_xticks(range(len(scenes)), scenes)
+        ax.set_title(title)
+        ax.grid(axis="y", alpha=0.3)
+    axes[0].legend()
+    secs = rows[0]["seconds"]
+    fig.suptitle(f"Equal time (~{float(secs):.0f} s per run), median of seeds; lower is better")
+    fig.tight_layout()
+    fig.savefig(png_path + ".tmp.png", dpi=100)
+    os.replace(png_path + ".tmp.png", png_path)
 
 
 if __name__ == "__main__":
