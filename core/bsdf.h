@@ -39,17 +39,21 @@ std::optional<BsdfSample> bsdfSample(const Material& m, Vec3 ng, Vec3 wo, float 
 
 // Two-sided Lambertian sampling (cosine-weighted on wo's side); also the
 // whole BSDF on scenes without delta materials, hence inline.
-inline std::optional<BsdfSample> sampleDiffuse(float R, Vec3 ng, Vec3 wo, Vec2 u) {
-    const float cosO = dot(ng, wo);
+// `frame` is Frame(ng); the lobe on the back side mirrors z.
+inline std::optional<BsdfSample> sampleDiffuse(float R, const Frame& frame, Vec3 wo, Vec2 u) {
+    const float cosO = dot(frame.n, wo);
     if (cosO == 0) return std::nullopt;
     const Vec3 local = sampleCosineHemisphere(u);
     if (local.z <= 0) return std::nullopt;
     BsdfSample s;
-    s.wi = Frame(cosO > 0 ? ng : -ng).toWorld(local);
+    s.wi = frame.s * local.x + frame.t * local.y + frame.n * (cosO > 0 ? local.z : -local.z);
     s.weight = R;  // (R / pi) cos / (cos / pi)
     s.pdfW = local.z * kInvPi;
     s.pdfRevW = std::fabs(cosO) * kInvPi;
     return s;
+}
+inline std::optional<BsdfSample> sampleDiffuse(float R, Vec3 ng, Vec3 wo, Vec2 u) {
+    return sampleDiffuse(R, Frame(ng), wo, u);
 }
 
 // Radiance leaving a luminaire toward w (front face only).

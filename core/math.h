@@ -45,6 +45,7 @@ inline bool isFinite(Vec3 a) {
 // Orthonormal basis around n (Duff et al. 2017, "Building an Orthonormal Basis, Revisited").
 struct Frame {
     Vec3 s, t, n;
+    Frame() = default;
     explicit Frame(Vec3 n_) : n(n_) {
         const float sign = std::copysign(1.0f, n.z);
         const float a = -1.0f / (sign + n.z);
@@ -71,6 +72,13 @@ inline Vec3 offsetRayOrigin(Vec3 p, Vec3 ng, Vec3 w) {
 }
 
 inline Ray spawnRay(Vec3 p, Vec3 ng, Vec3 w) { return {offsetRayOrigin(p, ng, w), w, INFINITY}; }
+
+// The same when the side is known in advance (reflection leaves on wo's side:
+// sideNg = ng or -ng), so the offset need not wait for w.
+inline Ray spawnRayOnSide(Vec3 p, Vec3 sideNg, Vec3 w) {
+    const float eps = 1e-4f + 4e-6f * maxAbsComponent(p);
+    return {p + sideNg * eps, w, INFINITY};
+}
 
 // Shadow ray between two surface points, both ends offset, stopping short of q.
 inline Ray spawnRayTo(Vec3 p, Vec3 ngp, Vec3 q, Vec3 ngq) {

@@ -15,28 +15,58 @@ struct Vec2 {
     float x = 0, y = 0;
 };
 
-// sin and cos of a in [-pi/4, pi/4] by Taylor polynomials (truncation error
-// below 3e-8, under float rounding): the concentric map only needs that range.
-inline void sinCosQuarter(float a, float* s, float* c) {
-    const float a2 = a * a;
-    *s = a * (1 + a2 * (-1.0f / 6 + a2 * (1.0f / 120 + a2 * (-1.0f / 5040 + a2 * (1.0f / 362880)))));
-    *c = 1 + a2 * (-0.5f + a2 * (1.0f / 24 + a2 * (-1.0f / 720 + a2 * (1.0f / 40320))));
+// sin and cos of 2 pi t, t in [0, 1), from a table with linear interpolation:
+// 4096 intervals, error <= (2 pi / 4096)^2 / 8 = 2.9e-7. A table load is a
+// few cycles; a polynomial is a long dependent chain, and this sits on the
+// critical path from one hit to the next ray.
+inline constexpr int kSinTableSize = 4096;
+
+namespace detail {
+// sin in double by its Taylor series after reduction to [-pi, pi]: exact to
+// double rounding, and usable in constant expressions.
+constexpr double constexprSin(double x) {
+    constexpr double pi = 3.14159265358979323846;
+    while (x > pi) x -= 2 * pi;
+    double term = x, sum = x;
+    for (int k = 1; k < 30; ++k) {
+        term *= -x * x / ((2 * k) * (2 * k + 1));
+        sum += term;
+    }
+    return sum;
+}
+struct SinTable {
+    float v[kSinTableSize + kSinTableSize / 4 + 1];
+};
+constexpr SinTable makeSinTable() {
+    SinTable t{};
+    for (int i = 0; i <= kSinTableSize + kSinTableSize / 4; ++i)
+        t.v[i] = float(constexprSin(2 * 3.14159265358979323846 * i / kSinTableSize));
+    return t;
+}
+}  // namespace detail
+
+// sin(2 pi i / N) for i in [0, 5N/4]: the last quarter serves cos.
+alignas(64) inline constexpr detail::SinTable kSinTable = detail::makeSinTable();
+
+inline void sinCos2Pi(float t, float* s, float* c) {
+    const float x = t * float(kSinTableSize);
+    const int i = std::min(static_cast<int>(x), kSinTableSize - 1);
+    const float f = x - float(i);
+    const float* T = kSinTable.v;
+    *s = T[i] + f * (T[i + 1] - T[i]);
+    const int j = i + kSinTableSize / 4;  // cos(a) = sin(a + pi/2)
+    *c = T[j] + f * (T[j + 1] - T[j]);
 }
 
-// Cosine-weighted hemisphere around +z: Malley's method on Shirley and Chiu's
-// (1997) concentric disk. Hot in every integrator, hence inline.
+// Cosine-weighted hemisphere around +z (Malley's method on the polar map of
+// the disk: r = sqrt(u1), phi = 2 pi u2). The polar map needs no division and
+// its distortion is irrelevant to independent samples. Inline: hot in every
+// integrator.
 inline Vec3 sampleCosineHemisphere(Vec2 u) {
-    // Branch-free: which wedge of the square u falls in is a coin toss, and a
-    // mispredicted branch costs more than computing with selects.
-    const float sx = 2 * u.x - 1, sy = 2 * u.y - 1;
-    const bool wedgeX = std::fabs(sx) > std::fabs(sy);
-    const float r = wedgeX ? sx : sy, other = wedgeX ? sy : sx;
-    const float ratio = r != 0 ? other / r : 0.0f;
     float s, c;
-    sinCosQuarter((kPi / 4) * ratio, &s, &c);  // wedge X: phi = a; wedge Y: phi = pi/2 - a
-    const float x = r * (wedgeX ? c : s), y = r * (wedgeX ? s : c);
-    const float z = std::sqrt(std::max(0.0f, 1 - x * x - y * y));
-    return {x, y, z};
+    sinCos2Pi(u.y, &s, &c);
+    const float r = std::sqrt(u.x);
+    return {r * c, r * s, std::sqrt(std::max(0.0f, 1 - u.x))};
 }
 
 inline float pdfCosineHemisphere(float cosTheta) { return cosTheta > 0 ? cosTheta * kInvPi : 0; }

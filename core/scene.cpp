@@ -134,19 +134,20 @@ Scene::Scene(const SceneDesc& desc) : path_(desc.path), embree_(std::make_unique
         bmax_ = {std::max(bmax_.x, p.x), std::max(bmax_.y, p.y), std::max(bmax_.z, p.z)};
     };
     for (const auto& q : desc.quads) {
-        Primitive p{Primitive::Kind::Quad, q.material, {q.v[0], q.v[1], q.v[2], q.v[3]}, 0, {}, 0, 0};
+        Primitive p{Primitive::Kind::Quad, q.material, {q.v[0], q.v[1], q.v[2], q.v[3]}, 0, {}, {}, 0, 0};
         const Vec3 c0 = cross(q.v[1] - q.v[0], q.v[2] - q.v[0]);
         const Vec3 c1 = cross(q.v[2] - q.v[0], q.v[3] - q.v[0]);
         p.triArea0 = 0.5f * length(c0);
         p.area = p.triArea0 + 0.5f * length(c1);
         p.n = normalize(c0 + c1);
+        p.frame = Frame(p.n);
         const Vec3 gap = q.v[3] - (q.v[0] + q.v[2] - q.v[1]);
         p.parallelogram = length(gap) <= 1e-6f * std::max(1.0f, maxAbsComponent(q.v[0]));
         prims_.push_back(p);
         for (const auto& v : q.v) grow(v);
     }
     for (const auto& s : desc.spheres) {
-        Primitive p{Primitive::Kind::Sphere, s.material, {s.center, {}, {}, {}}, s.radius, {}, 0, 0};
+        Primitive p{Primitive::Kind::Sphere, s.material, {s.center, {}, {}, {}}, s.radius, {}, {}, 0, 0};
         p.area = 4 * kPi * s.radius * s.radius;
         prims_.push_back(p);
         grow(s.center - Vec3{s.radius, s.radius, s.radius});
@@ -209,61 +210,14 @@ Scene::Scene(const SceneDesc& desc) : path_(desc.path), embree_(std::make_unique
         rtcReleaseGeometry(g);
     }
     rtcCommitScene(e.scene);
+    rtc_ = e.scene;
+    quadGeomID_ = e.quadGeomID;
+    quadCount_ = e.quadCount;
 }
 
 Scene::~Scene() = default;
 
 void* Scene::embreeHandle() const { return embree_->scene; }
-
-std::optional<SurfaceHit> Scene::intersect(const Ray& ray) const {
-    ++threadCounters().rays;
-    RTCIntersectContext ctx;
-    rtcInitIntersectContext(&ctx);
-    RTCRayHit rh;
-    rh.ray.org_x = ray.o.x, rh.ray.org_y = ray.o.y, rh.ray.org_z = ray.o.z;
-    rh.ray.dir_x = ray.d.x, rh.ray.dir_y = ray.d.y, rh.ray.dir_z = ray.d.z;
-    rh.ray.tnear = 0;
-    rh.ray.tfar = ray.tMax;
-    rh.ray.mask = ~0u;
-    rh.ray.flags = 0;
-    rh.ray.time = 0;
-    rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-    rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-    rtcIntersect1(embree_->scene, &ctx, &rh);
-    if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return std::nullopt;
-    SurfaceHit h;
-    h.t = rh.ray.tfar;
-    Vec3 p = ray.o + ray.d * h.t;
-    if (rh.hit.geomID == embree_->quadGeomID) {
-        h.prim = static_cast<int>(rh.hit.primID);
-        const Primitive& q = prims_[h.prim];
-        h.ng = q.n;
-        p = p - q.n * dot(p - q.v[0], q.n);  // back onto the plane
-    } else {
-        h.prim = embree_->quadCount + static_cast<int>(rh.hit.primID);
-        const Primitive& s = prims_[h.prim];
-        h.ng = normalize(p - s.v[0]);
-        p = s.v[0] + h.ng * s.radius;  // back onto the sphere
-    }
-    h.p = p;
-    return h;
-}
-
-bool Scene::occluded(const Ray& ray) const {
-    ++threadCounters().shadowRays;
-    RTCIntersectContext ctx;
-    rtcInitIntersectContext(&ctx);
-    RTCRay r;
-    r.org_x = ray.o.x, r.org_y = ray.o.y, r.org_z = ray.o.z;
-    r.dir_x = ray.d.x, r.dir_y = ray.d.y, r.dir_z = ray.d.z;
-    r.tnear = 0;
-    r.tfar = ray.tMax;
-    r.mask = ~0u;
-    r.flags = 0;
-    r.time = 0;
-    rtcOccluded1(embree_->scene, &ctx, &r);
-    return r.tfar < 0;
-}
 
 std::optional<SurfaceHit> Scene::intersectBruteForce(const Ray& ray) const {
     double best = ray.tMax;
@@ -286,6 +240,7 @@ std::optional<SurfaceHit> Scene::intersectBruteForce(const Ray& ray) const {
     const Primitive& p = prims_[bestPrim];
     h.p = ray.o + ray.d * h.t;
     h.ng = p.kind == Primitive::Kind::Quad ? p.n : normalize(h.p - p.v[0]);
+    h.frame = Frame(h.ng);
     return h;
 }
 

@@ -1,8 +1,11 @@
 // The scene core that integrators see: ray queries, materials, luminaires and
 // the analysis of which effects the scene calls for. Embree stays behind this
-// interface (scene.cpp); a brute-force intersector (intersectBruteForce) gives
-// the same answers for tests.
+// interface: only the two ray queries below call it, inline because they sit
+// on every path's critical path (the Embree header is C and cheap to include).
+// A brute-force intersector (intersectBruteForce) gives the same answers for tests.
 #pragma once
+
+#include <embree3/rtcore.h>
 
 #include <memory>
 #include <optional>
@@ -12,6 +15,7 @@
 #include "math.h"
 #include "sampling.h"
 #include "scene_desc.h"
+#include "stats.h"
 
 namespace tb {
 
@@ -37,6 +41,7 @@ struct SurfaceHit {
     Vec3 ng;     // front normal (not flipped toward the ray)
     float t = 0;
     int prim = -1;  // quads first, then spheres
+    Frame frame;    // Frame(ng): precomputed per quad, so sampling need not build it
 };
 
 // A point on a luminaire. pdfA includes the probability of picking the luminaire.
@@ -53,6 +58,7 @@ struct Primitive {
     Vec3 v[4];        // quad vertices, or v[0] = sphere centre
     float radius = 0;
     Vec3 n;           // quad front normal
+    Frame frame;      // Frame(n) for quads
     float area = 0;
     float triArea0 = 0;  // area of triangle (v0, v1, v2); the other is (v0, v2, v3)
     bool parallelogram = false;  // v3 = v0 + (v2 - v1): sampled by a linear map
@@ -100,7 +106,66 @@ private:
     SceneFeatures features_;
     Vec3 bmin_, bmax_;
     std::unique_ptr<EmbreeState> embree_;
+    RTCScene rtc_ = nullptr;  // owned by embree_
+    unsigned quadGeomID_ = RTC_INVALID_GEOMETRY_ID;
+    int quadCount_ = 0;
 };
+
+inline std::optional<SurfaceHit> Scene::intersect(const Ray& ray) const {
+    ++threadCounters().rays;
+    RTCIntersectContext ctx;
+    rtcInitIntersectContext(&ctx);
+    RTCRayHit rh;
+    rh.ray.org_x = ray.o.x, rh.ray.org_y = ray.o.y, rh.ray.org_z = ray.o.z;
+    rh.ray.dir_x = ray.d.x, rh.ray.dir_y = ray.d.y, rh.ray.dir_z = ray.d.z;
+    rh.ray.tnear = 0;
+    rh.ray.tfar = ray.tMax;
+    rh.ray.mask = ~0u;
+    rh.ray.flags = 0;
+    rh.ray.time = 0;
+    rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+    rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+    rtcIntersect1(rtc_, &ctx, &rh);
+    if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return std::nullopt;
+    SurfaceHit h;
+    h.t = rh.ray.tfar;
+    Vec3 p = ray.o + ray.d * h.t;
+    if (rh.hit.geomID == quadGeomID_) {
+        h.prim = static_cast<int>(rh.hit.primID);
+        const Primitive& q = prims_[h.prim];
+        h.ng = q.n;
+        h.frame = q.frame;
+        // No projection back onto the plane: o + t d is within ~3 ulp of it,
+        // which the ray offset (30 ulp) covers, and the projection would sit
+        // on the critical path from one hit to the next ray.
+    } else {
+        h.prim = quadCount_ + static_cast<int>(rh.hit.primID);
+        const Primitive& s = prims_[h.prim];
+        h.ng = normalize(p - s.v[0]);
+        h.frame = Frame(h.ng);
+        p = s.v[0] + h.ng * s.radius;  // back onto the sphere
+    }
+    h.p = p;
+    return h;
+}
+
+inline bool Scene::occluded(const Ray& ray) const {
+    ++threadCounters().shadowRays;
+    RTCIntersectContext ctx;
+    rtcInitIntersectContext(&ctx);
+    RTCRay r;
+    r.org_x = ray.o.x, r.org_y = ray.o.y, r.org_z = ray.o.z;
+    r.dir_x = ray.d.x, r.dir_y = ray.d.y, r.dir_z = ray.d.z;
+    r.tnear = 0;
+    r.tfar = ray.tMax;
+    r.mask = ~0u;
+    r.flags = 0;
+    r.time = 0;
+    rtcOccluded1(rtc_, &ctx, &r);
+    return r.tfar < 0;
+}
+
+
 
 // Uniform point on a primitive's surface, density 1 / area. Inline with
 // sampleLightPoint: both run at every bounce of every integrator.

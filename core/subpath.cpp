@@ -40,7 +40,7 @@ void randomWalk(const RenderContext& ctx, Ray ray, Rng& rng, float beta, int max
         if (path.size >= maxVertices) break;
         const float uLobe = rng.uniform(), u0 = rng.uniform(), u1 = rng.uniform();
         const auto bs = kSpecular ? bsdfSample(*v.material, v.ng, v.wo, uLobe, {u0, u1}, mode)
-                                  : sampleDiffuse(v.material->R, v.ng, v.wo, {u0, u1});
+                                  : sampleDiffuse(v.material->R, hit->frame, v.wo, {u0, u1});
         if (!bs || bs->weight <= 0) break;
         beta *= bs->weight;
         ray = spawnRay(v.p, v.ng, bs->wi);

@@ -56,7 +56,7 @@ private:
             if (nee_ && !(kSpecular && m.isDelta())) L += beta * directLight<kSpecular>(scene, *hit, m, wo, uLight, {ul0, ul1});
             const float uLobe = rng.uniform(), u0 = rng.uniform(), u1 = rng.uniform();
             const auto bs = kSpecular ? bsdfSample(m, hit->ng, wo, uLobe, {u0, u1}, TransportMode::Radiance)
-                                      : sampleDiffuse(m.R, hit->ng, wo, {u0, u1});
+                                      : sampleDiffuse(m.R, hit->frame, wo, {u0, u1});
             if (!bs || bs->weight <= 0) break;
             beta *= bs->weight;
             prevPdfW = bs->pdfW;
@@ -66,7 +66,9 @@ private:
                 if (rng.uniform() >= q) break;
                 beta /= q;
             }
-            ray = spawnRay(hit->p, hit->ng, bs->wi);
+            // Lambertian reflection leaves on wo's side; delta lobes may refract.
+            ray = kSpecular ? spawnRay(hit->p, hit->ng, bs->wi)
+                            : spawnRayOnSide(hit->p, dot(hit->ng, wo) > 0 ? hit->ng : -hit->ng, bs->wi);
         }
         return L;
     }

@@ -391,30 +391,33 @@ TEST(Sampling, CosineHemisphere) {
     EXPECT_CHI2_PASSES(directionChi2(
         11, {0, 0, 1}, [](Rng& rng) { return sampleCosineHemisphere(uniform2(rng)); },
         [](Vec3 w) { return double(pdfCosineHemisphere(w.z)); }));
-    // The corner cases of the concentric map stay on the hemisphere.
+    // The corner cases of the map stay on the hemisphere.
     for (Vec2 u : {Vec2{0, 0}, Vec2{0.5f, 0.5f}, Vec2{0, 1}, Vec2{0x1.fffffep-1f, 0x1.fffffep-1f}, Vec2{0.5f, 0}}) {
         const Vec3 w = sampleCosineHemisphere(u);
         EXPECT_TRUE(isFinite(w));
         EXPECT_NEAR(length(w), 1, 1e-5);
     }
-    // The inline map (polynomial sin/cos on [-pi/4, pi/4]) against Shirley and
-    // Chiu's concentric map in double with std::cos/sin, on a 1024^2 grid of u
-    // (and its cell corners, u = 0 included): x, y and z^2 within 1e-6 (float
-    // rounding; z itself is ill-conditioned at the rim).
+    // The inline map (polar disk, sin/cos from a 4096-interval table with
+    // linear interpolation, error bound 2.9e-7) against the same map in
+    // double with std::cos/sin, on a 1024^2 grid of u (cell corners, u = 0
+    // included): x, y and z^2 within 1e-6 (table error plus float rounding;
+    // z itself is ill-conditioned at the rim).
     double worst = 0;
     for (int j = 0; j <= 1024; ++j)
         for (int i = 0; i <= 1024; ++i) {
             const Vec2 u{std::min(i / 1024.0f, 0x1.fffffep-1f), std::min(j / 1024.0f, 0x1.fffffep-1f)};
-            const double sx = 2.0 * u.x - 1, sy = 2.0 * u.y - 1;
-            double r = 0, phi = 0;
-            if (sx != 0 || sy != 0) {
-                if (std::fabs(sx) > std::fabs(sy)) r = sx, phi = M_PI / 4 * (sy / sx);
-                else r = sy, phi = M_PI / 2 - M_PI / 4 * (sx / sy);
-            }
-            const double x = r * std::cos(phi), y = r * std::sin(phi), z = std::sqrt(std::max(0.0, 1 - x * x - y * y));
+            const double r = std::sqrt(double(u.x)), phi = 2 * M_PI * double(u.y);
+            const double x = r * std::cos(phi), y = r * std::sin(phi), z2 = 1 - double(u.x);
             const Vec3 w = sampleCosineHemisphere(u);
-            worst = std::max({worst, std::fabs(w.x - x), std::fabs(w.y - y), std::fabs(double(w.z) * w.z - z * z)});
+            worst = std::max({worst, std::fabs(w.x - x), std::fabs(w.y - y), std::fabs(double(w.z) * w.z - z2)});
         }
+    // Random u too, away from the grid's table nodes.
+    for (int k = 0; k < 100000; ++k) {
+        const Vec2 u = uniform2(check);
+        const double r = std::sqrt(double(u.x)), phi = 2 * M_PI * double(u.y);
+        const Vec3 w = sampleCosineHemisphere(u);
+        worst = std::max({worst, std::fabs(w.x - r * std::cos(phi)), std::fabs(w.y - r * std::sin(phi))});
+    }
     EXPECT_LT(worst, 1e-6);
     EXPECT_EQ(pdfCosineHemisphere(-0.5f), 0.0f);
     EXPECT_FLOAT_EQ(pdfCosineHemisphere(1), kInvPi);
