@@ -19,7 +19,8 @@ find_package(nlohmann_json 3 CONFIG REQUIRED)
 find_package(tomlplusplus CONFIG REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(LZ4 REQUIRED IMPORTED_TARGET liblz4)
-find_path(FLANN_INCLUDE_DIR flann/flann.hpp REQUIRED)
+# FLANN (header-only C++ API) for the photon maps; its index classes need lz4 at link time.
+find_package(flann CONFIG REQUIRED)
 find_package(GTest CONFIG REQUIRED)
 find_package(benchmark CONFIG REQUIRED)
 

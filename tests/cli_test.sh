@@ -35,6 +35,11 @@ expect_error out-not-exr 'expected a file name ending in .exr' --scene scene3.ge
 expect_error no-scene '--scene is required' -o out/x.exr
 expect_error bad-spp 'spp' --scene scene3.geom --spp 0 -o out/x.exr
 
+# A scene without luminaires warns, renders black, and still succeeds.
+printf 'q -1 0 -1  -1 0 1  1 0 1  1 0 -1  d 0.5\n' > dark.geom
+msg=$("$TB" -q --integrator pt --scene dark.geom --spp 1 --width 8 --height 6 -o dark.exr 2>&1)
+if [[ $? -eq 0 ]] && grep -q 'warning: .*no luminaires' <<<"$msg" && grep -q 'mean         0$' <<<"$msg"; then ok; else bad "dark scene: $msg"; fi
+
 # --help explains every flag the foundation issue names.
 help=$("$TB" --help)
 for f in --integrator --scene --spp --time --width --height --max-bounces --seed --threads \
