@@ -165,8 +165,6 @@ inline bool Scene::occluded(const Ray& ray) const {
     return r.tfar < 0;
 }
 
-
-
 // Uniform point on a primitive's surface, density 1 / area. Inline with
 // sampleLightPoint: both run at every bounce of every integrator.
 inline void samplePrimitiveArea(const Primitive& prim, Vec2 u, Vec3* p, Vec3* n) {
