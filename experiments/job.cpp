@@ -26,7 +26,8 @@ std::string gitRevision() {
     }
     while (!rev.empty() && (rev.back() == '\n' || rev.back() == '\r')) rev.pop_back();
     if (rev.empty()) return "unknown";
-    if (FILE* p = popen("git -C \"" TESTBED_SOURCE_DIR "\" status --porcelain --untracked-files=no 2>/dev/null", "r")) {
+    // Dirty = tracked sources changed; committed outputs under results/ do not count.
+    if (FILE* p = popen("git -C \"" TESTBED_SOURCE_DIR "\" status --porcelain --untracked-files=no -- . ':!results' 2>/dev/null", "r")) {
         char buf[8] = {};
         if (std::fgets(buf, sizeof buf, p)) rev += "-dirty";
         pclose(p);
