@@ -10,10 +10,6 @@ struct Counters {
     uint64_t rays = 0;        // closest-hit queries
     uint64_t shadowRays = 0;  // any-hit (occlusion) queries
     uint64_t invalidSamples = 0;  // NaN/Inf/negative values caught and dropped
-    Counters& operator+=(const Counters& o) {
-        rays += o.rays, shadowRays += o.shadowRays, invalidSamples += o.invalidSamples;
-        return *this;
-    }
     Counters operator-(const Counters& o) const {
         return {rays - o.rays, shadowRays - o.shadowRays, invalidSamples - o.invalidSamples};
     }

@@ -35,7 +35,6 @@ struct PathVertex {
     int prim = -1;
     bool delta = false;
     const Material* material = nullptr;
-    bool onSurface() const { return type != Type::Camera; }
 };
 
 struct Subpath {

@@ -95,10 +95,8 @@ JobResult runJob(const JobSpec& spec) {
     if (spec.width <= 0 || spec.height <= 0) throw std::runtime_error("--width and --height must be positive");
     if (spec.maxBounces < 0) throw std::runtime_error("--max-bounces must be >= 0");
     if (spec.render.spp <= 0 && spec.render.timeLimit <= 0) throw std::runtime_error("--spp must be positive (or give --time)");
-    auto integrator = makeIntegrator(spec.integrator, ParamMap::fromStrings(spec.params));
-    ParamMap shown = ParamMap::fromStrings(spec.params);
-    for (const auto& info : integratorRegistry())
-        if (info.name == spec.integrator) shown.validate(info.name, info.params);
+    const ParamMap params = validatedParams(spec.integrator, ParamMap::fromStrings(spec.params));
+    auto integrator = makeIntegrator(spec.integrator, params);
 
     Image reference;
     if (!spec.reference.empty()) {
@@ -131,7 +129,7 @@ JobResult runJob(const JobSpec& spec) {
     const auto& c = res.stats.counters;
     nlohmann::json j;
     j["integrator"] = spec.integrator;
-    j["params"] = shown.values();
+    j["params"] = params.values();
     j["scene"] = path;
     j["scene_counts"] = {{"quads", desc.quads.size()}, {"spheres", desc.spheres.size()}, {"luminaires", desc.luminaireCount()}};
     j["scene_features"] = res.sceneFeatures;

@@ -21,15 +21,23 @@ std::vector<std::string> integratorNames() {
     return n;
 }
 
-std::unique_ptr<Integrator> makeIntegrator(const std::string& name, ParamMap params) {
+namespace {
+const IntegratorInfo& findIntegrator(const std::string& name) {
     for (const auto& info : integratorRegistry())
-        if (info.name == name) {
-            params.validate(name, info.params);
-            return info.make(params);
-        }
+        if (info.name == name) return info;
     std::string valid;
     for (const auto& n : integratorNames()) valid += (valid.empty() ? "" : ", ") + n;
     throw ParamError("unknown integrator '" + name + "' (valid: " + valid + ")");
+}
+}  // namespace
+
+ParamMap validatedParams(const std::string& name, ParamMap params) {
+    params.validate(name, findIntegrator(name).params);
+    return params;
+}
+
+std::unique_ptr<Integrator> makeIntegrator(const std::string& name, ParamMap params) {
+    return findIntegrator(name).make(validatedParams(name, std::move(params)));
 }
 
 }  // namespace tb

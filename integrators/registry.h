@@ -19,7 +19,9 @@ struct IntegratorInfo {
 
 const std::vector<IntegratorInfo>& integratorRegistry();
 std::vector<std::string> integratorNames();
-// Validates params against the spec (unknown key: ParamError listing valid ones).
+// The integrator's parameters checked against its spec, defaults filled in
+// (unknown integrator or key: ParamError listing the valid ones).
+ParamMap validatedParams(const std::string& name, ParamMap params);
 std::unique_ptr<Integrator> makeIntegrator(const std::string& name, ParamMap params);
 
 }  // namespace tb
