@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -45,6 +46,14 @@ private:
     std::vector<Splat> extra_;
 };
 
+// Facts an integrator reports about its run beyond the driver's counters
+// (photon counts, map sizes, build and query times, radius schedules): they go
+// to the console and to the sidecar under "integrator_stats".
+struct IntegratorStats {
+    std::map<std::string, double> numbers;
+    std::map<std::string, std::string> text;
+};
+
 class Integrator {
 public:
     virtual ~Integrator() = default;
@@ -59,6 +68,11 @@ public:
     virtual float sample(const RenderContext& ctx, int px, int py, Rng& rng, SampleSink& sink) const = 0;
     // What this run simulates (e.g. "nee mis specular"), reported with the run.
     virtual std::string effects() const = 0;
+    // After the render: facts for the sidecar (see IntegratorStats).
+    virtual void reportStats(IntegratorStats&) const {}
+    // Bytes this integrator will allocate for itself (photon maps, buffers) on
+    // this scene, so a job can refuse before allocating; 0 = negligible.
+    virtual uint64_t memoryEstimate(const RenderContext&) const { return 0; }
 };
 
 }  // namespace tb

@@ -84,9 +84,14 @@ RenderOutput render(const RenderContext& ctx, Integrator& integrator, const Rend
     int64_t pass = 0;
     for (; pass < maxPasses; ++pass) {
         if (settings.timeLimit > 0 && pass > 0 && progress.elapsed() >= settings.timeLimit) break;
-        integrator.beginPass(ctx, static_cast<int>(pass));
+        if (settings.cancel && pass > 0 && settings.cancel->load()) {
+            out.stats.cancelled = true;
+            break;
+        }
         tilesDone = 0;
         arena.execute([&] {
+            // Inside the arena, so that photon tracing honours --threads too.
+            integrator.beginPass(ctx, static_cast<int>(pass));
             tbb::parallel_for(tbb::blocked_range<int>(0, tiles, 1), [&](const tbb::blocked_range<int>& r) {
                 for (int tile = r.begin(); tile < r.end(); ++tile) {
                     const Counters before = threadCounters();

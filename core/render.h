@@ -4,6 +4,7 @@
 // the thread count and of the time budget that decided k.
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 #include <functional>
 #include <string>
@@ -20,6 +21,9 @@ struct RenderSettings {
     int threads = 0;         // 0 = all cores
     bool progress = false;   // progress bar with ETA on stderr
     int tileSize = 16;
+    // Set (e.g. by a SIGINT handler) to stop after the pass under way; the
+    // output then holds the passes completed, and RenderStats::cancelled is set.
+    const std::atomic<bool>* cancel = nullptr;
 };
 
 struct RenderStats {
@@ -28,6 +32,7 @@ struct RenderStats {
     Counters counters;
     int64_t samples() const;
     int width = 0, height = 0;
+    bool cancelled = false;  // stopped early through RenderSettings::cancel
 };
 
 struct RenderOutput {

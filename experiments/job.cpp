@@ -124,6 +124,7 @@ JobResult runJob(const JobSpec& spec) {
     res.meanRadiance = sum / double(res.image.size());
     res.sceneFeatures = scene.features().describe();
     res.effects = integrator->effects();
+    integrator->reportStats(res.integratorStats);
 
     const double secs = std::max(res.stats.seconds, 1e-9);
     const auto& c = res.stats.counters;
@@ -152,6 +153,13 @@ JobResult runJob(const JobSpec& spec) {
     j["rays_per_s"] = double(c.rays + c.shadowRays) / secs;
     j["invalid_samples"] = c.invalidSamples;
     j["mean_radiance"] = res.meanRadiance;
+    j["cancelled"] = res.stats.cancelled;
+    if (!res.integratorStats.numbers.empty() || !res.integratorStats.text.empty()) {
+        nlohmann::json is = nlohmann::json::object();
+        for (const auto& [k, v] : res.integratorStats.numbers) is[k] = v;
+        for (const auto& [k, v] : res.integratorStats.text) is[k] = v;
+        j["integrator_stats"] = is;
+    }
     if (!spec.reference.empty()) {
         res.hasError = true;
         const std::vector<char> mask = indirectMask(scene, camera);

@@ -46,6 +46,7 @@ struct JobResult {
     std::string sceneFeatures, effects, sidecarJson;
     bool hasError = false;
     ImageError error;
+    IntegratorStats integratorStats;  // the integrator's own facts (also in the sidecar)
 };
 
 // Throws std::runtime_error (ParseError, ParamError) with a clear message on

@@ -120,6 +120,8 @@ int main(int argc, char** argv) {
                     double(r.stats.samples()) / secs, double(c.rays + c.shadowRays) / secs, (unsigned long long)c.rays,
                     (unsigned long long)c.shadowRays);
         std::printf("mean         %.6g\n", r.meanRadiance);
+        for (const auto& [k, v] : r.integratorStats.numbers) std::printf("stat         %s = %.6g\n", k.c_str(), v);
+        for (const auto& [k, v] : r.integratorStats.text) std::printf("stat         %s = %s\n", k.c_str(), v.c_str());
         if (r.hasError)
             std::printf("vs reference rmse %.6g, relative rmse %.6g, mae %.6g; rmse %.6g over the %d pixels not seeing a luminaire\n",
                         r.error.rmse, r.error.relRmse, r.error.mae, r.error.rmseIndirect, r.error.indirectPixels);
