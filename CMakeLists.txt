@@ -21,20 +21,26 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(LZ4 REQUIRED IMPORTED_TARGET liblz4)
 # FLANN (header-only C++ API) for the photon maps; its index classes need lz4 at link time.
 find_package(flann CONFIG REQUIRED)
+# nanoflann (header only): the photon maps' comparison structure.
+find_package(nanoflann CONFIG REQUIRED)
 find_package(GTest CONFIG REQUIRED)
 find_package(benchmark CONFIG REQUIRED)
 
 # core/: the scene core every integrator shares.
 add_library(testbed_core STATIC
   core/bsdf.cpp core/camera.cpp core/film.cpp core/image_io.cpp core/params.cpp
-  core/parser.cpp core/render.cpp core/sampling.cpp core/scene.cpp core/subpath.cpp)
+  core/parser.cpp core/render.cpp core/sampling.cpp core/scene.cpp core/subpath.cpp
+  core/photon_map.cpp core/photon_map_nanoflann.cpp core/photon_tracer.cpp)
 target_include_directories(testbed_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(testbed_core PUBLIC TESTBED_SCENE_DIR="${CMAKE_CURRENT_SOURCE_DIR}/scenes")
 target_link_libraries(testbed_core PUBLIC embree TBB::tbb OpenEXR::OpenEXR PNG::PNG)
+# FLANN (and lz4, which its index classes reference) stays private to core/photon_map.cpp.
+target_link_libraries(testbed_core PRIVATE flann::flann_cpp PkgConfig::LZ4 nanoflann::nanoflann)
 
 # integrators/: one file pair each, depending on core/ only.
 add_library(testbed_integrators STATIC
-  integrators/registry.cpp integrators/pt.cpp integrators/bdpt.cpp integrators/lt.cpp)
+  integrators/registry.cpp integrators/pt.cpp integrators/bdpt.cpp integrators/lt.cpp
+  integrators/pm.cpp integrators/ppm.cpp)
 target_link_libraries(testbed_integrators PUBLIC testbed_core)
 
 # experiments/: jobs, the CLI, benchmarks.

@@ -9,7 +9,7 @@ TESTBED_BUILD=${TESTBED_BUILD:-$TESTBED_ROOT/build}
 
 packages=(cmake g++ make pkg-config git
           libembree-dev libtbb-dev libopenexr-dev libimath-dev libpng-dev
-          libflann-dev liblz4-dev libgtest-dev libbenchmark-dev
+          libflann-dev liblz4-dev libnanoflann-dev libgtest-dev libbenchmark-dev
           libcli11-dev libtomlplusplus-dev nlohmann-json3-dev
           python3 python3-matplotlib)
 missing=()

@@ -2,6 +2,8 @@
 
 #include "bdpt.h"
 #include "lt.h"
+#include "pm.h"
+#include "ppm.h"
 #include "pt.h"
 
 namespace tb {
@@ -11,6 +13,8 @@ const std::vector<IntegratorInfo>& integratorRegistry() {
         {"bdpt", "bidirectional path tracing, all strategies, MIS", bdptParams(), makeBdpt},
         {"pt", "path tracing, next-event estimation + MIS", pathTracerParams(), makePathTracer},
         {"lt", "light tracing (BDPT's t = 1 strategies alone)", lightTracerParams(), makeLightTracer},
+        {"pm", "photon mapping (Jensen): global + caustic FLANN maps, final gathering", photonMapperParams(), makePhotonMapper},
+        {"ppm", "progressive photon mapping (Knaus-Zwicker), shrinking radius", progressivePhotonMapperParams(), makeProgressivePhotonMapper},
     };
     return table;
 }

@@ -26,7 +26,8 @@ constexpr double kAlpha = 1e-3;
 
 // Every block of `b` within z_Bonferroni standard errors (plus `bias` for a
 // known truncation bound) of `expected`.
-void expectBlocksNear(const BlockImage& b, double expected, double bias, const std::string& what) {
+void expectBlocksNear(const BlockImage& b, double expected, double bias, const std::string& what, double imageBias = -1) {
+    if (imageBias < 0) imageBias = bias;
     int m = 0;
     for (int p : b.pixels) m += p > 0;
     const double z = tbtest::bonferroniZ(kAlpha, m);
@@ -37,7 +38,7 @@ void expectBlocksNear(const BlockImage& b, double expected, double bias, const s
         EXPECT_LE(std::fabs(b.mean[k] - expected), z * se + bias)
             << what << " block " << k << ": mean " << b.mean[k] << " expected " << expected << " stderr " << se << " z " << z;
     }
-    EXPECT_LE(std::fabs(b.imageMean - expected), 4 * std::max(b.imageStderr, 1e-6 * expected) + bias)
+    EXPECT_LE(std::fabs(b.imageMean - expected), 4 * std::max(b.imageStderr, 1e-6 * expected) + imageBias)
         << what << ": image mean " << b.imageMean << " expected " << expected << " stderr " << b.imageStderr;
 }
 
@@ -51,6 +52,30 @@ double medianRelativeStderr(const BlockImage& b) {
 
 class AllIntegrators : public testing::TestWithParam<std::string> {};
 
+// Density-estimation bias of the photon mappers in the furnaces (both are the
+// 6 x 3 x 6 m box, every surface R = 0.5). The photon estimate is unbiased on a
+// locally uniform photon density (core/photon_estimate.h: the k-th neighbour
+// defines the radius and is left out), and the furnace's density is uniform on
+// each face, so the only bias is the kernel's edge darkening: at distance
+// s < r from an edge the disc loses the segment beyond it, on average 2 / (3 pi)
+// = 0.212 of the box kernel's weight over the band 0 <= s < r (less for cone and
+// Epanechnikov, which weigh the centre more). The band is a fraction
+// (perimeters x r) / area = 120 r / 144 of the box's surface. Bounds, as a
+// fraction of the photon-estimated term `photonTerm`:
+//   image mean: gather points spread over the surfaces by area: 0.833 r x 0.212;
+//   a block:    all of its gather points in the band: 0.212.
+// r is the largest radius used: pm's max_radius (0.3 m at the defaults: 5.3%
+// for the image), ppm's initial radius (0.06 m: 1.06%).
+struct PhotonBias {
+    double block = 0, image = 0;
+};
+PhotonBias photonBiasBound(const std::string& integrator, double photonTerm) {
+    const double r = integrator == "pm" ? 0.3 : integrator == "ppm" ? 0.06 : 0.0;
+    if (r == 0) return {};
+    const double meanLoss = 2 / (3 * 3.14159265358979);
+    return {meanLoss * photonTerm, 120.0 / 144.0 * r * meanLoss * photonTerm};
+}
+
 // scene0: every surface l 0.5 0.25, so L = 0.25 sum_{k=0..N} 0.5^k = 0.5 (1 - 0.5^(N+1))
 // in every pixel for N levels of reflection (SCENES.md).
 TEST_P(AllIntegrators, Scene0FurnaceMatchesClosedForm) {
@@ -63,7 +88,10 @@ TEST_P(AllIntegrators, Scene0FurnaceMatchesClosedForm) {
         const BlockImage b = tbtest::renderBlocks(*scene, rs);
         const double expected = 0.5 * (1 - std::pow(0.5, N + 1));
         ASSERT_LT(b.imageStderr, 0.01 * expected) << "test too noisy to detect a 1% bias";
-        expectBlocksNear(b, expected, 0, GetParam() + " N=" + std::to_string(N));
+        // Photon mappers: pm estimates emission and one direct bounce (0.375) without
+        // photons; ppm only the emission (0.25).
+        const PhotonBias pb = photonBiasBound(GetParam(), expected - (GetParam() == "pm" ? std::min(expected, 0.375) : 0.25));
+        expectBlocksNear(b, expected, pb.block, GetParam() + " N=" + std::to_string(N), pb.image);
         EXPECT_EQ(b.stats.counters.invalidSamples, 0u);
     }
 }
@@ -97,7 +125,9 @@ TEST_P(AllIntegrators, GlassAndMirrorFurnaceStaysUniform) {
     }
     const BlockImage b = tbtest::renderBlocks(*scene, rs);
     ASSERT_LT(b.imageStderr, 0.005);
-    expectBlocksNear(b, 0.5, 6.2e-5, GetParam() + " glass+mirror furnace");
+    // Photon mappers: everything but directly seen emission (0.25) may come from photons.
+    const PhotonBias pb = photonBiasBound(GetParam(), 0.25);
+    expectBlocksNear(b, 0.5, 6.2e-5 + pb.block, GetParam() + " glass+mirror furnace", 6.2e-5 + pb.image);
     EXPECT_EQ(b.stats.counters.invalidSamples, 0u);
 }
 
