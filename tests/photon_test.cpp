@@ -1,0 +1,347 @@
+// Photon maps and photon tracing: the k-d trees against brute force, flux
+// conservation, --max-bounces, determinism; the density estimate's claimed
+// unbiasedness on uniform densities; pm's and ppm's convergence to bdpt.
+// Each statistical test states its seed and tolerance.
+#include <gtest/gtest.h>
+
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <map>
+#include <numeric>
+
+#include "core/camera.h"
+#include "core/photon_estimate.h"
+#include "core/photon_map.h"
+#include "core/photon_tracer.h"
+#include "test_util.h"
+
+namespace {
+
+using tb::Photon;
+using tb::PhotonIndexKind;
+using tb::PhotonNeighbor;
+using tb::Vec3;
+
+std::vector<Photon> pointsToPhotons(const std::vector<Vec3>& pts) {
+    std::vector<Photon> ph(pts.size());
+    for (size_t i = 0; i < pts.size(); ++i) ph[i].p = pts[i], ph[i].n = {0, 1, 0}, ph[i].power = 1;
+    return ph;
+}
+
+// Point sets: random in a box, heavy duplicates, all on one plane, one point repeated.
+std::vector<std::pair<std::string, std::vector<Vec3>>> pointSets() {
+    std::vector<std::pair<std::string, std::vector<Vec3>>> sets;
+    tb::Rng rng(21, 0, 0);
+    std::vector<Vec3> random, dup, plane, same(300, Vec3{0.5f, 0.5f, 0.5f});
+    for (int i = 0; i < 20000; ++i) random.push_back({rng.uniform() * 6 - 3, rng.uniform() * 3, rng.uniform() * 6 - 3});
+    for (int i = 0; i < 4000; ++i) {
+        const Vec3 p{rng.uniform(), rng.uniform(), rng.uniform()};
+        for (int c = 0; c < 5; ++c) dup.push_back(p);
+    }
+    for (int i = 0; i < 20000; ++i) plane.push_back({rng.uniform() * 6 - 3, 0.0f, rng.uniform() * 6 - 3});
+    sets.push_back({"random", random});
+    sets.push_back({"duplicates", dup});
+    sets.push_back({"coplanar", plane});
+    sets.push_back({"one-point", same});
+    return sets;
+}
+
+// The trees are exact: the same distances as brute force, in the same order;
+// every returned index has the distance reported. (With ties at the k-th
+// distance, which index is returned may differ; the distances may not.)
+TEST(PhotonMap, KnnAndRadiusEqualBruteForce) {
+    for (PhotonIndexKind kind : {PhotonIndexKind::Flann, PhotonIndexKind::Nanoflann}) {
+        for (const auto& [name, pts] : pointSets()) {
+            tb::PhotonMap map(kind);
+            map.build(pointsToPhotons(pts));
+            const auto& ph = map.photons();
+            tb::Rng rng(22, 0, 0);
+            std::vector<PhotonNeighbor> a, b;
+            for (int q = 0; q < 300; ++q) {
+                // Queries at data points (exact hits, ties) and anywhere in the box.
+                const Vec3 x = q % 3 == 0 ? pts[size_t(rng.uniform() * pts.size())]
+                                          : Vec3{rng.uniform() * 6 - 3, rng.uniform() * 3, rng.uniform() * 6 - 3};
+                for (int k : {1, 10, 50, 100}) {
+                    for (float maxD2 : {INFINITY, 0.04f}) {
+                        map.knn(x, k, maxD2, a);
+                        tb::knnBruteForce(ph, x, k, maxD2, b);
+                        ASSERT_EQ(a.size(), b.size()) << tb::photonIndexName(kind) << " " << name << " k " << k;
+                        for (size_t i = 0; i < a.size(); ++i) {
+                            ASSERT_EQ(a[i].dist2, b[i].dist2) << tb::photonIndexName(kind) << " " << name << " k " << k << " i " << i;
+                            const Vec3 d = x - ph[a[i].index].p;
+                            ASSERT_EQ(a[i].dist2, d.x * d.x + d.y * d.y + d.z * d.z);
+                        }
+                    }
+                }
+                for (float r2 : {0.0025f, 0.09f}) {
+                    map.withinRadius(x, r2, a);
+                    tb::withinRadiusBruteForce(ph, x, r2, b);
+                    auto byIndex = [](const PhotonNeighbor& u, const PhotonNeighbor& v) { return u.index < v.index; };
+                    std::sort(a.begin(), a.end(), byIndex);
+                    std::sort(b.begin(), b.end(), byIndex);
+                    ASSERT_EQ(a.size(), b.size()) << tb::photonIndexName(kind) << " " << name << " radius";
+                    for (size_t i = 0; i < a.size(); ++i) ASSERT_EQ(a[i].index, b[i].index);
+                }
+            }
+        }
+    }
+}
+
+// The density estimate is unbiased on a uniform density (the k-th neighbour
+// sets the radius and is left out): photons of power 1 uniform on the unit
+// square at lambda = 20000 / m^2; 2000 queries on grids spaced 0.08 m (more
+// than two radii, r ~ 0.028 m, so the estimates are nearly independent) over
+// 20 independent point sets (seeds Rng(23, set, i)). Relative standard error
+// per estimate ~ 1 / sqrt(k - 1) = 0.14, so 0.32% for the mean; tolerance
+// 4 sigma = 1.3%. Leaving the k-th photon in would add k / (k - 1) - 1 = 2%.
+TEST(PhotonEstimate, UnbiasedOnUniformDensity) {
+    for (auto kernel : {tb::PhotonKernel::Box, tb::PhotonKernel::Cone, tb::PhotonKernel::Epanechnikov}) {
+        double sum = 0, sum2 = 0;
+        int n = 0;
+        for (int set = 0; set < 20; ++set) {
+            std::vector<Photon> ph(20000);
+            for (size_t i = 0; i < ph.size(); ++i) {
+                tb::Rng rng(23, uint64_t(set), i);
+                ph[i].p = {rng.uniform(), 0, rng.uniform()};
+                ph[i].n = {0, 1, 0};
+                ph[i].power = 1;
+            }
+            tb::PhotonMap map;
+            map.build(ph);
+            std::vector<PhotonNeighbor> scratch;
+            for (int gx = 0; gx < 10; ++gx)
+                for (int gz = 0; gz < 10; ++gz) {
+                    const tb::PhotonQuery q{{0.14f + 0.08f * gx, 0, 0.14f + 0.08f * gz}, {0, 1, 0}, 0, false};
+                    const double e = tb::photonDensityKnn(map, q, 50, 1.0f, kernel, scratch) / 20000.0;
+                    sum += e, sum2 += e * e, ++n;
+                }
+        }
+        const double mean = sum / n, se = std::sqrt((sum2 / n - mean * mean) / (n - 1));
+        EXPECT_LT(se, 0.005) << "test too noisy";
+        EXPECT_NEAR(mean, 1.0, 4 * se) << tb::photonKernelName(kernel) << " mean " << mean << " se " << se;
+    }
+}
+
+tb::PhotonTraceResult trace(const tb::Scene& scene, int64_t n, int maxStored, int threads, bool causticOnly = false) {
+    const tb::Camera camera(tb::CameraParams{}, 8, 6);
+    tb::RenderContext ctx{scene, camera, 5, {}, 9};
+    tb::PhotonTraceSettings s;
+    s.count = n;
+    s.maxStoredBounces = maxStored;
+    s.specular = scene.features().specular();
+    s.causticOnly = causticOnly;
+    tbb::task_arena arena(threads);
+    tb::PhotonTraceResult r;
+    arena.execute([&] { r = tb::tracePhotons(ctx, s); });
+    return r;
+}
+
+// Photons stored at their first hits carry the luminaires' total power
+// sum pi A Le, to float precision (each photon carries P / n rounded to float,
+// relative error <= 6e-8; summed in double), in closed diffuse rooms where
+// every photon lands: scene3 (one light), scene8 (four lights, chosen by power).
+TEST(PhotonTracer, FirstHitsCarryTheTotalPower) {
+    for (const char* name : {"scene3.geom", "scene8.geom"}) {
+        const auto scene = tbtest::loadScene(name);
+        const int64_t n = 100000;
+        const auto r = trace(*scene, n, 0, 2);
+        ASSERT_EQ(int64_t(r.photons.size()), n) << name << ": every photon lands on a diffuse surface";
+        double sum = 0;
+        for (const Photon& p : r.photons) {
+            sum += p.power;
+            ASSERT_EQ(p.bounces, 0);
+        }
+        double P = 0;
+        for (int i = 0; i < scene->primitiveCount(); ++i) {
+            const auto& prim = scene->primitive(i);
+            if (prim.material.isEmissive()) P += tb::kPi * double(prim.area) * prim.material.Le;
+        }
+        EXPECT_NEAR(sum, P, 1e-6 * P) << name;
+        EXPECT_NEAR(scene->totalLightPower(), P, 1e-6 * P) << name;
+    }
+}
+
+// A photon stored after k events has k <= maxStoredBounces, and the limit is
+// reached (so the tracer does not stop early); caustic photons are L S+ D only.
+TEST(PhotonTracer, RespectsMaxBouncesAndPathTypes) {
+    const auto scene = tbtest::loadScene("scene5.geom");
+    for (int m : {0, 1, 4}) {
+        const auto r = trace(*scene, 20000, m, 2);
+        int atMax = 0;
+        for (const Photon& p : r.photons) {
+            ASSERT_LE(int(p.bounces), m);
+            atMax += p.bounces == m;
+            ASSERT_EQ(p.bounces == 0, (p.flags & Photon::kSpecularPath) && p.bounces == 0);
+        }
+        EXPECT_GT(atMax, 100) << "max " << m;
+    }
+    const auto c = trace(*scene, 20000, 4, 2, true);
+    ASSERT_GT(c.photons.size(), 50u) << "the glass sphere focuses some photons";
+    for (const Photon& p : c.photons) {
+        EXPECT_GE(p.bounces, 1);
+        EXPECT_TRUE(p.flags & Photon::kSpecularPath);
+    }
+}
+
+// Same seed, same photons, bit for bit, with 1, 2 and 3 threads.
+TEST(PhotonTracer, BitIdenticalForAnyThreadCount) {
+    const auto scene = tbtest::loadScene("scene5.geom");
+    const auto a = trace(*scene, 30000, 4, 1), b = trace(*scene, 30000, 4, 2), c = trace(*scene, 30000, 4, 3);
+    ASSERT_EQ(a.photons.size(), b.photons.size());
+    ASSERT_EQ(a.photons.size(), c.photons.size());
+    EXPECT_EQ(0, std::memcmp(a.photons.data(), b.photons.data(), a.photons.size() * sizeof(Photon)));
+    EXPECT_EQ(0, std::memcmp(a.photons.data(), c.photons.data(), a.photons.size() * sizeof(Photon)));
+}
+
+// --- convergence against bdpt -------------------------------------------------
+
+constexpr int kW = 32, kH = 24;
+
+// Pixels whose centre and corners see no luminaire (their variance is pt's, not the map's).
+std::vector<char> indirectPixels(const tb::Scene& scene) {
+    const tb::Camera camera(tb::CameraParams{}, kW, kH);
+    std::vector<char> mask(kW * kH, 1);
+    const float off[5][2] = {{0.5f, 0.5f}, {0.01f, 0.01f}, {0.99f, 0.01f}, {0.01f, 0.99f}, {0.99f, 0.99f}};
+    for (int y = 0; y < kH; ++y)
+        for (int x = 0; x < kW; ++x)
+            for (const auto& o : off) {
+                const auto h = scene.intersect(camera.generateRay(float(x) + o[0], float(y) + o[1]));
+                if (h && scene.material(h->prim).isEmissive()) mask[y * kW + x] = 0;
+            }
+    return mask;
+}
+
+// RMSE of 4 x 4-pixel block means over the indirect pixels: averaging blocks
+// takes out most of the per-pixel sampling noise, so what remains is mostly the
+// density-estimation error (bias and the maps' low-frequency noise).
+double rmse(const std::vector<float>& a, const std::vector<float>& b, const std::vector<char>& mask) {
+    constexpr int B = 4, bx = kW / B, by = kH / B;
+    std::vector<double> sa(bx * by, 0), sb(bx * by, 0);
+    std::vector<int> n(bx * by, 0);
+    for (int y = 0; y < kH; ++y)
+        for (int x = 0; x < kW; ++x) {
+            const int i = y * kW + x, k = (y / B) * bx + x / B;
+            if (!mask[i]) continue;
+            sa[k] += a[i], sb[k] += b[i], ++n[k];
+        }
+    double s = 0;
+    int m = 0;
+    for (int k = 0; k < bx * by; ++k)
+        if (n[k] > 0) s += std::pow((sa[k] - sb[k]) / n[k], 2), ++m;
+    return std::sqrt(s / m);
+}
+
+std::vector<float> renderImage(const tb::Scene& scene, const std::string& integrator, int spp,
+                               const std::vector<std::string>& params, uint64_t seed) {
+    tbtest::RenderSpec rs;
+    rs.integrator = integrator;
+    rs.width = kW, rs.height = kH, rs.spp = spp, rs.seed = seed, rs.params = params;
+    return tbtest::renderBlocks(scene, rs).image;
+}
+
+// The long bdpt reference of a scene (1024 spp, seed 1000), rendered once per process.
+const std::vector<float>& bdptReference(const std::string& name, const tb::Scene& scene) {
+    static std::map<std::string, std::vector<float>> cache;
+    auto& r = cache[name];
+    if (r.empty()) r = renderImage(scene, "bdpt", 1024, {}, 1000);
+    return r;
+}
+
+// pm's error against a long bdpt reference (1024 spp, seed 1000) falls as the
+// photon count grows: 1000, 8000, 64000 photons per map, 16 passes each (seed 5).
+// With k = 50 the radius shrinks as photons^-1/2, so the blur (bias) falls;
+// the requirement is a strictly falling RMSE over the indirect pixels.
+TEST(Convergence, PmErrorFallsWithPhotonCount) {
+    for (const char* name : {"scene3.geom", "scene4.geom"}) {
+        const auto scene = tbtest::loadScene(name);
+        const auto mask = indirectPixels(*scene);
+        const auto& ref = bdptReference(name, *scene);
+        std::vector<double> err;
+        for (int photons : {1000, 8000, 64000}) {
+            const auto img = renderImage(*scene, "pm", 16, {"photons=" + std::to_string(photons)}, 5);
+            err.push_back(rmse(img, ref, mask));
+        }
+        std::printf("%s pm RMSE at 1000, 8000, 64000 photons: %.5f %.5f %.5f\n", name, err[0], err[1], err[2]);
+        EXPECT_LT(err[1], err[0]) << name;
+        EXPECT_LT(err[2], err[1]) << name;
+    }
+}
+
+// ppm's error falls with passes at the rate theory gives for alpha = 2/3
+// (Knaus and Zwicker 2011): variance ~ N^-alpha and bias ~ N^(alpha - 1), so
+// RMSE ~ N^-1/3 for the density estimate, and N^-1/2 for the camera-sample
+// noise that the block means leave. One run of 256 passes (seed 5,
+// photons_per_pass=10000), snapshots at 16, 32, ..., 256 passes (the asymptotic
+// regime: the first few passes fall faster, the analysis is for large N),
+// against bdpt at 1024 spp (seed 1000; its block noise is below a tenth of the
+// errors measured); the least-squares slope of log RMSE on log N must lie in
+// [-0.6, -0.2]: the theory's -1/3 .. -1/2 with 0.1 either side for the noise of a
+// five-point fit. scene3 and scene4.
+TEST(Convergence, PpmErrorSlopeMatchesTheory) {
+    for (const char* name : {"scene3.geom", "scene4.geom"}) {
+        const auto scene = tbtest::loadScene(name);
+        const auto mask = indirectPixels(*scene);
+        const auto& ref = bdptReference(name, *scene);
+        const tb::Camera camera(tb::CameraParams{}, kW, kH);
+        tb::RenderContext ctx{*scene, camera, 5, {}, 5};
+        auto ppm = tb::makeIntegrator("ppm", tb::ParamMap::fromStrings({"photons_per_pass=10000"}));
+        tb::RenderSettings settings;
+        settings.spp = 256;
+        std::vector<double> logN, logE;
+        const auto out = tb::render(ctx, *ppm, settings, [&](const tb::Film& film, int64_t spp, double) {
+            if (spp < 16 || (spp & (spp - 1))) return;
+            logN.push_back(std::log(double(spp)));
+            logE.push_back(std::log(rmse(film.image(0, spp), ref, mask)));
+        });
+        ASSERT_EQ(logN.size(), 5u);
+        const double mx = std::accumulate(logN.begin(), logN.end(), 0.0) / logN.size();
+        const double my = std::accumulate(logE.begin(), logE.end(), 0.0) / logE.size();
+        double sxy = 0, sxx = 0;
+        for (size_t i = 0; i < logN.size(); ++i) sxy += (logN[i] - mx) * (logE[i] - my), sxx += (logN[i] - mx) * (logN[i] - mx);
+        const double slope = sxy / sxx;
+        std::printf("%s ppm RMSE at 16..256 passes:", name);
+        for (double e : logE) std::printf(" %.5f", std::exp(e));
+        std::printf("; slope %.3f\n", slope);
+        EXPECT_LT(slope, -0.2) << name;
+        EXPECT_GT(slope, -0.6) << name;
+    }
+}
+
+// A long ppm run agrees with bdpt on scene2 (mirror floor: caustics and the
+// mirrored room) and scene5 (glass sphere): 8 x 8-pixel blocks of a 32 x 24
+// image, ppm 256 passes (seed 3, photons_per_pass=10000) against bdpt 1024 spp
+// (seed 1000). Tolerance per block: Bonferroni z (alpha 1e-3) times the
+// combined standard error (from per-pass values; ppm's passes are independent
+// though their radius shrinks, so this is the spread of the mix) plus the
+// edge-darkening bound of integrator_test's furnaces, 2 / (3 pi) of the block
+// value for a block entirely in the band near edges, scaled by the band's share
+// 0.833 r1 = 5% at r1 = 0.06 m, the largest radius used... applied per block
+// (the blocks here are large: 64 pixels spread over several surfaces).
+TEST(Agreement, LongPpmAgreesWithBdpt) {
+    for (const char* name : {"scene2.geom", "scene5.geom"}) {
+        const auto scene = tbtest::loadScene(name);
+        tbtest::RenderSpec rs;
+        rs.width = kW, rs.height = kH, rs.block = 8;
+        rs.integrator = "bdpt", rs.spp = 1024, rs.seed = 1000;
+        const auto ref = tbtest::renderBlocks(*scene, rs);
+        rs.integrator = "ppm", rs.spp = 256, rs.seed = 3, rs.params = {"photons_per_pass=10000"};
+        const auto b = tbtest::renderBlocks(*scene, rs);
+        const double z = tbtest::bonferroniZ(1e-3, int(b.mean.size()) + 1);
+        const double edge = 2 / (3 * 3.14159265358979) * (120.0 / 144.0) * 0.06;
+        int blocks = 0;
+        for (size_t k = 0; k < b.mean.size(); ++k) {
+            const double se = std::hypot(ref.stderr_[k], b.stderr_[k]);
+            if (ref.mean[k] > 0 && se / ref.mean[k] < 0.05) ++blocks;
+            EXPECT_LE(std::fabs(b.mean[k] - ref.mean[k]), z * se + edge * ref.mean[k])
+                << name << " block " << k << ": ppm " << b.mean[k] << " bdpt " << ref.mean[k] << " se " << se;
+        }
+        EXPECT_GE(blocks, int(b.mean.size()) / 2) << name << ": too few blocks known to 5%";
+        EXPECT_LE(std::fabs(b.imageMean - ref.imageMean), z * std::hypot(ref.imageStderr, b.imageStderr) + edge * ref.imageMean)
+            << name << " image mean ppm " << b.imageMean << " bdpt " << ref.imageMean;
+    }
+}
+
+}  // namespace
