@@ -20,9 +20,13 @@ struct KnnCollector {
         out.clear();
         if (out.capacity() < k) out.reserve(k);
     }
-    static bool farther(const PhotonNeighbor& a, const PhotonNeighbor& b) {
-        return a.dist2 < b.dist2 || (a.dist2 == b.dist2 && a.index < b.index);
-    }
+    // A function object (not a function pointer) so that the heap operations inline it.
+    struct Farther {
+        bool operator()(const PhotonNeighbor& a, const PhotonNeighbor& b) const {
+            return a.dist2 < b.dist2 || (a.dist2 == b.dist2 && a.index < b.index);
+        }
+    };
+    static constexpr Farther farther{};
     float worst() const { return out.size() < k ? maxDist2 : out.front().dist2; }
     void add(float d2, size_t i) {
         if (k == 0 || d2 >= worst()) return;

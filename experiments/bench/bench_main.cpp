@@ -6,8 +6,16 @@
 //   BDPT/<scene>, LT/<scene>
 //   *_ForcedSpecular      the same with the specular code forced on: what
 //                         the scene analysis saves on all-diffuse scenes
+//   PhotonTrace/<scene>   photon tracing, photons emitted per second
+//   FlannBuild/<n>, NanoflannBuild/<n>   k-d tree over n photons traced in scene7
+//   FlannKnn/<k>, NanoflannKnn/<k>       k-nearest queries/s (max radius 0.3 m) on 1e6 photons,
+//                                        at surface points; threads:2 = two threads querying
+//   FlannRadius, NanoflannRadius         radius-0.05 m queries/s on 1e6 photons
+//   PM/<scene>, PPM/<scene>              one pass of 160x120 per iteration at the defaults
 #include <benchmark/benchmark.h>
 #include <embree3/rtcore.h>
+
+#include <tbb/task_arena.h>
 
 #include <cctype>
 #include <map>
@@ -18,6 +26,8 @@
 #include "core/bsdf.h"
 #include "core/camera.h"
 #include "core/parser.h"
+#include "core/photon_map.h"
+#include "core/photon_tracer.h"
 #include "core/render.h"
 #include "core/sampling.h"
 #include "core/scene.h"
@@ -101,6 +111,107 @@ void Render(benchmark::State& state, const std::string& integrator, const std::s
     state.counters["shadow_per_s"] = C(double(shadow), C::kIsRate);
 }
 
+// Photon tracing on one thread: photons emitted per second, stored per second.
+tb::PhotonTraceResult tracePhotonsOn(const tb::Scene& s, int64_t n, uint64_t stream, int threads) {
+    const tb::Camera camera(tb::CameraParams{}, 64, 48);
+    const tb::RenderContext ctx{s, camera, 5, {}, 1};
+    tb::PhotonTraceSettings ts;
+    ts.count = n;
+    ts.stream = stream;
+    ts.maxStoredBounces = 4;
+    ts.specular = s.features().specular();
+    tbb::task_arena arena(threads);
+    tb::PhotonTraceResult r;
+    arena.execute([&] { r = tb::tracePhotons(ctx, ts); });
+    return r;
+}
+
+void PhotonTrace(benchmark::State& state, const std::string& name) {
+    const tb::Scene& s = scene(name);
+    uint64_t emitted = 0, stored = 0, pass = 0;
+    for (auto _ : state) {
+        const auto r = tracePhotonsOn(s, 100000, tb::kPhotonStreamBase + pass++, 1);
+        emitted += uint64_t(r.emitted), stored += r.photons.size();
+    }
+    using C = benchmark::Counter;
+    state.counters["photons_per_s"] = C(double(emitted), C::kIsRate);
+    state.counters["stored_per_s"] = C(double(stored), C::kIsRate);
+}
+
+// 1e6 photons stored in scene7 (the furnished room), and query points on its surfaces
+// (photon positions from an independent trace, with their normals).
+const std::vector<tb::Photon>& benchPhotons(bool queries) {
+    static std::vector<tb::Photon> data[2];
+    auto& v = data[queries ? 1 : 0];
+    if (v.empty()) {
+        auto r = tracePhotonsOn(scene("scene7.geom"), 600000, tb::kPhotonStreamBase + (queries ? 999 : 0), 2);
+        v = std::move(r.photons);
+        v.resize(std::min<size_t>(v.size(), queries ? 1 << 16 : 1000000));
+    }
+    return v;
+}
+
+void PhotonMapBuild(benchmark::State& state, tb::PhotonIndexKind kind) {
+    const auto& all = benchPhotons(false);
+    const std::vector<tb::Photon> ph(all.begin(), all.begin() + std::min<size_t>(all.size(), size_t(state.range(0))));
+    double bytes = 0;
+    for (auto _ : state) {
+        tb::PhotonMap map(kind);
+        map.build(ph);
+        bytes = double(map.bytes()) / double(map.size());
+        benchmark::DoNotOptimize(map);
+    }
+    state.counters["photons"] = double(ph.size());
+    state.counters["bytes_per_photon"] = bytes;
+    state.counters["photons_per_s"] = benchmark::Counter(double(state.iterations()) * double(ph.size()), benchmark::Counter::kIsRate);
+}
+
+const tb::PhotonMap& benchMap(tb::PhotonIndexKind kind) {
+    static std::map<int, std::unique_ptr<tb::PhotonMap>> maps;
+    auto& m = maps[int(kind)];
+    if (!m) {
+        m = std::make_unique<tb::PhotonMap>(kind);
+        m->build(benchPhotons(false));
+    }
+    return *m;
+}
+
+void PhotonMapQuery(benchmark::State& state, tb::PhotonIndexKind kind, bool knn) {
+    const tb::PhotonMap& map = benchMap(kind);
+    const auto& q = benchPhotons(true);
+    std::vector<tb::PhotonNeighbor> nb;
+    size_t i = size_t(state.thread_index()) * 7919, found = 0;
+    const int k = int(state.range(0));
+    for (auto _ : state) {
+        const tb::Vec3 x = q[i++ % q.size()].p;
+        if (knn) map.knn(x, k, 0.09f, nb);
+        else map.withinRadius(x, 0.05f * 0.05f, nb);
+        found += nb.size();
+    }
+    using C = benchmark::Counter;
+    state.counters["queries_per_s"] = C(double(state.iterations()), C::kIsRate);
+    state.counters["mean_found"] = C(double(found) / double(std::max<int64_t>(1, state.iterations())), C::kAvgThreads);
+}
+
+void PhotonRender(benchmark::State& state, const std::string& integrator, const std::string& name) {
+    const tb::Scene& s = scene(name);
+    const tb::Camera camera(tb::CameraParams{}, 160, 120);
+    const tb::RenderContext ctx{s, camera, 5, {}, 1};
+    tb::RenderSettings settings;
+    settings.spp = 1;
+    settings.threads = 1;
+    uint64_t samples = 0, pass = 0;
+    for (auto _ : state) {
+        // A new integrator per iteration: its first pass, photon tracing and tree build included.
+        tb::RenderContext c = ctx;
+        c.seed = 1 + pass++;
+        auto integ = tb::makeIntegrator(integrator, {});
+        const auto out = tb::render(c, *integ, settings);
+        samples += uint64_t(out.stats.samples());
+    }
+    state.counters["samples_per_s"] = benchmark::Counter(double(samples), benchmark::Counter::kIsRate);
+}
+
 const int registered = [] {
     for (const char* sc : {"scene3.geom", "scene7.geom", "scene10.geom"}) {
         const std::string s = sc, id = s.substr(0, s.find('.'));
@@ -129,6 +240,29 @@ const int registered = [] {
         if (in == "bdpt")
             benchmark::RegisterBenchmark("BDPT/scene3", [](benchmark::State& st) { Render(st, "bdpt", "scene3.geom", false); })
                 ->Unit(benchmark::kMillisecond);
+    }
+    // Photon mapping (issue 6).
+    for (const char* sc : {"scene4.geom", "scene7.geom"}) {
+        const std::string s = sc, id = s.substr(0, s.find('.'));
+        benchmark::RegisterBenchmark(("PhotonTrace/" + id).c_str(), [s](benchmark::State& st) { PhotonTrace(st, s); })
+            ->Unit(benchmark::kMillisecond);
+    }
+    for (auto [kind, nm] : {std::pair{tb::PhotonIndexKind::Flann, "Flann"}, std::pair{tb::PhotonIndexKind::Nanoflann, "Nanoflann"}}) {
+        const std::string n = nm;
+        const tb::PhotonIndexKind kd = kind;
+        benchmark::RegisterBenchmark((n + "Build").c_str(), [kd](benchmark::State& st) { PhotonMapBuild(st, kd); })
+            ->Arg(100000)->Arg(1000000)->Unit(benchmark::kMillisecond);
+        benchmark::RegisterBenchmark((n + "Knn").c_str(), [kd](benchmark::State& st) { PhotonMapQuery(st, kd, true); })
+            ->Arg(50)->Arg(100)->Threads(1)->Threads(2)->UseRealTime();
+        benchmark::RegisterBenchmark((n + "Radius").c_str(), [kd](benchmark::State& st) { PhotonMapQuery(st, kd, false); })
+            ->Arg(0)->Threads(1)->Threads(2)->UseRealTime();
+    }
+    for (const char* sc : {"scene4.geom", "scene7.geom"}) {
+        const std::string s = sc, id = s.substr(0, s.find('.'));
+        benchmark::RegisterBenchmark(("PM/" + id).c_str(), [s](benchmark::State& st) { PhotonRender(st, "pm", s); })
+            ->Unit(benchmark::kMillisecond);
+        benchmark::RegisterBenchmark(("PPM/" + id).c_str(), [s](benchmark::State& st) { PhotonRender(st, "ppm", s); })
+            ->Unit(benchmark::kMillisecond);
     }
     return 0;
 }();
