@@ -150,7 +150,7 @@ private:
 }  // namespace
 
 std::vector<ParamSpec> progressivePhotonMapperParams() {
-    return {{"photons_per_pass", "100000", "photons traced (and a new FLANN tree built) per pass"},
+    return {{"photons_per_pass", "50000", "photons traced (and a new FLANN tree built) per pass"},
             {"alpha", "0.6667", "radius reduction, r_{i+1}^2 = r_i^2 (i + alpha) / (i + 1); in (0, 1)"},
             {"initial_radius", "0", "r_1 in m (0: 0.02 x the smallest extent of the scene's bounds)"},
             {"kernel", "epanechnikov", "density kernel: box, cone or epanechnikov"},

@@ -8,7 +8,7 @@
 // N^-1/3) and --time runs keep improving.
 //
 // Parameters (--param key=value):
-//   photons_per_pass=100000
+//   photons_per_pass=50000
 //   alpha=0.6667            in (0, 1)
 //   initial_radius=0        r_1 in m; 0 = 0.02 x the smallest extent of the scene's
 //                           bounding box (0.06 m in the seed rooms)
