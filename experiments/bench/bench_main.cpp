@@ -17,6 +17,7 @@
 
 #include <tbb/task_arena.h>
 
+#include <array>
 #include <cctype>
 #include <map>
 #include <memory>
@@ -139,16 +140,19 @@ void PhotonTrace(benchmark::State& state, const std::string& name) {
 }
 
 // 1e6 photons stored in scene7 (the furnished room), and query points on its surfaces
-// (photon positions from an independent trace, with their normals).
+// (photon positions from an independent trace, with their normals). Built once, in a
+// thread-safe static initialiser: the two-thread query benchmarks call this concurrently.
 const std::vector<tb::Photon>& benchPhotons(bool queries) {
-    static std::vector<tb::Photon> data[2];
-    auto& v = data[queries ? 1 : 0];
-    if (v.empty()) {
-        auto r = tracePhotonsOn(scene("scene7.geom"), 600000, tb::kPhotonStreamBase + (queries ? 999 : 0), 2);
-        v = std::move(r.photons);
-        v.resize(std::min<size_t>(v.size(), queries ? 1 << 16 : 1000000));
-    }
-    return v;
+    static const std::array<std::vector<tb::Photon>, 2> data = [] {
+        std::array<std::vector<tb::Photon>, 2> d;
+        for (int q = 0; q < 2; ++q) {
+            auto r = tracePhotonsOn(scene("scene7.geom"), 600000, tb::kPhotonStreamBase + (q ? 999 : 0), 2);
+            d[q] = std::move(r.photons);
+            d[q].resize(std::min<size_t>(d[q].size(), q ? 1 << 16 : 1000000));
+        }
+        return d;
+    }();
+    return data[queries ? 1 : 0];
 }
 
 void PhotonMapBuild(benchmark::State& state, tb::PhotonIndexKind kind) {
@@ -167,13 +171,15 @@ void PhotonMapBuild(benchmark::State& state, tb::PhotonIndexKind kind) {
 }
 
 const tb::PhotonMap& benchMap(tb::PhotonIndexKind kind) {
-    static std::map<int, std::unique_ptr<tb::PhotonMap>> maps;
-    auto& m = maps[int(kind)];
-    if (!m) {
-        m = std::make_unique<tb::PhotonMap>(kind);
-        m->build(benchPhotons(false));
-    }
-    return *m;
+    static const std::array<std::unique_ptr<tb::PhotonMap>, 2> maps = [] {
+        std::array<std::unique_ptr<tb::PhotonMap>, 2> m;
+        for (auto k : {tb::PhotonIndexKind::Flann, tb::PhotonIndexKind::Nanoflann}) {
+            m[int(k)] = std::make_unique<tb::PhotonMap>(k);
+            m[int(k)]->build(benchPhotons(false));
+        }
+        return m;
+    }();
+    return *maps[int(kind)];
 }
 
 void PhotonMapQuery(benchmark::State& state, tb::PhotonIndexKind kind, bool knn) {
