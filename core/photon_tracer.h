@@ -54,23 +54,25 @@ inline float smallestExtent(const Scene& scene) {
     return std::max(1e-3f, std::min(e.x, std::min(e.y, e.z)));
 }
 
-// Photons stored per emitted photon, an upper bound for memory estimates: each
-// path stores at most once per event, and survives an event with probability
-// at most the largest reflectance R (delta surfaces count as 1), so the count is
-// at most min(maxStoredBounces + 1, 1 / (1 - R)).
+// Photons stored per emitted photon (global map), an upper bound in expectation
+// for memory estimates: a path stores once per diffuse event, at most
+// maxStoredBounces + 1 times, and survives a diffuse event with probability at
+// most the largest diffuse reflectance R (delta events store nothing), so the
+// count is at most min(maxStoredBounces + 1, 1 / (1 - R)). A caustic photon is
+// stored at most once.
 inline double storedPerEmittedBound(const Scene& scene, int maxStoredBounces) {
     float R = 0;
     for (int i = 0; i < scene.primitiveCount(); ++i) {
         const Material& m = scene.material(i);
-        R = std::max(R, m.isDelta() ? 1.0f : m.R);
+        if (!m.isDelta()) R = std::max(R, m.R);
     }
     const double cap = double(maxStoredBounces + 1);
     return R >= 1 ? cap : std::min(cap, 1.0 / (1.0 - R));
 }
 
-// Bytes per stored photon for the estimate: the photon, the tree's reordered
-// point (12), permutation (4) and nodes (~8 at leaf size 10); measured values
-// are reported after the run.
-inline constexpr double kPhotonBytesEstimate = sizeof(Photon) + 24;
+// Bytes per stored photon for the estimate: the photon (32), the tree's
+// reordered point (12), permutation (4) and nodes (~14 at leaf size 10):
+// 61.9 measured for FLANN, 57.5 for nanoflann (testbed_bench), rounded up.
+inline constexpr double kPhotonBytesEstimate = sizeof(Photon) + 32;
 
 }  // namespace tb

@@ -195,9 +195,9 @@ public:
 
     uint64_t memoryEstimate(const RenderContext& ctx) const override {
         const int maxK = std::max(ctx.maxBounces - 1, 0);
-        const double perEmitted = storedPerEmittedBound(ctx.scene, maxK);
-        const double photons = double(photons_) + (ctx.scene.features().specular() ? double(causticPhotons_) : 0);
-        return uint64_t(photons * perEmitted * kPhotonBytesEstimate);
+        const double stored = double(photons_) * storedPerEmittedBound(ctx.scene, maxK) +
+                              (ctx.scene.features().specular() ? double(causticPhotons_) : 0);
+        return uint64_t(stored * kPhotonBytesEstimate);
     }
 
 private:

@@ -196,6 +196,30 @@ TEST(PhotonTracer, BitIdenticalForAnyThreadCount) {
     EXPECT_EQ(0, std::memcmp(a.photons.data(), c.photons.data(), a.photons.size() * sizeof(Photon)));
 }
 
+// memoryEstimate, announced before allocation, bounds the bytes the maps
+// actually held (reported as map_bytes), at the defaults, on scene4 and scene5
+// (caustic map), for pm and ppm; and is not a gross overestimate (< 4x).
+TEST(PhotonMemory, EstimateBoundsTheMaps) {
+    for (const char* name : {"scene4.geom", "scene5.geom"}) {
+        const auto scene = tbtest::loadScene(name);
+        const tb::Camera camera(tb::CameraParams{}, 16, 12);
+        const tb::RenderContext ctx{*scene, camera, 5, {}, 1};
+        for (const char* integ : {"pm", "ppm"}) {
+            auto it = tb::makeIntegrator(integ, {});
+            const double estimate = double(it->memoryEstimate(ctx));
+            tb::RenderSettings settings;
+            settings.spp = 2;
+            tb::render(ctx, *it, settings);
+            tb::IntegratorStats st;
+            it->reportStats(st);
+            const double used = st.numbers.at("map_bytes");
+            EXPECT_GT(used, 0) << name << " " << integ;
+            EXPECT_GE(estimate, used) << name << " " << integ;
+            EXPECT_LT(estimate, 4 * used) << name << " " << integ;
+        }
+    }
+}
+
 // --- convergence against bdpt -------------------------------------------------
 
 constexpr int kW = 32, kH = 24;
