@@ -87,6 +87,8 @@ public:
     float lightPdfA(int prim) const;  // pick probability / area, 0 if not a light
     float lightPickPmf(int prim) const;
     double totalLightPower() const { return lightPower_; }
+    int lightPrim(int light) const { return lights_[light]; }   // light index -> primitive
+    int lightIndex(int prim) const { return lightOfPrim_[prim]; }  // primitive -> light index or -1
 
     // The RTCScene, for benchmarks that time Embree alone (opaque here so that
     // Embree's headers stay out of the integrators).

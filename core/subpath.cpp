@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "light_emission.h"
+
 namespace tb {
 
 namespace {
@@ -63,12 +65,13 @@ void cameraSubpath(const RenderContext& ctx, float x, float y, Rng& rng, int max
     else randomWalk<false>(ctx, ray, rng, 1.0f, maxVertices, TransportMode::Radiance, out);
 }
 
-void lightSubpath(const RenderContext& ctx, Rng& rng, int maxVertices, bool specular, Subpath& out) {
+void lightSubpath(const RenderContext& ctx, Rng& rng, int maxVertices, bool specular, Subpath& out,
+                  const EmissionDistribution* emission) {
     out.size = 0;
     const float uL = rng.uniform(), u0 = rng.uniform(), u1 = rng.uniform();
     const float u2 = rng.uniform(), u3 = rng.uniform();
     if (maxVertices < 1) return;
-    const LightPoint lp = ctx.scene.sampleLightPoint(uL, {u0, u1});
+    const LightPoint lp = emission ? emission->sampleLightPoint(uL, {u0, u1}) : ctx.scene.sampleLightPoint(uL, {u0, u1});
     if (lp.pdfA <= 0) return;
     PathVertex& l = out.v[0];
     l = PathVertex{};
@@ -112,6 +115,7 @@ void connectionDensities(const RenderContext& ctx, const Subpath& light, int s, 
                          PathDensities& d) {
     const int n = s + t;
     d.n = n;
+    d.pL0s1 = -1;
     for (int i = 0; i < s; ++i) {
         const PathVertex& q = light.v[i];
         d.pL[i] = q.pdfFwd, d.pC[i] = q.pdfRev, d.delta[i] = q.delta;
@@ -139,6 +143,7 @@ void recomputeDensities(const RenderContext& ctx, const Subpath& light, int s, c
                         PathDensities& d) {
     const int n = s + t;
     d.n = n;
+    d.pL0s1 = -1;
     std::array<const PathVertex*, kMaxPathVertices> x{};
     for (int i = 0; i < n; ++i) x[i] = i < s ? &light.v[i] : &camera.v[n - 1 - i];
     for (int i = 0; i < n; ++i) d.delta[i] = x[i]->type == PathVertex::Type::Surface && x[i]->material->isDelta();
@@ -155,17 +160,21 @@ bool strategyValid(const PathDensities& d, int i) {
 float misWeight(const PathDensities& d, int s, float exponent) {
     // sum_i (p_i / p_s)^beta over valid strategies i, walking outward from s.
     auto pw = [exponent](float r) { return exponent == 1 ? r : r * r; };
+    // r is p_i / p_s with pL[0] for every strategy; strategy 1 may sample
+    // vertex 0 with pL0s1 instead, which scales p_1 by c1 = pL0s1 / pL[0].
+    const double c1 = d.pL0s1 >= 0 && d.pL[0] > 0 ? double(d.pL0s1) / d.pL[0] : 1.0;
+    auto ratio = [&](int i, double r) { return i == 1 ? r * c1 : (s == 1 ? r / c1 : r); };
     double sum = 1, r = 1;
     for (int i = s + 1; i <= d.n; ++i) {
         r *= d.pC[i - 1] > 0 ? double(d.pL[i - 1]) / d.pC[i - 1] : 0.0;
         if (r == 0) break;  // every further strategy has density 0 too
-        if (strategyValid(d, i)) sum += pw(float(r));
+        if (strategyValid(d, i)) sum += pw(float(ratio(i, r)));
     }
     r = 1;
     for (int i = s - 1; i >= 0; --i) {
         r *= d.pL[i] > 0 ? double(d.pC[i]) / d.pL[i] : 0.0;
         if (r == 0) break;
-        if (strategyValid(d, i)) sum += pw(float(r));
+        if (strategyValid(d, i)) sum += pw(float(ratio(i, r)));
     }
     return float(1 / sum);
 }

@@ -44,8 +44,11 @@ struct Subpath {
 
 // Camera subpath through raster point (x, y) with at most maxVertices vertices.
 void cameraSubpath(const RenderContext& ctx, float x, float y, Rng& rng, int maxVertices, bool specular, Subpath& out);
-// Light subpath: luminaire chosen by power, point by area, cosine direction.
-void lightSubpath(const RenderContext& ctx, Rng& rng, int maxVertices, bool specular, Subpath& out);
+// Light subpath: luminaire chosen by power (or by `emission`, see
+// light_emission.h), point by area, cosine direction.
+class EmissionDistribution;
+void lightSubpath(const RenderContext& ctx, Rng& rng, int maxVertices, bool specular, Subpath& out,
+                  const EmissionDistribution* emission = nullptr);
 
 // Area density with which vertex `v` (reached from `prev`, which may be null
 // for endpoints) generates `next`. Endpoints: the camera's image pdf, a
@@ -59,6 +62,10 @@ struct PathDensities {
     std::array<float, kMaxPathVertices> pL{}, pC{};
     std::array<bool, kMaxPathVertices> delta{};
     int n = 0;
+    // Density of vertex 0 under strategy s = 1 where a light sampler chooses
+    // it from vertex 1 (BDPT with a spatial light sampler); pL[0] stays the
+    // emission density of s >= 2. Negative: strategy 1 uses pL[0] too.
+    float pL0s1 = -1;
 };
 void connectionDensities(const RenderContext& ctx, const Subpath& light, int s, const Subpath& camera, int t,
                          PathDensities& out);

@@ -2,6 +2,8 @@
 
 #include <stdexcept>
 
+#include "../core/light_emission.h"
+#include "../core/light_sampler.h"
 #include "../core/subpath.h"
 
 namespace tb {
@@ -11,7 +13,9 @@ namespace {
 class Bdpt final : public Integrator {
 public:
     explicit Bdpt(const ParamMap& p)
-        : strategies_(p.getBool("strategies")), strategiesMax_(p.getInt("strategies_max")) {
+        : strategies_(p.getBool("strategies")), strategiesMax_(p.getInt("strategies_max")),
+          lightKind_(parseLightSamplerKind(p.getString("light_sampler"), "light_sampler")),
+          emissionKind_(parseEmissionKind(p.getString("emission"), "emission")) {
         const std::string mis = p.getString("mis");
         if (mis == "power") exponent_ = 2;
         else if (mis == "balance") exponent_ = 1;
@@ -38,22 +42,52 @@ public:
     void prepare(const RenderContext& ctx) override {
         if (ctx.maxBounces + 2 > kMaxPathVertices) throw ParamError("bdpt supports --max-bounces up to 64");
         specular_ = ctx.scene.features().specular() || ctx.forced.specular;
+        lights_ = std::make_unique<LightSampler>(ctx.scene, lightKind_);
+        emission_ = std::make_unique<EmissionDistribution>(ctx.scene);
+        // Strategy s = 1 gets its own light point whenever its light choice
+        // differs from the light subpath's (one-light scenes: never).
+        resample_ = ctx.scene.lightCount() > 1 &&
+                    (lights_->kind() != LightSamplerKind::Power || emissionKind_ != EmissionKind::Power);
+    }
+
+    void beginPass(const RenderContext& ctx, int pass) override {
+        // The emission estimate runs inside the first pass, so its time counts.
+        if (pass == 0 && emissionKind_ == EmissionKind::Image && ctx.scene.lightCount() > 1)
+            emission_ = std::make_unique<EmissionDistribution>(ctx, *lights_, kEmissionPaths, kEmissionPowerFloor);
+    }
+
+    void reportStats(IntegratorStats& s) const override {
+        if (!lights_) return;
+        s.text["light_sampler"] = lightSamplerName(lights_->kind());
+        s.numbers["light_sampler_build_ms"] = lights_->buildSeconds() * 1e3;
+        s.numbers["light_sampler_bytes"] = double(lights_->memoryBytes());
+        s.numbers["light_sampler_nodes"] = lights_->nodeCount();
+        s.text["emission"] = emissionName(emission_->kind());
+        if (emission_->kind() == EmissionKind::Image) {
+            s.numbers["emission_estimate_ms"] = emission_->estimateSeconds() * 1e3;
+            s.numbers["emission_estimate_paths"] = emission_->estimatePaths();
+            s.numbers["emission_lights_for_80_percent"] = emission_->lightsHolding(0.8);
+        }
     }
 
     std::string effects() const override {
         std::string e = std::string("all-strategies mis(") + (exponent_ == 2 ? "power" : "balance") + ")";
         e += specular_ ? " specular-paths" : " diffuse-only-paths";
         if (strategies_) e += " strategy-images";
+        if (resample_)
+            e += std::string(" light-sampler(") + lightSamplerName(lights_->kind()) + ") emission(" +
+                 emissionName(emissionKind_) + ")";
         return e;
     }
 
     float sample(const RenderContext& ctx, int px, int py, Rng& rng, SampleSink& sink) const override {
-        thread_local Subpath camera, light;
+        thread_local Subpath camera, light, light1;
         thread_local PathDensities dens;
         const int maxVertices = ctx.maxBounces + 2;
         const float ux = rng.uniform(), uy = rng.uniform();
         cameraSubpath(ctx, float(px) + ux, float(py) + uy, rng, maxVertices, specular_, camera);
-        lightSubpath(ctx, rng, maxVertices - 1, specular_, light);
+        lightSubpath(ctx, rng, maxVertices - 1, specular_, light,
+                     emission_->kind() == EmissionKind::Power ? nullptr : emission_.get());
         float L = 0;
         for (int t = 1; t <= camera.size; ++t) {
             for (int s = 0; s <= light.size; ++s) {
@@ -61,10 +95,29 @@ public:
                 if (n < 2 || n > maxVertices) continue;
                 if (s == 0 && t == 1) continue;
                 if (s == 0 && !camera.v[t - 1].material->isEmissive()) continue;
+                const Subpath* lightPath = &light;
+                if (resample_ && s == 1 && t >= 2) {
+                    // s = 1 with its own light point, chosen by the light sampler at the camera vertex.
+                    const float uL = rng.uniform(), u0 = rng.uniform(), u1 = rng.uniform();
+                    const PathVertex& pt = camera.v[t - 1];
+                    if (pt.delta) continue;
+                    const LightPoint lp = lights_->sampleLightPoint(pt.p, pt.ng, uL, {u0, u1});
+                    if (!(lp.pdfA > 0)) continue;
+                    PathVertex& l = light1.v[0];
+                    l = PathVertex{};
+                    l.type = PathVertex::Type::Light;
+                    l.p = lp.p, l.ng = lp.ng, l.prim = lp.prim;
+                    l.beta = lp.Le / lp.pdfA;
+                    l.pdfFwd = emission_->pdfA(lp.prim);  // pL[0] of the other strategies
+                    l.material = &ctx.scene.material(lp.prim);
+                    light1.size = 1;
+                    lightPath = &light1;
+                }
                 if (t == 1) {
                     const CameraSplat c = connectToCamera(ctx, light, s);
                     if (c.value <= 0) continue;
                     connectionDensities(ctx, light, s, camera, t, dens);
+                    if (resample_) vertex0Densities(light, s, camera, t, dens);
                     const float w = misWeight(dens, s, exponent_);
                     sink.splat(0, c.x, c.y, w * c.value);
                     if (strategies_ && n <= strategiesMax_) {
@@ -73,9 +126,10 @@ public:
                     }
                     continue;
                 }
-                const float value = connectContribution(ctx, light, s, camera, t);
+                const float value = connectContribution(ctx, *lightPath, s, camera, t);
                 if (value <= 0) continue;
-                connectionDensities(ctx, light, s, camera, t, dens);
+                connectionDensities(ctx, *lightPath, s, camera, t, dens);
+                if (resample_) vertex0Densities(*lightPath, s, camera, t, dens);
                 const float w = misWeight(dens, s, exponent_);
                 L += w * value;
                 if (strategies_ && n <= strategiesMax_) {
@@ -88,8 +142,27 @@ public:
     }
 
 private:
+    static constexpr int kEmissionPaths = 16384;
+    static constexpr float kEmissionPowerFloor = 0.1f;
+
+    // With a light sampler, vertex 0 has two densities: the light sampler's
+    // from vertex 1 (strategy s = 1) and the emission distribution's (s = 0
+    // and s >= 2, where the light subpath or the camera path supplies it).
+    void vertex0Densities(const Subpath& light, int s, const Subpath& camera, int t, PathDensities& d) const {
+        const PathVertex& x0 = s >= 1 ? light.v[0] : camera.v[t - 1];
+        if (s == 0) d.pL[0] = emission_->pdfA(x0.prim);
+        if (s + t < 3) return;  // strategy 1 is then (1, 1): the light subpath's own vertex
+        const PathVertex& x1 = s >= 2 ? light.v[1] : (s == 1 ? camera.v[t - 1] : camera.v[t - 2]);
+        d.pL0s1 = lights_->pdfA(x1.p, x1.ng, x0.prim);
+    }
+
     bool strategies_;
     int strategiesMax_;
+    LightSamplerKind lightKind_;
+    EmissionKind emissionKind_;
+    std::unique_ptr<LightSampler> lights_;
+    std::unique_ptr<EmissionDistribution> emission_;
+    bool resample_ = false;
     float exponent_ = 2;
     bool specular_ = true;
     std::vector<std::string> layers_;
@@ -101,7 +174,9 @@ private:
 std::vector<ParamSpec> bdptParams() {
     return {{"mis", "power", "MIS heuristic: power (beta = 2) or balance"},
             {"strategies", "false", "also write weighted and unweighted images of every strategy (s, t)"},
-            {"strategies_max", "5", "longest path, in vertices s + t, with strategy images"}};
+            {"strategies_max", "5", "longest path, in vertices s + t, with strategy images"},
+            {"light_sampler", "tree", "light selection of the s = 1 strategy: tree (light BVH), power or uniform"},
+            {"emission", "power", "luminaire choice of light subpaths: power or image (estimated contribution)"}};
 }
 
 std::unique_ptr<Integrator> makeBdpt(const ParamMap& params) { return std::make_unique<Bdpt>(params); }

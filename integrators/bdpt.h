@@ -12,6 +12,13 @@
 //                        unweighted (NAME.s1_t2_w.exr, NAME.s1_t2_u.exr), as in
 //                        Veach's fig. 10.3
 //   strategies_max=5     longest path (vertices s + t) given its own images
+//   light_sampler=tree   luminaire choice of the s = 1 strategy (tree, power,
+//                        uniform): with anything but the light subpaths' own
+//                        choice, s = 1 samples a fresh light point at the
+//                        camera vertex, and MIS uses that density for it
+//   emission=power       luminaire choice of light subpaths: power, or image
+//                        (each light's estimated contribution to the image
+//                        from a short first pass; see core/light_emission.h)
 // --max-bounces N has the pt meaning: paths of at most N scattering events.
 #pragma once
 

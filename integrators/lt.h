@@ -3,7 +3,8 @@
 // eye and splatted. Camera-seen specular chains (e.g. a luminaire seen in a
 // mirror) are not reachable by this estimator and stay black.
 //
-// Parameters: none. --max-bounces N as for pt.
+// Parameters: emission=power (or image: luminaires chosen by their estimated
+// contribution to the image, see core/light_emission.h). --max-bounces N as for pt.
 #pragma once
 
 #include <memory>

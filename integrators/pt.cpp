@@ -1,6 +1,7 @@
 #include "pt.h"
 
 #include "../core/bsdf.h"
+#include "../core/light_sampler.h"
 
 namespace tb {
 
@@ -9,18 +10,30 @@ namespace {
 class PathTracer final : public Integrator {
 public:
     explicit PathTracer(const ParamMap& p)
-        : nee_(p.getBool("nee")), rr_(p.getBool("rr")), rrDepth_(p.getInt("rr_depth")) {}
+        : nee_(p.getBool("nee")), rr_(p.getBool("rr")), rrDepth_(p.getInt("rr_depth")),
+          lightKind_(parseLightSamplerKind(p.getString("light_sampler"), "light_sampler")) {}
 
     std::string name() const override { return "pt"; }
 
     void prepare(const RenderContext& ctx) override {
         specular_ = ctx.scene.features().specular() || ctx.forced.specular;
+        lights_ = std::make_unique<LightSampler>(ctx.scene, lightKind_);
+        multipleLights_ = ctx.scene.lightCount() > 1;
+    }
+
+    void reportStats(IntegratorStats& s) const override {
+        if (!lights_) return;
+        s.text["light_sampler"] = lightSamplerName(lights_->kind());
+        s.numbers["light_sampler_build_ms"] = lights_->buildSeconds() * 1e3;
+        s.numbers["light_sampler_bytes"] = double(lights_->memoryBytes());
+        s.numbers["light_sampler_nodes"] = lights_->nodeCount();
     }
 
     std::string effects() const override {
         std::string e = nee_ ? "nee+mis(power)" : "bsdf-sampling-only";
         e += specular_ ? " specular-paths" : " diffuse-only-paths";
         if (rr_) e += " russian-roulette";
+        if (multipleLights_ && nee_) e += std::string(" light-sampler(") + lightSamplerName(lights_->kind()) + ")";
         return e;
     }
 
@@ -35,7 +48,9 @@ private:
     template <bool kSpecular>
     float Li(const RenderContext& ctx, Ray ray, Rng& rng) const {
         const Scene& scene = ctx.scene;
+        const LightSampler& lights = *lights_;
         float L = 0, beta = 1, prevPdfW = 0;
+        Vec3 prevP, prevN;  // the previous vertex, where the light sampler would have chosen
         bool prevDelta = false;
         for (int depth = 0;; ++depth) {
             const auto hit = scene.intersect(ray);
@@ -47,13 +62,13 @@ private:
                     L += beta * Le;
                 } else {
                     // The light sampler could have produced this point: weigh both (eq. 9.13).
-                    const float pdfLightW = scene.lightPdfA(hit->prim) * hit->t * hit->t / dot(hit->ng, wo);
+                    const float pdfLightW = lights.pdfA(prevP, prevN, hit->prim) * hit->t * hit->t / dot(hit->ng, wo);
                     L += beta * Le * powerHeuristic(prevPdfW, pdfLightW);
                 }
             }
             if (depth >= ctx.maxBounces) break;
             const float uLight = rng.uniform(), ul0 = rng.uniform(), ul1 = rng.uniform();
-            if (nee_ && !(kSpecular && m.isDelta())) L += beta * directLight<kSpecular>(scene, *hit, m, wo, uLight, {ul0, ul1});
+            if (nee_ && !(kSpecular && m.isDelta())) L += beta * directLight<kSpecular>(scene, lights, *hit, m, wo, uLight, {ul0, ul1});
             const float uLobe = rng.uniform(), u0 = rng.uniform(), u1 = rng.uniform();
             const auto bs = kSpecular ? bsdfSample(m, hit->ng, wo, uLobe, {u0, u1}, TransportMode::Radiance)
                                       : sampleDiffuse(m.R, hit->frame, wo, {u0, u1});
@@ -61,6 +76,7 @@ private:
             beta *= bs->weight;
             prevPdfW = bs->pdfW;
             prevDelta = bs->delta;
+            prevP = hit->p, prevN = hit->ng;
             if (rr_ && depth + 1 >= rrDepth_) {
                 const float q = std::min(1.0f, beta);
                 if (rng.uniform() >= q) break;
@@ -75,8 +91,9 @@ private:
 
     // One light sample, MIS-weighted against BSDF sampling of the same direction.
     template <bool kSpecular>
-    static float directLight(const Scene& scene, const SurfaceHit& hit, const Material& m, Vec3 wo, float uLight, Vec2 u) {
-        const LightPoint lp = scene.sampleLightPoint(uLight, u);
+    static float directLight(const Scene& scene, const LightSampler& lights, const SurfaceHit& hit, const Material& m,
+                             Vec3 wo, float uLight, Vec2 u) {
+        const LightPoint lp = lights.sampleLightPoint(hit.p, hit.ng, uLight, u);
         if (lp.pdfA <= 0) return 0;
         const Vec3 d = lp.p - hit.p;
         const float dist2 = lengthSquared(d);
@@ -96,6 +113,9 @@ private:
 
     bool nee_, rr_;
     int rrDepth_;
+    LightSamplerKind lightKind_;
+    std::unique_ptr<LightSampler> lights_;
+    bool multipleLights_ = false;
     bool specular_ = true;
 };
 
@@ -104,7 +124,8 @@ private:
 std::vector<ParamSpec> pathTracerParams() {
     return {{"nee", "true", "next-event estimation with MIS (false: BSDF sampling only)"},
             {"rr", "false", "Russian roulette"},
-            {"rr_depth", "3", "first bounce at which Russian roulette may end a path"}};
+            {"rr_depth", "3", "first bounce at which Russian roulette may end a path"},
+            {"light_sampler", "tree", "light selection for next-event estimation: tree (light BVH), power or uniform"}};
 }
 
 std::unique_ptr<Integrator> makePathTracer(const ParamMap& params) { return std::make_unique<PathTracer>(params); }

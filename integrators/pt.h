@@ -5,6 +5,9 @@
 //   nee=true       next-event estimation; false = BSDF sampling only
 //   rr=false       Russian roulette on the path throughput
 //   rr_depth=3     first bounce at which roulette may end a path
+//   light_sampler=tree  which luminaire next-event estimation samples: tree
+//                  (light BVH: power, distance, orientation), power, uniform;
+//                  one-light scenes always sample their one light
 // Bounce counting: directly seen emission is bounce 0; --max-bounces N keeps
 // paths with at most N scattering events.
 #pragma once

@@ -1,0 +1,255 @@
+#include "light_sampler.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include "params.h"
+
+namespace tb {
+
+LightSamplerKind parseLightSamplerKind(const std::string& value, const std::string& param) {
+    if (value == "power") return LightSamplerKind::Power;
+    if (value == "uniform") return LightSamplerKind::Uniform;
+    if (value == "tree") return LightSamplerKind::Tree;
+    throw ParamError("parameter '" + param + "': expected power, uniform or tree, got '" + value + "'");
+}
+
+const char* lightSamplerName(LightSamplerKind kind) {
+    switch (kind) {
+        case LightSamplerKind::Power: return "power";
+        case LightSamplerKind::Uniform: return "uniform";
+        case LightSamplerKind::Tree: return "tree";
+    }
+    return "?";
+}
+
+namespace {
+
+float safeSqrt(float x) { return std::sqrt(std::max(0.0f, x)); }
+float safeAcos(float x) { return std::acos(std::clamp(x, -1.0f, 1.0f)); }
+
+// cos and sin of max(0, a - b) from those of a and b (pbrt-v4 cosSubClamped / sinSubClamped).
+float cosSubClamped(float sinA, float cosA, float sinB, float cosB) {
+    return cosA > cosB ? 1.0f : cosA * cosB + sinA * sinB;
+}
+float sinSubClamped(float sinA, float cosA, float sinB, float cosB) {
+    return cosA > cosB ? 0.0f : sinA * cosB - cosA * sinB;
+}
+
+// Angle between unit vectors, stable near 0 and pi.
+float angleBetween(Vec3 a, Vec3 b) {
+    if (dot(a, b) < 0) return kPi - 2 * std::asin(std::min(1.0f, length(a + b) / 2));
+    return 2 * std::asin(std::min(1.0f, length(b - a) / 2));
+}
+
+}  // namespace
+
+LightBounds lightBounds(const Primitive& prim) {
+    LightBounds b;
+    b.phi = prim.material.Le * kPi * prim.area;  // Phi = Le pi A, as Scene's power distribution
+    b.cosThetaE = 0;                             // Lambertian: emits up to pi / 2 from the normal
+    if (prim.kind == Primitive::Kind::Sphere) {
+        const Vec3 r{prim.radius, prim.radius, prim.radius};
+        b.bmin = prim.v[0] - r, b.bmax = prim.v[0] + r;
+        b.cosThetaO = -1;  // normals in every direction
+        return b;
+    }
+    for (const Vec3& v : prim.v) {
+        b.bmin = {std::min(b.bmin.x, v.x), std::min(b.bmin.y, v.y), std::min(b.bmin.z, v.z)};
+        b.bmax = {std::max(b.bmax.x, v.x), std::max(b.bmax.y, v.y), std::max(b.bmax.z, v.z)};
+    }
+    b.w = prim.n;
+    b.cosThetaO = 1;  // one planar quad: one normal
+    return b;
+}
+
+LightBounds unionBounds(const LightBounds& a, const LightBounds& b) {
+    if (a.phi == 0) return b;
+    if (b.phi == 0) return a;
+    LightBounds u;
+    u.bmin = {std::min(a.bmin.x, b.bmin.x), std::min(a.bmin.y, b.bmin.y), std::min(a.bmin.z, b.bmin.z)};
+    u.bmax = {std::max(a.bmax.x, b.bmax.x), std::max(a.bmax.y, b.bmax.y), std::max(a.bmax.z, b.bmax.z)};
+    u.phi = a.phi + b.phi;
+    u.cosThetaE = std::min(a.cosThetaE, b.cosThetaE);
+    // Cone union (pbrt-v4 DirectionCone Union): the smallest cone holding both.
+    const float thetaA = safeAcos(a.cosThetaO), thetaB = safeAcos(b.cosThetaO);
+    const float thetaD = angleBetween(a.w, b.w);
+    if (std::min(thetaD + thetaB, kPi) <= thetaA) {
+        u.w = a.w, u.cosThetaO = a.cosThetaO;
+    } else if (std::min(thetaD + thetaA, kPi) <= thetaB) {
+        u.w = b.w, u.cosThetaO = b.cosThetaO;
+    } else {
+        const float thetaO = (thetaA + thetaD + thetaB) / 2;
+        const Vec3 axis = cross(a.w, b.w);
+        if (thetaO >= kPi || lengthSquared(axis) == 0) {
+            u.w = a.w, u.cosThetaO = -1;
+        } else {
+            // Rotate a.w toward b.w by thetaO - thetaA about their common normal (Rodrigues; axis is normal to a.w).
+            const Vec3 k = normalize(axis);
+            const float th = thetaO - thetaA;
+            u.w = normalize(a.w * std::cos(th) + cross(k, a.w) * std::sin(th));
+            // Float rounding must not make the cone tighter than its members: widen by 1e-4 rad.
+            u.cosThetaO = std::cos(std::min(kPi, thetaO + 1e-4f));
+        }
+    }
+    return u;
+}
+
+float lightImportance(const LightBounds& b, Vec3 p, Vec3 n) {
+    // pbrt-v4 LightBounds::Importance: Phi cos(theta') / d^2, with theta' the
+    // smallest angle between the emission cone and the direction to p that
+    // the box allows, times the bound on the receiver's cosine.
+    const Vec3 pc = (b.bmin + b.bmax) * 0.5f;
+    const Vec3 diag = b.bmax - b.bmin;
+    float d2 = lengthSquared(p - pc);
+    d2 = std::max(d2, length(diag) / 2);  // as pbrt-v4: no blow-up near or inside the box
+    const Vec3 wi = d2 > 0 && lengthSquared(p - pc) > 0 ? normalize(p - pc) : Vec3{0, 0, 1};
+    const float cosThetaW = dot(b.w, wi);
+    const float sinThetaW = safeSqrt(1 - cosThetaW * cosThetaW);
+    // Directions from p subtended by the box's bounding sphere (pbrt-v4 BoundSubtendedDirections).
+    const float r2 = lengthSquared(diag) / 4;
+    const float dc2 = lengthSquared(p - pc);
+    float cosThetaB = -1;
+    if (dc2 >= r2) cosThetaB = safeSqrt(1 - r2 / dc2);
+    const float sinThetaB = safeSqrt(1 - cosThetaB * cosThetaB);
+    const float sinThetaO = safeSqrt(1 - b.cosThetaO * b.cosThetaO);
+    const float cosThetaX = cosSubClamped(sinThetaW, cosThetaW, sinThetaO, b.cosThetaO);
+    const float sinThetaX = sinSubClamped(sinThetaW, cosThetaW, sinThetaO, b.cosThetaO);
+    const float cosThetaP = cosSubClamped(sinThetaX, cosThetaX, sinThetaB, cosThetaB);
+    if (cosThetaP <= b.cosThetaE) return 0;
+    float importance = b.phi * cosThetaP / d2;
+    if (n.x != 0 || n.y != 0 || n.z != 0) {
+        // Two-sided receivers: |cos theta_i| bounded over the box.
+        const float cosThetaI = std::fabs(dot(wi, n));
+        const float sinThetaI = safeSqrt(1 - cosThetaI * cosThetaI);
+        importance *= cosSubClamped(sinThetaI, cosThetaI, sinThetaB, cosThetaB);
+    }
+    return std::max(importance, 0.0f);
+}
+
+LightSampler::LightSampler(const Scene& scene, LightSamplerKind kind)
+    : scene_(scene), kind_(scene.lightCount() > 1 ? kind : LightSamplerKind::Power) {
+    if (kind_ != LightSamplerKind::Tree) return;
+    const auto t0 = std::chrono::steady_clock::now();
+    const int n = scene.lightCount();
+    std::vector<LightBounds> lb(n);
+    std::vector<int> order(n);
+    for (int i = 0; i < n; ++i) lb[i] = lightBounds(scene.primitive(scene.lightPrim(i))), order[i] = i;
+    trail_.assign(n, 0);
+    nodes_.reserve(2 * n);
+    build(order, 0, n, lb, 0, 0);
+    buildSeconds_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// Median split of the centroids along their longest axis: light counts halve
+// at every level, so depth is ceil(log2 N) + 1.
+int LightSampler::build(std::vector<int>& lights, int begin, int end, const std::vector<LightBounds>& lb,
+                        uint64_t trail, int depth) {
+    const int self = static_cast<int>(nodes_.size());
+    nodes_.push_back({});
+    depth_ = std::max(depth_, depth + 1);
+    if (end - begin == 1) {
+        const int li = lights[begin];
+        nodes_[self].bounds = lb[li];
+        nodes_[self].index = li;
+        nodes_[self].leaf = true;
+        trail_[li] = trail;
+        return self;
+    }
+    Vec3 cmin{INFINITY, INFINITY, INFINITY}, cmax{-INFINITY, -INFINITY, -INFINITY};
+    auto centroid = [&](int li) { return (lb[li].bmin + lb[li].bmax) * 0.5f; };
+    for (int i = begin; i < end; ++i) {
+        const Vec3 c = centroid(lights[i]);
+        cmin = {std::min(cmin.x, c.x), std::min(cmin.y, c.y), std::min(cmin.z, c.z)};
+        cmax = {std::max(cmax.x, c.x), std::max(cmax.y, c.y), std::max(cmax.z, c.z)};
+    }
+    const Vec3 ext = cmax - cmin;
+    const int axis = ext.x >= ext.y && ext.x >= ext.z ? 0 : (ext.y >= ext.z ? 1 : 2);
+    auto key = [&](int li) { const Vec3 c = centroid(li); return axis == 0 ? c.x : (axis == 1 ? c.y : c.z); };
+    std::sort(lights.begin() + begin, lights.begin() + end, [&](int a, int b) {
+        const float ka = key(a), kb = key(b);
+        return ka < kb || (ka == kb && a < b);
+    });
+    const int mid = begin + (end - begin) / 2;
+    build(lights, begin, mid, lb, trail, depth + 1);
+    const int second = build(lights, mid, end, lb, trail | (uint64_t(1) << depth), depth + 1);
+    nodes_[self].index = second;
+    nodes_[self].bounds = unionBounds(nodes_[self + 1].bounds, nodes_[second].bounds);
+    return self;
+}
+
+LightChoice LightSampler::sample(Vec3 p, Vec3 n, float u) const {
+    const int count = scene_.lightCount();
+    if (count == 0) return {};
+    if (kind_ == LightSamplerKind::Power) {
+        // Same choice as Scene::sampleLightPoint.
+        float pmf = 1;
+        const int li = count == 1 ? 0 : scene_.lightIndex(scene_.sampleLightPoint(u, {0.5f, 0.5f}).prim);
+        pmf = scene_.lightPickPmf(scene_.lightPrim(li));
+        return {li, pmf};
+    }
+    if (kind_ == LightSamplerKind::Uniform) {
+        const int li = std::min(static_cast<int>(u * float(count)), count - 1);
+        return {li, 1.0f / float(count)};
+    }
+    int node = 0;
+    float pmf = 1;
+    for (;;) {
+        const Node& nd = nodes_[node];
+        if (nd.leaf) return {nd.index, pmf};
+        const float i0 = lightImportance(nodes_[node + 1].bounds, p, n);
+        const float i1 = lightImportance(nodes_[nd.index].bounds, p, n);
+        if (!(i0 + i1 > 0)) return {};
+        const float p0 = i0 / (i0 + i1);
+        if (u < p0) {
+            u = std::min(u / p0, 0x1.fffffep-1f);
+            pmf *= p0;
+            node = node + 1;
+        } else {
+            u = std::min((u - p0) / (1 - p0), 0x1.fffffep-1f);
+            pmf *= 1 - p0;
+            node = nd.index;
+        }
+    }
+}
+
+float LightSampler::pmf(Vec3 p, Vec3 n, int light) const {
+    const int count = scene_.lightCount();
+    if (light < 0 || light >= count) return 0;
+    if (kind_ == LightSamplerKind::Power) return scene_.lightPickPmf(scene_.lightPrim(light));
+    if (kind_ == LightSamplerKind::Uniform) return 1.0f / float(count);
+    const uint64_t trail = trail_[light];
+    int node = 0, depth = 0;
+    float pmf = 1;
+    while (!nodes_[node].leaf) {
+        const Node& nd = nodes_[node];
+        const float i0 = lightImportance(nodes_[node + 1].bounds, p, n);
+        const float i1 = lightImportance(nodes_[nd.index].bounds, p, n);
+        if (!(i0 + i1 > 0)) return 0;
+        const float p0 = i0 / (i0 + i1);
+        if ((trail >> depth) & 1) pmf *= 1 - p0, node = nd.index;
+        else pmf *= p0, node = node + 1;
+        ++depth;
+    }
+    return pmf;
+}
+
+LightPoint LightSampler::sampleLightPointAt(Vec3 p, Vec3 n, float uLight, Vec2 u) const {
+    LightPoint lp;
+    const LightChoice c = sample(p, n, uLight);
+    if (c.light < 0 || !(c.pmf > 0)) return lp;
+    const int prim = scene_.lightPrim(c.light);
+    const Primitive& pr = scene_.primitive(prim);
+    samplePrimitiveArea(pr, u, &lp.p, &lp.ng);
+    lp.Le = pr.material.Le;
+    lp.pdfA = c.pmf / pr.area;
+    lp.prim = prim;
+    return lp;
+}
+
+uint64_t LightSampler::memoryBytes() const {
+    return sizeof(*this) + nodes_.capacity() * sizeof(Node) + trail_.capacity() * sizeof(uint64_t);
+}
+
+}  // namespace tb

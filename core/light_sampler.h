@@ -1,0 +1,104 @@
+// Light selection at a shading point, for next-event estimation and for
+// BDPT's s = 1 strategy: which luminaire to sample, and the probability of
+// that choice (needed by MIS wherever the same light point can be reached by
+// another strategy).
+//
+//   power    by emitted power Le pi A, independent of the point (the scene's
+//            own distribution: Scene::sampleLightPoint, bit for bit)
+//   uniform  1 / N
+//   tree     a light BVH: at every node, descend into a child with
+//            probability proportional to its importance at (p, n), from
+//            power, distance and orientation bounds (Conty Estevez and Kulla
+//            2018, "Importance Sampling of Many Lights with Adaptive Tree
+//            Splitting"; the importance of pbrt-v4's LightBounds and the
+//            traversal of its BVHLightSampler).
+//
+// pmf(p, n, light) repeats the traversal along the light's path from the
+// root with the same float arithmetic, so it equals the probability sample()
+// uses. A zero importance is returned only where the bounds prove that no
+// light in the node emits toward p (front-face emitters); the estimators stay
+// unbiased anyway because MIS gives such points to the other strategies.
+// Deterministic (the build sorts by centroid, ties by index) and read-only
+// after construction, so thread-safe.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "scene.h"
+
+namespace tb {
+
+enum class LightSamplerKind : uint8_t { Power, Uniform, Tree };
+
+// "power", "uniform" or "tree"; anything else throws ParamError naming `param`.
+LightSamplerKind parseLightSamplerKind(const std::string& value, const std::string& param);
+const char* lightSamplerName(LightSamplerKind kind);
+
+// Bounds of a set of luminaires (pbrt-v4 LightBounds): box of their points,
+// total power, a cone of normals (axis w, half-angle theta_o) and the
+// emission half-angle theta_e around each normal (pi / 2: Lambertian).
+struct LightBounds {
+    Vec3 bmin{INFINITY, INFINITY, INFINITY}, bmax{-INFINITY, -INFINITY, -INFINITY};
+    Vec3 w{0, 0, 1};
+    float phi = 0;
+    float cosThetaO = 1;
+    float cosThetaE = 0;
+};
+LightBounds lightBounds(const Primitive& prim);  // one luminaire
+LightBounds unionBounds(const LightBounds& a, const LightBounds& b);
+// Importance of the bounded lights at point p with surface normal n (n = 0:
+// no surface, as in a medium). pbrt-v4 LightBounds::Importance.
+float lightImportance(const LightBounds& b, Vec3 p, Vec3 n);
+
+struct LightChoice {
+    int light = -1;  // Scene light index (Scene::lightPrim), -1: none
+    float pmf = 0;
+};
+
+class LightSampler {
+public:
+    // One-light scenes always get `power` (nothing to choose: bit-identical).
+    LightSampler(const Scene& scene, LightSamplerKind kind);
+
+    LightSamplerKind kind() const { return kind_; }
+    LightChoice sample(Vec3 p, Vec3 n, float u) const;
+    float pmf(Vec3 p, Vec3 n, int light) const;
+
+    // A point on the chosen luminaire, area density pdfA including the pmf.
+    LightPoint sampleLightPoint(Vec3 p, Vec3 n, float uLight, Vec2 u) const {
+        if (kind_ == LightSamplerKind::Power) return scene_.sampleLightPoint(uLight, u);
+        return sampleLightPointAt(p, n, uLight, u);
+    }
+    // Density of light point on primitive `prim` chosen from (p, n); 0 if not a light.
+    float pdfA(Vec3 p, Vec3 n, int prim) const {
+        if (kind_ == LightSamplerKind::Power) return scene_.lightPdfA(prim);
+        const int li = scene_.lightIndex(prim);
+        return li < 0 ? 0.0f : pmf(p, n, li) / scene_.primitive(prim).area;
+    }
+
+    // Build facts for the run report.
+    double buildSeconds() const { return buildSeconds_; }
+    uint64_t memoryBytes() const;
+    int nodeCount() const { return static_cast<int>(nodes_.size()); }
+    int depth() const { return depth_; }
+
+private:
+    struct Node {
+        LightBounds bounds;
+        int index = -1;  // leaf: light index; interior: second child (first is this + 1)
+        bool leaf = false;
+    };
+    int build(std::vector<int>& lights, int begin, int end, const std::vector<LightBounds>& lb, uint64_t trail, int depth);
+    LightPoint sampleLightPointAt(Vec3 p, Vec3 n, float uLight, Vec2 u) const;
+
+    const Scene& scene_;
+    LightSamplerKind kind_;
+    std::vector<Node> nodes_;
+    std::vector<uint64_t> trail_;  // per light: bit k = branch taken at depth k (1 = second child)
+    int depth_ = 0;
+    double buildSeconds_ = 0;
+};
+
+}  // namespace tb

@@ -1,0 +1,423 @@
+// Light selection (core/light_sampler.h) and emission (core/light_emission.h):
+// sampling against the claimed pmf, the selected point's density, MIS with a
+// light sampler in BDPT, and that every integrator still converges to the
+// same image with every light sampler.
+//
+// Tolerances and seeds:
+// - Chi-square tests (Pearson, cells below 5 expected pooled, tests/chi2.h)
+//   reject at p < 1e-6 each; binomial frequency checks at 5 sigma two-sided
+//   (5.7e-7 each). With the 2 scenes x 3 samplers x 8 points x (2 chi-square
+//   + at most 100 frequency checks) of this file, the family-wise false-alarm
+//   rate stays below 1e-3 (Bonferroni). Seeds: Rng(kSeed, point, sample).
+// - Image tests use tests/test_util.h: block means with standard errors from
+//   the per-pass values, Bonferroni over blocks at family-wise 1e-3 per case,
+//   seeds 7 and 11 (RenderSpec).
+// - Deterministic identities (pmf sums, pmf returned = pmf evaluated, MIS
+//   weights against explicit products) use float-rounding tolerances.
+#include <gtest/gtest.h>
+
+#include <cstring>
+
+#include "chi2.h"
+#include "core/light_emission.h"
+#include "core/light_sampler.h"
+#include "core/params.h"
+#include "core/subpath.h"
+#include "test_util.h"
+
+namespace {
+
+using tbtest::BlockImage;
+using tbtest::RenderSpec;
+
+constexpr uint64_t kSeed = 20261213;
+constexpr double kChi2Alpha = 1e-6;
+constexpr double kAlpha = 1e-3;
+
+struct ShadingPoint {
+    tb::Vec3 p, n;
+};
+
+// Shading points: first hits of camera rays in the default view, and points
+// on random primitives anywhere in the scene (other rooms of scene9 too),
+// with either side's normal.
+std::vector<ShadingPoint> shadingPoints(const tb::Scene& scene, int count) {
+    std::vector<ShadingPoint> pts;
+    const tb::Camera camera(tb::CameraParams{}, 64, 48);
+    for (int k = 0; pts.size() < size_t(count); ++k) {
+        tb::Rng rng(kSeed, 1000 + k, 0);
+        if (k % 2 == 0) {
+            const auto hit = scene.intersect(camera.generateRay(rng.uniform() * 64, rng.uniform() * 48));
+            if (hit && !scene.material(hit->prim).isEmissive()) pts.push_back({hit->p, hit->ng});
+        } else {
+            const int prim = std::min(int(rng.uniform() * float(scene.primitiveCount())), scene.primitiveCount() - 1);
+            if (scene.material(prim).isEmissive()) continue;
+            tb::Vec3 p, n;
+            tb::samplePrimitiveArea(scene.primitive(prim), {rng.uniform(), rng.uniform()}, &p, &n);
+            pts.push_back({p, rng.uniform() < 0.5f ? n : -n});
+        }
+    }
+    return pts;
+}
+
+struct SamplerCase {
+    std::string scene;
+    tb::LightSamplerKind kind;
+};
+
+void PrintTo(const SamplerCase& c, std::ostream* os) { *os << c.scene << " " << tb::lightSamplerName(c.kind); }
+
+class Selection : public testing::TestWithParam<SamplerCase> {};
+
+// The light chosen by sample() follows pmf(): chi-square over lights, a
+// binomial check of each frequent light's frequency, pmf() summing to 1, and
+// sample() returning the pmf that pmf() evaluates for its light.
+TEST_P(Selection, FrequenciesMatchThePmf) {
+    const auto scene = tbtest::loadScene(GetParam().scene);
+    const tb::LightSampler sampler(*scene, GetParam().kind);
+    ASSERT_EQ(sampler.kind(), GetParam().kind);
+    const int L = scene->lightCount(), N = 200000;
+    int frequencyChecks = 0, pointIndex = 0;
+    for (const ShadingPoint& sp : shadingPoints(*scene, 8)) {
+        std::vector<double> pmf(L), obs(L, 0.0), expected(L);
+        double sum = 0;
+        for (int l = 0; l < L; ++l) sum += pmf[l] = sampler.pmf(sp.p, sp.n, l);
+        ASSERT_NEAR(sum, 1.0, 1e-4) << "pmf does not sum to 1";
+        for (int k = 0; k < N; ++k) {
+            tb::Rng rng(kSeed, uint64_t(pointIndex), uint64_t(k));
+            const tb::LightChoice c = sampler.sample(sp.p, sp.n, rng.uniform());
+            ASSERT_GE(c.light, 0);
+            ASSERT_GT(c.pmf, 0);
+            if (k < 2000) {
+                ASSERT_NEAR(c.pmf, pmf[c.light], 1e-6 * pmf[c.light]) << "sample() and pmf() disagree";
+            }
+            obs[c.light] += 1;
+        }
+        for (int l = 0; l < L; ++l) expected[l] = N * pmf[l];
+        const tbtest::Chi2Result r = tbtest::chi2Test(obs, expected);
+        EXPECT_GT(r.p, kChi2Alpha) << r.describe();
+        for (int l = 0; l < L; ++l) {
+            if (expected[l] < 100) continue;  // the chi-square covers the rare ones
+            const double sd = std::sqrt(N * pmf[l] * (1 - pmf[l]));
+            EXPECT_LE(std::fabs(obs[l] - expected[l]), 5 * sd) << "light " << l << " pmf " << pmf[l];
+        }
+        ++frequencyChecks, ++pointIndex;
+    }
+    EXPECT_EQ(frequencyChecks, 8);
+}
+
+// The selected point: (light, 4 x 4 cell of the quad's parameter square)
+// against pdfA times the cell's area, pdfA = pmf / area.
+TEST_P(Selection, SelectedPointDensityMatches) {
+    const auto scene = tbtest::loadScene(GetParam().scene);
+    const tb::LightSampler sampler(*scene, GetParam().kind);
+    const int L = scene->lightCount(), N = 200000, G = 4;
+    int pointIndex = 0;
+    for (const ShadingPoint& sp : shadingPoints(*scene, 8)) {
+        std::vector<double> obs(L * G * G, 0.0), expected(L * G * G, 0.0);
+        for (int l = 0; l < L; ++l) {
+            const tb::Primitive& q = scene->primitive(scene->lightPrim(l));
+            ASSERT_TRUE(q.kind == tb::Primitive::Kind::Quad && q.parallelogram) << "test bins parallelograms";
+            const float pdfA = sampler.pdfA(sp.p, sp.n, scene->lightPrim(l));
+            for (int c = 0; c < G * G; ++c) expected[l * G * G + c] = N * pdfA * q.area / (G * G);
+        }
+        for (int k = 0; k < N; ++k) {
+            tb::Rng rng(kSeed + 1, uint64_t(pointIndex), uint64_t(k));
+            const float uL = rng.uniform(), u0 = rng.uniform(), u1 = rng.uniform();
+            const tb::LightPoint lp = sampler.sampleLightPoint(sp.p, sp.n, uL, {u0, u1});
+            ASSERT_GT(lp.pdfA, 0);
+            const int l = scene->lightIndex(lp.prim);
+            const tb::Primitive& q = scene->primitive(lp.prim);
+            ASSERT_NEAR(lp.pdfA, sampler.pdfA(sp.p, sp.n, lp.prim), 1e-6f * lp.pdfA);
+            const tb::Vec3 e1 = q.v[1] - q.v[0], e3 = q.v[3] - q.v[0], d = lp.p - q.v[0];
+            const float a = tb::dot(d, e1) / tb::lengthSquared(e1), b = tb::dot(d, e3) / tb::lengthSquared(e3);
+            const int ia = std::clamp(int(a * G), 0, G - 1), ib = std::clamp(int(b * G), 0, G - 1);
+            obs[l * G * G + ib * G + ia] += 1;
+        }
+        const tbtest::Chi2Result r = tbtest::chi2Test(obs, expected);
+        EXPECT_GT(r.p, kChi2Alpha) << r.describe();
+        ++pointIndex;
+    }
+}
+
+INSTANTIATE_TEST_SUITE_P(Scenes, Selection,
+                         testing::Values(SamplerCase{"scene8.geom", tb::LightSamplerKind::Power},
+                                         SamplerCase{"scene8.geom", tb::LightSamplerKind::Uniform},
+                                         SamplerCase{"scene8.geom", tb::LightSamplerKind::Tree},
+                                         SamplerCase{"scene9.geom", tb::LightSamplerKind::Power},
+                                         SamplerCase{"scene9.geom", tb::LightSamplerKind::Uniform},
+                                         SamplerCase{"scene9.geom", tb::LightSamplerKind::Tree}),
+                         [](const auto& info) {
+                             return info.param.scene.substr(0, info.param.scene.find('.')) + "_" +
+                                    tb::lightSamplerName(info.param.kind);
+                         });
+
+// The tree's zero importance is conservative: wherever a light's centre is in
+// front of it and the receiver's plane does not hide it, the pmf is positive.
+// And it does its job: under a fixture of scene9, that fixture gets at least
+// a fifth of the probability (power gives it 1 / 100).
+TEST(LightTree, ZeroOnlyWhereNoLightCanReach) {
+    const auto scene = tbtest::loadScene("scene9.geom");
+    const tb::LightSampler tree(*scene, tb::LightSamplerKind::Tree);
+    int checked = 0;
+    for (const ShadingPoint& sp : shadingPoints(*scene, 400))
+        for (int l = 0; l < scene->lightCount(); l += 7) {
+            const tb::Primitive& q = scene->primitive(scene->lightPrim(l));
+            const tb::Vec3 c = (q.v[0] + q.v[2]) * 0.5f, d = sp.p - c;
+            const float dist = tb::length(d);
+            if (tb::dot(q.n, d) > 0.01f * dist && std::fabs(tb::dot(sp.n, d)) > 0.01f * dist) {
+                EXPECT_GT(tree.pmf(sp.p, sp.n, l), 0.0f) << "light " << l;
+                ++checked;
+            }
+        }
+    EXPECT_GT(checked, 1000);
+    for (int l = 0; l < scene->lightCount(); l += 11) {
+        const tb::Primitive& q = scene->primitive(scene->lightPrim(l));
+        const tb::Vec3 c = (q.v[0] + q.v[2]) * 0.5f;
+        const tb::Vec3 floor{c.x + 0.4f, 0.0f, c.z - 0.3f};
+        EXPECT_GT(tree.pmf(floor, {0, 1, 0}, l), 0.2f) << "light " << l;
+    }
+    EXPECT_EQ(tree.nodeCount(), 2 * scene->lightCount() - 1);
+    EXPECT_LE(tree.depth(), 9);  // median split: ceil(log2 100) + 1 levels
+}
+
+// misWeight with strategy 1's own density for vertex 0 (pL0s1) equals
+// p_s^beta / sum_i p_i^beta with explicit products, where p_1 uses pL0s1 and
+// every other strategy pL[0]; weights sum to 1. Random densities, seed kSeed.
+TEST(MisWeight, StrategyOneWithItsOwnLightDensity) {
+    for (int k = 0; k < 2000; ++k) {
+        tb::Rng rng(kSeed, 77, uint64_t(k));
+        tb::PathDensities d;
+        d.n = 2 + int(rng.uniform() * 7);
+        for (int i = 0; i < d.n; ++i) d.pL[i] = 0.05f + 3 * rng.uniform(), d.pC[i] = 0.05f + 3 * rng.uniform();
+        d.pL[d.n - 1] = 0;
+        if (k % 5 == 0) d.delta[1 + int(rng.uniform() * float(d.n - 2))] = d.n > 2;
+        d.pL0s1 = k % 7 == 0 ? 0.0f : 0.01f + 5 * rng.uniform();
+        std::vector<double> p(d.n + 1, 1.0);
+        for (int i = 0; i <= d.n; ++i)
+            for (int j = 0; j < d.n; ++j) p[i] *= j < i ? (j == 0 && i == 1 ? d.pL0s1 : d.pL[j]) : d.pC[j];
+        for (float beta : {1.0f, 2.0f}) {
+            double denom = 0, sum = 0;
+            for (int i = 0; i <= d.n; ++i)
+                if (tb::strategyValid(d, i)) denom += std::pow(p[i], beta);
+            for (int s = 0; s <= d.n; ++s) {
+                if (!tb::strategyValid(d, s) || p[s] == 0) continue;
+                const double w = tb::misWeight(d, s, beta);
+                EXPECT_NEAR(w, std::pow(p[s], beta) / denom, 1e-4 * std::max(1.0, w)) << "case " << k << " s " << s;
+                sum += w;
+            }
+            EXPECT_NEAR(sum, 1.0, 1e-4) << "case " << k << " beta " << beta;
+        }
+    }
+}
+
+// ---------------------------------------------------------------- images
+
+void expectBlocksNear(const BlockImage& b, double expected, const std::string& what) {
+    int m = 0;
+    for (int p : b.pixels) m += p > 0;
+    const double z = tbtest::bonferroniZ(kAlpha, m);
+    for (size_t k = 0; k < b.mean.size(); ++k) {
+        if (b.pixels[k] == 0) continue;
+        const double se = std::max(b.stderr_[k], 1e-6 * expected);
+        EXPECT_LE(std::fabs(b.mean[k] - expected), z * se) << what << " block " << k << ": " << b.mean[k] << " se " << se;
+    }
+}
+
+struct Config {
+    std::string integrator;
+    std::vector<std::string> params;
+};
+
+std::string describe(const Config& c) {
+    std::string s = c.integrator;
+    for (const auto& p : c.params) s += " " + p;
+    return s;
+}
+
+const std::vector<Config> kEveryLightChoice = {
+    {"pt", {"light_sampler=power"}},
+    {"pt", {"light_sampler=uniform"}},
+    {"pt", {"light_sampler=tree"}},
+    {"bdpt", {"light_sampler=power", "emission=power"}},
+    {"bdpt", {"light_sampler=uniform", "emission=power"}},
+    {"bdpt", {"light_sampler=tree", "emission=power"}},
+    {"bdpt", {"light_sampler=power", "emission=image"}},
+    {"bdpt", {"light_sampler=tree", "emission=image"}},
+    {"lt", {"emission=image"}},
+};
+
+// scene0 has six luminaires (every wall l 0.5 0.25): L = 0.5 (1 - 0.5^6) at
+// 5 levels, in every pixel, whichever light each strategy picks.
+TEST(LightChoiceFurnace, Scene0MatchesClosedFormWithEveryLightChoice) {
+    const auto scene = tbtest::loadScene("scene0.geom");
+    ASSERT_EQ(scene->lightCount(), 6);
+    for (const Config& c : kEveryLightChoice) {
+        RenderSpec rs;
+        rs.integrator = c.integrator;
+        rs.params = c.params;
+        rs.spp = 32;
+        const BlockImage b = tbtest::renderBlocks(*scene, rs);
+        const double expected = 0.5 * (1 - std::pow(0.5, 6));
+        ASSERT_LT(b.imageStderr, 0.01 * expected) << describe(c) << ": too noisy to detect a 1% bias";
+        expectBlocksNear(b, expected, describe(c));
+        EXPECT_EQ(b.stats.counters.invalidSamples, 0u) << describe(c);
+    }
+}
+
+// The same furnace around a glass and a mirror sphere (paths through delta
+// vertices, where strategy 1 is invalid at some vertices): uniform 0.5 in the
+// limit, truncation bias at 20 levels below 6.2e-5 (integrator_test.cpp).
+TEST(LightChoiceFurnace, GlassAndMirrorFurnaceWithLightSamplers) {
+    const std::string text =
+        "q -3 0 -3  -3 0 3  3 0 3  3 0 -3  l 0.5 0.25\n"
+        "q -3 3 -3  3 3 -3  3 3 3  -3 3 3  l 0.5 0.25\n"
+        "q -3 0 -3  3 0 -3  3 3 -3  -3 3 -3  l 0.5 0.25\n"
+        "q -3 0 3  -3 3 3  3 3 3  3 0 3  l 0.5 0.25\n"
+        "q -3 0 -3  -3 3 -3  -3 3 3  -3 0 3  l 0.5 0.25\n"
+        "q 3 0 -3  3 0 3  3 3 3  3 3 -3  l 0.5 0.25\n"
+        "s 0.6 0.8 0.2 0.6 t 1.5\n"
+        "s -1.0 1.0 0.9 0.6 s 1\n";
+    const auto scene = tbtest::loadScene(text, true);
+    for (const Config& c : {Config{"pt", {"light_sampler=tree"}}, Config{"bdpt", {"light_sampler=tree", "emission=image"}}}) {
+        RenderSpec rs;
+        rs.integrator = c.integrator;
+        rs.params = c.params;
+        rs.maxBounces = 20;
+        rs.spp = c.integrator == "bdpt" ? 24 : 64;
+        const BlockImage b = tbtest::renderBlocks(*scene, rs);
+        ASSERT_LT(b.imageStderr, 0.005) << describe(c);
+        int m = 0;
+        for (int p : b.pixels) m += p > 0;
+        const double z = tbtest::bonferroniZ(kAlpha, m);
+        for (size_t k = 0; k < b.mean.size(); ++k)
+            EXPECT_LE(std::fabs(b.mean[k] - 0.5), z * b.stderr_[k] + 6.2e-5) << describe(c) << " block " << k;
+    }
+}
+
+// Per-block agreement with pt using power (today's estimator): se =
+// sqrt(se_a^2 + se_b^2), Bonferroni over blocks, family-wise 1e-3 per case.
+struct AgreeCase {
+    std::string scene;
+    Config config;
+    int spp;
+};
+
+void PrintTo(const AgreeCase& c, std::ostream* os) { *os << c.scene << " " << describe(c.config); }
+
+class LightChoiceAgreement : public testing::TestWithParam<AgreeCase> {};
+
+TEST_P(LightChoiceAgreement, MatchesPathTracerWithPower) {
+    const AgreeCase& c = GetParam();
+    const auto scene = tbtest::loadScene(c.scene);
+    RenderSpec rs;
+    rs.width = 48, rs.height = 36, rs.block = 12;
+    rs.integrator = "pt";
+    rs.params = {"light_sampler=power"};
+    rs.spp = 1024;
+    const BlockImage ref = tbtest::renderBlocks(*scene, rs);
+    rs.integrator = c.config.integrator;
+    rs.params = c.config.params;
+    rs.seed = 11;
+    rs.spp = c.spp;
+    const BlockImage b = tbtest::renderBlocks(*scene, rs);
+    int m = 0;
+    std::vector<double> rel;
+    for (size_t k = 0; k < b.mean.size(); ++k)
+        if (b.pixels[k] > 0) ++m, rel.push_back(std::hypot(ref.stderr_[k], b.stderr_[k]) / std::max(1e-9, ref.mean[k]));
+    std::sort(rel.begin(), rel.end());
+    // Power: the median block's difference is known to 3%, so a bias of 10% in a block fails.
+    ASSERT_LT(rel[rel.size() / 2], 0.03) << "too noisy to compare";
+    const double z = tbtest::bonferroniZ(kAlpha, m + 1);
+    for (size_t k = 0; k < b.mean.size(); ++k) {
+        if (b.pixels[k] == 0) continue;
+        const double se = std::hypot(ref.stderr_[k], b.stderr_[k]);
+        EXPECT_LE(std::fabs(b.mean[k] - ref.mean[k]), z * se)
+            << c.scene << " " << describe(c.config) << " block " << k << ": " << b.mean[k] << " vs " << ref.mean[k] << " se " << se;
+    }
+    EXPECT_LE(std::fabs(b.imageMean - ref.imageMean), z * std::hypot(ref.imageStderr, b.imageStderr));
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Scenes, LightChoiceAgreement,
+    testing::Values(AgreeCase{"scene8.geom", {"pt", {"light_sampler=tree"}}, 512},
+                    AgreeCase{"scene9.geom", {"pt", {"light_sampler=tree"}}, 512},
+                    AgreeCase{"scene10.geom", {"pt", {"light_sampler=tree"}}, 512},
+                    AgreeCase{"scene8.geom", {"bdpt", {"light_sampler=tree", "emission=power"}}, 256},
+                    AgreeCase{"scene8.geom", {"bdpt", {"light_sampler=tree", "emission=image"}}, 256},
+                    AgreeCase{"scene8.geom", {"lt", {"emission=image"}}, 1024}),
+    [](const auto& info) {
+        std::string s = info.param.scene.substr(0, info.param.scene.find('.')) + "_" + info.param.config.integrator;
+        for (const auto& p : info.param.config.params) s += "_" + p.substr(p.find('=') + 1);
+        return s;
+    });
+
+// One-light scenes skip light selection and emission estimates: every choice
+// gives the same bits as power (today's code path).
+TEST(OneLight, EveryChoiceIsBitIdentical) {
+    for (const char* name : {"scene3.geom", "scene5.geom"}) {
+        const auto scene = tbtest::loadScene(name);
+        for (const std::string integrator : {"pt", "bdpt", "lt"}) {
+            RenderSpec rs;
+            rs.integrator = integrator;
+            rs.width = 40, rs.height = 30, rs.spp = 4;
+            rs.params = integrator == "lt" ? std::vector<std::string>{"emission=power"}
+                        : integrator == "pt" ? std::vector<std::string>{"light_sampler=power"}
+                                             : std::vector<std::string>{"light_sampler=power", "emission=power"};
+            const BlockImage base = tbtest::renderBlocks(*scene, rs);
+            std::vector<std::vector<std::string>> others = {{}};  // the defaults
+            if (integrator == "pt") others.push_back({"light_sampler=uniform"});
+            if (integrator == "bdpt") others.push_back({"light_sampler=uniform", "emission=image"});
+            if (integrator != "pt") others.push_back({"emission=image"});
+            for (const auto& params : others) {
+                rs.params = params;
+                const BlockImage b = tbtest::renderBlocks(*scene, rs);
+                EXPECT_EQ(0, std::memcmp(base.image.data(), b.image.data(), base.image.size() * sizeof(float)))
+                    << name << " " << describe({integrator, params});
+            }
+        }
+    }
+}
+
+// Counter-based randomness survives the tree and the emission pass.
+TEST(LightChoiceDeterminism, BitIdenticalAcrossThreadCounts) {
+    const auto scene = tbtest::loadScene("scene8.geom");
+    for (const Config& c : {Config{"pt", {"light_sampler=tree"}}, Config{"bdpt", {"emission=image"}}, Config{"lt", {"emission=image"}}}) {
+        std::vector<float> first;
+        for (int threads : {1, 2}) {
+            RenderSpec rs;
+            rs.integrator = c.integrator;
+            rs.params = c.params;
+            rs.width = 40, rs.height = 30, rs.spp = 3, rs.threads = threads;
+            const BlockImage b = tbtest::renderBlocks(*scene, rs);
+            if (first.empty()) first = b.image;
+            else EXPECT_EQ(0, std::memcmp(first.data(), b.image.data(), first.size() * sizeof(float))) << describe(c);
+        }
+    }
+}
+
+TEST(LightChoiceParams, UnknownValuesAreErrors) {
+    EXPECT_THROW(tb::makeIntegrator("pt", tb::ParamMap::fromStrings({"light_sampler=bvh"})), tb::ParamError);
+    EXPECT_THROW(tb::makeIntegrator("bdpt", tb::ParamMap::fromStrings({"emission=photons"})), tb::ParamError);
+    EXPECT_THROW(tb::makeIntegrator("lt", tb::ParamMap::fromStrings({"emission=tree"})), tb::ParamError);
+}
+
+// The image-driven emission distribution of scene10 puts its mass on the few
+// rooms the camera sees, and keeps every light possible (the power floor).
+TEST(ImageEmission, ConcentratesOnVisibleRoomsAndKeepsEveryLight) {
+    const auto scene = tbtest::loadScene("scene10.geom");
+    const tb::Camera camera(tb::CameraParams{}, 64, 48);
+    const tb::RenderContext ctx{*scene, camera, 5, {}, 1};
+    const tb::LightSampler tree(*scene, tb::LightSamplerKind::Tree);
+    const tb::EmissionDistribution e(ctx, tree, 4096, 0.1f);
+    ASSERT_EQ(e.kind(), tb::EmissionKind::Image);
+    double sum = 0;
+    for (int l = 0; l < scene->lightCount(); ++l) {
+        EXPECT_GE(e.pmf(l), 0.1f * scene->lightPickPmf(scene->lightPrim(l)) * 0.999f) << l;
+        sum += e.pmf(l);
+    }
+    EXPECT_NEAR(sum, 1.0, 1e-4);
+    EXPECT_LE(e.lightsHolding(0.8), 10);
+}
+
+}  // namespace
