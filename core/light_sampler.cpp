@@ -96,37 +96,51 @@ LightBounds unionBounds(const LightBounds& a, const LightBounds& b) {
     return u;
 }
 
-float lightImportance(const LightBounds& b, Vec3 p, Vec3 n) {
+LightSampler::NodeBounds LightSampler::NodeBounds::from(const LightBounds& b) {
+    NodeBounds nb;
+    nb.pc = (b.bmin + b.bmax) * 0.5f;
+    const Vec3 diag = b.bmax - b.bmin;
+    nb.r2 = lengthSquared(diag) / 4;
+    nb.d2min = length(diag) / 2;
+    nb.w = b.w;
+    nb.phi = b.phi;
+    nb.cosThetaO = b.cosThetaO;
+    nb.sinThetaO = safeSqrt(1 - b.cosThetaO * b.cosThetaO);
+    nb.cosThetaE = b.cosThetaE;
+    return nb;
+}
+
+float LightSampler::NodeBounds::importance(Vec3 p, Vec3 n) const {
     // pbrt-v4 LightBounds::Importance: Phi cos(theta') / d^2, with theta' the
     // smallest angle between the emission cone and the direction to p that
     // the box allows, times the bound on the receiver's cosine.
-    const Vec3 pc = (b.bmin + b.bmax) * 0.5f;
-    const Vec3 diag = b.bmax - b.bmin;
-    float d2 = lengthSquared(p - pc);
-    d2 = std::max(d2, length(diag) / 2);  // as pbrt-v4: no blow-up near or inside the box
-    const Vec3 wi = d2 > 0 && lengthSquared(p - pc) > 0 ? normalize(p - pc) : Vec3{0, 0, 1};
-    const float cosThetaW = dot(b.w, wi);
+    const Vec3 d = p - pc;
+    const float dc2 = lengthSquared(d);
+    const float d2 = std::max(dc2, d2min);  // as pbrt-v4 (max(d^2, |diag| / 2)): no blow-up near the box
+    const Vec3 wi = dc2 > 0 ? d * (1 / std::sqrt(dc2)) : Vec3{0, 0, 1};
+    const float cosThetaW = dot(w, wi);
     const float sinThetaW = safeSqrt(1 - cosThetaW * cosThetaW);
     // Directions from p subtended by the box's bounding sphere (pbrt-v4 BoundSubtendedDirections).
-    const float r2 = lengthSquared(diag) / 4;
-    const float dc2 = lengthSquared(p - pc);
-    float cosThetaB = -1;
-    if (dc2 >= r2) cosThetaB = safeSqrt(1 - r2 / dc2);
-    const float sinThetaB = safeSqrt(1 - cosThetaB * cosThetaB);
-    const float sinThetaO = safeSqrt(1 - b.cosThetaO * b.cosThetaO);
-    const float cosThetaX = cosSubClamped(sinThetaW, cosThetaW, sinThetaO, b.cosThetaO);
-    const float sinThetaX = sinSubClamped(sinThetaW, cosThetaW, sinThetaO, b.cosThetaO);
+    float cosThetaB = -1, sinThetaB = 0;
+    if (dc2 >= r2) {
+        const float sin2 = dc2 > 0 ? r2 / dc2 : 0.0f;
+        cosThetaB = safeSqrt(1 - sin2), sinThetaB = std::sqrt(sin2);
+    }
+    const float cosThetaX = cosSubClamped(sinThetaW, cosThetaW, sinThetaO, cosThetaO);
+    const float sinThetaX = sinSubClamped(sinThetaW, cosThetaW, sinThetaO, cosThetaO);
     const float cosThetaP = cosSubClamped(sinThetaX, cosThetaX, sinThetaB, cosThetaB);
-    if (cosThetaP <= b.cosThetaE) return 0;
-    float importance = b.phi * cosThetaP / d2;
+    if (cosThetaP <= cosThetaE) return 0;
+    float result = phi * cosThetaP / d2;
     if (n.x != 0 || n.y != 0 || n.z != 0) {
         // Two-sided receivers: |cos theta_i| bounded over the box.
         const float cosThetaI = std::fabs(dot(wi, n));
         const float sinThetaI = safeSqrt(1 - cosThetaI * cosThetaI);
-        importance *= cosSubClamped(sinThetaI, cosThetaI, sinThetaB, cosThetaB);
+        result *= cosSubClamped(sinThetaI, cosThetaI, sinThetaB, cosThetaB);
     }
-    return std::max(importance, 0.0f);
+    return std::max(result, 0.0f);
 }
+
+float lightImportance(const LightBounds& b, Vec3 p, Vec3 n) { return LightSampler::NodeBounds::from(b).importance(p, n); }
 
 LightSampler::LightSampler(const Scene& scene, LightSamplerKind kind)
     : scene_(scene), kind_(scene.lightCount() > 1 ? kind : LightSamplerKind::Power) {
@@ -151,7 +165,7 @@ int LightSampler::build(std::vector<int>& lights, int begin, int end, const std:
     depth_ = std::max(depth_, depth + 1);
     if (end - begin == 1) {
         const int li = lights[begin];
-        nodes_[self].bounds = lb[li];
+        nodes_[self].bounds = NodeBounds::from(lb[li]);
         nodes_[self].index = li;
         nodes_[self].leaf = true;
         trail_[li] = trail;
@@ -174,8 +188,10 @@ int LightSampler::build(std::vector<int>& lights, int begin, int end, const std:
     const int mid = begin + (end - begin) / 2;
     build(lights, begin, mid, lb, trail, depth + 1);
     const int second = build(lights, mid, end, lb, trail | (uint64_t(1) << depth), depth + 1);
+    LightBounds u;
+    for (int i = begin; i < end; ++i) u = unionBounds(u, lb[lights[i]]);
     nodes_[self].index = second;
-    nodes_[self].bounds = unionBounds(nodes_[self + 1].bounds, nodes_[second].bounds);
+    nodes_[self].bounds = NodeBounds::from(u);
     return self;
 }
 
@@ -198,8 +214,8 @@ LightChoice LightSampler::sample(Vec3 p, Vec3 n, float u) const {
     for (;;) {
         const Node& nd = nodes_[node];
         if (nd.leaf) return {nd.index, pmf};
-        const float i0 = lightImportance(nodes_[node + 1].bounds, p, n);
-        const float i1 = lightImportance(nodes_[nd.index].bounds, p, n);
+        const float i0 = nodes_[node + 1].bounds.importance(p, n);
+        const float i1 = nodes_[nd.index].bounds.importance(p, n);
         if (!(i0 + i1 > 0)) return {};
         const float p0 = i0 / (i0 + i1);
         if (u < p0) {
@@ -224,8 +240,8 @@ float LightSampler::pmf(Vec3 p, Vec3 n, int light) const {
     float pmf = 1;
     while (!nodes_[node].leaf) {
         const Node& nd = nodes_[node];
-        const float i0 = lightImportance(nodes_[node + 1].bounds, p, n);
-        const float i1 = lightImportance(nodes_[nd.index].bounds, p, n);
+        const float i0 = nodes_[node + 1].bounds.importance(p, n);
+        const float i1 = nodes_[nd.index].bounds.importance(p, n);
         if (!(i0 + i1 > 0)) return 0;
         const float p0 = i0 / (i0 + i1);
         if ((trail >> depth) & 1) pmf *= 1 - p0, node = nd.index;

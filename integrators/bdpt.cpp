@@ -88,6 +88,10 @@ public:
         cameraSubpath(ctx, float(px) + ux, float(py) + uy, rng, maxVertices, specular_, camera);
         lightSubpath(ctx, rng, maxVertices - 1, specular_, light,
                      emission_->kind() == EmissionKind::Power ? nullptr : emission_.get());
+        // Strategy 1's density for the light subpath's vertex 0, from its vertex 1 (for all s >= 2).
+        const float lightPathS1 =
+            resample_ && light.size >= 2 ? lights_->pdfA(light.v[1].p, light.v[1].ng, light.v[0].prim) : -1.0f;
+        float s1PdfA = -1;  // the light sampler's density of the current s = 1 light point
         float L = 0;
         for (int t = 1; t <= camera.size; ++t) {
             for (int s = 0; s <= light.size; ++s) {
@@ -112,12 +116,13 @@ public:
                     l.material = &ctx.scene.material(lp.prim);
                     light1.size = 1;
                     lightPath = &light1;
+                    s1PdfA = lp.pdfA;
                 }
                 if (t == 1) {
                     const CameraSplat c = connectToCamera(ctx, light, s);
                     if (c.value <= 0) continue;
                     connectionDensities(ctx, light, s, camera, t, dens);
-                    if (resample_) vertex0Densities(light, s, camera, t, dens);
+                    if (resample_) vertex0Densities(light, s, camera, t, lightPathS1, dens);
                     const float w = misWeight(dens, s, exponent_);
                     sink.splat(0, c.x, c.y, w * c.value);
                     if (strategies_ && n <= strategiesMax_) {
@@ -129,7 +134,7 @@ public:
                 const float value = connectContribution(ctx, *lightPath, s, camera, t);
                 if (value <= 0) continue;
                 connectionDensities(ctx, *lightPath, s, camera, t, dens);
-                if (resample_) vertex0Densities(*lightPath, s, camera, t, dens);
+                if (resample_) vertex0Densities(*lightPath, s, camera, t, s == 1 ? s1PdfA : lightPathS1, dens);
                 const float w = misWeight(dens, s, exponent_);
                 L += w * value;
                 if (strategies_ && n <= strategiesMax_) {
@@ -148,11 +153,16 @@ private:
     // With a light sampler, vertex 0 has two densities: the light sampler's
     // from vertex 1 (strategy s = 1) and the emission distribution's (s = 0
     // and s >= 2, where the light subpath or the camera path supplies it).
-    void vertex0Densities(const Subpath& light, int s, const Subpath& camera, int t, PathDensities& d) const {
-        const PathVertex& x0 = s >= 1 ? light.v[0] : camera.v[t - 1];
-        if (s == 0) d.pL[0] = emission_->pdfA(x0.prim);
+    // `known` is that density when the caller has it (s = 1: sampled; s >= 2: once per light subpath).
+    void vertex0Densities(const Subpath& light, int s, const Subpath& camera, int t, float known,
+                          PathDensities& d) const {
+        if (s == 0) d.pL[0] = emission_->pdfA(camera.v[t - 1].prim);
         if (s + t < 3) return;  // strategy 1 is then (1, 1): the light subpath's own vertex
-        const PathVertex& x1 = s >= 2 ? light.v[1] : (s == 1 ? camera.v[t - 1] : camera.v[t - 2]);
+        if (s >= 1) {
+            d.pL0s1 = known;
+            return;
+        }
+        const PathVertex &x0 = camera.v[t - 1], &x1 = camera.v[t - 2];
         d.pL0s1 = lights_->pdfA(x1.p, x1.ng, x0.prim);
     }
 

@@ -6,6 +6,9 @@
 //   BDPT/<scene>, LT/<scene>
 //   *_ForcedSpecular      the same with the specular code forced on: what
 //                         the scene analysis saves on all-diffuse scenes
+//   LightSampler/Build_<scene>            light BVH construction (bytes, nodes)
+//   LightSampler/Sample_<kind>_<scene>    one light choice at a shading point
+//   LightSampler/Pmf_<kind>_<scene>       the pmf of a given light there (MIS)
 #include <benchmark/benchmark.h>
 #include <embree3/rtcore.h>
 
@@ -17,6 +20,7 @@
 
 #include "core/bsdf.h"
 #include "core/camera.h"
+#include "core/light_sampler.h"
 #include "core/parser.h"
 #include "core/render.h"
 #include "core/sampling.h"
@@ -101,6 +105,56 @@ void Render(benchmark::State& state, const std::string& integrator, const std::s
     state.counters["shadow_per_s"] = C(double(shadow), C::kIsRate);
 }
 
+// Shading points: first hits of camera rays of the default view, and points on
+// random primitives (other rooms too), 4096 of them, cycled through.
+std::vector<std::pair<tb::Vec3, tb::Vec3>> shadingPoints(const tb::Scene& s) {
+    std::vector<std::pair<tb::Vec3, tb::Vec3>> pts;
+    const tb::Camera camera(tb::CameraParams{}, 64, 48);
+    for (uint64_t k = 0; pts.size() < 4096; ++k) {
+        tb::Rng rng(6, k, 0);
+        if (k % 2 == 0) {
+            if (const auto hit = s.intersect(camera.generateRay(rng.uniform() * 64, rng.uniform() * 48)))
+                pts.push_back({hit->p, hit->ng});
+        } else {
+            const int prim = std::min(int(rng.uniform() * float(s.primitiveCount())), s.primitiveCount() - 1);
+            tb::Vec3 p, n;
+            tb::samplePrimitiveArea(s.primitive(prim), {rng.uniform(), rng.uniform()}, &p, &n);
+            pts.push_back({p, n});
+        }
+    }
+    return pts;
+}
+
+void LightSamplerBuild(benchmark::State& state, const std::string& name) {
+    const tb::Scene& s = scene(name);
+    uint64_t bytes = 0;
+    int nodes = 0;
+    for (auto _ : state) {
+        const tb::LightSampler tree(s, tb::LightSamplerKind::Tree);
+        bytes = tree.memoryBytes(), nodes = tree.nodeCount();
+        benchmark::DoNotOptimize(bytes);
+    }
+    state.counters["bytes"] = double(bytes);
+    state.counters["nodes"] = nodes;
+    state.counters["lights"] = s.lightCount();
+}
+
+void LightSamplerQuery(benchmark::State& state, const std::string& name, tb::LightSamplerKind kind, bool pmf) {
+    const tb::Scene& s = scene(name);
+    const tb::LightSampler sampler(s, kind);
+    const auto pts = shadingPoints(s);
+    tb::Rng rng(7, 0, 0);
+    size_t i = 0;
+    float acc = 0;
+    for (auto _ : state) {
+        const auto& [p, n] = pts[i++ & 4095];
+        if (pmf) acc += sampler.pmf(p, n, int(i % uint64_t(s.lightCount())));
+        else acc += sampler.sample(p, n, rng.uniform()).pmf;
+    }
+    benchmark::DoNotOptimize(acc);
+    state.counters["queries_per_s"] = benchmark::Counter(double(state.iterations()), benchmark::Counter::kIsRate);
+}
+
 const int registered = [] {
     for (const char* sc : {"scene3.geom", "scene7.geom", "scene10.geom"}) {
         const std::string s = sc, id = s.substr(0, s.find('.'));
@@ -129,6 +183,16 @@ const int registered = [] {
         if (in == "bdpt")
             benchmark::RegisterBenchmark("BDPT/scene3", [](benchmark::State& st) { Render(st, "bdpt", "scene3.geom", false); })
                 ->Unit(benchmark::kMillisecond);
+    }
+    for (const char* sc : {"scene8.geom", "scene10.geom"}) {
+        const std::string s = sc, id = s.substr(0, s.find('.'));
+        benchmark::RegisterBenchmark(("LightSampler/Build_" + id).c_str(), [s](benchmark::State& st) { LightSamplerBuild(st, s); })
+            ->Unit(benchmark::kMicrosecond);
+        for (auto kind : {tb::LightSamplerKind::Power, tb::LightSamplerKind::Uniform, tb::LightSamplerKind::Tree})
+            for (bool pmf : {false, true})
+                benchmark::RegisterBenchmark(
+                    ("LightSampler/" + std::string(pmf ? "Pmf_" : "Sample_") + tb::lightSamplerName(kind) + "_" + id).c_str(),
+                    [s, kind, pmf](benchmark::State& st) { LightSamplerQuery(st, s, kind, pmf); });
     }
     return 0;
 }();
