@@ -1,0 +1,135 @@
+#!/usr/bin/python3
+"""Many lights: efficiency of every light sampler and emission distribution at equal time.
+
+For each scene, a long reference (pt with the light tree, its own seed), then
+every (scene, integrator, light choice) run once for --time seconds on one
+thread, in one random order (seeded) so that background load on the shared
+machine hits all of them alike. Efficiency = 1 / (MSE * seconds), for the whole
+image and separately for the pixels that see a luminaire (directly seen
+emission: the hard pixels, whose noise comes from where in the pixel the
+camera ray lands) and those that do not (the CLI's indirect mask).
+
+Usage: experiments/many_lights.py [--time 4] [--ref-time 60] [--out results/many_lights]
+Writes OUT/runs.json (every run's sidecar facts) and OUT/table.md.
+"""
+import argparse
+import json
+import os
+import random
+import subprocess
+import sys
+import tempfile
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+MULTI = ["scene8", "scene9", "scene10"]
+ONE = ["scene3", "scene7"]
+CONFIGS_MULTI = [
+    ("pt", ["light_sampler=power"]),
+    ("pt", ["light_sampler=uniform"]),
+    ("pt", ["light_sampler=tree"]),
+    ("bdpt", ["light_sampler=power", "emission=power"]),
+    ("bdpt", ["light_sampler=uniform", "emission=power"]),
+    ("bdpt", ["light_sampler=tree", "emission=power"]),
+    ("bdpt", ["light_sampler=power", "emission=image"]),
+    ("bdpt", ["light_sampler=tree", "emission=image"]),
+    ("lt", ["emission=power"]),
+    ("lt", ["emission=image"]),
+]
+CONFIGS_ONE = [
+    ("pt", ["light_sampler=power"]),
+    ("pt", ["light_sampler=tree"]),
+    ("bdpt", ["light_sampler=power", "emission=power"]),
+    ("bdpt", ["light_sampler=tree", "emission=power"]),
+]
+
+
+def run(testbed, scene, integrator, params, out, seconds, threads, seed, reference=None, width=160, height=120):
+    cmd = [testbed, "--integrator", integrator, "--scene", scene + ".geom", "--width", str(width), "--height",
+           str(height), "--time", str(seconds), "--spp", "1000000", "--threads", str(threads), "--seed", str(seed),
+           "--quiet", "--out", out]
+    for p in params:
+        cmd += ["--param", p]
+    if reference:
+        cmd += ["--reference", reference]
+    subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
+    with open(out[:-4] + ".json") as f:
+        return json.load(f)
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--testbed", default=os.path.join(ROOT, "build", "testbed"))
+    ap.add_argument("--time", type=float, default=4)
+    ap.add_argument("--ref-time", type=float, default=60)
+    ap.add_argument("--ref-threads", type=int, default=2)
+    ap.add_argument("--out", default=os.path.join(ROOT, "results", "many_lights"))
+    ap.add_argument("--scenes", default=",".join(MULTI + ONE))
+    args = ap.parse_args()
+    scenes = args.scenes.split(",")
+    os.makedirs(args.out, exist_ok=True)
+    tmp = tempfile.mkdtemp(prefix="many_lights_")
+    refs = {}
+    facts = {"time_s": args.time, "ref_time_s": args.ref_time, "runs": [], "references": {}}
+    for sc in scenes:
+        refs[sc] = os.path.join(tmp, sc + "_ref.exr")
+        j = run(args.testbed, sc, "pt", ["light_sampler=tree"], refs[sc], args.ref_time, args.ref_threads, 999)
+        facts["references"][sc] = {"spp": j["spp"], "wall_time_s": j["wall_time_s"], "git_revision": j["git_revision"]}
+        print(f"reference {sc}: {j['spp']} spp in {j['wall_time_s']:.1f} s", flush=True)
+    jobs = [(sc, i, p) for sc in scenes for (i, p) in (CONFIGS_MULTI if sc in MULTI else CONFIGS_ONE)]
+    random.Random(11).shuffle(jobs)  # interleaved: background load hits every method alike
+    for k, (sc, integ, params) in enumerate(jobs):
+        name = f"{sc}_{integ}_" + "_".join(p.split("=")[1] for p in params)
+        out = os.path.join(tmp, name + ".exr")
+        j = run(args.testbed, sc, integ, params, out, args.time, 1, 1, refs[sc])
+        r = j["reference"]
+        n = j["width"] * j["height"]
+        ni = r["indirect_pixels"]
+        mse, msei = r["rmse"] ** 2, r["rmse_indirect"] ** 2
+        msel = (mse * n - msei * ni) / (n - ni) if n > ni else 0.0
+        t = j["wall_time_s"]
+        row = {"scene": sc, "integrator": integ, "params": params, "spp": j["spp"], "seconds": t,
+               "mse": mse, "mse_indirect": msei, "mse_luminaire_pixels": msel, "luminaire_pixels": n - ni,
+               "efficiency": 1 / (mse * t), "efficiency_indirect": 1 / (msei * t),
+               "integrator_stats": j.get("integrator_stats", {}), "order": k, "git_revision": j["git_revision"]}
+        facts["runs"].append(row)
+        print(f"[{k + 1}/{len(jobs)}] {name}: {j['spp']} spp, {t:.2f} s, rmse {r['rmse']:.4g}, "
+              f"indirect {r['rmse_indirect']:.4g}", flush=True)
+        if sc == "scene10" and integ == "pt":  # previews for the README
+            subprocess.run(["cp", out[:-4] + ".png", os.path.join(args.out, name + ".png")], check=True)
+    for sc in scenes:
+        if sc == "scene10":
+            subprocess.run(["cp", refs[sc][:-4] + ".png", os.path.join(args.out, "scene10_reference.png")], check=True)
+    with open(os.path.join(args.out, "runs.json.tmp"), "w") as f:
+        json.dump(facts, f, indent=1)
+    os.replace(os.path.join(args.out, "runs.json.tmp"), os.path.join(args.out, "runs.json"))
+
+    lines = [f"Equal time {args.time:g} s per run on one thread, 160x120, 5 bounces, seed 1; references: pt tree, "
+             f"{args.ref_time:g} s on {args.ref_threads} threads, seed 999. Efficiency = 1 / (MSE x time); gain = "
+             "efficiency over the same integrator's `power` (bdpt: `power`+`power`, lt: `power`) on the same scene. "
+             "'not lum.': the pixels that do not see a luminaire; 'lum.': those that do.", "",
+             "| scene | integrator | light_sampler / emission | spp | s | MSE | MSE not lum. | MSE lum. | gain (whole) | gain (not lum.) | gain (lum.) |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for sc in scenes:
+        rows = [r for r in facts["runs"] if r["scene"] == sc]
+        order = CONFIGS_MULTI if sc in MULTI else CONFIGS_ONE
+        rows.sort(key=lambda r: order.index((r["integrator"], r["params"])))
+        for r in rows:
+            base = next(b for b in rows if b["integrator"] == r["integrator"] and
+                        all(p.endswith("=power") for p in b["params"]))
+            def gain(key_mse):
+                a = r[key_mse] * r["seconds"]
+                b = base[key_mse] * base["seconds"]
+                return b / a if a > 0 else float("nan")
+            label = " / ".join(p.split("=")[1] for p in r["params"])
+            lines.append(f"| {sc} | {r['integrator']} | {label} | {r['spp']} | {r['seconds']:.2f} | {r['mse']:.3g} | "
+                         f"{r['mse_indirect']:.3g} | {r['mse_luminaire_pixels']:.3g} | {gain('mse'):.2f}x | "
+                         f"{gain('mse_indirect'):.2f}x | {gain('mse_luminaire_pixels'):.2f}x |")
+    with open(os.path.join(args.out, "table.md.tmp"), "w") as f:
+        f.write("\n".join(lines) + "\n")
+    os.replace(os.path.join(args.out, "table.md.tmp"), os.path.join(args.out, "table.md"))
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    sys.exit(main())
