@@ -100,7 +100,7 @@ LightSampler::NodeBounds LightSampler::NodeBounds::from(const LightBounds& b) {
     NodeBounds nb;
     nb.pc = (b.bmin + b.bmax) * 0.5f;
     const Vec3 diag = b.bmax - b.bmin;
-    nb.r2 = lengthSquared(diag) / 4;
+    nb.r = length(diag) / 2;
     nb.d2min = length(diag) / 2;
     nb.w = b.w;
     nb.phi = b.phi;
@@ -117,15 +117,15 @@ float LightSampler::NodeBounds::importance(Vec3 p, Vec3 n) const {
     const Vec3 d = p - pc;
     const float dc2 = lengthSquared(d);
     const float d2 = std::max(dc2, d2min);  // as pbrt-v4 (max(d^2, |diag| / 2)): no blow-up near the box
-    const Vec3 wi = dc2 > 0 ? d * (1 / std::sqrt(dc2)) : Vec3{0, 0, 1};
+    // Inside the bounding sphere every direction is possible: theta' = 0 and
+    // the receiver's bound is 1 (the general formulas give exactly this).
+    if (dc2 < r * r) return phi / d2;
+    const float invDist = 1 / std::sqrt(dc2);
+    const Vec3 wi = d * invDist;
     const float cosThetaW = dot(w, wi);
     const float sinThetaW = safeSqrt(1 - cosThetaW * cosThetaW);
     // Directions from p subtended by the box's bounding sphere (pbrt-v4 BoundSubtendedDirections).
-    float cosThetaB = -1, sinThetaB = 0;
-    if (dc2 >= r2) {
-        const float sin2 = dc2 > 0 ? r2 / dc2 : 0.0f;
-        cosThetaB = safeSqrt(1 - sin2), sinThetaB = std::sqrt(sin2);
-    }
+    const float sinThetaB = std::min(1.0f, r * invDist), cosThetaB = safeSqrt(1 - sinThetaB * sinThetaB);
     const float cosThetaX = cosSubClamped(sinThetaW, cosThetaW, sinThetaO, cosThetaO);
     const float sinThetaX = sinSubClamped(sinThetaW, cosThetaW, sinThetaO, cosThetaO);
     const float cosThetaP = cosSubClamped(sinThetaX, cosThetaX, sinThetaB, cosThetaB);

@@ -84,11 +84,11 @@ public:
     int nodeCount() const { return static_cast<int>(nodes_.size()); }
     int depth() const { return depth_; }
 
-    // LightBounds in the form traversal reads: centre, squared bounding-sphere
-    // radius, the distance clamp, and the cone's sine precomputed.
+    // LightBounds in the form traversal reads: centre, bounding-sphere radius,
+    // the distance clamp, and the cone's sine precomputed.
     struct NodeBounds {
         Vec3 pc, w;
-        float r2 = 0, d2min = 0, phi = 0, cosThetaO = 1, sinThetaO = 0, cosThetaE = 0;
+        float r = 0, d2min = 0, phi = 0, cosThetaO = 1, sinThetaO = 0, cosThetaE = 0;
         static NodeBounds from(const LightBounds& b);
         float importance(Vec3 p, Vec3 n) const;
     };

@@ -186,7 +186,7 @@ std::vector<ParamSpec> bdptParams() {
             {"strategies", "false", "also write weighted and unweighted images of every strategy (s, t)"},
             {"strategies_max", "5", "longest path, in vertices s + t, with strategy images"},
             {"light_sampler", "tree", "light selection of the s = 1 strategy: tree (light BVH), power or uniform"},
-            {"emission", "power", "luminaire choice of light subpaths: power or image (estimated contribution)"}};
+            {"emission", "image", "luminaire choice of light subpaths: image (estimated contribution) or power"}};
 }
 
 std::unique_ptr<Integrator> makeBdpt(const ParamMap& params) { return std::make_unique<Bdpt>(params); }

@@ -16,9 +16,10 @@
 //                        uniform): with anything but the light subpaths' own
 //                        choice, s = 1 samples a fresh light point at the
 //                        camera vertex, and MIS uses that density for it
-//   emission=power       luminaire choice of light subpaths: power, or image
-//                        (each light's estimated contribution to the image
-//                        from a short first pass; see core/light_emission.h)
+//   emission=image       luminaire choice of light subpaths: image (each
+//                        light's estimated contribution to the image from a
+//                        short first pass; see core/light_emission.h) or power.
+//                        One-light scenes skip both choices (bit-identical).
 // --max-bounces N has the pt meaning: paths of at most N scattering events.
 #pragma once
 

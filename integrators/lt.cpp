@@ -59,7 +59,7 @@ private:
 }  // namespace
 
 std::vector<ParamSpec> lightTracerParams() {
-    return {{"emission", "power", "luminaire choice of light paths: power or image (estimated contribution)"}};
+    return {{"emission", "image", "luminaire choice of light paths: image (estimated contribution) or power"}};
 }
 std::unique_ptr<Integrator> makeLightTracer(const ParamMap& params) { return std::make_unique<LightTracer>(params); }
 

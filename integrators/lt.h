@@ -3,8 +3,9 @@
 // eye and splatted. Camera-seen specular chains (e.g. a luminaire seen in a
 // mirror) are not reachable by this estimator and stay black.
 //
-// Parameters: emission=power (or image: luminaires chosen by their estimated
-// contribution to the image, see core/light_emission.h). --max-bounces N as for pt.
+// Parameters: emission=image (luminaires chosen by their estimated contribution
+// to the image, see core/light_emission.h; one-light scenes skip it) or power.
+// --max-bounces N as for pt.
 #pragma once
 
 #include <memory>

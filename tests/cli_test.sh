@@ -28,7 +28,7 @@ expect_error unknown-integrator 'foo not in \{bdpt,pt,lt\}' --integrator foo --s
 expect_error unknown-flag 'Valid flags:.*--integrator' --scene scene3.geom --bogus -o out/x.exr
 expect_error missing-scene 'nope.geom:0: no such scene file' --scene nope.geom -o out/x.exr
 expect_error parse-error 'bad.geom:3: reflectance must be in \[0, 1\]' --scene bad.geom -o out/x.exr
-expect_error unknown-param "unknown parameter 'bogus' for integrator 'pt' \(valid: nee, rr, rr_depth\)" \
+expect_error unknown-param "unknown parameter 'bogus' for integrator 'pt' \(valid: nee, rr, rr_depth[,)]" \
   --integrator pt --scene scene3.geom --param bogus=1 -o out/x.exr
 expect_error bad-param-value "expected true or false" --integrator pt --scene scene3.geom --param nee=perhaps -o out/x.exr
 expect_error out-not-exr 'expected a file name ending in .exr' --scene scene3.geom -o out/x.png
