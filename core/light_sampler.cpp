@@ -110,37 +110,56 @@ LightSampler::NodeBounds LightSampler::NodeBounds::from(const LightBounds& b) {
     return nb;
 }
 
-float LightSampler::NodeBounds::importance(Vec3 p, Vec3 n) const {
+LightSampler::Importance LightSampler::NodeBounds::importanceRatio(Vec3 p, Vec3 n) const {
     // pbrt-v4 LightBounds::Importance: Phi cos(theta') / d^2, with theta' the
     // smallest angle between the emission cone and the direction to p that
-    // the box allows, times the bound on the receiver's cosine.
+    // the box allows, times the bound on the receiver's cosine. Square roots
+    // are taken only where a clamp does not settle the cosine first.
     const Vec3 d = p - pc;
     const float dc2 = lengthSquared(d);
     const float d2 = std::max(dc2, d2min);  // as pbrt-v4 (max(d^2, |diag| / 2)): no blow-up near the box
     // Inside the bounding sphere every direction is possible: theta' = 0 and
     // the receiver's bound is 1 (the general formulas give exactly this).
-    if (dc2 < r * r) return phi / d2;
+    if (dc2 < r * r) return {phi, d2};
     const float invDist = 1 / std::sqrt(dc2);
     const Vec3 wi = d * invDist;
-    const float cosThetaW = dot(w, wi);
-    const float sinThetaW = safeSqrt(1 - cosThetaW * cosThetaW);
     // Directions from p subtended by the box's bounding sphere (pbrt-v4 BoundSubtendedDirections).
     const float sinThetaB = std::min(1.0f, r * invDist), cosThetaB = safeSqrt(1 - sinThetaB * sinThetaB);
-    const float cosThetaX = cosSubClamped(sinThetaW, cosThetaW, sinThetaO, cosThetaO);
-    const float sinThetaX = sinSubClamped(sinThetaW, cosThetaW, sinThetaO, cosThetaO);
-    const float cosThetaP = cosSubClamped(sinThetaX, cosThetaX, sinThetaB, cosThetaB);
-    if (cosThetaP <= cosThetaE) return 0;
-    float result = phi * cosThetaP / d2;
+    const float cosThetaW = dot(w, wi);
+    float cosThetaP = 1;  // cos theta' = cos max(0, theta_w - theta_o - theta_b)
+    if (cosThetaW <= cosThetaO) {
+        const float sinThetaW = safeSqrt(1 - cosThetaW * cosThetaW);
+        const float cosThetaX = cosSubClamped(sinThetaW, cosThetaW, sinThetaO, cosThetaO);
+        const float sinThetaX = sinSubClamped(sinThetaW, cosThetaW, sinThetaO, cosThetaO);
+        cosThetaP = cosSubClamped(sinThetaX, cosThetaX, sinThetaB, cosThetaB);
+        if (cosThetaP <= cosThetaE) return {0, d2};
+    }
+    float num = phi * cosThetaP;
     if (n.x != 0 || n.y != 0 || n.z != 0) {
         // Two-sided receivers: |cos theta_i| bounded over the box.
         const float cosThetaI = std::fabs(dot(wi, n));
-        const float sinThetaI = safeSqrt(1 - cosThetaI * cosThetaI);
-        result *= cosSubClamped(sinThetaI, cosThetaI, sinThetaB, cosThetaB);
+        if (cosThetaI <= cosThetaB) {
+            const float sinThetaI = safeSqrt(1 - cosThetaI * cosThetaI);
+            num *= cosThetaI * cosThetaB + sinThetaI * sinThetaB;
+        }
     }
-    return std::max(result, 0.0f);
+    return {std::max(num, 0.0f), d2};
 }
 
-float lightImportance(const LightBounds& b, Vec3 p, Vec3 n) { return LightSampler::NodeBounds::from(b).importance(p, n); }
+// Probability of the first child: I0 / (I0 + I1) with I = num / d2, as
+// num0 d2_1 / (num0 d2_1 + num1 d2_0); negative if both are 0. sample() and
+// pmf() both call this, so they agree to the bit.
+inline float LightSampler::firstChildProb(int node, Vec3 p, Vec3 n) const {
+    const Importance a = nodes_[node + 1].bounds.importanceRatio(p, n);
+    const Importance b = nodes_[nodes_[node].index].bounds.importanceRatio(p, n);
+    const float x = a.num * b.d2, y = b.num * a.d2;
+    return x + y > 0 ? x / (x + y) : -1.0f;
+}
+
+float lightImportance(const LightBounds& b, Vec3 p, Vec3 n) {
+    const auto i = LightSampler::NodeBounds::from(b).importanceRatio(p, n);
+    return i.num / i.d2;
+}
 
 LightSampler::LightSampler(const Scene& scene, LightSamplerKind kind)
     : scene_(scene), kind_(scene.lightCount() > 1 ? kind : LightSamplerKind::Power) {
@@ -214,10 +233,8 @@ LightChoice LightSampler::sample(Vec3 p, Vec3 n, float u) const {
     for (;;) {
         const Node& nd = nodes_[node];
         if (nd.leaf) return {nd.index, pmf};
-        const float i0 = nodes_[node + 1].bounds.importance(p, n);
-        const float i1 = nodes_[nd.index].bounds.importance(p, n);
-        if (!(i0 + i1 > 0)) return {};
-        const float p0 = i0 / (i0 + i1);
+        const float p0 = firstChildProb(node, p, n);
+        if (p0 < 0) return {};
         if (u < p0) {
             u = std::min(u / p0, 0x1.fffffep-1f);
             pmf *= p0;
@@ -240,10 +257,8 @@ float LightSampler::pmf(Vec3 p, Vec3 n, int light) const {
     float pmf = 1;
     while (!nodes_[node].leaf) {
         const Node& nd = nodes_[node];
-        const float i0 = nodes_[node + 1].bounds.importance(p, n);
-        const float i1 = nodes_[nd.index].bounds.importance(p, n);
-        if (!(i0 + i1 > 0)) return 0;
-        const float p0 = i0 / (i0 + i1);
+        const float p0 = firstChildProb(node, p, n);
+        if (p0 < 0) return 0;
         if ((trail >> depth) & 1) pmf *= 1 - p0, node = nd.index;
         else pmf *= p0, node = node + 1;
         ++depth;

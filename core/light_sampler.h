@@ -84,13 +84,17 @@ public:
     int nodeCount() const { return static_cast<int>(nodes_.size()); }
     int depth() const { return depth_; }
 
+    struct Importance {
+        float num = 0, d2 = 1;
+    };
     // LightBounds in the form traversal reads: centre, bounding-sphere radius,
     // the distance clamp, and the cone's sine precomputed.
     struct NodeBounds {
         Vec3 pc, w;
         float r = 0, d2min = 0, phi = 0, cosThetaO = 1, sinThetaO = 0, cosThetaE = 0;
         static NodeBounds from(const LightBounds& b);
-        float importance(Vec3 p, Vec3 n) const;
+        // Importance as num / d2, so that two children compare without a division each.
+        Importance importanceRatio(Vec3 p, Vec3 n) const;
     };
 
 private:
@@ -101,6 +105,7 @@ private:
     };
     int build(std::vector<int>& lights, int begin, int end, const std::vector<LightBounds>& lb, uint64_t trail, int depth);
     LightPoint sampleLightPointAt(Vec3 p, Vec3 n, float uLight, Vec2 u) const;
+    float firstChildProb(int node, Vec3 p, Vec3 n) const;
 
     const Scene& scene_;
     LightSamplerKind kind_;
