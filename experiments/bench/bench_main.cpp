@@ -220,6 +220,8 @@ void PhotonRender(benchmark::State& state, const std::string& integrator, const 
         samples += uint64_t(out.stats.samples());
     }
     state.counters["samples_per_s"] = benchmark::Counter(double(samples), benchmark::Counter::kIsRate);
+}
+
 // Shading points: first hits of camera rays of the default view, and points on
 // random primitives (other rooms too), 4096 of them, cycled through.
 std::vector<std::pair<tb::Vec3, tb::Vec3>> shadingPoints(const tb::Scene& s) {
