@@ -2,6 +2,7 @@
 
 #include <stdexcept>
 
+#include "../core/emission_mis.h"
 #include "../core/subpath.h"
 
 namespace tb {
@@ -11,7 +12,8 @@ namespace {
 class Bdpt final : public Integrator {
 public:
     explicit Bdpt(const ParamMap& p)
-        : strategies_(p.getBool("strategies")), strategiesMax_(p.getInt("strategies_max")) {
+        : strategies_(p.getBool("strategies")), strategiesMax_(p.getInt("strategies_max")),
+          emission_(parseEmissionMode(p.getString("emission"), "emission")) {
         const std::string mis = p.getString("mis");
         if (mis == "power") exponent_ = 2;
         else if (mis == "balance") exponent_ = 1;
@@ -43,8 +45,41 @@ public:
     std::string effects() const override {
         std::string e = std::string("all-strategies mis(") + (exponent_ == 2 ? "power" : "balance") + ")";
         e += specular_ ? " specular-paths" : " diffuse-only-paths";
+        e += std::string(" emission(") + emissionModeName(emission_) + ")";
         if (strategies_) e += " strategy-images";
         return e;
+    }
+
+    void beginPass(const RenderContext& ctx, int pass) override {
+        if (emission_ == EmissionMode::Footprint && (pass == 0 || !footprint_.builtFor(ctx.camera)))
+            footprint_.build(ctx.scene, ctx.camera);
+    }
+
+    void reportStats(IntegratorStats& st) const override {
+        st.text["emission"] = emissionModeName(emission_);
+        if (emission_ != EmissionMode::Footprint) return;
+        st.numbers["footprint_pixels_camera_only"] = footprint_.pixelsCameraOnly();
+        st.numbers["footprint_pixels_edge"] = footprint_.pixelsMixed();
+        st.numbers["footprint_probe_rays"] = double(footprint_.probeRays());
+        st.numbers["footprint_probe_s"] = footprint_.buildSeconds();
+    }
+
+    uint64_t memoryEstimate(const RenderContext& ctx) const override {
+        return emission_ == EmissionMode::Footprint
+                   ? EmissionFootprint::bytesFor(ctx.camera.width(), ctx.camera.height())
+                   : 0;
+    }
+
+    // Weight of a two-vertex path (directly seen emission), emission_mis.h.
+    float twoVertexMis(const RenderContext& ctx, const Subpath& light, int s, const Subpath& camera, float x,
+                       float y, PathDensities& dens) const {
+        if (emission_ == EmissionMode::Camera || emission_ == EmissionMode::Light)
+            return twoVertexWeight(dens, s, emission_, exponent_, 1);
+        if (emission_ == EmissionMode::Footprint && !footprint_.builtFor(ctx.camera))
+            throw std::logic_error("bdpt: footprint table not built (beginPass not called)");
+        connectionDensities(ctx, light, s, camera, 2 - s, dens);
+        return twoVertexWeight(dens, s, emission_, exponent_,
+                               emission_ == EmissionMode::Footprint ? footprint_.kappa(x, y) : 1.0f);
     }
 
     float sample(const RenderContext& ctx, int px, int py, Rng& rng, SampleSink& sink) const override {
@@ -62,10 +97,17 @@ public:
                 if (s == 0 && t == 1) continue;
                 if (s == 0 && !camera.v[t - 1].material->isEmissive()) continue;
                 if (t == 1) {
+                    // pbrt's choice: the (1, 1) connection is not even traced.
+                    if (n == 2 && emission_ == EmissionMode::Camera && !strategies_) continue;
                     const CameraSplat c = connectToCamera(ctx, light, s);
                     if (c.value <= 0) continue;
-                    connectionDensities(ctx, light, s, camera, t, dens);
-                    const float w = misWeight(dens, s, exponent_);
+                    float w;
+                    if (n == 2) {
+                        w = twoVertexMis(ctx, light, s, camera, c.x, c.y, dens);
+                    } else {
+                        connectionDensities(ctx, light, s, camera, t, dens);
+                        w = misWeight(dens, s, exponent_);
+                    }
                     sink.splat(0, c.x, c.y, w * c.value);
                     if (strategies_ && n <= strategiesMax_) {
                         sink.splat(layerIndex_[n][s], c.x, c.y, w * c.value);
@@ -75,8 +117,13 @@ public:
                 }
                 const float value = connectContribution(ctx, light, s, camera, t);
                 if (value <= 0) continue;
-                connectionDensities(ctx, light, s, camera, t, dens);
-                const float w = misWeight(dens, s, exponent_);
+                float w;
+                if (n == 2) {
+                    w = twoVertexMis(ctx, light, s, camera, float(px) + 0.5f, float(py) + 0.5f, dens);
+                } else {
+                    connectionDensities(ctx, light, s, camera, t, dens);
+                    w = misWeight(dens, s, exponent_);
+                }
                 L += w * value;
                 if (strategies_ && n <= strategiesMax_) {
                     sink.addPixel(layerIndex_[n][s], w * value);
@@ -90,7 +137,9 @@ public:
 private:
     bool strategies_;
     int strategiesMax_;
+    EmissionMode emission_;
     float exponent_ = 2;
+    EmissionFootprint footprint_;
     bool specular_ = true;
     std::vector<std::string> layers_;
     int layerIndex_[13][13] = {};
@@ -101,7 +150,8 @@ private:
 std::vector<ParamSpec> bdptParams() {
     return {{"mis", "power", "MIS heuristic: power (beta = 2) or balance"},
             {"strategies", "false", "also write weighted and unweighted images of every strategy (s, t)"},
-            {"strategies_max", "5", "longest path, in vertices s + t, with strategy images"}};
+            {"strategies_max", "5", "longest path, in vertices s + t, with strategy images"},
+            {"emission", "veach", "directly seen emission (two-vertex paths): veach, camera, light or footprint"}};
 }
 
 std::unique_ptr<Integrator> makeBdpt(const ParamMap& params) { return std::make_unique<Bdpt>(params); }

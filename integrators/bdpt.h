@@ -12,6 +12,11 @@
 //                        unweighted (NAME.s1_t2_w.exr, NAME.s1_t2_u.exr), as in
 //                        Veach's fig. 10.3
 //   strategies_max=5     longest path (vertices s + t) given its own images
+//   emission=veach       directly seen emission, the two strategies of a
+//                        two-vertex path (core/emission_mis.h): veach (misWeight
+//                        over both), camera ((0, 2) alone, pbrt), light ((1, 1)
+//                        alone) or footprint (inverse-variance weights from each
+//                        pixel's coverage by luminaires).
 // --max-bounces N has the pt meaning: paths of at most N scattering events.
 #pragma once
 

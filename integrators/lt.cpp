@@ -1,5 +1,8 @@
 #include "lt.h"
 
+#include <stdexcept>
+
+#include "../core/emission_mis.h"
 #include "../core/subpath.h"
 
 namespace tb {
@@ -8,30 +11,109 @@ namespace {
 
 class LightTracer final : public Integrator {
 public:
+    explicit LightTracer(const ParamMap& p) : emission_(parseEmissionMode(p.getString("emission"), "emission")) {}
+
     std::string name() const override { return "lt"; }
     void prepare(const RenderContext& ctx) override {
         specular_ = ctx.scene.features().specular() || ctx.forced.specular;
     }
-    std::string effects() const override {
-        return std::string("light-paths-to-camera") + (specular_ ? " specular-paths" : " diffuse-only-paths");
+    void beginPass(const RenderContext& ctx, int pass) override {
+        if (emission_ == EmissionMode::Footprint && (pass == 0 || !footprint_.builtFor(ctx.camera)))
+            footprint_.build(ctx.scene, ctx.camera);
     }
-    float sample(const RenderContext& ctx, int, int, Rng& rng, SampleSink& sink) const override {
-        thread_local Subpath light;
+    std::string effects() const override {
+        std::string e = std::string("light-paths-to-camera") + (specular_ ? " specular-paths" : " diffuse-only-paths");
+        if (emission_ != EmissionMode::Light) e += " camera-ray";
+        return e + " emission(" + emissionModeName(emission_) + ")";
+    }
+    void reportStats(IntegratorStats& st) const override {
+        st.text["emission"] = emissionModeName(emission_);
+        if (emission_ != EmissionMode::Footprint) return;
+        st.numbers["footprint_pixels_camera_only"] = footprint_.pixelsCameraOnly();
+        st.numbers["footprint_pixels_edge"] = footprint_.pixelsMixed();
+        st.numbers["footprint_probe_rays"] = double(footprint_.probeRays());
+        st.numbers["footprint_probe_s"] = footprint_.buildSeconds();
+    }
+    uint64_t memoryEstimate(const RenderContext& ctx) const override {
+        return emission_ == EmissionMode::Footprint
+                   ? EmissionFootprint::bytesFor(ctx.camera.width(), ctx.camera.height())
+                   : 0;
+    }
+
+    float sample(const RenderContext& ctx, int px, int py, Rng& rng, SampleSink& sink) const override {
+        thread_local Subpath light, camera;
+        thread_local PathDensities dens;
         lightSubpath(ctx, rng, ctx.maxBounces + 1, specular_, light);
+        float L = 0;
+        const bool cameraRay = emission_ != EmissionMode::Light;
+        if (cameraRay) {
+            // Drawn after the light path, so that the light paths are those of emission=light.
+            const float ux = rng.uniform(), uy = rng.uniform();
+            cameraSubpath(ctx, float(px) + ux, float(py) + uy, rng, 2, specular_, camera);
+            if (camera.size == 2) L = cameraEmission(ctx, float(px) + 0.5f, float(py) + 0.5f, rng, camera, dens);
+        }
         for (int s = 1; s <= light.size; ++s) {
             const CameraSplat c = connectToCamera(ctx, light, s);
-            if (c.value > 0) sink.splat(0, c.x, c.y, c.value);
+            if (!(c.value > 0)) continue;
+            float w = 1;
+            if (s == 1 && cameraRay) w = twoVertexMis(ctx, light, 1, camera, c.x, c.y, dens);
+            sink.splat(0, c.x, c.y, w * c.value);
+        }
+        return L;
+    }
+
+private:
+    float twoVertexMis(const RenderContext& ctx, const Subpath& light, int s, const Subpath& camera, float x, float y,
+                       PathDensities& dens) const {
+        if (emission_ == EmissionMode::Camera || emission_ == EmissionMode::Light)
+            return twoVertexWeight(dens, s, emission_, 2, 1);
+        if (emission_ == EmissionMode::Footprint && !footprint_.builtFor(ctx.camera))
+            throw std::logic_error("lt: footprint table not built (beginPass not called)");
+        connectionDensities(ctx, light, s, camera, 2 - s, dens);
+        // veach: the power heuristic over the two strategies lt has.
+        return twoVertexWeight(dens, s, emission_, 2,
+                               emission_ == EmissionMode::Footprint ? footprint_.kappa(x, y) : 1.0f);
+    }
+
+    // The camera strategy s = 0 for emission seen directly (weighted against
+    // the (1, 1) splat) or through mirrors and glass (L S+ E: no other strategy
+    // of lt or bdpt samples it, weight 1).
+    float cameraEmission(const RenderContext& ctx, float x, float y, Rng& rng, const Subpath& camera,
+                         PathDensities& dens) const {
+        const PathVertex& v = camera.v[1];
+        if (!v.delta) {
+            const float Le = emittedRadiance(*v.material, v.ng, v.wo);
+            if (!(Le > 0)) return 0;
+            return twoVertexMis(ctx, camera /*unused for s = 0*/, 0, camera, x, y, dens) * v.beta * Le;
+        }
+        float beta = v.beta;
+        Vec3 p = v.p, ng = v.ng, wo = v.wo;
+        const Material* m = v.material;
+        for (int bounce = 1; bounce <= ctx.maxBounces; ++bounce) {
+            const float uLobe = rng.uniform(), u0 = rng.uniform(), u1 = rng.uniform();
+            const auto bs = bsdfSample(*m, ng, wo, uLobe, {u0, u1}, TransportMode::Radiance);
+            if (!bs || bs->weight <= 0) return 0;
+            beta *= bs->weight;
+            const Ray ray = spawnRay(p, ng, bs->wi);
+            const auto hit = ctx.scene.intersect(ray);
+            if (!hit) return 0;
+            m = &ctx.scene.material(hit->prim);
+            p = hit->p, ng = hit->ng, wo = -ray.d;
+            if (!m->isDelta()) return beta * emittedRadiance(*m, ng, wo);
         }
         return 0;
     }
 
-private:
+    EmissionMode emission_;
     bool specular_ = true;
+    EmissionFootprint footprint_;
 };
 
 }  // namespace
 
-std::vector<ParamSpec> lightTracerParams() { return {}; }
-std::unique_ptr<Integrator> makeLightTracer(const ParamMap&) { return std::make_unique<LightTracer>(); }
+std::vector<ParamSpec> lightTracerParams() {
+    return {{"emission", "light", "directly seen emission (two-vertex paths): light, camera, veach or footprint"}};
+}
+std::unique_ptr<Integrator> makeLightTracer(const ParamMap& p) { return std::make_unique<LightTracer>(p); }
 
 }  // namespace tb

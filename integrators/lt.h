@@ -3,7 +3,14 @@
 // eye and splatted. Camera-seen specular chains (e.g. a luminaire seen in a
 // mirror) are not reachable by this estimator and stay black.
 //
-// Parameters: none. --max-bounces N as for pt.
+// Parameters:
+//   emission=light   directly seen emission (core/emission_mis.h): light (the
+//                    splats alone, as above), or one camera ray per sample
+//                    weighted against the (1, 1) splat: camera (the ray alone),
+//                    veach (power heuristic over the two) or footprint. With a
+//                    camera ray, luminaires seen through mirrors and glass
+//                    (L S+ E, sampled by no splat) are found too.
+// --max-bounces N as for pt.
 #pragma once
 
 #include <memory>

@@ -11,8 +11,10 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cstring>
 
+#include "core/bsdf.h"
 #include "core/camera.h"
 #include "core/sampling.h"
 #include "test_util.h"
@@ -49,6 +51,24 @@ double medianRelativeStderr(const BlockImage& b) {
     return r.empty() ? 1.0 : r[r.size() / 2];
 }
 
+// Registry names, and variants "name:key=value" of an integrator with one
+// parameter set: the choices for directly seen emission (issue 12) get the
+// furnaces, stability and determinism tests too.
+void setIntegrator(RenderSpec& rs, const std::string& variant) {
+    const size_t colon = variant.find(':');
+    rs.integrator = variant.substr(0, colon);
+    if (colon != std::string::npos) rs.params.push_back(variant.substr(colon + 1));
+}
+std::string baseName(const std::string& variant) { return variant.substr(0, variant.find(':')); }
+std::string testName(std::string variant) {
+    for (char& ch : variant)
+        if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
+    return variant;
+}
+const std::vector<std::string> kEmissionVariants = {"bdpt:emission=camera", "bdpt:emission=footprint",
+                                                    "bdpt:emission=light",  "lt:emission=camera",
+                                                    "lt:emission=veach",    "lt:emission=footprint"};
+
 class AllIntegrators : public testing::TestWithParam<std::string> {};
 
 // scene0: every surface l 0.5 0.25, so L = 0.25 sum_{k=0..N} 0.5^k = 0.5 (1 - 0.5^(N+1))
@@ -57,7 +77,7 @@ TEST_P(AllIntegrators, Scene0FurnaceMatchesClosedForm) {
     const auto scene = tbtest::loadScene("scene0.geom");
     for (int N : {1, 5, 18}) {
         RenderSpec rs;
-        rs.integrator = GetParam();
+        setIntegrator(rs, GetParam());
         rs.maxBounces = N;
         rs.spp = 32;
         const BlockImage b = tbtest::renderBlocks(*scene, rs);
@@ -87,11 +107,11 @@ TEST_P(AllIntegrators, GlassAndMirrorFurnaceStaysUniform) {
         "s -1.0 1.0 0.9 0.6 s 1\n";
     const auto scene = tbtest::loadScene(text, true);
     RenderSpec rs;
-    rs.integrator = GetParam();
+    setIntegrator(rs, GetParam());
     rs.maxBounces = 20;
-    rs.spp = GetParam() == "bdpt" ? 24 : 64;
+    rs.spp = baseName(GetParam()) == "bdpt" ? 24 : 64;
     std::vector<char> mask;
-    if (GetParam() == "lt") {
+    if (baseName(GetParam()) == "lt") {
         mask = tbtest::nonDeltaFirstHitMask(*scene, rs.width, rs.height);
         rs.mask = &mask;
     }
@@ -103,6 +123,8 @@ TEST_P(AllIntegrators, GlassAndMirrorFurnaceStaysUniform) {
 
 INSTANTIATE_TEST_SUITE_P(Registry, AllIntegrators, testing::ValuesIn(tb::integratorNames()),
                          [](const auto& info) { return info.param; });
+INSTANTIATE_TEST_SUITE_P(Emission, AllIntegrators, testing::ValuesIn(kEmissionVariants),
+                         [](const auto& info) { return testName(info.param); });
 
 // bdpt and lt converge to pt's image: per-block z-test of the difference,
 // se = sqrt(se_a^2 + se_b^2), Bonferroni over blocks, alpha 1e-3 per pair.
@@ -137,15 +159,15 @@ TEST_P(Agreement, ConvergesToPathTracer) {
     rs.block = 12;
     rs.spp = 2048;
     std::vector<char> mask;
-    if (c.integrator == "lt") {
+    if (baseName(c.integrator) == "lt") {
         mask = tbtest::nonDeltaFirstHitMask(*scene, rs.width, rs.height);
         rs.mask = &mask;
     }
     rs.integrator = "pt";
     const BlockImage ref = tbtest::renderBlocks(*scene, rs);
-    rs.integrator = c.integrator;
+    setIntegrator(rs, c.integrator);
     rs.seed = 11;
-    rs.spp = c.integrator == "bdpt" ? 1024 : 2048;
+    rs.spp = baseName(c.integrator) == "bdpt" ? 1024 : 2048;
     const BlockImage b = tbtest::renderBlocks(*scene, rs);
     // Power: the median block must be known to 1% so that a bias of a few percent
     // fails. (The image mean itself may be noisy where a small luminaire is seen.)
@@ -176,6 +198,59 @@ INSTANTIATE_TEST_SUITE_P(Scenes, Agreement,
                              if (s == "glass-lamp") s = "glassLamp";
                              return s + "_" + info.param.integrator;
                          });
+// The emission choices where they matter: scene2's ceiling seen directly and in
+// the mirror, scene4's 0.1 m fixture seen edge-on.
+INSTANTIATE_TEST_SUITE_P(Emission, Agreement,
+                         testing::Values(AgreementCase{"scene2.geom", "bdpt:emission=footprint"},
+                                         AgreementCase{"scene4.geom", "bdpt:emission=footprint"},
+                                         AgreementCase{"scene2.geom", "bdpt:emission=camera"},
+                                         AgreementCase{"scene4.geom", "lt:emission=footprint"},
+                                         AgreementCase{"scene2.geom", "lt:emission=camera"}),
+                         [](const auto& info) {
+                             return info.param.scene.substr(0, info.param.scene.find('.')) + "_" +
+                                    testName(info.param.integrator);
+                         });
+
+// lt with a camera ray sees luminaires through mirrors (L S E, which no splat
+// samples): with one level of reflection, a pixel whose probe rays all meet
+// scene2's mirror floor (s 0.5) and then the emitting ceiling (Le 0.5) is
+// exactly 0.5 * 0.5 = 0.25 in every sample; emission=light leaves it black.
+TEST(LightTracerCameraRay, SeesTheCeilingInTheMirror) {
+    const auto scene = tbtest::loadScene("scene2.geom");
+    const int W = 48, H = 36;
+    const tb::Camera camera(tb::CameraParams{}, W, H);
+    std::vector<char> mask(size_t(W) * H, 1);
+    int inMirror = 0;
+    for (int i = 0; i < W * H; ++i) {
+        for (int k = 0; k < 16 && mask[i]; ++k) {
+            const tb::Ray r = camera.generateRay(float(i % W) + (float(k % 4) + 0.5f) / 4, float(i / W) + (float(k / 4) + 0.5f) / 4);
+            const auto h = scene->intersect(r);
+            if (!h || scene->material(h->prim).type != tb::MaterialType::Mirror) {
+                mask[i] = 0;
+                break;
+            }
+            const tb::Vec3 wi = tb::reflect(-r.d, h->ng);
+            const auto h2 = scene->intersect(tb::spawnRay(h->p, h->ng, wi));
+            mask[i] = h2 && tb::emittedRadiance(scene->material(h2->prim), h2->ng, -wi) > 0;
+        }
+        inMirror += mask[i];
+    }
+    ASSERT_GT(inMirror, 50);
+    for (const char* mode : {"emission=camera", "emission=footprint", "emission=light"}) {
+        RenderSpec rs;
+        rs.integrator = "lt";
+        rs.params = {mode};
+        rs.maxBounces = 1;
+        rs.spp = 4;
+        rs.width = W, rs.height = H;
+        const BlockImage b = tbtest::renderBlocks(*scene, rs);
+        const float expected = std::string(mode) == "emission=light" ? 0.0f : 0.25f;
+        for (int i = 0; i < W * H; ++i)
+            if (mask[i]) {
+                ASSERT_NEAR(b.image[i], expected, 1e-5f) << mode << " pixel " << i;
+            }
+    }
+}
 
 // No NaN, Inf or negative value on any seed scene (scene4's 0.1 m light at
 // radiance 1800 and scene5's tangent glass sphere included), and light reaches the film.
@@ -186,7 +261,7 @@ TEST_P(Stability, NoInvalidValuesOnAnySeedScene) {
         const std::string name = "scene" + std::to_string(i) + ".geom";
         const auto scene = tbtest::loadScene(name);
         RenderSpec rs;
-        rs.integrator = GetParam();
+        setIntegrator(rs, GetParam());
         rs.width = 40, rs.height = 30, rs.spp = 4;
         const BlockImage b = tbtest::renderBlocks(*scene, rs);
         EXPECT_EQ(b.stats.counters.invalidSamples, 0u) << name;
@@ -214,7 +289,9 @@ TEST_P(Stability, NoLightLeaksOutOfClosedRooms) {
         const auto scene = tbtest::loadScene(v.scene);
         const tb::Camera camera(v.cam, 40, 30);
         tb::RenderContext ctx{*scene, camera, 5, {}, 3};
-        auto integrator = tb::makeIntegrator(GetParam(), {});
+        RenderSpec rs;
+        setIntegrator(rs, GetParam());
+        auto integrator = tb::makeIntegrator(rs.integrator, tb::ParamMap::fromStrings(rs.params));
         tb::RenderSettings settings;
         settings.spp = 16;
         const auto out = tb::render(ctx, *integrator, settings);
@@ -229,6 +306,8 @@ TEST_P(Stability, NoLightLeaksOutOfClosedRooms) {
 
 INSTANTIATE_TEST_SUITE_P(Registry, Stability, testing::ValuesIn(tb::integratorNames()),
                          [](const auto& info) { return info.param; });
+INSTANTIATE_TEST_SUITE_P(Emission, Stability, testing::ValuesIn(kEmissionVariants),
+                         [](const auto& info) { return testName(info.param); });
 
 // Same seed, same bits, for any thread count (splats included).
 class Determinism : public testing::TestWithParam<std::string> {};
@@ -238,14 +317,14 @@ TEST_P(Determinism, BitIdenticalAcrossThreadCounts) {
     std::vector<float> first;
     for (int threads : {1, 2, 3}) {
         RenderSpec rs;
-        rs.integrator = GetParam();
+        setIntegrator(rs, GetParam());
         rs.width = 40, rs.height = 30, rs.spp = 6, rs.threads = threads;
         const BlockImage b = tbtest::renderBlocks(*scene, rs);
         if (first.empty()) first = b.image;
         else ASSERT_EQ(0, std::memcmp(first.data(), b.image.data(), first.size() * sizeof(float))) << threads << " threads";
     }
     RenderSpec other;
-    other.integrator = GetParam();
+    setIntegrator(other, GetParam());
     other.width = 40, other.height = 30, other.spp = 6, other.seed = 8;
     const BlockImage b = tbtest::renderBlocks(*scene, other);
     EXPECT_NE(0, std::memcmp(first.data(), b.image.data(), first.size() * sizeof(float))) << "seed has no effect";
@@ -256,7 +335,7 @@ TEST_P(Determinism, ForcedSpecularGivesTheSameImageOnDiffuseScenes) {
     const auto scene = tbtest::loadScene("scene3.geom");
     ASSERT_FALSE(scene->features().specular());
     RenderSpec rs;
-    rs.integrator = GetParam();
+    setIntegrator(rs, GetParam());
     rs.width = 40, rs.height = 30, rs.spp = 4;
     const BlockImage a = tbtest::renderBlocks(*scene, rs);
     rs.forced.specular = true;
@@ -266,6 +345,8 @@ TEST_P(Determinism, ForcedSpecularGivesTheSameImageOnDiffuseScenes) {
 
 INSTANTIATE_TEST_SUITE_P(Registry, Determinism, testing::ValuesIn(tb::integratorNames()),
                          [](const auto& info) { return info.param; });
+INSTANTIATE_TEST_SUITE_P(Emission, Determinism, testing::ValuesIn(kEmissionVariants),
+                         [](const auto& info) { return testName(info.param); });
 
 TEST(Effects, IntegratorsReportWhatTheSceneCallsFor) {
     const auto diffuse = tbtest::loadScene("scene3.geom");
@@ -292,6 +373,8 @@ TEST(Params, UnknownKeyListsTheValidOnes) {
     EXPECT_THROW(tb::makeIntegrator("nope", {}), tb::ParamError);
     EXPECT_THROW(tb::makeIntegrator("pt", tb::ParamMap::fromStrings({"nee=maybe"})), tb::ParamError);
     EXPECT_THROW(tb::makeIntegrator("bdpt", tb::ParamMap::fromStrings({"mis=cubic"})), tb::ParamError);
+    EXPECT_THROW(tb::makeIntegrator("bdpt", tb::ParamMap::fromStrings({"emission=pbrt"})), tb::ParamError);
+    EXPECT_THROW(tb::makeIntegrator("lt", tb::ParamMap::fromStrings({"emission="})), tb::ParamError);
     EXPECT_THROW(tb::ParamMap::fromStrings({"novalue"}), tb::ParamError);
 }
 

@@ -11,6 +11,7 @@
 // unweighted contribution) are checked. Seeds: RNG streams 0..N-1 of seed 99.
 #include <gtest/gtest.h>
 
+#include "core/emission_mis.h"
 #include "core/subpath.h"
 #include "test_util.h"
 
@@ -138,6 +139,153 @@ TEST(MisWeight, DeltaVerticesExcludeTheirConnections) {
     double denom = 0;
     for (int s : {0, 1, 4}) denom += p[s] * p[s];
     for (int s : {0, 1, 4}) EXPECT_NEAR(tb::misWeight(d, s, 2), p[s] * p[s] / denom, 1e-6) << s;
+}
+
+// Directly seen emission (core/emission_mis.h). For every two-vertex path
+// bdpt or lt samples, by (0, 2) (a camera ray hits a luminaire) or by (1, 1)
+// (a light point splatted), the two weights sum to one in every mode and for
+// any kappa; veach is misWeight; footprint gives (1, 1) lambda / (lambda + kappa)
+// with lambda = pL[0] / pC[0]. Densities recomputed from scratch; seeds: RNG
+// streams of seed 98.
+TEST(TwoVertexWeights, SumToOneInEveryModeAndKappa) {
+    using tb::EmissionMode;
+    for (const char* name : {"scene1.geom", "scene3.geom"}) {
+        const auto scene = tbtest::loadScene(name);
+        const tb::Camera camera(tb::CameraParams{}, 64, 48);
+        const tb::RenderContext ctx{*scene, camera, 5, {}, 98};
+        tb::Subpath cam, light;
+        tb::PathDensities d;
+        int byCamera = 0, byLight = 0;
+        for (int k = 0; k < 20000; ++k) {
+            tb::Rng rng(98, uint64_t(k), 0);
+            const float x = rng.uniform() * 64, y = rng.uniform() * 48;
+            tb::cameraSubpath(ctx, x, y, rng, 2, false, cam);
+            tb::lightSubpath(ctx, rng, 1, false, light);
+            for (int s = 0; s <= 1; ++s) {
+                if (s == 0) {
+                    if (cam.size < 2 || tb::emittedRadiance(*cam.v[1].material, cam.v[1].ng, cam.v[1].wo) <= 0) continue;
+                    tb::recomputeDensities(ctx, light, 0, cam, 2, d);
+                    ++byCamera;
+                } else {
+                    if (light.size < 1 || !(tb::connectToCamera(ctx, light, 1).value > 0)) continue;
+                    tb::recomputeDensities(ctx, light, 1, cam, 1, d);
+                    ++byLight;
+                }
+                ASSERT_EQ(d.n, 2);
+                ASSERT_GT(d.pL[0], 0.0f);
+                ASSERT_GT(d.pC[0], 0.0f);
+                const double lambda = double(d.pL[0]) / d.pC[0];
+                for (EmissionMode m : {EmissionMode::Veach, EmissionMode::Camera, EmissionMode::Light, EmissionMode::Footprint})
+                    for (float beta : {1.0f, 2.0f})
+                        for (float kappa : {1.0f, 1.7f, 40.0f, INFINITY}) {
+                            const double w0 = tb::twoVertexWeight(d, 0, m, beta, kappa);
+                            const double w1 = tb::twoVertexWeight(d, 1, m, beta, kappa);
+                            const std::string what = std::string(tb::emissionModeName(m)) + " kappa " + std::to_string(kappa);
+                            EXPECT_NEAR(w0 + w1, 1.0, 1e-6) << what;
+                            EXPECT_GE(w0, 0.0) << what;
+                            EXPECT_GE(w1, 0.0) << what;
+                            if (m == EmissionMode::Veach) {
+                                EXPECT_NEAR(w1, tb::misWeight(d, 1, beta), 1e-7) << what;
+                                EXPECT_NEAR(w1, std::pow(lambda, beta) / (1 + std::pow(lambda, beta)), 1e-5) << what;
+                            }
+                            if (m == EmissionMode::Camera) {
+                                EXPECT_EQ(w0, 1.0);
+                            }
+                            if (m == EmissionMode::Light) {
+                                EXPECT_EQ(w1, 1.0);
+                            }
+                            if (m == EmissionMode::Footprint) {
+                                EXPECT_NEAR(w1, std::isinf(kappa) ? 0.0 : lambda / (lambda + kappa), 1e-6) << what;
+                            }
+                        }
+                if (::testing::Test::HasFailure()) return;
+            }
+        }
+        EXPECT_GT(byCamera, 100) << name;
+        EXPECT_GT(byLight, 300) << name;
+    }
+}
+
+// The footprint model's premise: lambda = pL[0] / pC[0], averaged over the
+// pixel in the camera's measure, is the expected number of (1, 1) splats that
+// land in the pixel per pass (W H light paths). Counted over 400 passes on a
+// scene1 ceiling pixel (lambda ~ 5) and on scene4's fixture seen edge-on
+// (lambda ~ 1400); tolerance 4 sigma of the (Poisson) count plus twice the
+// change of the midpoint average from 32 x 32 to 64 x 64 points (its error
+// estimate: the sliver's edge). Seed: RNG streams of seed 97.
+TEST(TwoVertexWeights, LambdaIsTheExpectedSplatCountPerPixel) {
+    for (const char* name : {"scene1.geom", "scene4.geom"}) {
+        const auto scene = tbtest::loadScene(name);
+        const int W = 64, H = 48;
+        const tb::Camera camera(tb::CameraParams{}, W, H);
+        const tb::RenderContext ctx{*scene, camera, 5, {}, 97};
+        tb::EmissionFootprint fp;
+        fp.build(*scene, camera);
+        // The pixel seeing the most emission (by probe count): the ceiling, or the fixture's sliver.
+        int best = -1, bestHits = 0;
+        for (int p = 0; p < W * H; ++p) {
+            int hits = 0;
+            for (int k = 0; k < 16; ++k) {
+                const tb::Ray r = camera.generateRay(float(p % W) + (float(k % 4) + 0.5f) / 4, float(p / W) + (float(k / 4) + 0.5f) / 4);
+                const auto h = scene->intersect(r);
+                hits += h && tb::emittedRadiance(scene->material(h->prim), h->ng, -r.d) > 0;
+            }
+            if (hits > bestHits) best = p, bestHits = hits;
+        }
+        ASSERT_GE(best, 0);
+        const int px = best % W, py = best / W;
+        // E[splats per pass] = mean over the pixel of lambda (0 where no emission is seen).
+        tb::Subpath cam, light;
+        tb::PathDensities d;
+        tb::Rng unused(0, 0, 0);
+        auto meanLambda = [&](int g) {
+            double sum = 0;
+            for (int k = 0; k < g * g; ++k) {
+                tb::cameraSubpath(ctx, float(px) + (float(k % g) + 0.5f) / float(g),
+                                  float(py) + (float(k / g) + 0.5f) / float(g), unused, 2, false, cam);
+                if (cam.size < 2 || tb::emittedRadiance(*cam.v[1].material, cam.v[1].ng, cam.v[1].wo) <= 0) continue;
+                tb::recomputeDensities(ctx, light, 0, cam, 2, d);
+                sum += double(d.pL[0]) / d.pC[0];
+            }
+            return sum / (g * g);
+        };
+        const double expected = meanLambda(64), quadratureError = std::fabs(expected - meanLambda(32));
+        ASSERT_GT(expected, 0.5) << name;
+        const int passes = 400;
+        int64_t count = 0;
+        for (int pass = 0; pass < passes; ++pass)
+            for (int i = 0; i < W * H; ++i) {
+                tb::Rng rng(97, uint64_t(i), uint64_t(pass));
+                tb::lightSubpath(ctx, rng, 1, false, light);
+                if (light.size < 1) continue;
+                const tb::CameraSplat c = tb::connectToCamera(ctx, light, 1);
+                count += c.value > 0 && int(c.x) == px && int(c.y) == py;
+            }
+        const double mean = double(passes) * expected;
+        EXPECT_NEAR(double(count), mean, 4 * std::sqrt(mean) + 2 * passes * quadratureError)
+            << name << " pixel (" << px << ", " << py << ") lambda " << expected;
+        // The table: the ceiling pixel is camera-only; scene4's sliver is an edge.
+        const float kap = fp.kappa(float(px) + 0.5f, float(py) + 0.5f);
+        if (std::string(name) == "scene1.geom") EXPECT_TRUE(std::isinf(kap)) << kap;
+        else EXPECT_TRUE(kap > 1 && std::isfinite(kap)) << kap;
+    }
+}
+
+// kappa = m2 / (m2 - m1^2): 1 / (1 - c) for a luminaire of one radiance covering
+// a fraction c of the pixel, inf when it covers all of it, 1 when none.
+TEST(TwoVertexWeights, FootprintKappaFromCoverage) {
+    for (double c : {0.1, 0.25, 0.5, 0.9}) {
+        const double Le = 1800;
+        EXPECT_NEAR(tb::footprintKappa(c * Le, c * Le * Le), 1 / (1 - c), 1e-4 / (1 - c)) << c;
+    }
+    EXPECT_TRUE(std::isinf(tb::footprintKappa(0.5, 0.25)));
+    EXPECT_EQ(tb::footprintKappa(0, 0), 1.0f);
+    const auto scene = tbtest::loadScene("scene1.geom");
+    tb::EmissionFootprint fp;
+    fp.build(*scene, tb::Camera(tb::CameraParams{}, 64, 48));
+    EXPECT_GT(fp.pixelsCameraOnly(), 200);  // the ceiling's interior
+    EXPECT_GT(fp.pixelsMixed(), 20);        // its edge against the walls
+    EXPECT_LT(fp.pixelsMixed(), 200);
 }
 
 }  // namespace
