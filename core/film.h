@@ -28,6 +28,8 @@ public:
     // Pixel values for `spp` samples per pixel (camera sums and splats alike
     // are per-sample-per-pixel estimates).
     std::vector<float> image(int layer, int64_t spp) const;
+    // The running sums themselves (per-pass values for variance estimates).
+    const std::vector<double>& sums(int layer) const { return sum_[layer]; }
 
 private:
     int width_, height_;

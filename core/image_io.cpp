@@ -31,15 +31,21 @@ void publish(const std::string& tmp, const std::string& path) {
     }
 }
 
-void writeExr(const std::string& path, const Image& img) {
+void writeExr(const std::string& path, const Image& img) { writeExr(path, img, {}); }
+
+void writeExr(const std::string& path, const Image& img,
+              const std::vector<std::pair<std::string, const std::vector<float>*>>& extraChannels) {
     const std::string tmp = temporaryPathFor(path);
     try {
         Imf::Header header(img.width, img.height);
         header.channels().insert("Y", Imf::Channel(Imf::FLOAT));
+        for (const auto& [name, px] : extraChannels) header.channels().insert(name, Imf::Channel(Imf::FLOAT));
         for (const auto& [k, v] : img.metadata) header.insert("testbed:" + k, Imf::StringAttribute(v));
         Imf::OutputFile file(tmp.c_str(), header);
         Imf::FrameBuffer fb;
         fb.insert("Y", Imf::Slice(Imf::FLOAT, (char*)img.pixels.data(), sizeof(float), sizeof(float) * img.width));
+        for (const auto& [name, px] : extraChannels)
+            fb.insert(name, Imf::Slice(Imf::FLOAT, (char*)px->data(), sizeof(float), sizeof(float) * img.width));
         file.setFrameBuffer(fb);
         file.writePixels(img.height);
     } catch (const std::exception& e) {

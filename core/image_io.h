@@ -4,6 +4,7 @@
 #pragma once
 
 #include <map>
+#include <utility>
 #include <string>
 #include <vector>
 
@@ -18,6 +19,9 @@ struct Image {
 };
 
 void writeExr(const std::string& path, const Image& img);
+// With further float channels after "Y" (e.g. "variance.Y"), each width x height.
+void writeExr(const std::string& path, const Image& img,
+              const std::vector<std::pair<std::string, const std::vector<float>*>>& extraChannels);
 Image readExr(const std::string& path);
 // 8-bit grey PNG: v = clamp((x / white)^(1/gamma)) * 255, rounded.
 void writePng(const std::string& path, const Image& img, float white = 1.0f, float gamma = 1.0f);

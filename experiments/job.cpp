@@ -89,6 +89,11 @@ ImageError compareImages(const std::vector<float>& img, const std::vector<float>
     return e;
 }
 
+std::vector<char> indirectPixelMask(const JobSpec& spec) {
+    const Scene scene(parseSceneFile(resolveScenePath(spec.scene)));
+    return indirectMask(scene, Camera(spec.camera, spec.width, spec.height));
+}
+
 JobResult runJob(const JobSpec& spec) {
     if (!spec.out.empty() && std::filesystem::path(spec.out).extension() != ".exr")
         throw std::runtime_error("--out " + spec.out + ": expected a file name ending in .exr");
@@ -113,7 +118,7 @@ JobResult runJob(const JobSpec& spec) {
     const Camera camera(spec.camera, spec.width, spec.height);
     RenderContext ctx{scene, camera, spec.maxBounces, spec.forced, spec.seed};
 
-    RenderOutput ro = render(ctx, *integrator, spec.render);
+    RenderOutput ro = render(ctx, *integrator, spec.render, spec.onPass);
     JobResult res;
     res.stats = ro.stats;
     res.image = ro.film.image(0, ro.stats.spp);
@@ -154,6 +159,10 @@ JobResult runJob(const JobSpec& spec) {
     j["invalid_samples"] = c.invalidSamples;
     j["mean_radiance"] = res.meanRadiance;
     j["cancelled"] = res.stats.cancelled;
+    if (res.stats.cancelled)
+        j["note"] = "interrupted (SIGINT): stopped at the end of pass " + std::to_string(res.stats.spp) +
+                    "; the image holds those " + std::to_string(res.stats.spp) + " spp" +
+                    (spec.render.spp > 0 ? " of the " + std::to_string(spec.render.spp) + " requested" : "");
     if (!res.integratorStats.numbers.empty() || !res.integratorStats.text.empty()) {
         nlohmann::json is = nlohmann::json::object();
         for (const auto& [k, v] : res.integratorStats.numbers) is[k] = v;

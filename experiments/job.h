@@ -25,6 +25,7 @@ struct JobSpec {
     float gamma = 1, white = 1;       // PNG preview mapping
     std::string commandLine;
     std::string reference;            // EXR to compare against (RMSE in the sidecar)
+    PassCallback onPass;              // after every pass (experiments snapshot budgets here)
 };
 
 // Error of an image against a reference of the same size.
@@ -54,5 +55,9 @@ struct JobResult {
 JobResult runJob(const JobSpec& spec);
 
 std::string gitRevision();
+
+// Pixels of spec's image (scene, camera, size) that see no luminaire directly,
+// nor in a neighbouring pixel: the mask of ImageError::rmseIndirect.
+std::vector<char> indirectPixelMask(const JobSpec& spec);
 
 }  // namespace tb

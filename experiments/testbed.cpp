@@ -5,8 +5,15 @@
 #include <cstdio>
 #include <iostream>
 #include <sstream>
+#include <tuple>
+
+#include <atomic>
+#include <csignal>
+
+#include <unistd.h>
 
 #include "../integrators/registry.h"
+#include "harness.h"
 #include "job.h"
 
 namespace {
@@ -22,6 +29,15 @@ std::string integratorHelp() {
 }
 
 tb::Vec3 toVec(const std::vector<float>& v) { return {v[0], v[1], v[2]}; }
+
+// First Ctrl-C: stop at the end of the pass under way and write what is done;
+// second: exit at once.
+std::atomic<bool> interrupted{false};
+extern "C" void onSigint(int) {
+    if (interrupted.exchange(true)) _exit(130);
+    const char msg[] = "\ninterrupt: stopping at the end of the current pass (Ctrl-C again to exit at once)\n";
+    [[maybe_unused]] auto n = write(2, msg, sizeof msg - 1);
+}
 
 }  // namespace
 
@@ -67,6 +83,14 @@ int main(int argc, char** argv) {
         ->check(CLI::ExistingFile);
     app.add_flag("--quiet,-q", quiet, "no progress bar");
     app.add_flag("--list", list, "list integrators and their parameters, then exit");
+    // The experiment harness (experiments/harness.h): --out is then a folder.
+    std::string experiment, shard;
+    std::vector<std::string> mergeDirs;
+    bool quick = false;
+    app.add_option("--experiment", experiment, "run an experiment config (TOML) into --out DIR (results/NAME/)")->check(CLI::ExistingFile);
+    app.add_option("--shard", shard, "with --experiment: run only share I of N (I/N), merge later");
+    app.add_flag("--quick", quick, "with --experiment: the config's [quick] variant");
+    app.add_option("--merge-results", mergeDirs, "merge shard folders into --out DIR and finish them (CSV, images, plots, summary)");
 
     // An unknown flag is an error that lists the valid ones.
     app.failure_message([](const CLI::App* a, const CLI::Error& e) {
@@ -87,6 +111,22 @@ int main(int argc, char** argv) {
         std::cout << integratorHelp();
         return 0;
     }
+    std::signal(SIGINT, onSigint);
+    if (!experiment.empty() || !mergeDirs.empty()) {
+        tb::HarnessOptions h{experiment, spec.out, 1, 1, quick, quiet, &interrupted};
+        try {
+            if (!shard.empty()) std::tie(h.shardIndex, h.shardCount) = tb::parseShard(shard);
+            if (!experiment.empty() && !mergeDirs.empty()) throw std::runtime_error("--experiment and --merge-results: give one of them");
+        } catch (const std::exception& e) {
+            std::fprintf(stderr, "error: %s\n", e.what());
+            return 2;
+        }
+        return experiment.empty() ? tb::mergeResults(mergeDirs, spec.out, h) : tb::runExperiment(h);
+    }
+    if (!shard.empty() || quick) {
+        std::cerr << "error: --shard and --quick go with --experiment\n";
+        return 2;
+    }
     if (spec.scene.empty()) {
         std::cerr << "error: --scene is required (e.g. --scene scene4.geom)\nRun with --help for more information.\n";
         return 2;
@@ -100,6 +140,7 @@ int main(int argc, char** argv) {
     spec.render.timeLimit = timeLimit;
     if (timeLimit > 0 && app.count("--spp") == 0) spec.render.spp = 0;  // time alone decides
     spec.render.progress = !quiet;
+    spec.render.cancel = &interrupted;
     if (spec.out.empty()) {
         std::string stem = spec.scene.substr(spec.scene.find_last_of('/') + 1);
         stem = stem.substr(0, stem.find_last_of('.'));
@@ -127,6 +168,10 @@ int main(int argc, char** argv) {
                         r.error.rmse, r.error.relRmse, r.error.mae, r.error.rmseIndirect, r.error.indirectPixels);
         if (c.invalidSamples) std::printf("WARNING      %llu invalid (NaN/Inf/negative) samples dropped\n", (unsigned long long)c.invalidSamples);
         std::printf("wrote        %s (+ .png, .json)\n", spec.out.c_str());
+        if (r.stats.cancelled) {
+            std::printf("interrupted  stopped by Ctrl-C after %lld spp (noted in the sidecar)\n", (long long)r.stats.spp);
+            return 130;
+        }
     } catch (const std::exception& e) {
         std::fprintf(stderr, "error: %s\n", e.what());
         return 1;

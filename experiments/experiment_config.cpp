@@ -1,0 +1,284 @@
+#include "experiment_config.h"
+
+#include <toml++/toml.h>
+
+#include <cctype>
+#include <cmath>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+
+#include "../integrators/registry.h"
+
+namespace tb {
+
+namespace {
+
+// Reads one table, knowing the file name; every accessor marks its key as
+// used, and finish() rejects the keys nobody asked for.
+class Reader {
+public:
+    Reader(const toml::table& t, std::string file, std::string where) : t_(t), file_(std::move(file)), where_(std::move(where)) {}
+
+    [[noreturn]] void fail(const toml::node* n, const std::string& key, const std::string& what) const {
+        throw std::runtime_error(loc(n) + ": " + qualified(key) + ": " + what);
+    }
+    std::string loc(const toml::node* n) const {
+        const auto line = n ? n->source().begin.line : t_.source().begin.line;
+        return file_ + ":" + std::to_string(line ? line : 1);
+    }
+    std::string qualified(const std::string& key) const { return where_.empty() ? key : where_ + "." + key; }
+
+    const toml::node* get(const std::string& key) {
+        used_.insert(key);
+        return t_.get(key);
+    }
+    bool has(const std::string& key) const { return t_.contains(key); }
+    const toml::node* require(const std::string& key, const std::string& what) {
+        const toml::node* n = get(key);
+        if (!n) fail(nullptr, key, "missing; expected " + what);
+        return n;
+    }
+
+    static std::string describe(const toml::node& n) {
+        std::ostringstream s;
+        switch (n.type()) {
+            case toml::node_type::table: return "a table";
+            case toml::node_type::array: return "an array";
+            case toml::node_type::string: return "the string \"" + std::string(*n.value<std::string>()) + "\"";
+            case toml::node_type::integer: return std::to_string(*n.value<int64_t>());
+            case toml::node_type::floating_point: s << *n.value<double>(); return s.str();
+            case toml::node_type::boolean: return *n.value<bool>() ? "true" : "false";
+            default: return "a date or time";
+        }
+    }
+
+    int64_t integer(const toml::node* n, const std::string& key, int64_t lo, int64_t hi) const {
+        if (!n->is_integer()) fail(n, key, "expected an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], got " + describe(*n));
+        const int64_t v = *n->value<int64_t>();
+        if (v < lo || v > hi) fail(n, key, "expected an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], got " + std::to_string(v));
+        return v;
+    }
+    double positive(const toml::node* n, const std::string& key) const {
+        if (!n->is_number()) fail(n, key, "expected a positive number, got " + describe(*n));
+        const double v = *n->value<double>();
+        if (!std::isfinite(v) || v <= 0) fail(n, key, "expected a positive number, got " + describe(*n));
+        return v;
+    }
+    std::string string(const toml::node* n, const std::string& key, bool nameLike) const {
+        if (!n->is_string()) fail(n, key, "expected a string, got " + describe(*n));
+        std::string s = *n->value<std::string>();
+        if (s.empty()) fail(n, key, "expected a non-empty string");
+        if (nameLike)
+            for (char c : s)
+                if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.'))
+                    fail(n, key, "expected letters, digits, '_', '-' or '.' (it names files), got \"" + s + "\"");
+        return s;
+    }
+    std::vector<std::string> strings(const toml::node* n, const std::string& key, bool nameLike) const {
+        const toml::array* a = n->as_array();
+        if (!a || a->empty()) fail(n, key, "expected a non-empty array of strings, got " + describe(*n));
+        std::vector<std::string> out;
+        for (const toml::node& e : *a) out.push_back(string(&e, key, nameLike));
+        std::set<std::string> seen;
+        for (const auto& s : out)
+            if (!seen.insert(s).second) fail(n, key, "expected distinct entries, \"" + s + "\" is given twice");
+        return out;
+    }
+    Vec3 vec3(const toml::node* n, const std::string& key) const {
+        const toml::array* a = n->as_array();
+        if (!a || a->size() != 3) fail(n, key, "expected an array of 3 numbers, got " + describe(*n));
+        float v[3];
+        for (int i = 0; i < 3; ++i) {
+            const toml::node& e = *a->get(i);
+            if (!e.is_number() || !std::isfinite(*e.value<double>())) fail(&e, key, "expected an array of 3 finite numbers, got " + describe(e));
+            v[i] = float(*e.value<double>());
+        }
+        return {v[0], v[1], v[2]};
+    }
+    const toml::table& table(const toml::node* n, const std::string& key) const {
+        if (!n->is_table()) fail(n, key, "expected a table, got " + describe(*n));
+        return *n->as_table();
+    }
+
+    // Integrator parameters: a table of key = string | bool | integer | float.
+    std::vector<std::string> params(const toml::node* n, const std::string& key, const std::string& integrator) const {
+        std::vector<std::string> kv;
+        for (auto&& [k, v] : table(n, key)) {
+            std::ostringstream s;
+            if (v.is_string()) s << *v.value<std::string>();
+            else if (v.is_boolean()) s << (*v.value<bool>() ? "true" : "false");
+            else if (v.is_integer()) s << *v.value<int64_t>();
+            else if (v.is_floating_point()) s << *v.value<double>();
+            else fail(&v, key + "." + std::string(k.str()), "expected a string, boolean or number, got " + describe(v));
+            kv.push_back(std::string(k.str()) + "=" + s.str());
+        }
+        try {
+            makeIntegrator(integrator, ParamMap::fromStrings(kv));  // the factory checks values too
+        } catch (const std::exception& e) {
+            fail(n, key, e.what());
+        }
+        return kv;
+    }
+
+    BudgetLadder budget(const toml::node* n, const std::string& key) const {
+        Reader r(table(n, key), file_, qualified(key));
+        const bool s = r.has("seconds"), p = r.has("spp");
+        if (s == p) r.fail(n, "seconds|spp", "expected exactly one of 'seconds' (a ladder in seconds) or 'spp' (in samples per pixel)");
+        BudgetLadder b;
+        b.seconds = s;
+        const std::string k = s ? "seconds" : "spp";
+        const toml::node* ln = r.get(k);
+        const toml::array* a = ln->as_array();
+        if (!a || a->empty()) r.fail(ln, k, "expected a non-empty array of increasing positive numbers, got " + describe(*ln));
+        for (const toml::node& e : *a) {
+            const double v = s ? r.positive(&e, k) : double(r.integer(&e, k, 1, 1 << 24));
+            if (!b.values.empty() && v <= b.values.back()) r.fail(&e, k, "expected increasing values, got " + describe(e) + " after " + describe(*a->get(b.values.size() - 1)));
+            b.values.push_back(v);
+        }
+        r.finish();
+        return b;
+    }
+
+    void finish() const {
+        for (auto&& [k, v] : t_) {
+            const std::string key(k.str());
+            if (!used_.count(key)) {
+                std::string valid;
+                for (const auto& u : used_) valid += (valid.empty() ? "" : ", ") + u;
+                fail(&v, key, "unknown key (valid here: " + valid + ")");
+            }
+        }
+    }
+
+private:
+    const toml::table& t_;
+    std::string file_, where_;
+    std::set<std::string> used_;
+};
+
+}  // namespace
+
+ExperimentConfig parseExperimentConfig(const std::string& text, const std::string& fileName) {
+    toml::table root;
+    try {
+        root = toml::parse(text, fileName);
+    } catch (const toml::parse_error& e) {
+        throw std::runtime_error(fileName + ":" + std::to_string(e.source().begin.line) + ": TOML syntax error: " +
+                                 std::string(e.description()));
+    }
+    ExperimentConfig c;
+    Reader r(root, fileName, "");
+    c.name = r.string(r.require("name", "the experiment's name (names the output folder)"), "name", true);
+    c.scenes = r.strings(r.require("scenes", "an array of scene files"), "scenes", false);
+    if (auto n = r.get("width")) c.width = int(r.integer(n, "width", 1, 16384));
+    if (auto n = r.get("height")) c.height = int(r.integer(n, "height", 1, 16384));
+    if (auto n = r.get("max_bounces")) c.maxBounces = int(r.integer(n, "max_bounces", 0, 1000));
+    if (auto n = r.get("repeats")) c.repeats = int(r.integer(n, "repeats", 1, 10000));
+    if (auto n = r.get("seed")) c.seed = uint64_t(r.integer(n, "seed", 0, int64_t(1) << 53));
+    if (auto n = r.get("threads")) c.threads = int(r.integer(n, "threads", 0, 4096));
+    if (auto n = r.get("camera")) {
+        Reader cr(r.table(n, "camera"), fileName, "camera");
+        if (auto m = cr.get("lookfrom")) c.camera.lookfrom = cr.vec3(m, "lookfrom");
+        if (auto m = cr.get("lookat")) c.camera.lookat = cr.vec3(m, "lookat");
+        if (auto m = cr.get("vup")) c.camera.vup = cr.vec3(m, "vup");
+        if (auto m = cr.get("vfov")) {
+            const double v = cr.positive(m, "vfov");
+            if (v >= 179) cr.fail(m, "vfov", "expected degrees in (0, 179), got " + Reader::describe(*m));
+            c.camera.vfovDeg = float(v);
+        }
+        cr.finish();
+    }
+    c.budget = r.budget(r.require("budget", "a table with 'seconds' or 'spp'"), "budget");
+    {
+        const toml::node* n = r.require("reference", "a table: integrator, params, spp or seconds, seed");
+        Reader rr(r.table(n, "reference"), fileName, "reference");
+        c.reference.integrator = rr.string(rr.require("integrator", "an integrator name"), "integrator", true);
+        try {
+            validatedParams(c.reference.integrator, {});
+        } catch (const std::exception& e) {
+            rr.fail(rr.get("integrator"), "integrator", e.what());
+        }
+        if (auto m = rr.get("params")) c.reference.params = rr.params(m, "params", c.reference.integrator);
+        const bool s = rr.has("seconds"), p = rr.has("spp");
+        if (s == p) rr.fail(n, "spp|seconds", "expected exactly one of 'spp' or 'seconds'");
+        if (p) c.reference.spp = rr.integer(rr.get("spp"), "spp", 1, 1 << 24);
+        if (s) c.reference.seconds = rr.positive(rr.get("seconds"), "seconds");
+        if (auto m = rr.get("seed")) c.reference.seed = uint64_t(rr.integer(m, "seed", 0, int64_t(1) << 53));
+        rr.finish();
+    }
+    {
+        const toml::node* n = r.require("integrators", "an array of tables [[integrators]] with label, integrator, params");
+        const toml::array* a = n->as_array();
+        if (!a || a->empty() || !a->is_array_of_tables())
+            r.fail(n, "integrators", "expected one or more [[integrators]] tables, got " + Reader::describe(*n));
+        std::set<std::string> labels;
+        int i = 0;
+        for (const toml::node& e : *a) {
+            Reader ir(*e.as_table(), fileName, "integrators[" + std::to_string(i++) + "]");
+            LabelSpec l;
+            l.label = ir.string(ir.require("label", "a label (names the curve and its files)"), "label", true);
+            l.integrator = ir.string(ir.require("integrator", "an integrator name"), "integrator", true);
+            try {
+                validatedParams(l.integrator, {});
+            } catch (const std::exception& ex) {
+                ir.fail(ir.get("integrator"), "integrator", ex.what());
+            }
+            if (auto m = ir.get("params")) l.params = ir.params(m, "params", l.integrator);
+            if (!labels.insert(l.label).second) ir.fail(ir.get("label"), "label", "expected a unique label, \"" + l.label + "\" is used twice");
+            ir.finish();
+            c.labels.push_back(l);
+        }
+    }
+    if (auto n = r.get("quick")) {
+        Reader qr(r.table(n, "quick"), fileName, "quick");
+        QuickOverrides q;
+        if (auto m = qr.get("width")) q.width = int(qr.integer(m, "width", 1, 16384));
+        if (auto m = qr.get("height")) q.height = int(qr.integer(m, "height", 1, 16384));
+        if (auto m = qr.get("max_bounces")) q.maxBounces = int(qr.integer(m, "max_bounces", 0, 1000));
+        if (auto m = qr.get("repeats")) q.repeats = int(qr.integer(m, "repeats", 1, 10000));
+        if (auto m = qr.get("scenes")) q.scenes = qr.strings(m, "scenes", false);
+        if (auto m = qr.get("labels")) {
+            q.labels = qr.strings(m, "labels", true);
+            for (const auto& l : *q.labels) {
+                bool found = false;
+                for (const auto& s : c.labels) found |= s.label == l;
+                if (!found) qr.fail(m, "labels", "expected labels of [[integrators]], \"" + l + "\" is not one");
+            }
+        }
+        if (auto m = qr.get("budget")) q.budget = qr.budget(m, "budget");
+        const bool s = qr.has("reference_seconds"), p = qr.has("reference_spp");
+        if (s && p) qr.fail(n, "reference_spp|reference_seconds", "expected at most one of them");
+        if (p) q.referenceSpp = qr.integer(qr.get("reference_spp"), "reference_spp", 1, 1 << 24);
+        if (s) q.referenceSeconds = qr.positive(qr.get("reference_seconds"), "reference_seconds");
+        qr.finish();
+        c.quick = q;
+    }
+    r.finish();
+    return c;
+}
+
+ExperimentConfig applyQuick(const ExperimentConfig& cfg) {
+    ExperimentConfig c = cfg;
+    if (!cfg.quick) return c;
+    const QuickOverrides& q = *cfg.quick;
+    if (q.width) c.width = *q.width;
+    if (q.height) c.height = *q.height;
+    if (q.maxBounces) c.maxBounces = *q.maxBounces;
+    if (q.repeats) c.repeats = *q.repeats;
+    if (q.scenes) c.scenes = *q.scenes;
+    if (q.budget) c.budget = *q.budget;
+    if (q.referenceSpp) c.reference.spp = *q.referenceSpp, c.reference.seconds = 0;
+    if (q.referenceSeconds) c.reference.seconds = *q.referenceSeconds, c.reference.spp = 0;
+    if (q.labels) {
+        std::vector<LabelSpec> keep;
+        for (const auto& l : cfg.labels)
+            for (const auto& k : *q.labels)
+                if (l.label == k) keep.push_back(l);
+        c.labels = keep;
+    }
+    c.quick.reset();
+    return c;
+}
+
+}  // namespace tb

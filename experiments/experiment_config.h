@@ -1,0 +1,70 @@
+// An experiment config (TOML): which scenes, which integrator labels, which
+// budget ladder, how many repeats, and the reference to measure error against.
+// The format is documented in the README ("Experiments") and in
+// experiments/configs/small_lights.toml. Every error names the file, the line,
+// the key and what was expected.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "../core/camera.h"
+
+namespace tb {
+
+// One curve of the study: a label, an integrator and its parameters
+// (`pt` with and without NEE are two labels).
+struct LabelSpec {
+    std::string label;
+    std::string integrator;
+    std::vector<std::string> params;  // key=value, as given (validated against the registry)
+};
+
+// A budget ladder: increasing seconds, or increasing samples per pixel.
+struct BudgetLadder {
+    bool seconds = true;  // false: spp
+    std::vector<double> values;
+};
+
+struct ReferenceSpec {
+    std::string integrator = "bdpt";
+    std::vector<std::string> params;
+    int64_t spp = 0;       // exactly one of spp and seconds is > 0
+    double seconds = 0;
+    uint64_t seed = 1000000;
+};
+
+// What `--quick` changes (the small variant CI runs); unset fields keep the
+// full study's value.
+struct QuickOverrides {
+    std::optional<int> width, height, maxBounces, repeats;
+    std::optional<std::vector<std::string>> scenes, labels;  // labels: a subset to keep
+    std::optional<BudgetLadder> budget;
+    std::optional<int64_t> referenceSpp;
+    std::optional<double> referenceSeconds;
+};
+
+struct ExperimentConfig {
+    std::string name;
+    std::vector<std::string> scenes;  // as written; resolved against the config's folder, then scenes/
+    int width = 640, height = 480, maxBounces = 5;
+    CameraParams camera;
+    int repeats = 4;
+    uint64_t seed = 1;  // repeat r of every label uses seed + r
+    int threads = 0;    // 0 = all cores
+    std::vector<LabelSpec> labels;
+    BudgetLadder budget;
+    ReferenceSpec reference;
+    std::optional<QuickOverrides> quick;
+};
+
+// Throws std::runtime_error "FILE:LINE: KEY: expected ..., got ..." on a TOML
+// syntax error, an unknown key, a missing key, a wrong type or a bad value.
+ExperimentConfig parseExperimentConfig(const std::string& text, const std::string& fileName);
+
+// The config with its [quick] table applied (unchanged if it has none).
+ExperimentConfig applyQuick(const ExperimentConfig& cfg);
+
+}  // namespace tb

@@ -1,0 +1,581 @@
+#include "harness.h"
+
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <map>
+#include <sstream>
+#include <stdexcept>
+
+#include "../core/image_io.h"
+#include "../core/parser.h"
+#include "../integrators/registry.h"
+#include "experiment_config.h"
+#include "job.h"
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace tb {
+
+namespace {
+
+struct Interrupted {};  // SIGINT seen: unwind, leave a resumable folder
+
+std::string readFile(const std::string& path) {
+    std::ifstream f(path, std::ios::binary);
+    if (!f) throw std::runtime_error(path + ": cannot read");
+    std::ostringstream s;
+    s << f.rdbuf();
+    return s.str();
+}
+
+// FNV-1a, 64 bit: identifies a scene file's bytes and a run's inputs.
+std::string fnv1a(const std::string& bytes) {
+    uint64_t h = 1469598103934665603ull;
+    for (unsigned char c : bytes) h = (h ^ c) * 1099511628211ull;
+    char buf[17];
+    std::snprintf(buf, sizeof buf, "%016llx", (unsigned long long)h);
+    return buf;
+}
+
+std::string num(double v) {
+    if (std::isnan(v)) return "nan";
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.9g", v);
+    return buf;
+}
+
+std::string budgetTag(const BudgetLadder& b, double v) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, b.seconds ? "%gs" : "%.0fspp", v);
+    return buf;
+}
+
+json cameraJson(const CameraParams& c) {
+    return {{"lookfrom", {c.lookfrom.x, c.lookfrom.y, c.lookfrom.z}},
+            {"lookat", {c.lookat.x, c.lookat.y, c.lookat.z}},
+            {"vup", {c.vup.x, c.vup.y, c.vup.z}},
+            {"vfov_deg", c.vfovDeg}};
+}
+
+struct SceneEntry {
+    std::string stem, path, hash;
+};
+
+struct Run {
+    std::string id;
+    const SceneEntry* scene;
+    const LabelSpec* label;
+    int repeat;  // 1-based
+    uint64_t seed;
+    std::map<std::string, std::string> params;  // validated, defaults filled in
+    json inputs;
+    std::string key;
+};
+
+struct Plan {
+    ExperimentConfig cfg;
+    std::string configText, configPath;
+    bool quick = false;
+    std::vector<SceneEntry> scenes;
+    std::vector<Run> runs;  // repeat-major, then scene, then label: methods interleave in time
+};
+
+Plan makePlan(const std::string& configText, const std::string& configPath, bool quick) {
+    Plan p;
+    p.configText = configText;
+    p.configPath = configPath;
+    p.quick = quick;
+    p.cfg = parseExperimentConfig(configText, configPath);
+    if (quick) p.cfg = applyQuick(p.cfg);
+    const fs::path base = fs::path(configPath).parent_path();
+    for (const auto& s : p.cfg.scenes) {
+        SceneEntry e;
+        const fs::path rel = base / s;
+        e.path = (!fs::path(s).is_absolute() && fs::exists(rel)) ? rel.string() : resolveScenePath(s);
+        e.stem = fs::path(s).stem().string();
+        for (const auto& o : p.scenes)
+            if (o.stem == e.stem) throw std::runtime_error(configPath + ": scenes: two scenes named " + e.stem + " (output folders are named by file stem)");
+        e.hash = fnv1a(readFile(e.path));
+        p.scenes.push_back(e);
+    }
+    p.scenes.shrink_to_fit();
+    const ExperimentConfig& c = p.cfg;
+    for (int r = 1; r <= c.repeats; ++r)
+        for (const auto& s : p.scenes)
+            for (const auto& l : c.labels) {
+                Run run{s.stem + "__" + l.label + "__r" + std::to_string(r), &s, &l, r, c.seed + uint64_t(r), {}, {}, {}};
+                run.params = validatedParams(l.integrator, ParamMap::fromStrings(l.params)).values();
+                run.inputs = {{"scene_hash", s.hash}, {"integrator", l.integrator}, {"params", run.params},
+                              {"width", c.width}, {"height", c.height}, {"max_bounces", c.maxBounces},
+                              {"camera", cameraJson(c.camera)}, {"seed", run.seed}, {"threads", c.threads},
+                              {"budget", {{"unit", c.budget.seconds ? "s" : "spp"}, {"values", c.budget.values}}}};
+                run.key = fnv1a(run.inputs.dump());
+                p.runs.push_back(run);
+            }
+    return p;
+}
+
+// One snapshot of a render: the film after its first `spp` passes.
+struct Snapshot {
+    double budget = 0;
+    int64_t spp = 0;
+    double seconds = 0;  // render time to this pass, the harness's own bookkeeping excluded
+    std::vector<float> image, variance;
+};
+
+struct RenderResult {
+    std::vector<Snapshot> snaps;  // one per budget reached
+    Snapshot last;                // the film when the render stopped
+    bool interrupted = false;
+    json sidecar;
+};
+
+// Renders spec once up to the largest budget and snapshots the film at every
+// budget. A snapshot at k passes is bit-identical to a render with --spp k
+// (counter-based RNG); its time is the render's time to that pass, which is
+// what a separate render would take. Per-pixel variance of the estimate from
+// the per-pass values (pass k's value = sum_k - sum_{k-1}), Welford's running
+// moments over passes: var = M2 / (k (k - 1)).
+RenderResult renderLadder(JobSpec spec, const BudgetLadder& ladder, const std::atomic<bool>* userCancel) {
+    std::atomic<bool> stop{false};
+    RenderResult out;
+    const size_t n = size_t(spec.width) * spec.height;
+    std::vector<double> prev(n, 0.0), mean(n, 0.0), m2(n, 0.0);
+    double ownSeconds = 0;
+    size_t next = 0;
+    auto snapshot = [&](const Film& film, int64_t spp, double t, double budget) {
+        Snapshot s;
+        s.budget = budget, s.spp = spp, s.seconds = t;
+        s.image = film.image(0, spp);
+        s.variance.assign(n, std::numeric_limits<float>::quiet_NaN());
+        if (spp >= 2)
+            for (size_t i = 0; i < n; ++i) s.variance[i] = float(m2[i] / (double(spp) * double(spp - 1)));
+        return s;
+    };
+    spec.render.cancel = &stop;
+    if (ladder.seconds) spec.render.spp = 0, spec.render.timeLimit = 1e30;  // stopped by `stop` below
+    else spec.render.spp = int(ladder.values.back()), spec.render.timeLimit = 0;
+    spec.onPass = [&](const Film& film, int64_t spp, double seconds) {
+        const auto t0 = std::chrono::steady_clock::now();
+        const std::vector<double>& sum = film.sums(0);
+        for (size_t i = 0; i < n; ++i) {
+            const double v = sum[i] - prev[i];
+            prev[i] = sum[i];
+            const double d = v - mean[i];
+            mean[i] += d / double(spp);
+            m2[i] += d * (v - mean[i]);
+        }
+        const double t = seconds - ownSeconds;
+        while (next < ladder.values.size() && (ladder.seconds ? t >= ladder.values[next] : double(spp) >= ladder.values[next])) {
+            out.snaps.push_back(snapshot(film, spp, t, ladder.values[next]));
+            ++next;
+        }
+        if (next == ladder.values.size()) stop = true;
+        if (userCancel && userCancel->load() && next < ladder.values.size()) {
+            out.interrupted = true;
+            out.last = snapshot(film, spp, t, 0);
+            stop = true;
+        }
+        ownSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    };
+    const JobResult r = runJob(spec);
+    out.sidecar = json::parse(r.sidecarJson);
+    out.sidecar["cancelled"] = out.interrupted;
+    if (!out.interrupted) out.sidecar.erase("note");
+    if (userCancel && userCancel->load() && !out.interrupted && next < ladder.values.size()) out.interrupted = true;
+    return out;
+}
+
+// Writes a snapshot's EXR ("Y" and "variance.Y") and its JSON sidecar.
+void writeSnapshot(const std::string& exr, const Snapshot& s, json sidecar, const JobSpec& spec) {
+    double sum = 0, vsum = 0;
+    for (float v : s.image) sum += v;
+    for (float v : s.variance) vsum += v;
+    json whole = {{"spp", sidecar["spp"]}, {"wall_time_s", sidecar["wall_time_s"]}, {"rays", sidecar["rays"]},
+                  {"shadow_rays", sidecar["shadow_rays"]}};
+    for (const char* k : {"rays", "shadow_rays", "rays_per_s", "samples_per_s"}) sidecar.erase(k);
+    sidecar["whole_render"] = whole;
+    sidecar["spp"] = s.spp;
+    sidecar["wall_time_s"] = s.seconds;
+    sidecar["mean_radiance"] = sum / double(s.image.size());
+    sidecar["variance_mean"] = vsum / double(s.variance.size());
+    sidecar["variance_channel"] = "variance.Y: per-pixel variance of Y from the per-pass values (Welford), M2 / (spp (spp - 1))";
+    sidecar["snapshot"] = "the film after its first " + std::to_string(s.spp) + " passes of one render (bit-identical to --spp " +
+                          std::to_string(s.spp) + "); wall_time_s is the render's time to that pass";
+    const std::string js = fs::path(exr).replace_extension(".json").string();
+    sidecar["files"] = {exr, js};
+    fs::create_directories(fs::path(exr).parent_path());
+    Image img{spec.width, spec.height, s.image, {}};
+    for (auto& [k, v] : sidecar.items()) img.metadata[k] = v.is_string() ? v.get<std::string>() : v.dump();
+    writeExr(exr, img, {{"variance.Y", &s.variance}});
+    writeTextFile(js, sidecar.dump(2) + "\n");
+}
+
+JobSpec baseSpec(const Plan& p, const SceneEntry& s) {
+    JobSpec spec;
+    spec.scene = s.path;
+    spec.width = p.cfg.width, spec.height = p.cfg.height, spec.maxBounces = p.cfg.maxBounces;
+    spec.camera = p.cfg.camera;
+    spec.render.threads = p.cfg.threads;
+    spec.render.progress = false;
+    return spec;
+}
+
+std::string recordPath(const std::string& out, const Run& r) { return out + "/runs/" + r.id + ".json"; }
+
+bool finished(const std::string& out, const Run& r) {
+    const std::string path = recordPath(out, r);
+    if (!fs::exists(path)) return false;
+    try {
+        const json j = json::parse(readFile(path));
+        return j.value("key", "") == r.key;
+    } catch (const std::exception&) {
+        return false;  // records are renamed into place whole; a bad one is simply redone
+    }
+}
+
+// Runs one (scene, label, repeat): every snapshot's EXR and sidecar, then
+// the run's record, last: a run without a record did not happen.
+void executeRun(const Plan& p, const Run& run, const std::string& out, const std::atomic<bool>* cancel) {
+    JobSpec spec = baseSpec(p, *run.scene);
+    spec.integrator = run.label->integrator;
+    spec.params = run.label->params;
+    spec.seed = run.seed;
+    spec.commandLine = "testbed --experiment " + p.configPath + (p.quick ? " --quick" : "") + "  (run " + run.id + ")";
+    RenderResult rr = renderLadder(spec, p.cfg.budget, cancel);
+    const std::string dir = "images/" + run.scene->stem + "/" + run.label->label;
+    json sc = rr.sidecar;
+    sc["experiment"] = p.cfg.name, sc["run"] = run.id, sc["label"] = run.label->label, sc["repeat"] = run.repeat;
+    if (rr.interrupted) {
+        const std::string exr = out + "/" + dir + "/r" + std::to_string(run.repeat) + "_interrupted.exr";
+        sc["cancelled"] = true;
+        sc["note"] = "interrupted (SIGINT) at the end of pass " + std::to_string(rr.last.spp) +
+                     "; the image holds those passes; the run is not finished and is redone on resume";
+        writeSnapshot(exr, rr.last, sc, spec);
+        throw Interrupted{};
+    }
+    json snaps = json::array();
+    for (const Snapshot& s : rr.snaps) {
+        const std::string rel = dir + "/r" + std::to_string(run.repeat) + "_" + budgetTag(p.cfg.budget, s.budget) + ".exr";
+        json c = sc;
+        c["budget"] = {{"value", s.budget}, {"unit", p.cfg.budget.seconds ? "s" : "spp"}};
+        writeSnapshot(out + "/" + rel, s, c, spec);
+        double vsum = 0;
+        for (float v : s.variance) vsum += v;
+        snaps.push_back({{"budget", s.budget}, {"spp", s.spp}, {"time_s", s.seconds}, {"variance", vsum / double(s.variance.size())},
+                         {"image", rel}});
+    }
+    fs::remove(out + "/" + dir + "/r" + std::to_string(run.repeat) + "_interrupted.exr");
+    fs::remove(out + "/" + dir + "/r" + std::to_string(run.repeat) + "_interrupted.json");
+    json rec = {{"id", run.id}, {"key", run.key}, {"inputs", run.inputs}, {"label", run.label->label},
+                {"snapshots", snaps}, {"git_revision", sc.value("git_revision", "")}};
+    fs::create_directories(out + "/runs");
+    writeTextFile(recordPath(out, run), rec.dump(1) + "\n");
+}
+
+// The reference of one scene, cached in OUT/references/ with the inputs that
+// made it; any change of those (scene file bytes, integrator, params, budget,
+// seed, size, bounces, camera) re-renders it.
+std::string ensureReference(const Plan& p, const SceneEntry& s, const std::string& out, const std::atomic<bool>* cancel, bool quiet) {
+    const ReferenceSpec& ref = p.cfg.reference;
+    const auto params = validatedParams(ref.integrator, ParamMap::fromStrings(ref.params)).values();
+    const json inputs = {{"scene_hash", s.hash}, {"integrator", ref.integrator}, {"params", params},
+                         {"spp", ref.spp}, {"seconds", ref.seconds}, {"seed", ref.seed},
+                         {"width", p.cfg.width}, {"height", p.cfg.height}, {"max_bounces", p.cfg.maxBounces},
+                         {"camera", cameraJson(p.cfg.camera)}};
+    const std::string rel = "references/" + s.stem + ".exr";
+    const std::string exr = out + "/" + rel, side = out + "/references/" + s.stem + ".json";
+    if (fs::exists(exr) && fs::exists(side)) {
+        std::string why;
+        try {
+            const json j = json::parse(readFile(side));
+            const json& old = j.at("reference_inputs");
+            for (auto& [k, v] : inputs.items())
+                if (!old.contains(k) || old[k] != v) why += (why.empty() ? "" : ", ") + k;
+            if (why.empty()) {
+                const std::string rev = gitRevision();
+                if (j.value("git_revision", "") != rev)
+                    std::fprintf(stderr, "note: reference %s was rendered at revision %s (now %s); its inputs are unchanged, so it is kept\n",
+                                 rel.c_str(), j.value("git_revision", "?").c_str(), rev.c_str());
+                if (!quiet) std::fprintf(stderr, "reference %s: cached, inputs unchanged\n", rel.c_str());
+                return rel;
+            }
+        } catch (const std::exception& e) {
+            why = std::string("unreadable sidecar (") + e.what() + ")";
+        }
+        std::fprintf(stderr, "reference %s is stale (changed: %s): re-rendering\n", rel.c_str(), why.c_str());
+    } else if (!quiet) {
+        std::fprintf(stderr, "reference %s: rendering %s %s\n", rel.c_str(), ref.integrator.c_str(),
+                     ref.spp > 0 ? (std::to_string(ref.spp) + " spp").c_str() : (num(ref.seconds) + " s").c_str());
+    }
+    JobSpec spec = baseSpec(p, s);
+    spec.integrator = ref.integrator;
+    spec.params = ref.params;
+    spec.seed = ref.seed;
+    spec.commandLine = "testbed --experiment " + p.configPath + (p.quick ? " --quick" : "") + "  (reference " + s.stem + ")";
+    BudgetLadder ladder{ref.seconds > 0, {ref.seconds > 0 ? ref.seconds : double(ref.spp)}};
+    RenderResult rr = renderLadder(spec, ladder, cancel);
+    if (rr.interrupted) throw Interrupted{};
+    json sc = rr.sidecar;
+    sc["reference_inputs"] = inputs;
+    sc["experiment"] = p.cfg.name;
+    writeSnapshot(exr, rr.snaps.back(), sc, spec);
+    return rel;
+}
+
+// Per-pixel relative squared error, float32 .npy (NumPy's format 1.0), for
+// the false-colour plots.
+void writeNpy(const std::string& path, const std::vector<float>& v, int w, int h) {
+    std::string header = "{'descr': '<f4', 'fortran_order': False, 'shape': (" + std::to_string(h) + ", " + std::to_string(w) + "), }";
+    while ((10 + header.size() + 1) % 64) header += ' ';
+    header += '\n';
+    std::string bytes = "\x93NUMPY";
+    bytes += char(1), bytes += char(0);
+    bytes += char(header.size() & 0xff), bytes += char(header.size() >> 8);
+    bytes += header;
+    bytes.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(float));
+    writeTextFile(path, bytes);
+}
+
+struct ErrorStats {
+    double mse = 0, relMse = 0, mseIndirect = 0, relMseIndirect = 0;
+};
+
+// mse = mean (x - ref)^2; rel_mse = mean (x - ref)^2 / (ref^2 + 0.01);
+// "indirect": the same over pixels that see no luminaire (indirectPixelMask).
+ErrorStats errorOf(const std::vector<float>& x, const std::vector<float>& ref, const std::vector<char>& mask) {
+    ErrorStats e;
+    int64_t m = 0;
+    for (size_t i = 0; i < x.size(); ++i) {
+        const double d = double(x[i]) - ref[i], d2 = d * d, rel = d2 / (double(ref[i]) * ref[i] + 0.01);
+        e.mse += d2, e.relMse += rel;
+        if (mask[i]) e.mseIndirect += d2, e.relMseIndirect += rel, ++m;
+    }
+    e.mse /= double(x.size()), e.relMse /= double(x.size());
+    e.mseIndirect = m ? e.mseIndirect / double(m) : std::nan("");
+    e.relMseIndirect = m ? e.relMseIndirect / double(m) : std::nan("");
+    return e;
+}
+
+std::string joinParams(const std::map<std::string, std::string>& m) {
+    std::string s;
+    for (const auto& [k, v] : m) s += (s.empty() ? "" : " ") + k + "=" + v;
+    return s;
+}
+
+void writeManifest(const Plan& p, const std::string& out) {
+    fs::create_directories(out);
+    writeTextFile(out + "/experiment.toml", p.configText);
+    writeTextFile(out + "/experiment.json", json{{"name", p.cfg.name}, {"quick", p.quick}, {"config", p.configPath}}.dump(2) + "\n");
+}
+
+// References, errors, per-budget mean and variance over repeats, runs.csv,
+// then the plots and summary.md (experiments/plot_experiment.py).
+void finish(const Plan& p, const std::string& out, const std::atomic<bool>* cancel, bool quiet) {
+    const ExperimentConfig& c = p.cfg;
+    std::map<std::string, json> records;
+    std::vector<std::string> missing;
+    for (const Run& r : p.runs) {
+        if (!finished(out, r)) missing.push_back(r.id);
+        else records[r.id] = json::parse(readFile(recordPath(out, r)));
+    }
+    if (!missing.empty())
+        throw std::runtime_error(out + ": " + std::to_string(missing.size()) + " of " + std::to_string(p.runs.size()) +
+                                 " runs are not finished (first: " + missing.front() + ")");
+    std::ostringstream csv;
+    csv << "scene,label,integrator,params,repeat,seed,budget,budget_unit,spp,time_s,mean,mse,rel_mse,variance,bias2,efficiency,"
+           "mse_indirect,rel_mse_indirect,image,reference\n";
+    const double R = c.repeats;
+    for (const SceneEntry& s : p.scenes) {
+        const std::string refRel = ensureReference(p, s, out, cancel, quiet);
+        const Image ref = readExr(out + "/" + refRel);
+        const std::vector<char> mask = indirectPixelMask(baseSpec(p, s));
+        const size_t n = ref.pixels.size();
+        for (const LabelSpec& l : c.labels) {
+            for (size_t b = 0; b < c.budget.values.size(); ++b) {
+                std::vector<const Run*> runs;
+                for (const Run& r : p.runs)
+                    if (r.scene == &s && r.label == &l) runs.push_back(&r);
+                std::vector<std::vector<float>> imgs;
+                std::vector<json> snaps;
+                for (const Run* r : runs) {
+                    const json& snap = records[r->id]["snapshots"].at(b);
+                    snaps.push_back(snap);
+                    imgs.push_back(readExr(out + "/" + snap["image"].get<std::string>()).pixels);
+                    if (imgs.back().size() != n) throw std::runtime_error(out + "/" + snap["image"].get<std::string>() + ": wrong size");
+                }
+                // Over repeats: mean and unbiased variance per pixel; bias^2 =
+                // squared error of the mean - variance of the mean (var / R).
+                std::vector<float> meanImg(n), varImg(n), relErr(n, 0.0f);
+                double varOfMean = 0;
+                for (size_t i = 0; i < n; ++i) {
+                    double m = 0, q = 0;
+                    for (const auto& im : imgs) m += im[i];
+                    m /= R;
+                    for (const auto& im : imgs) q += (im[i] - m) * (im[i] - m);
+                    const double var = R > 1 ? q / (R - 1) : std::nan("");
+                    meanImg[i] = float(m), varImg[i] = float(var);
+                    varOfMean += var / R;
+                    for (const auto& im : imgs) {
+                        const double d = double(im[i]) - ref.pixels[i];
+                        relErr[i] += float(d * d / (double(ref.pixels[i]) * ref.pixels[i] + 0.01) / R);
+                    }
+                }
+                const double bias2 = errorOf(meanImg, ref.pixels, mask).mse - varOfMean / double(n);
+                const std::string dir = "images/" + s.stem + "/" + l.label + "/";
+                const std::string tag = budgetTag(c.budget, c.budget.values[b]);
+                Metadata md{{"experiment", c.name}, {"scene", s.stem}, {"label", l.label}, {"budget", tag}, {"repeats", std::to_string(c.repeats)}};
+                md["what"] = "mean over repeats";
+                writeExr(out + "/" + dir + "mean_" + tag + ".exr", {c.width, c.height, meanImg, md});
+                md["what"] = "per-pixel variance over repeats (unbiased, of one run)";
+                writeExr(out + "/" + dir + "var_" + tag + ".exr", {c.width, c.height, varImg, md});
+                if (b + 1 == c.budget.values.size()) {
+                    fs::create_directories(out + "/plots/data");
+                    writeNpy(out + "/plots/data/" + s.stem + "__" + l.label + ".npy", relErr, c.width, c.height);
+                }
+                for (size_t k = 0; k < runs.size(); ++k) {
+                    const Run& r = *runs[k];
+                    const ErrorStats e = errorOf(imgs[k], ref.pixels, mask);
+                    double mean = 0;
+                    for (float v : imgs[k]) mean += v;
+                    mean /= double(n);
+                    const double t = snaps[k]["time_s"].get<double>();
+                    const json& var = snaps[k]["variance"];
+                    csv << s.stem << "," << l.label << "," << l.integrator << "," << joinParams(r.params) << "," << r.repeat << ","
+                        << r.seed << "," << num(c.budget.values[b]) << "," << (c.budget.seconds ? "s" : "spp") << ","
+                        << snaps[k]["spp"].get<int64_t>() << "," << num(t) << "," << num(mean) << "," << num(e.mse) << ","
+                        << num(e.relMse) << "," << num(var.is_number() ? var.get<double>() : std::nan("")) << "," << num(bias2)
+                        << "," << num(1.0 / (e.mse * t)) << "," << num(e.mseIndirect) << "," << num(e.relMseIndirect) << ","
+                        << snaps[k]["image"].get<std::string>() << "," << refRel << "\n";
+                }
+            }
+        }
+    }
+    writeTextFile(out + "/runs.csv", csv.str());
+    if (!quiet) std::fprintf(stderr, "wrote %s/runs.csv (%zu runs x %zu budgets)\n", out.c_str(), p.runs.size(), c.budget.values.size());
+    std::string script = "experiments/plot_experiment.py";
+#ifdef TESTBED_SOURCE_DIR
+    script = std::string(TESTBED_SOURCE_DIR) + "/" + script;
+#endif
+    if (const char* e = std::getenv("TESTBED_PLOT_SCRIPT")) script = e;
+    const std::string cmd = "/usr/bin/python3 '" + script + "' '" + out + "'" + (quiet ? " >/dev/null" : "");
+    if (std::system(cmd.c_str()) != 0) throw std::runtime_error("plots and summary failed: " + cmd);
+}
+
+std::string defaultOut(const Plan& p) { return "results/" + p.cfg.name + (p.quick ? "_quick" : ""); }
+
+template <class F>
+int guarded(F&& f) {
+    try {
+        return f();
+    } catch (const Interrupted&) {
+        std::fprintf(stderr, "interrupted: the finished runs are kept; run the same command again to resume\n");
+        return 130;
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "error: %s\n", e.what());
+        return 1;
+    }
+}
+
+}  // namespace
+
+std::pair<int, int> parseShard(const std::string& s) {
+    int i = 0, n = 0;
+    char slash = 0, extra = 0;
+    if (std::sscanf(s.c_str(), "%d%c%d%c", &i, &slash, &n, &extra) != 3 || slash != '/' || n < 1 || i < 1 || i > n)
+        throw std::runtime_error("--shard " + s + ": expected I/N with 1 <= I <= N, e.g. 2/4");
+    return {i, n};
+}
+
+int runExperiment(const HarnessOptions& opt) {
+    return guarded([&] {
+        const Plan p = makePlan(readFile(opt.configPath), opt.configPath, opt.quick);
+        const std::string out = opt.outDir.empty() ? defaultOut(p) : opt.outDir;
+        writeManifest(p, out);
+        std::vector<const Run*> mine;
+        for (size_t i = 0; i < p.runs.size(); ++i)
+            if (int(i % size_t(opt.shardCount)) == opt.shardIndex - 1) mine.push_back(&p.runs[i]);
+        int done = 0, skipped = 0, k = 0;
+        for (const Run* r : mine) {
+            ++k;
+            if (finished(out, *r)) {
+                ++skipped;
+                continue;
+            }
+            if (opt.cancel && opt.cancel->load()) throw Interrupted{};
+            const auto t0 = std::chrono::steady_clock::now();
+            executeRun(p, *r, out, opt.cancel);
+            ++done;
+            if (!opt.quiet)
+                std::fprintf(stderr, "[%d/%zu] %s  %.1f s\n", k, mine.size(), r->id.c_str(),
+                             std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+        }
+        std::fprintf(stderr, "%s: %d runs rendered, %d finished runs skipped (shard %d/%d: %zu of %zu runs)\n", out.c_str(), done, skipped,
+                     opt.shardIndex, opt.shardCount, mine.size(), p.runs.size());
+        if (opt.shardCount > 1) {
+            std::fprintf(stderr, "shard done; merge the shards with: testbed --merge-results DIR... --out DIR\n");
+            return 0;
+        }
+        finish(p, out, opt.cancel, opt.quiet);
+        return 0;
+    });
+}
+
+int mergeResults(const std::vector<std::string>& dirs, const std::string& outDir, const HarnessOptions& opt) {
+    return guarded([&] {
+        if (dirs.empty()) throw std::runtime_error("--merge-results: expected one or more result folders");
+        if (outDir.empty()) throw std::runtime_error("--merge-results: --out DIR is required");
+        std::string text;
+        json manifest;
+        for (const auto& d : dirs) {
+            const std::string t = readFile(d + "/experiment.toml");
+            const json m = json::parse(readFile(d + "/experiment.json"));
+            if (text.empty()) text = t, manifest = m;
+            else if (t != text || m.value("quick", false) != manifest.value("quick", false))
+                throw std::runtime_error(d + ": a different experiment (config or --quick) than " + dirs.front());
+        }
+        // The config as the shards read it: relative scene paths resolve against the original config's folder.
+        const Plan p = makePlan(text, manifest.value("config", dirs.front() + "/experiment.toml"), manifest.value("quick", false));
+        std::vector<std::pair<const Run*, std::string>> from;
+        std::vector<std::string> missing;
+        for (const Run& r : p.runs) {
+            std::string src;
+            for (const auto& d : dirs)
+                if (finished(d, r)) src = d;
+            if (src.empty()) missing.push_back(r.id);
+            else from.push_back({&r, src});
+        }
+        if (!missing.empty())
+            throw std::runtime_error("--merge-results: " + std::to_string(missing.size()) + " of " + std::to_string(p.runs.size()) +
+                                     " runs are in none of the folders (first: " + missing.front() + ")");
+        writeManifest(p, outDir);
+        auto copy = [&](const std::string& a, const std::string& b) {
+            if (fs::exists(b) && fs::equivalent(a, b)) return;
+            fs::create_directories(fs::path(b).parent_path());
+            const std::string tmp = temporaryPathFor(b);
+            fs::copy_file(a, tmp, fs::copy_options::overwrite_existing);
+            publish(tmp, b);
+        };
+        for (const auto& [r, src] : from) {
+            const json rec = json::parse(readFile(recordPath(src, *r)));
+            for (const auto& s : rec["snapshots"]) {
+                const std::string img = s["image"].get<std::string>();
+                copy(src + "/" + img, outDir + "/" + img);
+                copy(fs::path(src + "/" + img).replace_extension(".json").string(), fs::path(outDir + "/" + img).replace_extension(".json").string());
+            }
+            copy(recordPath(src, *r), recordPath(outDir, *r));  // the record last, as in a run
+        }
+        std::fprintf(stderr, "%s: merged %zu runs from %zu folders\n", outDir.c_str(), from.size(), dirs.size());
+        finish(p, outDir, opt.cancel, opt.quiet);
+        return 0;
+    });
+}
+
+}  // namespace tb

@@ -1,0 +1,31 @@
+// The experiment harness: a config (experiment_config.h) becomes a list of
+// independent runs (scene x label x repeat), each one render whose film is
+// snapshotted at every budget of the ladder; the runs are sharded, resumed,
+// merged, and finished into runs.csv, per-budget mean/variance EXRs, plots and
+// summary.md (README, "Experiments").
+#pragma once
+
+#include <atomic>
+#include <string>
+#include <vector>
+
+namespace tb {
+
+struct HarnessOptions {
+    std::string configPath;
+    std::string outDir;            // empty: results/<name>/ (results/<name>_quick/ with quick)
+    int shardIndex = 1, shardCount = 1;  // --shard I/N, 1 <= I <= N
+    bool quick = false;
+    bool quiet = false;
+    const std::atomic<bool>* cancel = nullptr;  // SIGINT: stop at the end of the pass under way
+};
+
+// Exit status: 0 done, 1 error (message on stderr), 130 interrupted (resumable).
+int runExperiment(const HarnessOptions& opt);
+// Merges shard folders into outDir (which may be one of them) and finishes it.
+int mergeResults(const std::vector<std::string>& dirs, const std::string& outDir, const HarnessOptions& opt);
+
+// "I/N" -> (I, N); throws std::runtime_error unless 1 <= I <= N.
+std::pair<int, int> parseShard(const std::string& s);
+
+}  // namespace tb

@@ -1,0 +1,210 @@
+#!/usr/bin/python3
+"""Plots and summary of an experiment folder (called by `testbed --experiment`
+and `--merge-results`; can be re-run alone): reads DIR/runs.csv and
+DIR/plots/data/*.npy, writes DIR/plots/SCENE_curves.png,
+DIR/plots/SCENE_error_maps.png and DIR/summary.md.
+
+Curves: per scene, one line per label through the medians over repeats (time
+and error), a band from the smallest to the largest repeat; log-log. Relative
+MSE is mean (x - ref)^2 / (ref^2 + 0.01) over the pixels; "away from the
+luminaires" leaves out the pixels that see one directly (and their neighbours).
+Variance is each run's own per-pixel variance of its estimate (from its passes),
+averaged over pixels; bias^2 is the squared error of the repeats' mean minus
+their variance of the mean (noise around 0 for an unbiased method).
+
+Usage: experiments/plot_experiment.py DIR
+"""
+import csv
+import math
+import os
+import statistics
+import sys
+from collections import defaultdict
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+THRESHOLDS = [1e-1, 1e-2, 1e-3]
+
+
+def fnum(s):
+    try:
+        return float(s)
+    except ValueError:
+        return math.nan
+
+
+def load(path):
+    with open(path, newline="") as f:
+        rows = list(csv.DictReader(f))
+    for r in rows:
+        for k in ["budget", "spp", "time_s", "mean", "mse", "rel_mse", "variance", "bias2", "efficiency",
+                  "mse_indirect", "rel_mse_indirect"]:
+            r[k] = fnum(r[k])
+    return rows
+
+
+def ordered(seq):
+    seen = []
+    for s in seq:
+        if s not in seen:
+            seen.append(s)
+    return seen
+
+
+def curve(rows, key):
+    """Median (time, key) per budget, and the min/max of key over repeats."""
+    by = defaultdict(list)
+    for r in rows:
+        by[r["budget"]].append(r)
+    pts = []
+    for b in sorted(by):
+        rs = by[b]
+        vals = [r[key] for r in rs if not math.isnan(r[key])]
+        if not vals:
+            continue
+        pts.append((statistics.median(r["time_s"] for r in rs), statistics.median(vals), min(vals), max(vals),
+                    statistics.median(r["spp"] for r in rs)))
+    return pts
+
+
+def time_to(pts, thr):
+    """Time at which the median curve first falls to thr, interpolated log-log."""
+    for i, (t, v, *_rest) in enumerate(pts):
+        if v <= thr:
+            if i == 0:
+                return f"<= {t:.3g} s"
+            t0, v0 = pts[i - 1][0], pts[i - 1][1]
+            if v0 <= 0 or v <= 0 or t0 <= 0 or t <= 0 or v0 == v:
+                return f"{t:.3g} s"
+            a = (math.log(thr) - math.log(v0)) / (math.log(v) - math.log(v0))
+            return f"{math.exp(math.log(t0) + a * (math.log(t) - math.log(t0))):.3g} s"
+    return "not reached"
+
+
+def slope(pts):
+    xs = [math.log(p[0]) for p in pts if p[0] > 0 and p[1] > 0]
+    ys = [math.log(p[1]) for p in pts if p[0] > 0 and p[1] > 0]
+    if len(xs) < 2:
+        return math.nan
+    mx, my = sum(xs) / len(xs), sum(ys) / len(ys)
+    sxx = sum((x - mx) ** 2 for x in xs)
+    return sum((x - mx) * (y - my) for x, y in zip(xs, ys)) / sxx if sxx > 0 else math.nan
+
+
+def save(fig, path):
+    tmp = path + ".tmp.png"
+    fig.savefig(tmp, dpi=110)
+    plt.close(fig)
+    os.replace(tmp, path)
+
+
+def plot_curves(scene, labels, rows, out):
+    panels = [("rel_mse", "relative MSE, whole image"), ("rel_mse_indirect", "relative MSE, away from the luminaires"),
+              ("variance", "per-pixel variance (within a run)"), ("bias2", "bias$^2$ (over repeats)")]
+    fig, axes = plt.subplots(1, 4, figsize=(18, 4.4))
+    for ax, (key, title) in zip(axes, panels):
+        for i, label in enumerate(labels):
+            pts = curve([r for r in rows if r["label"] == label], key)
+            if key == "bias2":
+                pts = [p for p in pts if p[1] > 0]
+            if not pts:
+                continue
+            t = [p[0] for p in pts]
+            color = f"C{i % 10}"
+            ax.plot(t, [p[1] for p in pts], "o-", color=color, label=label, ms=3)
+            if key != "bias2":
+                ax.fill_between(t, [max(p[2], 1e-30) for p in pts], [p[3] for p in pts], color=color, alpha=0.15)
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("time (s)")
+        ax.set_title(title, fontsize=10)
+        ax.grid(True, which="both", alpha=0.3)
+    axes[0].legend(fontsize=8)
+    fig.suptitle(f"{scene}: error against time (median over repeats, band: min-max)")
+    fig.tight_layout()
+    save(fig, os.path.join(out, f"{scene}_curves.png"))
+
+
+def plot_maps(d, scene, labels, budget, out):
+    maps = []
+    for label in labels:
+        p = os.path.join(d, "plots", "data", f"{scene}__{label}.npy")
+        if os.path.exists(p):
+            maps.append((label, np.load(p)))
+    if not maps:
+        return
+    vals = np.concatenate([m[m > 0].ravel() for _, m in maps]) if any((m > 0).any() for _, m in maps) else np.array([1e-6, 1])
+    lo, hi = np.percentile(vals, 1), np.percentile(vals, 99.9)
+    fig, axes = plt.subplots(1, len(maps), figsize=(3.2 * len(maps) + 1, 2.9), squeeze=False)
+    for ax, (label, m) in zip(axes[0], maps):
+        im = ax.imshow(np.log10(np.maximum(m, lo)), vmin=math.log10(lo), vmax=math.log10(hi), cmap="inferno")
+        ax.set_title(f"{label}: {m.mean():.3g}", fontsize=9)
+        ax.axis("off")
+    fig.colorbar(im, ax=axes[0].tolist(), label="log10 per-pixel relative MSE")
+    fig.suptitle(f"{scene}: per-pixel relative MSE at {budget} (mean over repeats)", fontsize=10)
+    save(fig, os.path.join(out, f"{scene}_error_maps.png"))
+
+
+def fmt(v):
+    return "n/a" if v is None or (isinstance(v, float) and math.isnan(v)) else f"{v:.3g}"
+
+
+def main():
+    if len(sys.argv) != 2:
+        sys.exit(__doc__)
+    d = sys.argv[1]
+    rows = load(os.path.join(d, "runs.csv"))
+    if not rows:
+        sys.exit(f"{d}/runs.csv: no rows")
+    out = os.path.join(d, "plots")
+    os.makedirs(out, exist_ok=True)
+    unit = rows[0]["budget_unit"]
+    budgets = sorted({r["budget"] for r in rows})
+    last = budgets[-1]
+    repeats = len({r["repeat"] for r in rows})
+    lines = [f"# {os.path.basename(os.path.abspath(d))}: summary", "",
+             f"Budgets {', '.join(f'{b:g}' for b in budgets)} {unit}; {repeats} repeats; medians over repeats. "
+             "relMSE = mean (x - ref)^2 / (ref^2 + 0.01); \"away\" = pixels that do not see a luminaire. "
+             "Time to a relMSE is interpolated log-log on the median curve; the slope is the least-squares fit "
+             "of log relMSE against log time; efficiency = 1 / (MSE time), its ratio to `pt` at the largest budget. "
+             "Written by experiments/plot_experiment.py from runs.csv.", ""]
+    for scene in ordered(r["scene"] for r in rows):
+        srows = [r for r in rows if r["scene"] == scene]
+        labels = ordered(r["label"] for r in srows)
+        plot_curves(scene, labels, srows, out)
+        plot_maps(d, scene, labels, f"{last:g} {unit}", out)
+        ptl = "pt" if "pt" in labels else next((l for l in labels if any(r["integrator"] == "pt" for r in srows if r["label"] == l)), None)
+
+        def eff(label, key):
+            rs = [r for r in srows if r["label"] == label and r["budget"] == last]
+            return statistics.median(1.0 / (r[key] * r["time_s"]) for r in rs) if rs else math.nan
+
+        lines += [f"## {scene}", "", f"![curves](plots/{scene}_curves.png)", "", f"![error maps](plots/{scene}_error_maps.png)", "",
+                  f"| label | spp at {last:g} {unit} | time at {last:g} {unit} | relMSE | relMSE away | bias^2 / MSE | "
+                  + " | ".join(f"time to {t:g}" for t in THRESHOLDS) + " | slope | slope away | efficiency / pt | away / pt |",
+                  "|---" * (10 + len(THRESHOLDS)) + "|"]
+        for label in labels:
+            lrows = [r for r in srows if r["label"] == label]
+            pts, ptsa = curve(lrows, "rel_mse"), curve(lrows, "rel_mse_indirect")
+            lr = [r for r in lrows if r["budget"] == last]
+            med = lambda k: statistics.median(r[k] for r in lr)  # noqa: E731
+            b2 = lr[0]["bias2"] / med("mse") if med("mse") > 0 else math.nan
+            ratio = eff(label, "mse") / eff(ptl, "mse") if ptl else math.nan
+            ratio_a = eff(label, "mse_indirect") / eff(ptl, "mse_indirect") if ptl else math.nan
+            lines.append(f"| {label} | {med('spp'):.0f} | {med('time_s'):.3g} s | {fmt(med('rel_mse'))} | {fmt(med('rel_mse_indirect'))} | "
+                         f"{fmt(b2)} | " + " | ".join(time_to(pts, t) for t in THRESHOLDS)
+                         + f" | {fmt(slope(pts))} | {fmt(slope(ptsa))} | {fmt(ratio)} | {fmt(ratio_a)} |")
+        lines.append("")
+    md = os.path.join(d, "summary.md")
+    with open(md + ".tmp", "w") as f:
+        f.write("\n".join(lines) + "\n")
+    os.replace(md + ".tmp", md)
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,189 @@
+// The experiment config parser: a good config and its [quick] variant, and
+// every class of error with the file, line, key and what was expected.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+#include "../experiments/experiment_config.h"
+
+namespace {
+
+const char* kGood = R"(name = "t"
+scenes = ["scene4.geom", "scene7.geom"]
+width = 40
+height = 30
+max_bounces = 3
+repeats = 3
+seed = 7
+threads = 1
+
+[camera]
+lookfrom = [1, 2, 3]
+vfov = 60
+
+[budget]
+spp = [1, 2, 4]
+
+[reference]
+integrator = "bdpt"
+params = { mis = "balance" }
+seconds = 2.5
+
+[[integrators]]
+label = "pt"
+integrator = "pt"
+
+[[integrators]]
+label = "pt_nonee"
+integrator = "pt"
+params = { nee = false, rr_depth = 4 }
+
+[quick]
+width = 8
+repeats = 2
+labels = ["pt_nonee"]
+budget = { seconds = [0.1, 0.2] }
+reference_spp = 16
+)";
+
+// The message of the error parsing `text`, or "" if it parses.
+std::string errorOf(const std::string& text) {
+    try {
+        tb::parseExperimentConfig(text, "cfg.toml");
+    } catch (const std::runtime_error& e) {
+        return e.what();
+    }
+    return "";
+}
+
+// kGood with the first occurrence of `from` replaced by `to`.
+std::string edit(const std::string& from, const std::string& to) {
+    std::string s = kGood;
+    const auto p = s.find(from);
+    EXPECT_NE(p, std::string::npos) << from;
+    return s.replace(p, from.size(), to);
+}
+
+TEST(ExperimentConfig, ParsesEveryKey) {
+    const tb::ExperimentConfig c = tb::parseExperimentConfig(kGood, "cfg.toml");
+    EXPECT_EQ(c.name, "t");
+    ASSERT_EQ(c.scenes.size(), 2u);
+    EXPECT_EQ(c.scenes[1], "scene7.geom");
+    EXPECT_EQ(c.width, 40);
+    EXPECT_EQ(c.height, 30);
+    EXPECT_EQ(c.maxBounces, 3);
+    EXPECT_EQ(c.repeats, 3);
+    EXPECT_EQ(c.seed, 7u);
+    EXPECT_EQ(c.threads, 1);
+    EXPECT_FLOAT_EQ(c.camera.lookfrom.y, 2.0f);
+    EXPECT_FLOAT_EQ(c.camera.lookat.y, 0.8f);  // default kept
+    EXPECT_FLOAT_EQ(c.camera.vfovDeg, 60.0f);
+    EXPECT_FALSE(c.budget.seconds);
+    EXPECT_EQ(c.budget.values, (std::vector<double>{1, 2, 4}));
+    EXPECT_EQ(c.reference.integrator, "bdpt");
+    EXPECT_EQ(c.reference.params, std::vector<std::string>{"mis=balance"});
+    EXPECT_DOUBLE_EQ(c.reference.seconds, 2.5);
+    EXPECT_EQ(c.reference.spp, 0);
+    ASSERT_EQ(c.labels.size(), 2u);
+    EXPECT_EQ(c.labels[1].label, "pt_nonee");
+    EXPECT_EQ(c.labels[1].params, (std::vector<std::string>{"nee=false", "rr_depth=4"}));
+
+    const tb::ExperimentConfig q = tb::applyQuick(c);
+    EXPECT_EQ(q.width, 8);
+    EXPECT_EQ(q.height, 30);
+    EXPECT_EQ(q.repeats, 2);
+    ASSERT_EQ(q.labels.size(), 1u);
+    EXPECT_EQ(q.labels[0].label, "pt_nonee");
+    EXPECT_TRUE(q.budget.seconds);
+    EXPECT_EQ(q.reference.spp, 16);
+    EXPECT_EQ(q.reference.seconds, 0);
+    EXPECT_FALSE(q.quick);
+}
+
+TEST(ExperimentConfig, CommittedConfigsParse) {
+    for (const char* f : {"small_lights.toml"}) {
+        const std::string path = std::string(TESTBED_SOURCE_DIR) + "/experiments/configs/" + f;
+        std::ifstream in(path);
+        ASSERT_TRUE(in) << path;
+        std::stringstream s;
+        s << in.rdbuf();
+        const tb::ExperimentConfig c = tb::parseExperimentConfig(s.str(), path);
+        EXPECT_GE(c.budget.values.size(), 5u) << "the issue asks for a ladder of at least five budgets";
+        EXPECT_GE(c.repeats, 4);
+        EXPECT_TRUE(c.quick.has_value());
+    }
+}
+
+struct Case {
+    const char* name;
+    std::string text;
+    std::vector<std::string> expected;  // substrings of the message
+};
+
+class ConfigError : public ::testing::TestWithParam<Case> {};
+
+TEST_P(ConfigError, NamesFileLineKeyAndExpectation) {
+    const Case& c = GetParam();
+    const std::string msg = errorOf(c.text);
+    ASSERT_FALSE(msg.empty()) << "accepted: " << c.name;
+    EXPECT_EQ(msg.rfind("cfg.toml:", 0), 0u) << msg;
+    for (const auto& e : c.expected) EXPECT_NE(msg.find(e), std::string::npos) << "'" << e << "' not in: " << msg;
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Every, ConfigError,
+    ::testing::Values(
+        Case{"syntax", edit("width = 40", "width = = 40"), {"cfg.toml:3:", "TOML syntax error"}},
+        Case{"unknown root key", edit("seed = 7", "seed = 7\ncolour = 3"), {"cfg.toml:8:", "colour: unknown key", "valid here:"}},
+        Case{"unknown key in table", edit("vfov = 60", "vfov = 60\nfov = 1"), {"cfg.toml:13:", "camera.fov: unknown key"}},
+        Case{"unknown key in integrators", edit("label = \"pt\"\n", "label = \"pt\"\nnee = false\n"),
+             {"cfg.toml:24:", "integrators[0].nee: unknown key"}},
+        Case{"missing name", edit("name = \"t\"\n", ""), {"name: missing", "expected"}},
+        Case{"missing scenes", edit("scenes = [\"scene4.geom\", \"scene7.geom\"]\n", ""), {"scenes: missing"}},
+        Case{"missing budget", edit("[budget]\nspp = [1, 2, 4]\n", ""), {"budget: missing"}},
+        Case{"missing reference", edit("[reference]\nintegrator = \"bdpt\"\nparams = { mis = \"balance\" }\nseconds = 2.5\n", ""),
+             {"reference: missing"}},
+        Case{"missing integrators", std::string(kGood).substr(0, std::string(kGood).find("[[integrators]]")), {"integrators: missing"}},
+        Case{"name type", edit("name = \"t\"", "name = 3"), {"cfg.toml:1:", "name: expected a string, got 3"}},
+        Case{"name chars", edit("name = \"t\"", "name = \"a/b\""), {"name: expected letters, digits"}},
+        Case{"width type", edit("width = 40", "width = 40.5"), {"cfg.toml:3:", "width: expected an integer in [1, 16384], got 40.5"}},
+        Case{"width range", edit("width = 40", "width = 0"), {"width: expected an integer in [1, 16384], got 0"}},
+        Case{"repeats range", edit("repeats = 3", "repeats = -1"), {"repeats: expected an integer"}},
+        Case{"scenes empty", edit("[\"scene4.geom\", \"scene7.geom\"]", "[]"), {"scenes: expected a non-empty array"}},
+        Case{"scenes duplicate", edit("\"scene7.geom\"]", "\"scene4.geom\"]"), {"scenes: expected distinct entries"}},
+        Case{"scenes type", edit("[\"scene4.geom\", \"scene7.geom\"]", "[4]"), {"scenes: expected a string, got 4"}},
+        Case{"camera vec", edit("lookfrom = [1, 2, 3]", "lookfrom = [1, 2]"), {"cfg.toml:11:", "camera.lookfrom: expected an array of 3 numbers"}},
+        Case{"camera vfov", edit("vfov = 60", "vfov = 200"), {"camera.vfov: expected degrees in (0, 179)"}},
+        Case{"budget both", edit("spp = [1, 2, 4]", "spp = [1]\nseconds = [1]"), {"budget.seconds|spp: expected exactly one"}},
+        Case{"budget none", edit("spp = [1, 2, 4]", ""), {"budget.seconds|spp: expected exactly one"}},
+        Case{"budget order", edit("spp = [1, 2, 4]", "spp = [1, 4, 2]"), {"cfg.toml:15:", "budget.spp: expected increasing values, got 2 after 4"}},
+        Case{"budget spp type", edit("spp = [1, 2, 4]", "spp = [1, 2.5]"), {"budget.spp: expected an integer"}},
+        Case{"budget seconds sign", edit("spp = [1, 2, 4]", "seconds = [-1, 2]"), {"budget.seconds: expected a positive number, got -1"}},
+        Case{"budget not table", "budget = 3\n" + edit("[budget]\nspp = [1, 2, 4]", ""), {"cfg.toml:1:", "budget: expected a table, got 3"}},
+        Case{"reference integrator", edit("integrator = \"bdpt\"", "integrator = \"xx\""),
+             {"cfg.toml:18:", "reference.integrator: unknown integrator 'xx' (valid:"}},
+        Case{"reference param", edit("mis = \"balance\"", "mix = \"balance\""), {"reference.params: unknown parameter 'mix'"}},
+        Case{"reference param value", edit("mis = \"balance\"", "mis = \"sometimes\""), {"cfg.toml:19:", "reference.params: parameter 'mis': expected power or balance, got 'sometimes'"}},
+        Case{"reference budget both", edit("seconds = 2.5", "seconds = 2.5\nspp = 4"), {"reference.spp|seconds: expected exactly one"}},
+        Case{"reference budget none", edit("seconds = 2.5\n", ""), {"reference.spp|seconds: expected exactly one"}},
+        Case{"label integrator", edit("integrator = \"pt\"", "integrator = \"ptx\""), {"integrators[0].integrator: unknown integrator 'ptx'"}},
+        Case{"label param", edit("nee = false", "nea = false"), {"integrators[1].params: unknown parameter 'nea' for integrator 'pt'"}},
+        Case{"label param type", edit("nee = false", "nee = [1]"), {"integrators[1].params.nee: expected a string, boolean or number"}},
+        Case{"label duplicate", edit("label = \"pt_nonee\"", "label = \"pt\""), {"integrators[1].label: expected a unique label"}},
+        Case{"label missing", edit("label = \"pt\"\n", ""), {"integrators[0].label: missing"}},
+        Case{"integrators not tables", "integrators = 1\n" + std::string(kGood).substr(0, std::string(kGood).find("[[integrators]]")),
+             {"cfg.toml:1:", "integrators: expected one or more [[integrators]] tables, got 1"}},
+        Case{"quick label", edit("labels = [\"pt_nonee\"]", "labels = [\"bdpt\"]"), {"quick.labels: expected labels of [[integrators]]"}},
+        Case{"quick unknown", edit("reference_spp = 16", "reference_spp = 16\nspp = 3"), {"quick.spp: unknown key"}},
+        Case{"quick both refs", edit("reference_spp = 16", "reference_spp = 16\nreference_seconds = 1"),
+             {"quick.reference_spp|reference_seconds: expected at most one"}}),
+    [](const ::testing::TestParamInfo<Case>& i) {
+        std::string n = i.param.name;
+        for (char& ch : n)
+            if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
+        return n;
+    });
+
+}  // namespace
