@@ -1,5 +1,6 @@
 #include "lt.h"
 
+#include <cmath>
 #include <stdexcept>
 
 #include "../core/emission_mis.h"
@@ -53,6 +54,12 @@ public:
             if (camera.size == 2) L = cameraEmission(ctx, float(px) + 0.5f, float(py) + 0.5f, rng, camera, dens);
         }
         for (int s = 1; s <= light.size; ++s) {
+            // Not traced where the footprint model gives the (1, 1) splat weight 0 (kappa = inf).
+            if (s == 1 && emission_ == EmissionMode::Footprint) {
+                if (!footprint_.builtFor(ctx.camera)) throw std::logic_error("lt: footprint table not built (beginPass not called)");
+                const auto cc = ctx.camera.connect(light.v[0].p);
+                if (cc && std::isinf(footprint_.kappa(cc->rasterX, cc->rasterY))) continue;
+            }
             const CameraSplat c = connectToCamera(ctx, light, s);
             if (!(c.value > 0)) continue;
             float w = 1;

@@ -1,0 +1,153 @@
+#!/usr/bin/python3
+"""Issue 12's tables from the experiment experiments/configs/bdpt_emission.toml.
+
+Reads DIR/runs.csv (testbed --experiment) and writes DIR/report.md and
+DIR/report.csv: per scene and label, at the largest time budget, the medians
+over repeats of spp, RMSE and efficiency 1 / (MSE * time) over the whole image,
+away from the luminaires (the harness's mask: pixels not seeing one, nor next
+to one) and on the luminaire pixels (the rest: MSE_lum = (N MSE - N_ind
+MSE_ind) / (N - N_ind), with N_ind from the mask, read with one 1-spp render
+of the CLI's --reference). Then the issue's targets: the default's efficiency
+against the best bdpt choice on each scene, the directly seen ceiling of
+scene1 and scene2 against emission=camera, and bdpt against pt at equal time
+compared with their per-sample cost ratio.
+
+Usage: experiments/bdpt_emission_report.py [DIR] [--default LABEL]
+"""
+import argparse
+import csv
+import json
+import math
+import os
+import statistics
+import subprocess
+import tempfile
+from collections import defaultdict
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+BDPT_CHOICES = ["bdpt_veach_power", "bdpt_veach_balance", "bdpt_camera_power", "bdpt_footprint_power",
+                "bdpt_footprint_balance"]
+
+
+def indirect_pixels(tb, scene, ref, w, h):
+    with tempfile.TemporaryDirectory() as tmp:
+        out = os.path.join(tmp, "x.exr")
+        subprocess.run([tb, "-q", "--integrator", "pt", "--scene", scene, "--spp", "1", "--width", str(w), "--height",
+                        str(h), "--reference", ref, "--out", out], check=True, stdout=subprocess.DEVNULL)
+        return json.load(open(out[:-4] + ".json"))["reference"]["indirect_pixels"]
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("dir", nargs="?", default=os.path.join(ROOT, "results", "bdpt_emission"))
+    ap.add_argument("--default", default="bdpt_footprint_power", help="the label of bdpt's default")
+    ap.add_argument("--build", default=os.environ.get("TESTBED_BUILD", os.path.join(ROOT, "build")))
+    a = ap.parse_args()
+    tb = os.path.join(a.build, "testbed")
+    rows = list(csv.DictReader(open(os.path.join(a.dir, "runs.csv"), newline="")))
+    budget = max(float(r["budget"]) for r in rows)
+    rows = [r for r in rows if float(r["budget"]) == budget]
+    import tomllib  # noqa: F401  (Python 3.11, Debian 12)
+    cfg = tomllib.load(open(os.path.join(a.dir, "experiment.toml"), "rb"))
+    if json.load(open(os.path.join(a.dir, "experiment.json"))).get("quick"):
+        cfg.update({k: v for k, v in cfg.get("quick", {}).items() if k in ("width", "height", "repeats")})
+    W, H = cfg["width"], cfg["height"]
+    N = W * H
+    scenes, labels = [], []
+    for r in rows:
+        if r["scene"] not in scenes:
+            scenes.append(r["scene"])
+        if r["label"] not in labels:
+            labels.append(r["label"])
+    nind = {}
+    for s in scenes:
+        ref = os.path.join(a.dir, next(r["reference"] for r in rows if r["scene"] == s))
+        nind[s] = indirect_pixels(tb, s + ".geom", ref, W, H)
+
+    med = defaultdict(dict)  # med[scene][label] = {...}
+    for s in scenes:
+        for l in labels:
+            rs = [r for r in rows if r["scene"] == s and r["label"] == l]
+            if not rs:
+                continue
+            def m(f):
+                return statistics.median(f(r) for r in rs)
+            t = lambda r: float(r["time_s"])  # noqa: E731
+            mse = lambda r: float(r["mse"])  # noqa: E731
+            mind = lambda r: float(r["mse_indirect"])  # noqa: E731
+            nl = N - nind[s]
+            mlum = lambda r: max(0.0, (N * mse(r) - nind[s] * mind(r)) / nl) if nl > 0 else math.nan  # noqa: E731
+            med[s][l] = {
+                "repeats": len(rs), "spp": m(lambda r: float(r["spp"])), "time_s": m(t),
+                "rmse": math.sqrt(m(mse)), "rmse_indirect": math.sqrt(m(mind)),
+                "rmse_lum": math.sqrt(m(mlum)) if nl > 0 else math.nan,
+                "eff": m(lambda r: 1 / (mse(r) * t(r))), "eff_indirect": m(lambda r: 1 / (mind(r) * t(r))),
+                "eff_lum": m(lambda r: 1 / (mlum(r) * t(r)) if mlum(r) > 0 else math.inf) if nl > 0 else math.nan,
+                "sec_per_sample": m(lambda r: t(r) / float(r["spp"])),
+                "luminaire_pixels": nl,
+            }
+
+    out = []
+    out.append(f"# bdpt: directly seen emission, by measurement (issue 12)\n")
+    out.append(f"From `{os.path.relpath(a.dir, ROOT)}/runs.csv` "
+               f"(`build/testbed --experiment experiments/configs/bdpt_emission.toml`), summarised by "
+               f"`experiments/bdpt_emission_report.py`. {W}x{H}, {cfg['max_bounces']} levels, "
+               f"{cfg['repeats']} repeats per label (seeds {cfg['seed'] + 1}-{cfg['seed'] + cfg['repeats']}, the same for "
+               f"every label), labels interleaved by the harness, all at the {budget:g} s budget (equal time); "
+               f"medians over repeats. Reference: {cfg['reference']['integrator']} "
+               f"{cfg['reference'].get('params', {})}, {cfg['reference'].get('seconds', '')} s, independent seed "
+               f"(its own noise adds to every MSE alike). Efficiency = 1 / (MSE x time); 'eff / best' divides by "
+               f"the best bdpt choice on that scene. 'lum.' = the pixels that see a luminaire or touch one "
+               f"(the harness's mask), 'away' = the rest.\n")
+    for s in scenes:
+        out.append(f"\n## {s} ({med[s][labels[0]]['luminaire_pixels']} luminaire pixels of {N})\n")
+        out.append("| label | spp | RMSE | eff / best | RMSE away | eff away / best | RMSE lum. | eff lum. / best |")
+        out.append("|---|---|---|---|---|---|---|---|")
+        best = {k: max(med[s][l][k] for l in BDPT_CHOICES if l in med[s]) for k in ["eff", "eff_indirect", "eff_lum"]}
+        for l in labels:
+            d = med[s][l]
+            def rel(k):
+                return f"{d[k] / best[k]:.3g}" if best[k] and math.isfinite(best[k]) and math.isfinite(d[k]) else "-"
+            out.append(f"| {l} | {d['spp']:.0f} | {d['rmse']:.4g} | {rel('eff')} | {d['rmse_indirect']:.4g} | "
+                       f"{rel('eff_indirect')} | {d['rmse_lum']:.4g} | {rel('eff_lum')} |")
+
+    out.append("\n## Targets\n")
+    out.append(f"Default: `{a.default}`.\n")
+    out.append("| scene | default eff / best bdpt choice (whole) | best choice | away | lum. | "
+               "pt eff / default eff | per-sample cost default / pt | bdpt loses by more than the cost ratio? |")
+    out.append("|---|---|---|---|---|---|---|---|")
+    for s in scenes:
+        d = med[s][a.default]
+        bestl = max((l for l in BDPT_CHOICES if l in med[s]), key=lambda l: med[s][l]["eff"])
+        r = d["eff"] / med[s][bestl]["eff"]
+        ri = d["eff_indirect"] / max(med[s][l]["eff_indirect"] for l in BDPT_CHOICES if l in med[s])
+        lums = [med[s][l]["eff_lum"] for l in BDPT_CHOICES if l in med[s] and math.isfinite(med[s][l]["eff_lum"])]
+        rl = d["eff_lum"] / max(lums) if lums and math.isfinite(d["eff_lum"]) else math.nan
+        p = med[s]["pt"]
+        lose = p["eff"] / d["eff"]
+        cost = d["sec_per_sample"] / p["sec_per_sample"]
+        out.append(f"| {s} | {r:.3f} | {bestl} | {ri:.3f} | {rl:.3g} | {lose:.3g} | {cost:.3g} | "
+                   f"{'yes' if lose > cost else 'no'} |")
+    for s in ["scene1", "scene2"]:
+        if s in med and "bdpt_camera_power" in med[s]:
+            d, c = med[s][a.default], med[s]["bdpt_camera_power"]
+            out.append(f"\n{s}, luminaire pixels: RMSE {d['rmse_lum']:.4g} (default) vs {c['rmse_lum']:.4g} "
+                       f"(camera alone); efficiency there {d['eff_lum'] / c['eff_lum']:.3g}x camera's; "
+                       f"veach power: RMSE {med[s]['bdpt_veach_power']['rmse_lum']:.4g}.")
+    text = "\n".join(out) + "\n"
+    with open(os.path.join(a.dir, "report.md.tmp"), "w") as f:
+        f.write(text)
+    os.replace(os.path.join(a.dir, "report.md.tmp"), os.path.join(a.dir, "report.md"))
+    with open(os.path.join(a.dir, "report.csv.tmp"), "w", newline="") as f:
+        keys = ["scene", "label"] + list(next(iter(med[scenes[0]].values())).keys())
+        w = csv.DictWriter(f, fieldnames=keys)
+        w.writeheader()
+        for s in scenes:
+            for l, d in med[s].items():
+                w.writerow({"scene": s, "label": l, **d})
+    os.replace(os.path.join(a.dir, "report.csv.tmp"), os.path.join(a.dir, "report.csv"))
+    print(text)
+
+
+if __name__ == "__main__":
+    main()
