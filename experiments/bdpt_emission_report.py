@@ -37,10 +37,56 @@ def indirect_pixels(tb, scene, ref, w, h):
         return json.load(open(out[:-4] + ".json"))["reference"]["indirect_pixels"]
 
 
+def paired_table(d, tb, default):
+    """Equal spp, same seeds: the MSE ratio of two labels per repeat (same paths,
+    other weights), median over repeats, at the largest spp budget."""
+    rows = list(csv.DictReader(open(os.path.join(d, "runs.csv"), newline="")))
+    top = max(float(r["budget"]) for r in rows)
+    rows = [r for r in rows if float(r["budget"]) == top]
+    pairs = [("bdpt_footprint_power", "bdpt_veach_power", "footprint / veach (power)"),
+             ("bdpt_footprint_balance", "bdpt_veach_balance", "footprint / veach (balance)"),
+             ("bdpt_footprint_balance", "bdpt_footprint_power", "balance / power (footprint)"),
+             ("bdpt_veach_balance", "bdpt_veach_power", "balance / power (veach)")]
+    scenes = []
+    for r in rows:
+        if r["scene"] not in scenes:
+            scenes.append(r["scene"])
+    W, H = 160, 120
+    out = [f"\n## Paired, equal spp ({os.path.relpath(d, ROOT)}: {top:g} spp, same seeds, so the two labels of a "
+           "pair trace the same paths)\n",
+           "MSE ratio A / B, median over repeats of the per-repeat ratio (< 1: A better); whole image / away from "
+           "the luminaires / luminaire pixels.\n",
+           "| scene | " + " | ".join(p[2] for p in pairs) + f" | {default} / best of the four (whole) |",
+           "|---|" + "---|" * (len(pairs) + 1)]
+    for s in scenes:
+        ref = os.path.join(d, next(r["reference"] for r in rows if r["scene"] == s))
+        ni = indirect_pixels(tb, s + ".geom", ref, W, H)
+        N = W * H
+        cells = []
+        for A, B, _ in pairs:
+            ra = {r["repeat"]: r for r in rows if r["scene"] == s and r["label"] == A}
+            rb = {r["repeat"]: r for r in rows if r["scene"] == s and r["label"] == B}
+            def lum(r):
+                return (N * float(r["mse"]) - ni * float(r["mse_indirect"])) / (N - ni)
+            ks = sorted(set(ra) & set(rb))
+            w = statistics.median(float(ra[k]["mse"]) / float(rb[k]["mse"]) for k in ks)
+            i = statistics.median(float(ra[k]["mse_indirect"]) / float(rb[k]["mse_indirect"]) for k in ks)
+            l = statistics.median(lum(ra[k]) / lum(rb[k]) for k in ks if lum(rb[k]) > 0)
+            cells.append(f"{w:.3f} / {i:.3f} / {l:.3f}")
+        labs = ["bdpt_veach_power", "bdpt_veach_balance", "bdpt_footprint_power", "bdpt_footprint_balance"]
+        by = {l: {r["repeat"]: float(r["mse"]) for r in rows if r["scene"] == s and r["label"] == l} for l in labs}
+        ks = sorted(set.intersection(*(set(v) for v in by.values())))
+        best = statistics.median(by[default][k] / min(by[l][k] for l in labs) for k in ks)
+        out.append(f"| {s} | " + " | ".join(cells) + f" | {best:.3f} |")
+    return out
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("dir", nargs="?", default=os.path.join(ROOT, "results", "bdpt_emission"))
-    ap.add_argument("--default", default="bdpt_footprint_power", help="the label of bdpt's default")
+    ap.add_argument("--default", default="bdpt_footprint_balance", help="the label of bdpt's default")
+    ap.add_argument("--paired", default=os.path.join(ROOT, "results", "bdpt_emission_paired"),
+                    help="folder of experiments/configs/bdpt_emission_paired.toml (equal spp, same seeds)")
     ap.add_argument("--build", default=os.environ.get("TESTBED_BUILD", os.path.join(ROOT, "build")))
     a = ap.parse_args()
     tb = os.path.join(a.build, "testbed")
@@ -98,7 +144,8 @@ def main():
                f"{cfg['reference'].get('params', {})}, {cfg['reference'].get('seconds', '')} s, independent seed "
                f"(its own noise adds to every MSE alike). Efficiency = 1 / (MSE x time); 'eff / best' divides by "
                f"the best bdpt choice on that scene. 'lum.' = the pixels that see a luminaire or touch one "
-               f"(the harness's mask), 'away' = the rest.\n")
+               f"(the harness's mask), 'away' = the rest. The snapshot images (images/) and the .npy error maps are "
+               f"not committed (300 MB); the config regenerates them.\n")
     for s in scenes:
         out.append(f"\n## {s} ({med[s][labels[0]]['luminaire_pixels']} luminaire pixels of {N})\n")
         out.append("| label | spp | RMSE | eff / best | RMSE away | eff away / best | RMSE lum. | eff lum. / best |")
@@ -134,6 +181,8 @@ def main():
             out.append(f"\n{s}, luminaire pixels: RMSE {d['rmse_lum']:.4g} (default) vs {c['rmse_lum']:.4g} "
                        f"(camera alone); efficiency there {d['eff_lum'] / c['eff_lum']:.3g}x camera's; "
                        f"veach power: RMSE {med[s]['bdpt_veach_power']['rmse_lum']:.4g}.")
+    if a.paired and os.path.exists(os.path.join(a.paired, "runs.csv")):
+        out += paired_table(a.paired, tb, a.default)
     text = "\n".join(out) + "\n"
     with open(os.path.join(a.dir, "report.md.tmp"), "w") as f:
         f.write(text)

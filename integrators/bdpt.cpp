@@ -159,10 +159,10 @@ private:
 }  // namespace
 
 std::vector<ParamSpec> bdptParams() {
-    return {{"mis", "power", "MIS heuristic: power (beta = 2) or balance"},
+    return {{"mis", "balance", "MIS heuristic: balance or power (beta = 2)"},
             {"strategies", "false", "also write weighted and unweighted images of every strategy (s, t)"},
             {"strategies_max", "5", "longest path, in vertices s + t, with strategy images"},
-            {"emission", "veach", "directly seen emission (two-vertex paths): veach, camera, light or footprint"}};
+            {"emission", "footprint", "directly seen emission (two-vertex paths): footprint, veach, camera or light"}};
 }
 
 std::unique_ptr<Integrator> makeBdpt(const ParamMap& params) { return std::make_unique<Bdpt>(params); }

@@ -4,19 +4,21 @@
 // multiple importance sampling over all valid strategies of each path.
 //
 // Parameters (--param key=value):
-//   mis=power            power (beta = 2) or balance heuristic. Power is the
-//                        default: Veach (1997, sec. 9.2) shows it lowers
-//                        variance where one strategy is much better than the
-//                        others (small, bright lights: scene4's case).
+//   mis=balance          balance or power (beta = 2) heuristic. Balance is the
+//                        default by measurement (results/bdpt_emission/report.md:
+//                        at equal spp on the same paths it is 12% lower in MSE on
+//                        scene1 and scene2, 4% on scene8, within 1% elsewhere,
+//                        scene4 and scene7 included).
 //   strategies=false     also write one image per strategy (s, t), weighted and
 //                        unweighted (NAME.s1_t2_w.exr, NAME.s1_t2_u.exr), as in
 //                        Veach's fig. 10.3
 //   strategies_max=5     longest path (vertices s + t) given its own images
-//   emission=veach       directly seen emission, the two strategies of a
+//   emission=footprint   directly seen emission, the two strategies of a
 //                        two-vertex path (core/emission_mis.h): veach (misWeight
 //                        over both), camera ((0, 2) alone, pbrt), light ((1, 1)
 //                        alone) or footprint (inverse-variance weights from each
-//                        pixel's coverage by luminaires).
+//                        pixel's coverage by luminaires; the default by
+//                        measurement, same report).
 // --max-bounces N has the pt meaning: paths of at most N scattering events.
 #pragma once
 

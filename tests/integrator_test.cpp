@@ -65,9 +65,11 @@ std::string testName(std::string variant) {
         if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
     return variant;
 }
-const std::vector<std::string> kEmissionVariants = {"bdpt:emission=camera", "bdpt:emission=footprint",
-                                                    "bdpt:emission=light",  "lt:emission=camera",
-                                                    "lt:emission=veach",    "lt:emission=footprint"};
+// (bdpt's defaults are emission=footprint mis=balance: the registry cases.)
+const std::vector<std::string> kEmissionVariants = {"bdpt:emission=camera", "bdpt:emission=veach",
+                                                    "bdpt:emission=light",  "bdpt:mis=power",
+                                                    "lt:emission=camera",   "lt:emission=veach",
+                                                    "lt:emission=footprint"};
 
 class AllIntegrators : public testing::TestWithParam<std::string> {};
 
@@ -201,8 +203,8 @@ INSTANTIATE_TEST_SUITE_P(Scenes, Agreement,
 // The emission choices where they matter: scene2's ceiling seen directly and in
 // the mirror, scene4's 0.1 m fixture seen edge-on.
 INSTANTIATE_TEST_SUITE_P(Emission, Agreement,
-                         testing::Values(AgreementCase{"scene2.geom", "bdpt:emission=footprint"},
-                                         AgreementCase{"scene4.geom", "bdpt:emission=footprint"},
+                         testing::Values(AgreementCase{"scene2.geom", "bdpt:emission=veach"},
+                                         AgreementCase{"scene4.geom", "bdpt:mis=power"},
                                          AgreementCase{"scene2.geom", "bdpt:emission=camera"},
                                          AgreementCase{"scene4.geom", "lt:emission=footprint"},
                                          AgreementCase{"scene2.geom", "lt:emission=camera"}),
