@@ -32,6 +32,8 @@ add_library(testbed_core STATIC
   core/parser.cpp core/render.cpp core/sampling.cpp core/scene.cpp core/subpath.cpp
   core/photon_map.cpp core/photon_map_nanoflann.cpp core/photon_tracer.cpp
   core/light_sampler.cpp core/light_emission.cpp)
+# Directly seen emission in bdpt and lt (issue 12).
+target_sources(testbed_core PRIVATE core/emission_mis.cpp)
 target_include_directories(testbed_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(testbed_core PUBLIC TESTBED_SCENE_DIR="${CMAKE_CURRENT_SOURCE_DIR}/scenes")
 target_link_libraries(testbed_core PUBLIC embree TBB::tbb OpenEXR::OpenEXR PNG::PNG)
@@ -45,9 +47,9 @@ add_library(testbed_integrators STATIC
 target_link_libraries(testbed_integrators PUBLIC testbed_core)
 
 # experiments/: jobs, the CLI, benchmarks.
-add_library(testbed_jobs STATIC experiments/job.cpp)
+add_library(testbed_jobs STATIC experiments/job.cpp experiments/experiment_config.cpp experiments/harness.cpp)
 target_compile_definitions(testbed_jobs PRIVATE TESTBED_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
-target_link_libraries(testbed_jobs PUBLIC testbed_integrators PRIVATE nlohmann_json::nlohmann_json)
+target_link_libraries(testbed_jobs PUBLIC testbed_integrators PRIVATE nlohmann_json::nlohmann_json tomlplusplus::tomlplusplus)
 
 add_executable(testbed experiments/testbed.cpp)
 target_link_libraries(testbed PRIVATE testbed_jobs CLI11::CLI11)

@@ -28,19 +28,19 @@ CONFIGS_MULTI = [
     ("pt", ["light_sampler=power"]),
     ("pt", ["light_sampler=uniform"]),
     ("pt", ["light_sampler=tree"]),
-    ("bdpt", ["light_sampler=power", "emission=power"]),
-    ("bdpt", ["light_sampler=uniform", "emission=power"]),
-    ("bdpt", ["light_sampler=tree", "emission=power"]),
-    ("bdpt", ["light_sampler=power", "emission=image"]),
-    ("bdpt", ["light_sampler=tree", "emission=image"]),
-    ("lt", ["emission=power"]),
-    ("lt", ["emission=image"]),
+    ("bdpt", ["light_sampler=power", "light_paths=power"]),
+    ("bdpt", ["light_sampler=uniform", "light_paths=power"]),
+    ("bdpt", ["light_sampler=tree", "light_paths=power"]),
+    ("bdpt", ["light_sampler=power", "light_paths=image"]),
+    ("bdpt", ["light_sampler=tree", "light_paths=image"]),
+    ("lt", ["light_paths=power"]),
+    ("lt", ["light_paths=image"]),
 ]
 CONFIGS_ONE = [
     ("pt", ["light_sampler=power"]),
     ("pt", ["light_sampler=tree"]),
-    ("bdpt", ["light_sampler=power", "emission=power"]),
-    ("bdpt", ["light_sampler=tree", "emission=power"]),
+    ("bdpt", ["light_sampler=power", "light_paths=power"]),
+    ("bdpt", ["light_sampler=tree", "light_paths=power"]),
 ]
 
 
@@ -108,7 +108,7 @@ def main():
              f"{args.ref_time:g} s on {args.ref_threads} threads, seed 999. Efficiency = 1 / (MSE x time); gain = "
              "efficiency over the same integrator's `power` (bdpt: `power`+`power`, lt: `power`) on the same scene. "
              "'not lum.': the pixels that do not see a luminaire; 'lum.': those that do.", "",
-             "| scene | integrator | light_sampler / emission | spp | s | MSE | MSE not lum. | MSE lum. | gain (whole) | gain (not lum.) | gain (lum.) |",
+             "| scene | integrator | light_sampler / light_paths | spp | s | MSE | MSE not lum. | MSE lum. | gain (whole) | gain (not lum.) | gain (lum.) |",
              "|---|---|---|---|---|---|---|---|---|---|---|"]
     for sc in scenes:
         rows = [r for r in facts["runs"] if r["scene"] == sc]

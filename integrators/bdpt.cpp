@@ -1,7 +1,9 @@
 #include "bdpt.h"
 
+#include <cmath>
 #include <stdexcept>
 
+#include "../core/emission_mis.h"
 #include "../core/light_emission.h"
 #include "../core/light_sampler.h"
 #include "../core/subpath.h"
@@ -15,7 +17,8 @@ public:
     explicit Bdpt(const ParamMap& p)
         : strategies_(p.getBool("strategies")), strategiesMax_(p.getInt("strategies_max")),
           lightKind_(parseLightSamplerKind(p.getString("light_sampler"), "light_sampler")),
-          emissionKind_(parseEmissionKind(p.getString("emission"), "emission")) {
+          emissionKind_(parseEmissionKind(p.getString("light_paths"), "light_paths")),
+          emissionMode_(parseEmissionMode(p.getString("emission"), "emission")) {
         const std::string mis = p.getString("mis");
         if (mis == "power") exponent_ = 2;
         else if (mis == "balance") exponent_ = 1;
@@ -50,34 +53,71 @@ public:
                     (lights_->kind() != LightSamplerKind::Power || emissionKind_ != EmissionKind::Power);
     }
 
-    void beginPass(const RenderContext& ctx, int pass) override {
-        // The emission estimate runs inside the first pass, so its time counts.
-        if (pass == 0 && emissionKind_ == EmissionKind::Image && ctx.scene.lightCount() > 1)
-            emission_ = std::make_unique<EmissionDistribution>(ctx, *lights_, kEmissionPaths, kEmissionPowerFloor);
-    }
-
-    void reportStats(IntegratorStats& s) const override {
-        if (!lights_) return;
-        s.text["light_sampler"] = lightSamplerName(lights_->kind());
-        s.numbers["light_sampler_build_ms"] = lights_->buildSeconds() * 1e3;
-        s.numbers["light_sampler_bytes"] = double(lights_->memoryBytes());
-        s.numbers["light_sampler_nodes"] = lights_->nodeCount();
-        s.text["emission"] = emissionName(emission_->kind());
-        if (emission_->kind() == EmissionKind::Image) {
-            s.numbers["emission_estimate_ms"] = emission_->estimateSeconds() * 1e3;
-            s.numbers["emission_estimate_paths"] = emission_->estimatePaths();
-            s.numbers["emission_lights_for_80_percent"] = emission_->lightsHolding(0.8);
-        }
-    }
 
     std::string effects() const override {
         std::string e = std::string("all-strategies mis(") + (exponent_ == 2 ? "power" : "balance") + ")";
         e += specular_ ? " specular-paths" : " diffuse-only-paths";
+        e += std::string(" emission(") + emissionModeName(emissionMode_) + ")";
         if (strategies_) e += " strategy-images";
         if (resample_)
-            e += std::string(" light-sampler(") + lightSamplerName(lights_->kind()) + ") emission(" +
+            e += std::string(" light-sampler(") + lightSamplerName(lights_->kind()) + ") light-paths(" +
                  emissionName(emissionKind_) + ")";
         return e;
+    }
+
+    void beginPass(const RenderContext& ctx, int pass) override {
+        // The emission estimate runs inside the first pass, so its time counts.
+        if (pass == 0 && emissionKind_ == EmissionKind::Image && ctx.scene.lightCount() > 1)
+            emission_ = std::make_unique<EmissionDistribution>(ctx, *lights_, kEmissionPaths, kEmissionPowerFloor);
+        if (emissionMode_ == EmissionMode::Footprint && (pass == 0 || !footprint_.builtFor(ctx.camera)))
+            footprint_.build(ctx.scene, ctx.camera);
+    }
+
+    void reportStats(IntegratorStats& st) const override {
+        if (lights_) {
+            st.text["light_sampler"] = lightSamplerName(lights_->kind());
+            st.numbers["light_sampler_build_ms"] = lights_->buildSeconds() * 1e3;
+            st.numbers["light_sampler_bytes"] = double(lights_->memoryBytes());
+            st.numbers["light_sampler_nodes"] = lights_->nodeCount();
+            st.text["light_paths"] = emissionName(emission_->kind());
+            if (emission_->kind() == EmissionKind::Image) {
+                st.numbers["light_paths_estimate_ms"] = emission_->estimateSeconds() * 1e3;
+                st.numbers["light_paths_estimate_paths"] = emission_->estimatePaths();
+                st.numbers["light_paths_lights_for_80_percent"] = emission_->lightsHolding(0.8);
+            }
+        }
+        st.text["emission"] = emissionModeName(emissionMode_);
+        if (emissionMode_ != EmissionMode::Footprint) return;
+        st.numbers["footprint_pixels_camera_only"] = footprint_.pixelsCameraOnly();
+        st.numbers["footprint_pixels_edge"] = footprint_.pixelsMixed();
+        st.numbers["footprint_probe_rays"] = double(footprint_.probeRays());
+        st.numbers["footprint_probe_s"] = footprint_.buildSeconds();
+    }
+
+    uint64_t memoryEstimate(const RenderContext& ctx) const override {
+        return emissionMode_ == EmissionMode::Footprint
+                   ? EmissionFootprint::bytesFor(ctx.camera.width(), ctx.camera.height())
+                   : 0;
+    }
+
+    // Whether the footprint model gives (1, 1) weight 0 for a light point at p.
+    bool cameraOnlyAt(const RenderContext& ctx, Vec3 p) const {
+        if (!footprint_.builtFor(ctx.camera)) throw std::logic_error("bdpt: footprint table not built (beginPass not called)");
+        const auto cc = ctx.camera.connect(p);
+        return cc && std::isinf(footprint_.kappa(cc->rasterX, cc->rasterY));
+    }
+
+    // Weight of a two-vertex path (directly seen emission), emission_mis.h.
+    float twoVertexMis(const RenderContext& ctx, const Subpath& light, int s, const Subpath& camera, float x,
+                       float y, PathDensities& dens) const {
+        if (emissionMode_ == EmissionMode::Camera || emissionMode_ == EmissionMode::Light)
+            return twoVertexWeight(dens, s, emissionMode_, exponent_, 1);
+        if (emissionMode_ == EmissionMode::Footprint && !footprint_.builtFor(ctx.camera))
+            throw std::logic_error("bdpt: footprint table not built (beginPass not called)");
+        connectionDensities(ctx, light, s, camera, 2 - s, dens);
+        if (resample_) vertex0Densities(light, s, camera, 2 - s, 0, dens);  // s = 0: the emission density of vertex 0
+        return twoVertexWeight(dens, s, emissionMode_, exponent_,
+                               emissionMode_ == EmissionMode::Footprint ? footprint_.kappa(x, y) : 1.0f);
     }
 
     float sample(const RenderContext& ctx, int px, int py, Rng& rng, SampleSink& sink) const override {
@@ -119,11 +159,21 @@ public:
                     s1PdfA = lp.pdfA;
                 }
                 if (t == 1) {
+                    // pbrt's choice: the (1, 1) connection is not even traced.
+                    if (n == 2 && emissionMode_ == EmissionMode::Camera && !strategies_) continue;
+                    // Nor where the footprint model gives it weight 0 (kappa = inf).
+                    if (n == 2 && emissionMode_ == EmissionMode::Footprint && !strategies_ && cameraOnlyAt(ctx, light.v[0].p))
+                        continue;
                     const CameraSplat c = connectToCamera(ctx, light, s);
                     if (c.value <= 0) continue;
-                    connectionDensities(ctx, light, s, camera, t, dens);
-                    if (resample_) vertex0Densities(light, s, camera, t, lightPathS1, dens);
-                    const float w = misWeight(dens, s, exponent_);
+                    float w;
+                    if (n == 2) {
+                        w = twoVertexMis(ctx, light, s, camera, c.x, c.y, dens);
+                    } else {
+                        connectionDensities(ctx, light, s, camera, t, dens);
+                        if (resample_) vertex0Densities(light, s, camera, t, lightPathS1, dens);
+                        w = misWeight(dens, s, exponent_);
+                    }
                     sink.splat(0, c.x, c.y, w * c.value);
                     if (strategies_ && n <= strategiesMax_) {
                         sink.splat(layerIndex_[n][s], c.x, c.y, w * c.value);
@@ -133,9 +183,14 @@ public:
                 }
                 const float value = connectContribution(ctx, *lightPath, s, camera, t);
                 if (value <= 0) continue;
-                connectionDensities(ctx, *lightPath, s, camera, t, dens);
-                if (resample_) vertex0Densities(*lightPath, s, camera, t, s == 1 ? s1PdfA : lightPathS1, dens);
-                const float w = misWeight(dens, s, exponent_);
+                float w;
+                if (n == 2) {
+                    w = twoVertexMis(ctx, light, s, camera, float(px) + 0.5f, float(py) + 0.5f, dens);
+                } else {
+                    connectionDensities(ctx, *lightPath, s, camera, t, dens);
+                    if (resample_) vertex0Densities(*lightPath, s, camera, t, s == 1 ? s1PdfA : lightPathS1, dens);
+                    w = misWeight(dens, s, exponent_);
+                }
                 L += w * value;
                 if (strategies_ && n <= strategiesMax_) {
                     sink.addPixel(layerIndex_[n][s], w * value);
@@ -173,7 +228,9 @@ private:
     std::unique_ptr<LightSampler> lights_;
     std::unique_ptr<EmissionDistribution> emission_;
     bool resample_ = false;
+    EmissionMode emissionMode_;
     float exponent_ = 2;
+    EmissionFootprint footprint_;
     bool specular_ = true;
     std::vector<std::string> layers_;
     int layerIndex_[13][13] = {};
@@ -182,11 +239,12 @@ private:
 }  // namespace
 
 std::vector<ParamSpec> bdptParams() {
-    return {{"mis", "power", "MIS heuristic: power (beta = 2) or balance"},
+    return {{"mis", "balance", "MIS heuristic: balance or power (beta = 2)"},
             {"strategies", "false", "also write weighted and unweighted images of every strategy (s, t)"},
             {"strategies_max", "5", "longest path, in vertices s + t, with strategy images"},
             {"light_sampler", "tree", "light selection of the s = 1 strategy: tree (light BVH), power or uniform"},
-            {"emission", "image", "luminaire choice of light subpaths: image (estimated contribution) or power"}};
+            {"light_paths", "image", "luminaire choice of light subpaths: image (estimated contribution) or power"},
+            {"emission", "footprint", "directly seen emission (two-vertex paths): footprint, veach, camera or light"}};
 }
 
 std::unique_ptr<Integrator> makeBdpt(const ParamMap& params) { return std::make_unique<Bdpt>(params); }

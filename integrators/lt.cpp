@@ -1,5 +1,9 @@
 #include "lt.h"
 
+#include <cmath>
+#include <stdexcept>
+
+#include "../core/emission_mis.h"
 #include "../core/light_emission.h"
 #include "../core/light_sampler.h"
 #include "../core/subpath.h"
@@ -10,7 +14,9 @@ namespace {
 
 class LightTracer final : public Integrator {
 public:
-    explicit LightTracer(const ParamMap& p) : emissionKind_(parseEmissionKind(p.getString("emission"), "emission")) {}
+    explicit LightTracer(const ParamMap& p)
+        : emissionKind_(parseEmissionKind(p.getString("light_paths"), "light_paths")),
+          emissionMode_(parseEmissionMode(p.getString("emission"), "emission")) {}
     std::string name() const override { return "lt"; }
     void prepare(const RenderContext& ctx) override {
         specular_ = ctx.scene.features().specular() || ctx.forced.specular;
@@ -23,44 +29,124 @@ public:
             const LightSampler tree(ctx.scene, LightSamplerKind::Tree);
             emission_ = std::make_unique<EmissionDistribution>(ctx, tree, 16384, 0.1f);
         }
-    }
-    void reportStats(IntegratorStats& s) const override {
-        if (!emission_) return;
-        s.text["emission"] = emissionName(emission_->kind());
-        if (emission_->kind() == EmissionKind::Image) {
-            s.numbers["emission_estimate_ms"] = emission_->estimateSeconds() * 1e3;
-            s.numbers["emission_estimate_paths"] = emission_->estimatePaths();
-            s.numbers["emission_lights_for_80_percent"] = emission_->lightsHolding(0.8);
-        }
+        if (emissionMode_ == EmissionMode::Footprint && (pass == 0 || !footprint_.builtFor(ctx.camera)))
+            footprint_.build(ctx.scene, ctx.camera);
     }
     std::string effects() const override {
         std::string e = std::string("light-paths-to-camera") + (specular_ ? " specular-paths" : " diffuse-only-paths");
-        if (multipleLights_) e += std::string(" emission(") + emissionName(emissionKind_) + ")";
-        return e;
+        if (emissionMode_ != EmissionMode::Light) e += " camera-ray";
+        if (multipleLights_) e += std::string(" light-paths(") + emissionName(emissionKind_) + ")";
+        return e + " emission(" + emissionModeName(emissionMode_) + ")";
     }
-    float sample(const RenderContext& ctx, int, int, Rng& rng, SampleSink& sink) const override {
-        thread_local Subpath light;
+    void reportStats(IntegratorStats& st) const override {
+        if (emission_) {
+            st.text["light_paths"] = emissionName(emission_->kind());
+            if (emission_->kind() == EmissionKind::Image) {
+                st.numbers["light_paths_estimate_ms"] = emission_->estimateSeconds() * 1e3;
+                st.numbers["light_paths_estimate_paths"] = emission_->estimatePaths();
+                st.numbers["light_paths_lights_for_80_percent"] = emission_->lightsHolding(0.8);
+            }
+        }
+        st.text["emission"] = emissionModeName(emissionMode_);
+        if (emissionMode_ != EmissionMode::Footprint) return;
+        st.numbers["footprint_pixels_camera_only"] = footprint_.pixelsCameraOnly();
+        st.numbers["footprint_pixels_edge"] = footprint_.pixelsMixed();
+        st.numbers["footprint_probe_rays"] = double(footprint_.probeRays());
+        st.numbers["footprint_probe_s"] = footprint_.buildSeconds();
+    }
+    uint64_t memoryEstimate(const RenderContext& ctx) const override {
+        return emissionMode_ == EmissionMode::Footprint
+                   ? EmissionFootprint::bytesFor(ctx.camera.width(), ctx.camera.height())
+                   : 0;
+    }
+
+    float sample(const RenderContext& ctx, int px, int py, Rng& rng, SampleSink& sink) const override {
+        thread_local Subpath light, camera;
+        thread_local PathDensities dens;
         lightSubpath(ctx, rng, ctx.maxBounces + 1, specular_, light,
                      emission_->kind() == EmissionKind::Power ? nullptr : emission_.get());
+        float L = 0;
+        const bool cameraRay = emissionMode_ != EmissionMode::Light;
+        if (cameraRay) {
+            // Drawn after the light path, so that the light paths are those of emission=light.
+            const float ux = rng.uniform(), uy = rng.uniform();
+            cameraSubpath(ctx, float(px) + ux, float(py) + uy, rng, 2, specular_, camera);
+            if (camera.size == 2) L = cameraEmission(ctx, float(px) + 0.5f, float(py) + 0.5f, rng, camera, dens);
+        }
         for (int s = 1; s <= light.size; ++s) {
+            // Not traced where the footprint model gives the (1, 1) splat weight 0 (kappa = inf).
+            if (s == 1 && emissionMode_ == EmissionMode::Footprint) {
+                if (!footprint_.builtFor(ctx.camera)) throw std::logic_error("lt: footprint table not built (beginPass not called)");
+                const auto cc = ctx.camera.connect(light.v[0].p);
+                if (cc && std::isinf(footprint_.kappa(cc->rasterX, cc->rasterY))) continue;
+            }
             const CameraSplat c = connectToCamera(ctx, light, s);
-            if (c.value > 0) sink.splat(0, c.x, c.y, c.value);
+            if (!(c.value > 0)) continue;
+            float w = 1;
+            if (s == 1 && cameraRay) w = twoVertexMis(ctx, light, 1, camera, c.x, c.y, dens);
+            sink.splat(0, c.x, c.y, w * c.value);
+        }
+        return L;
+    }
+
+private:
+    float twoVertexMis(const RenderContext& ctx, const Subpath& light, int s, const Subpath& camera, float x, float y,
+                       PathDensities& dens) const {
+        if (emissionMode_ == EmissionMode::Camera || emissionMode_ == EmissionMode::Light)
+            return twoVertexWeight(dens, s, emissionMode_, 2, 1);
+        if (emissionMode_ == EmissionMode::Footprint && !footprint_.builtFor(ctx.camera))
+            throw std::logic_error("lt: footprint table not built (beginPass not called)");
+        connectionDensities(ctx, light, s, camera, 2 - s, dens);
+        // Vertex 0 of the camera strategy: the density the light paths give it.
+        if (s == 0 && emission_->kind() != EmissionKind::Power) dens.pL[0] = emission_->pdfA(camera.v[1].prim);
+        // veach: the power heuristic over the two strategies lt has.
+        return twoVertexWeight(dens, s, emissionMode_, 2,
+                               emissionMode_ == EmissionMode::Footprint ? footprint_.kappa(x, y) : 1.0f);
+    }
+
+    // The camera strategy s = 0 for emission seen directly (weighted against
+    // the (1, 1) splat) or through mirrors and glass (L S+ E: no other strategy
+    // of lt or bdpt samples it, weight 1).
+    float cameraEmission(const RenderContext& ctx, float x, float y, Rng& rng, const Subpath& camera,
+                         PathDensities& dens) const {
+        const PathVertex& v = camera.v[1];
+        if (!v.delta) {
+            const float Le = emittedRadiance(*v.material, v.ng, v.wo);
+            if (!(Le > 0)) return 0;
+            return twoVertexMis(ctx, camera /*unused for s = 0*/, 0, camera, x, y, dens) * v.beta * Le;
+        }
+        float beta = v.beta;
+        Vec3 p = v.p, ng = v.ng, wo = v.wo;
+        const Material* m = v.material;
+        for (int bounce = 1; bounce <= ctx.maxBounces; ++bounce) {
+            const float uLobe = rng.uniform(), u0 = rng.uniform(), u1 = rng.uniform();
+            const auto bs = bsdfSample(*m, ng, wo, uLobe, {u0, u1}, TransportMode::Radiance);
+            if (!bs || bs->weight <= 0) return 0;
+            beta *= bs->weight;
+            const Ray ray = spawnRay(p, ng, bs->wi);
+            const auto hit = ctx.scene.intersect(ray);
+            if (!hit) return 0;
+            m = &ctx.scene.material(hit->prim);
+            p = hit->p, ng = hit->ng, wo = -ray.d;
+            if (!m->isDelta()) return beta * emittedRadiance(*m, ng, wo);
         }
         return 0;
     }
 
-private:
     EmissionKind emissionKind_;
     std::unique_ptr<EmissionDistribution> emission_;
     bool multipleLights_ = false;
+    EmissionMode emissionMode_;
     bool specular_ = true;
+    EmissionFootprint footprint_;
 };
 
 }  // namespace
 
 std::vector<ParamSpec> lightTracerParams() {
-    return {{"emission", "image", "luminaire choice of light paths: image (estimated contribution) or power"}};
+    return {{"light_paths", "image", "luminaire choice of light paths: image (estimated contribution) or power"},
+            {"emission", "light", "directly seen emission (two-vertex paths): light, camera, veach or footprint"}};
 }
-std::unique_ptr<Integrator> makeLightTracer(const ParamMap& params) { return std::make_unique<LightTracer>(params); }
+std::unique_ptr<Integrator> makeLightTracer(const ParamMap& p) { return std::make_unique<LightTracer>(p); }
 
 }  // namespace tb

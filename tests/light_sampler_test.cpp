@@ -239,12 +239,12 @@ const std::vector<Config> kEveryLightChoice = {
     {"pt", {"light_sampler=power"}},
     {"pt", {"light_sampler=uniform"}},
     {"pt", {"light_sampler=tree"}},
-    {"bdpt", {"light_sampler=power", "emission=power"}},
-    {"bdpt", {"light_sampler=uniform", "emission=power"}},
-    {"bdpt", {"light_sampler=tree", "emission=power"}},
-    {"bdpt", {"light_sampler=power", "emission=image"}},
-    {"bdpt", {"light_sampler=tree", "emission=image"}},
-    {"lt", {"emission=image"}},
+    {"bdpt", {"light_sampler=power", "light_paths=power"}},
+    {"bdpt", {"light_sampler=uniform", "light_paths=power"}},
+    {"bdpt", {"light_sampler=tree", "light_paths=power"}},
+    {"bdpt", {"light_sampler=power", "light_paths=image"}},
+    {"bdpt", {"light_sampler=tree", "light_paths=image"}},
+    {"lt", {"light_paths=image"}},
 };
 
 // scene0 has six luminaires (every wall l 0.5 0.25): L = 0.5 (1 - 0.5^6) at
@@ -279,7 +279,7 @@ TEST(LightChoiceFurnace, GlassAndMirrorFurnaceWithLightSamplers) {
         "s 0.6 0.8 0.2 0.6 t 1.5\n"
         "s -1.0 1.0 0.9 0.6 s 1\n";
     const auto scene = tbtest::loadScene(text, true);
-    for (const Config& c : {Config{"pt", {"light_sampler=tree"}}, Config{"bdpt", {"light_sampler=tree", "emission=image"}}}) {
+    for (const Config& c : {Config{"pt", {"light_sampler=tree"}}, Config{"bdpt", {"light_sampler=tree", "light_paths=image"}}}) {
         RenderSpec rs;
         rs.integrator = c.integrator;
         rs.params = c.params;
@@ -343,9 +343,9 @@ INSTANTIATE_TEST_SUITE_P(
     testing::Values(AgreeCase{"scene8.geom", {"pt", {"light_sampler=tree"}}, 512},
                     AgreeCase{"scene9.geom", {"pt", {"light_sampler=tree"}}, 512},
                     AgreeCase{"scene10.geom", {"pt", {"light_sampler=tree"}}, 512},
-                    AgreeCase{"scene8.geom", {"bdpt", {"light_sampler=tree", "emission=power"}}, 256},
-                    AgreeCase{"scene8.geom", {"bdpt", {"light_sampler=tree", "emission=image"}}, 256},
-                    AgreeCase{"scene8.geom", {"lt", {"emission=image"}}, 1024}),
+                    AgreeCase{"scene8.geom", {"bdpt", {"light_sampler=tree", "light_paths=power"}}, 256},
+                    AgreeCase{"scene8.geom", {"bdpt", {"light_sampler=tree", "light_paths=image"}}, 256},
+                    AgreeCase{"scene8.geom", {"lt", {"light_paths=image"}}, 1024}),
     [](const auto& info) {
         std::string s = info.param.scene.substr(0, info.param.scene.find('.')) + "_" + info.param.config.integrator;
         for (const auto& p : info.param.config.params) s += "_" + p.substr(p.find('=') + 1);
@@ -361,14 +361,14 @@ TEST(OneLight, EveryChoiceIsBitIdentical) {
             RenderSpec rs;
             rs.integrator = integrator;
             rs.width = 40, rs.height = 30, rs.spp = 4;
-            rs.params = integrator == "lt" ? std::vector<std::string>{"emission=power"}
+            rs.params = integrator == "lt" ? std::vector<std::string>{"light_paths=power"}
                         : integrator == "pt" ? std::vector<std::string>{"light_sampler=power"}
-                                             : std::vector<std::string>{"light_sampler=power", "emission=power"};
+                                             : std::vector<std::string>{"light_sampler=power", "light_paths=power"};
             const BlockImage base = tbtest::renderBlocks(*scene, rs);
             std::vector<std::vector<std::string>> others = {{}};  // the defaults
             if (integrator == "pt") others.push_back({"light_sampler=uniform"});
-            if (integrator == "bdpt") others.push_back({"light_sampler=uniform", "emission=image"});
-            if (integrator != "pt") others.push_back({"emission=image"});
+            if (integrator == "bdpt") others.push_back({"light_sampler=uniform", "light_paths=image"});
+            if (integrator != "pt") others.push_back({"light_paths=image"});
             for (const auto& params : others) {
                 rs.params = params;
                 const BlockImage b = tbtest::renderBlocks(*scene, rs);
@@ -382,7 +382,7 @@ TEST(OneLight, EveryChoiceIsBitIdentical) {
 // Counter-based randomness survives the tree and the emission pass.
 TEST(LightChoiceDeterminism, BitIdenticalAcrossThreadCounts) {
     const auto scene = tbtest::loadScene("scene8.geom");
-    for (const Config& c : {Config{"pt", {"light_sampler=tree"}}, Config{"bdpt", {"emission=image"}}, Config{"lt", {"emission=image"}}}) {
+    for (const Config& c : {Config{"pt", {"light_sampler=tree"}}, Config{"bdpt", {"light_paths=image"}}, Config{"lt", {"light_paths=image"}}}) {
         std::vector<float> first;
         for (int threads : {1, 2}) {
             RenderSpec rs;
@@ -398,8 +398,8 @@ TEST(LightChoiceDeterminism, BitIdenticalAcrossThreadCounts) {
 
 TEST(LightChoiceParams, UnknownValuesAreErrors) {
     EXPECT_THROW(tb::makeIntegrator("pt", tb::ParamMap::fromStrings({"light_sampler=bvh"})), tb::ParamError);
-    EXPECT_THROW(tb::makeIntegrator("bdpt", tb::ParamMap::fromStrings({"emission=photons"})), tb::ParamError);
-    EXPECT_THROW(tb::makeIntegrator("lt", tb::ParamMap::fromStrings({"emission=tree"})), tb::ParamError);
+    EXPECT_THROW(tb::makeIntegrator("bdpt", tb::ParamMap::fromStrings({"light_paths=photons"})), tb::ParamError);
+    EXPECT_THROW(tb::makeIntegrator("lt", tb::ParamMap::fromStrings({"light_paths=tree"})), tb::ParamError);
 }
 
 // The image-driven emission distribution of scene10 puts its mass on the few
