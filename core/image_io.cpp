@@ -56,7 +56,9 @@ void writeExr(const std::string& path, const Image& img,
     publish(tmp, path);
 }
 
-Image readExr(const std::string& path) {
+Image readExr(const std::string& path) { return readExr(path, ""); }
+
+Image readExr(const std::string& path, const std::string& wanted) {
     try {
         Imf::InputFile file(path.c_str());
         const auto dw = file.header().dataWindow();
@@ -64,7 +66,8 @@ Image readExr(const std::string& path) {
         img.width = dw.max.x - dw.min.x + 1;
         img.height = dw.max.y - dw.min.y + 1;
         img.pixels.assign(size_t(img.width) * img.height, 0.0f);
-        const char* channel = file.header().channels().findChannel("Y") ? "Y" : "R";
+        const char* channel = !wanted.empty() ? wanted.c_str() : file.header().channels().findChannel("Y") ? "Y" : "R";
+        if (!wanted.empty() && !file.header().channels().findChannel(channel)) throw std::runtime_error("no " + wanted + " channel");
         if (!file.header().channels().findChannel(channel)) throw std::runtime_error("no Y or R channel");
         Imf::FrameBuffer fb;
         char* base = (char*)(img.pixels.data() - dw.min.x - size_t(dw.min.y) * img.width);

@@ -23,6 +23,8 @@ void writeExr(const std::string& path, const Image& img);
 void writeExr(const std::string& path, const Image& img,
               const std::vector<std::pair<std::string, const std::vector<float>*>>& extraChannels);
 Image readExr(const std::string& path);
+// One named float channel (e.g. "variance.Y"); an error if the file lacks it.
+Image readExr(const std::string& path, const std::string& channel);
 // 8-bit grey PNG: v = clamp((x / white)^(1/gamma)) * 255, rounded.
 void writePng(const std::string& path, const Image& img, float white = 1.0f, float gamma = 1.0f);
 // Text file written atomically (JSON sidecars, CSV).

@@ -1,62 +1,139 @@
 #!/usr/bin/python3
-"""Runs testbed_bench (medians of 5 repetitions) and writes results/bench/:
-bench.json (Google Benchmark's own output) and summary.md, with the ratios the
-README quotes: PT rays/s over raw Embree rays/s per scene, and what forcing the
-specular code onto an all-diffuse scene costs.
-Usage: experiments/bench_report.py [--quick] [--out DIR]   (--quick: one short
-repetition, a smoke test, not a measurement)
+"""Runs testbed_bench (medians of 5 randomly interleaved repetitions) and writes
+results/bench/: bench.json (Google Benchmark's own JSON, plus a "machine"
+object: CPU model, cores, compiler, the Embree ISA in use) and summary.md, with
+the ratios the README quotes: PT rays/s over raw Embree rays/s per scene, and
+what forcing the specular code onto an all-diffuse scene costs. The README's
+benchmark tables (between the `<!-- bench:... -->` markers) are generated from
+that JSON with --readme.
+
+Usage: experiments/bench_report.py [--quick] [--out DIR] [--from-json FILE] [--readme README.md]
+  --quick       one short repetition: a smoke test, not a measurement
+  --from-json   render nothing: the tables from an existing bench.json
+  --readme      rewrite the tables between the markers in that README
 """
 import argparse
 import json
 import os
+import re
 import subprocess
 import sys
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+QUADS = {"scene3": "7 quads", "scene7": "277 quads", "scene10": "27880 quads"}  # scenes/README.md
 
 
-def main():
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--quick", action="store_true")
-    ap.add_argument("--out", default=os.path.join(ROOT, "results", "bench"))
-    a = ap.parse_args()
-    build = os.environ.get("TESTBED_BUILD", os.path.join(ROOT, "build"))
-    out = a.out
-    os.makedirs(out, exist_ok=True)
-    raw = os.path.join(out, "bench.json")
-    reps = ["--benchmark_repetitions=2", "--benchmark_min_time=0.01"] if a.quick else ["--benchmark_repetitions=5"]
-    subprocess.run([os.path.join(build, "testbed_bench"), *reps,
-                    "--benchmark_report_aggregates_only=true",
-                    "--benchmark_enable_random_interleaving=true", "--benchmark_format=json",
-                    "--benchmark_out=" + raw + ".tmp", "--benchmark_out_format=json"],
-                   check=True, stdout=subprocess.DEVNULL)
-    os.replace(raw + ".tmp", raw)
-    data = json.load(open(raw))
+def embree_isa():
+    """The ISA Embree runs: the best target both supported by the CPU and compiled in (its verbose report)."""
+    code = ("import ctypes; l = ctypes.CDLL('libembree3.so.3'); l.rtcNewDevice.restype = ctypes.c_void_p; "
+            "l.rtcNewDevice(b'verbose=1')")
+    try:
+        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60).stdout
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+    sup = re.search(r"Targets\s*:\s*(.*)\(supported\)", out)
+    comp = re.search(r"^\s*(.*)\(compile time enabled\)", out, re.M)
+    ver = re.search(r"Embree Ray Tracing Kernels (\S+)", out)
+    if not sup or not comp:
+        return "unknown"
+    both = [t for t in comp.group(1).split() if t in sup.group(1).split()]
+    return f"{both[-1] if both else 'unknown'} (Embree {ver.group(1) if ver else '?'}; compiled in: {' '.join(comp.group(1).split())})"
+
+
+def machine(build):
+    cpu = "unknown"
+    try:
+        for line in open("/proc/cpuinfo"):
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    compiler = "unknown"
+    try:
+        cache = open(os.path.join(build, "CMakeCache.txt")).read()
+        cxx = re.search(r"^CMAKE_CXX_COMPILER:\w+=(.*)$", cache, re.M).group(1)
+        flags = re.search(r"^CMAKE_BUILD_TYPE:\w+=(.*)$", cache, re.M)
+        ver = subprocess.run([cxx, "--version"], capture_output=True, text=True).stdout.splitlines()[0]
+        compiler = f"{ver} ({flags.group(1) if flags else '?'})"
+    except (OSError, AttributeError, IndexError):
+        pass
+    return {"cpu_model": cpu, "cores": os.cpu_count(), "compiler": compiler, "embree_isa": embree_isa()}
+
+
+def tables(data, quick):
     med = {b["run_name"].split("/min_time")[0]: b for b in data["benchmarks"] if b.get("aggregate_name") == "median"}
 
     def c(name, key):
         return med[name][key]
 
-    lines = [f"testbed_bench, one thread, medians of {'2 quick' if a.quick else '5'} randomly interleaved repetitions ({data['context']['date']}, "
-             f"{data['context']['num_cpus']} CPUs). Regenerate: experiments/bench_report.py", "",
-             "| scene | raw Embree closest-hit rays/s | PT rays/s (closest + shadow) | PT / Embree | PT samples/s |",
-             "|---|---|---|---|---|"]
+    m = data.get("machine", {})
+    head = (f"testbed_bench, one thread, medians of {'2 quick' if quick else '5'} randomly interleaved repetitions "
+            f"({data['context']['date']}; {m.get('cpu_model', '?')}, {m.get('cores', data['context']['num_cpus'])} cores; "
+            f"{m.get('compiler', '?')}; Embree ISA {m.get('embree_isa', '?')}). Regenerate: experiments/bench_report.py")
+    embree = ["| scene | raw Embree closest-hit rays/s | PT rays/s (closest + shadow) | PT / Embree |", "|---|---|---|---|"]
     for s in ["scene3", "scene7", "scene10"]:
         e, p = c(f"Embree/{s}", "rays_per_s"), c(f"PT/{s}", "rays_per_s")
-        lines.append(f"| {s} | {e / 1e6:.2f} M | {p / 1e6:.2f} M | {p / e:.2f} | {c(f'PT/{s}', 'samples_per_s') / 1e3:.0f} k |")
-    lines += ["", "| integrator | scene | samples/s | rays/s |", "|---|---|---|---|"]
+        embree.append(f"| {s} ({QUADS[s]}) | {e / 1e6:.2f} M | {p / 1e6:.2f} M | {p / e:.2f} |")
+    integ = ["| integrator | scene | samples/s | rays/s |", "|---|---|---|---|"]
     for i in ["BDPT", "LT"]:
         for s in ["scene4", "scene7"]:
-            lines.append(f"| {i.lower()} | {s} | {c(f'{i}/{s}', 'samples_per_s') / 1e3:.0f} k | {c(f'{i}/{s}', 'rays_per_s') / 1e6:.2f} M |")
-    lines += ["", "What skipping the specular code saves on all-diffuse scene3 (same image, bit for bit):", "",
-              "| integrator | samples/s, analysed | samples/s, specular forced on | speed-up |", "|---|---|---|---|"]
+            integ.append(f"| {i.lower()} | {s} | {c(f'{i}/{s}', 'samples_per_s') / 1e3:.0f} k | {c(f'{i}/{s}', 'rays_per_s') / 1e6:.2f} M |")
+    spec = ["| integrator | samples/s, analysed | samples/s, specular forced on | speed-up |", "|---|---|---|---|"]
     for i in ["PT", "BDPT"]:
         a, f = c(f"{i}/scene3", "samples_per_s"), c(f"{i}/scene3_ForcedSpecular", "samples_per_s")
-        lines.append(f"| {i.lower()} | {a / 1e3:.0f} k | {f / 1e3:.0f} k | {a / f:.3f} |")
-    md = os.path.join(out, "summary.md")
+        spec.append(f"| {i.lower()} | {a / 1e3:.0f} k | {f / 1e3:.0f} k | {a / f:.3f} |")
+    return head, {"embree": embree, "integrators": integ, "specular": spec}
+
+
+def update_readme(path, head, blocks):
+    text = open(path).read()
+    for name, lines in blocks.items():
+        pat = re.compile(rf"(<!-- bench:{name} -->\n).*?(<!-- /bench:{name} -->)", re.S)
+        if not pat.search(text):
+            sys.exit(f"{path}: no <!-- bench:{name} --> ... <!-- /bench:{name} --> markers")
+        body = "\n".join(lines) + "\n" + (f"\nThis run: {head}\n" if name == "embree" else "")
+        text = pat.sub(lambda mm: mm.group(1) + body + mm.group(2), text)
+    with open(path + ".tmp", "w") as f:
+        f.write(text)
+    os.replace(path + ".tmp", path)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--out", default=os.path.join(ROOT, "results", "bench"))
+    ap.add_argument("--from-json")
+    ap.add_argument("--readme")
+    a = ap.parse_args()
+    build = os.environ.get("TESTBED_BUILD", os.path.join(ROOT, "build"))
+    os.makedirs(a.out, exist_ok=True)
+    raw = os.path.join(a.out, "bench.json")
+    if a.from_json:
+        data = json.load(open(a.from_json))
+        quick = data.get("machine", {}).get("quick", False)
+    else:
+        reps = ["--benchmark_repetitions=2", "--benchmark_min_time=0.01"] if a.quick else ["--benchmark_repetitions=5"]
+        subprocess.run([os.path.join(build, "testbed_bench"), *reps,
+                        "--benchmark_report_aggregates_only=true",
+                        "--benchmark_enable_random_interleaving=true", "--benchmark_format=json",
+                        "--benchmark_out=" + raw + ".tmp", "--benchmark_out_format=json"],
+                       check=True, stdout=subprocess.DEVNULL)
+        data = json.load(open(raw + ".tmp"))
+        data["machine"] = {**machine(build), "quick": a.quick}
+        with open(raw + ".tmp", "w") as f:
+            json.dump(data, f, indent=2)
+        os.replace(raw + ".tmp", raw)
+        quick = a.quick
+    head, blocks = tables(data, quick)
+    lines = [head, "", *blocks["embree"], "", *blocks["integrators"], "",
+             "What skipping the specular code saves on all-diffuse scene3 (same image, bit for bit):", "", *blocks["specular"]]
+    md = os.path.join(a.out, "summary.md")
     with open(md + ".tmp", "w") as f:
         f.write("\n".join(lines) + "\n")
     os.replace(md + ".tmp", md)
+    if a.readme:
+        update_readme(a.readme, head, blocks)
     print("\n".join(lines))
 
 

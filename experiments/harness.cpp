@@ -391,13 +391,26 @@ void finish(const Plan& p, const std::string& out, const std::atomic<bool>* canc
                                  " runs are not finished (first: " + missing.front() + ")");
     std::ostringstream csv;
     csv << "scene,label,integrator,params,repeat,seed,budget,budget_unit,spp,time_s,mean,mse,rel_mse,variance,bias2,efficiency,"
-           "mse_indirect,rel_mse_indirect,image,reference\n";
+           "mse_indirect,rel_mse_indirect,image,reference,variance_repeats,ref_variance,ref_variance_indirect\n";
     const double R = c.repeats;
     for (const SceneEntry& s : p.scenes) {
         const std::string refRel = ensureReference(p, s, out, cancel, quiet);
         const Image ref = readExr(out + "/" + refRel);
         const std::vector<char> mask = indirectPixelMask(baseSpec(p, s));
         const size_t n = ref.pixels.size();
+        // The reference's own noise: E (x - ref)^2 = MSE against the truth + Var(ref),
+        // so its per-pixel variance is the floor under every mse of this scene.
+        double refVar = 0, refVarIndirect = 0;
+        {
+            const Image rv = readExr(out + "/" + refRel, "variance.Y");
+            int64_t m = 0;
+            for (size_t i = 0; i < n; ++i) {
+                refVar += rv.pixels[i];
+                if (mask[i]) refVarIndirect += rv.pixels[i], ++m;
+            }
+            refVar /= double(n);
+            refVarIndirect = m ? refVarIndirect / double(m) : std::nan("");
+        }
         for (const LabelSpec& l : c.labels) {
             for (size_t b = 0; b < c.budget.values.size(); ++b) {
                 std::vector<const Run*> runs;
@@ -429,6 +442,8 @@ void finish(const Plan& p, const std::string& out, const std::atomic<bool>* canc
                     }
                 }
                 const double bias2 = errorOf(meanImg, ref.pixels, mask).mse - varOfMean / double(n);
+                // Pixel mean of the variance over repeats: what each run's own `variance` estimates.
+                const double varRepeats = varOfMean * R / double(n);
                 const std::string dir = "images/" + s.stem + "/" + l.label + "/";
                 const std::string tag = budgetTag(c.budget, c.budget.values[b]);
                 Metadata md{{"experiment", c.name}, {"scene", s.stem}, {"label", l.label}, {"budget", tag}, {"repeats", std::to_string(c.repeats)}};
@@ -453,7 +468,8 @@ void finish(const Plan& p, const std::string& out, const std::atomic<bool>* canc
                         << snaps[k]["spp"].get<int64_t>() << "," << num(t) << "," << num(mean) << "," << num(e.mse) << ","
                         << num(e.relMse) << "," << num(var.is_number() ? var.get<double>() : std::nan("")) << "," << num(bias2)
                         << "," << num(1.0 / (e.mse * t)) << "," << num(e.mseIndirect) << "," << num(e.relMseIndirect) << ","
-                        << snaps[k]["image"].get<std::string>() << "," << refRel << "\n";
+                        << snaps[k]["image"].get<std::string>() << "," << refRel << "," << num(varRepeats) << ","
+                        << num(refVar) << "," << num(refVarIndirect) << "\n";
                 }
             }
         }

@@ -42,7 +42,7 @@ def load(path):
         rows = list(csv.DictReader(f))
     for r in rows:
         for k in ["budget", "spp", "time_s", "mean", "mse", "rel_mse", "variance", "bias2", "efficiency",
-                  "mse_indirect", "rel_mse_indirect"]:
+                  "mse_indirect", "rel_mse_indirect", "variance_repeats", "ref_variance", "ref_variance_indirect"]:
             r[k] = fnum(r[k])
     return rows
 
@@ -198,6 +198,12 @@ def main():
             lines.append(f"| {label} | {med('spp'):.0f} | {med('time_s'):.3g} s | {fmt(med('rel_mse'))} | {fmt(med('rel_mse_indirect'))} | "
                          f"{fmt(b2)} | " + " | ".join(time_to(pts, t) for t in THRESHOLDS)
                          + f" | {fmt(slope(pts))} | {fmt(slope(ptsa))} | {fmt(ratio)} | {fmt(ratio_a)} |")
+        r0 = srows[0]
+        floor = [min(r[k] for r in srows if r["label"] == label and r["budget"] == last) for label in labels for k in ["mse"]]
+        lines += ["", f"The reference's own variance, the floor under every MSE of {scene}: {fmt(r0['ref_variance'])} over the image, "
+                  f"{fmt(r0['ref_variance_indirect'])} away from the luminaires (smallest MSE at {last:g} {unit}: "
+                  f"{fmt(min(floor))} over the image, "
+                  f"{fmt(min(r['mse_indirect'] for r in srows if r['budget'] == last))} away)."]
         lines.append("")
     md = os.path.join(d, "summary.md")
     with open(md + ".tmp", "w") as f:

@@ -10,5 +10,8 @@ endforeach()
 add_test(NAME cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:testbed>)
 set_tests_properties(cli PROPERTIES TIMEOUT 300)
 
+add_test(NAME harness COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/harness_test.sh ${CMAKE_SOURCE_DIR} $<TARGET_FILE:testbed>)
+set_tests_properties(harness PROPERTIES TIMEOUT 600)
+
 add_test(NAME scripts COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts_test.sh ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR})
 set_tests_properties(scripts PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Every command the README shows, run as shown or at a small size: the
 # testbed examples verbatim (from the README itself), the demo, the gallery,
-# the equal-time and benchmark reports in quick form, and the scene
+# the benchmark report in quick form (the README's benchmark tables regenerated from its JSON), and the scene
 # generator's byte-for-byte check. Usage: scripts_test.sh SOURCE_DIR BUILD_DIR
 set -u
 src=$1 build=$2
@@ -13,8 +13,9 @@ check() {  # check NAME COMMAND...
   if "$@" > "$work/log.txt" 2>&1; then pass=$((pass + 1)); else fail=$((fail + 1)); echo "FAIL: $name"; tail -5 "$work/log.txt"; fi
 }
 
-# The README's testbed examples, verbatim, in a scratch directory.
+# The README's testbed examples, verbatim, in a scratch directory (experiment configs as in the repository).
 mkdir -p "$work/examples/results"
+ln -s "$src/experiments" "$work/examples/experiments"
 n=0
 while IFS= read -r line; do
   n=$((n + 1))
@@ -27,10 +28,11 @@ check demo env DEMO_SPP=1 DEMO_OUT="$work/demo/d.exr" bash "$src/experiments/run
 [[ -s $work/demo/d.exr && -s $work/demo/d.png && -s $work/demo/d.json ]] && pass=$((pass + 1)) || { fail=$((fail + 1)); echo "FAIL: demo files"; }
 check gallery bash "$src/experiments/gallery.sh" 1 16 12 "$work/gallery"
 [[ $(ls "$work/gallery"/*.png 2>/dev/null | wc -l) -eq 11 ]] && pass=$((pass + 1)) || { fail=$((fail + 1)); echo "FAIL: gallery has $(ls "$work/gallery" | wc -l) files"; }
-check equal-time "$src/experiments/equal_time.py" --seconds 0.2 --ref-seconds 0.5 --seeds 1 --width 16 --height 12 --out "$work/eq"
-[[ -s $work/eq/equal_time.csv && -s $work/eq/summary.md ]] && pass=$((pass + 1)) || { fail=$((fail + 1)); echo "FAIL: equal-time outputs"; }
-check bench-report "$src/experiments/bench_report.py" --quick --out "$work/bench"
+cp "$src/README.md" "$work/README.md"
+check bench-report "$src/experiments/bench_report.py" --quick --out "$work/bench" --readme "$work/README.md"
 grep -q 'PT / Embree' "$work/bench/summary.md" 2>/dev/null && pass=$((pass + 1)) || { fail=$((fail + 1)); echo "FAIL: bench summary"; }
+grep -q '"embree_isa"' "$work/bench/bench.json" 2>/dev/null && grep -q '"cpu_model"' "$work/bench/bench.json" && pass=$((pass + 1)) || { fail=$((fail + 1)); echo "FAIL: bench.json lacks machine information"; }
+grep -q '^This run: testbed_bench, one thread, medians of 2 quick' "$work/README.md" && pass=$((pass + 1)) || { fail=$((fail + 1)); echo "FAIL: README bench tables not regenerated"; }
 check scene-generator python3 "$src/scenes/generate.py" --check
 
 echo "$pass passed, $fail failed"

@@ -1,0 +1,178 @@
+#!/usr/bin/env bash
+# End-to-end checks of the experiment harness (testbed --experiment): the
+# committed study's --quick variant and its outputs; shards run by GNU
+# parallel merged into the same content as one unsharded run; resume after
+# kill -9; Ctrl-C (SIGINT) once and twice, in a single render and in an
+# experiment; a stale reference re-rendered; bad configs and flags.
+# Usage: harness_test.sh SOURCE_DIR PATH/TO/testbed
+set -u
+src=$(realpath "$1") TB=$(realpath "$2")
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+cd "$work"
+pass=0 fail=0
+ok() { pass=$((pass + 1)); }
+bad() { fail=$((fail + 1)); echo "FAIL: $*"; }
+check() { if "$@"; then ok; else bad "${FUNCNAME[1]:-main}: $*"; fi; }
+cfg=$src/experiments/configs/small_lights.toml
+# runs.csv without the measured columns (time_s, efficiency): what must not depend on sharding.
+content() { cut -d, -f1-9,11-15,17- "$1"; }
+# Every row has the header's number of fields.
+rows_ok() { awk -F, 'NR == 1 { n = NF } NF != n { bad = 1 } END { exit bad }' "$1"; }
+
+# 1. The quick study, unsharded: every output, one row per run and budget.
+"$TB" --experiment "$cfg" --quick --out full -q > full.log 2>&1
+check test $? -eq 0
+check test "$(head -1 full/runs.csv)" = "scene,label,integrator,params,repeat,seed,budget,budget_unit,spp,time_s,mean,mse,rel_mse,variance,bias2,efficiency,mse_indirect,rel_mse_indirect,image,reference,variance_repeats,ref_variance,ref_variance_indirect"
+check test "$(($(wc -l < full/runs.csv) - 1))" -eq $((2 * 5 * 2 * 4))  # scenes x labels x repeats x budgets
+check rows_ok full/runs.csv
+check test -s full/summary.md -a -s full/plots/scene4_curves.png -a -s full/plots/scene7_error_maps.png
+check test -s full/images/scene4/bdpt_power/mean_16spp.exr -a -s full/images/scene7/lt/var_16spp.exr -a -s full/references/scene4.exr
+check grep -q '"variance_channel"' full/images/scene4/pt/r1_8spp.json
+check grep -q '| pt_nonee |' full/summary.md
+# A snapshot at 8 passes is the render of --spp 8 (same seed): same mean, bit for bit.
+"$TB" -q --integrator pt --scene scene4.geom --width 32 --height 24 --spp 8 --seed 2 --out single.exr > /dev/null
+check test "$(grep -o '"mean_radiance": [^,]*' single.json)" = "$(grep -o '"mean_radiance": [^,]*' full/images/scene4/pt/r1_8spp.json)"
+
+# 2. Three shards under GNU parallel, merged: the same content as unsharded.
+parallel --halt now,fail=1 "$TB" --experiment "$cfg" --quick -q --shard {}/3 --out shard{} ::: 1 2 3 > shards.log 2>&1
+check test $? -eq 0
+check test ! -e shard1/runs.csv  # a shard only runs; the merge finishes
+"$TB" --merge-results shard1 shard2 shard3 --out merged -q > merge.log 2>&1
+check test $? -eq 0
+check diff <(content full/runs.csv) <(content merged/runs.csv)
+for f in full/plots/data/*.npy; do check cmp -s "$f" "merged/plots/data/$(basename "$f")"; done
+# A shard missing: an error naming what is missing, nothing merged.
+"$TB" --merge-results shard1 shard2 --out partial -q > partial.log 2>&1
+check test $? -eq 1
+check grep -q 'runs are in none of the folders' partial.log
+check test ! -e partial
+
+# A small experiment of 8 short runs, for the sections below.
+cat > resume.toml <<EOF
+name = "resume"
+scenes = ["scene4.geom"]
+width = 64
+height = 48
+repeats = 8
+threads = 1
+[budget]
+spp = [4, 16]
+[reference]
+integrator = "pt"
+spp = 64
+[[integrators]]
+label = "bdpt"
+integrator = "bdpt"
+EOF
+
+# 2b. The example Slurm batch script, as two array tasks and the merge job.
+for i in 1 2; do
+  SLURM_ARRAY_TASK_ID=$i SLURM_ARRAY_TASK_COUNT=2 TESTBED=$TB bash "$src/experiments/slurm_experiment.sh" resume.toml slurm > slurm$i.log 2>&1
+  check test $? -eq 0
+done
+TESTBED=$TB bash "$src/experiments/slurm_experiment.sh" --merge slurm > slurm_merge.log 2>&1
+check test $? -eq 0
+check test "$(($(wc -l < slurm/merged/runs.csv) - 1))" -eq 16
+
+# 3. kill -9 mid-experiment, then resume: finished runs skipped, no broken row.
+"$TB" --experiment resume.toml --out resume -q > resume1.log 2>&1 &
+pid=$!
+for _ in $(seq 200); do [[ $(ls resume/runs 2>/dev/null | wc -l) -ge 2 ]] && break; sleep 0.05; done
+kill -9 $pid; wait $pid 2>/dev/null
+done_before=$(ls resume/runs | wc -l)
+check test "$done_before" -ge 2 -a "$done_before" -lt 8
+check test ! -e resume/runs.csv
+"$TB" --experiment resume.toml --out resume -q > resume2.log 2>&1
+check test $? -eq 0
+check grep -q "finished runs skipped" resume2.log
+skipped=$(grep -o '[0-9]* finished runs skipped' resume2.log | cut -d' ' -f1)
+check test "$skipped" -ge "$done_before"
+check test "$(($(wc -l < resume/runs.csv) - 1))" -eq 16
+check rows_ok resume/runs.csv
+# Again: nothing to render.
+"$TB" --experiment resume.toml --out resume -q > resume3.log 2>&1
+check grep -q ": 0 runs rendered, 8 finished runs skipped" resume3.log
+
+# 3b. Each run's own variance (Welford over its passes) estimates the variance
+# over repeats of the same image: on the furnace (scene0, homogeneous pixels)
+# the pixel means of the two agree. Seeds fixed (1 + repeat). 8 repeats x 3072
+# pixels: the ratio's standard deviation is ~0.01 for Gaussian values and about
+# 3x that for these skewed path values, so |ratio - 1| < 0.1 is 3 sigma or more;
+# a wrong normalisation (M2 / spp^2) is 0.75 at 4 spp, caught.
+sed -e 's/name = "resume"/name = "welford"/' -e 's/scene4.geom/scene0.geom/' -e 's/label = "bdpt"/label = "pt"/' \
+    -e 's/integrator = "bdpt"/integrator = "pt"/' -e 's/^spp = 64/spp = 16/' resume.toml > welford.toml
+"$TB" --experiment welford.toml --out welford -q > welford.log 2>&1
+check test $? -eq 0
+for b in 4 16; do
+  ratio=$(awk -F, -v b=$b 'NR > 1 && $7 == b { s += $14; n++; r = $21 } END { printf "%.4f", s / n / r }' welford/runs.csv)
+  echo "within-run / over-repeats variance at $b spp: $ratio"
+  check awk -v r="$ratio" 'BEGIN { exit !(r > 0.9 && r < 1.1) }'
+done
+
+# 4. SIGINT in a single render: the first stops at the end of the pass and
+# writes the image with its true spp and a note; the second exits at once.
+"$TB" -q --integrator pt --scene scene4.geom --width 64 --height 48 --spp 1000000 --out int.exr > int.log 2>&1 &
+pid=$!
+sleep 1.5
+kill -INT $pid; wait $pid
+check test $? -eq 130
+check grep -q '"cancelled": true' int.json
+check grep -q '"note": "interrupted (SIGINT)' int.json
+spp=$(grep -o '"spp": [0-9]*' int.json | grep -o '[0-9]*$')
+check test "$spp" -ge 1 -a "$spp" -lt 1000000
+check grep -q "after $spp spp" int.log
+# Each pass of this render takes seconds: the second Ctrl-C cannot wait for it.
+"$TB" -q --integrator bdpt --scene scene7.geom --width 1280 --height 960 --max-bounces 20 --spp 4 --threads 1 --out int2.exr > int2.log 2>&1 &
+pid=$!
+sleep 0.7; kill -INT $pid; sleep 0.3; kill -INT $pid
+start=$SECONDS; wait $pid
+check test $? -eq 130
+check test ! -e int2.exr -a ! -e int2.json
+check test $((SECONDS - start)) -le 1
+
+# 5. SIGINT in an experiment: the run under way keeps its partial image (with
+# its note), is not recorded, and the same command resumes.
+sed -e 's/name = "resume"/name = "sigint"/' -e 's/spp = \[4, 16\]/spp = [4, 100000]/' -e 's/repeats = 8/repeats = 2/' resume.toml > sigint.toml
+"$TB" --experiment sigint.toml --out sigint -q > sigint1.log 2>&1 &
+pid=$!
+for _ in $(seq 100); do [[ -e sigint/images/scene4/bdpt ]] && break; sleep 0.05; done
+sleep 0.5; kill -INT $pid; wait $pid
+check test $? -eq 130
+check grep -q 'run the same command again to resume' sigint1.log
+check test ! -e sigint/runs/scene4__bdpt__r1.json
+check grep -q '"cancelled": true' sigint/images/scene4/bdpt/r1_interrupted.json
+check grep -q 'the run is not finished and is redone on resume' sigint/images/scene4/bdpt/r1_interrupted.json
+
+# 6. A cached reference is reused while its inputs hold, re-rendered when
+# they change (scene bytes, reference budget).
+mkdir -p stale
+cp "$src/scenes/scene4.geom" stale/scene4.geom
+sed -e 's/scenes = \["scene4.geom"\]/scenes = ["scene4.geom"]/' -e 's/repeats = 8/repeats = 1/' -e 's/name = "resume"/name = "stale"/' resume.toml > stale/stale.toml
+"$TB" --experiment stale/stale.toml --out stale/out > stale1.log 2>&1
+check grep -q 'reference references/scene4.exr: rendering' stale1.log
+"$TB" --experiment stale/stale.toml --out stale/out > stale2.log 2>&1
+check grep -q 'cached, inputs unchanged' stale2.log
+echo '# changed' >> stale/scene4.geom
+"$TB" --experiment stale/stale.toml --out stale/out > stale3.log 2>&1
+check grep -q 'is stale (changed: scene_hash): re-rendering' stale3.log
+check grep -q ': 1 runs rendered, 0 finished runs skipped' stale3.log  # the runs depend on the scene too
+sed -i 's/^spp = 64/spp = 32/' stale/stale.toml
+"$TB" --experiment stale/stale.toml --out stale/out > stale4.log 2>&1
+check grep -q 'is stale (changed: spp): re-rendering' stale4.log
+check grep -q ': 0 runs rendered, 1 finished runs skipped' stale4.log
+
+# 7. Bad input: a clear error, non-zero exit, nothing written.
+printf 'name = "bad"\nscenes = ["scene4.geom"]\nwidth = "wide"\n' > bad.toml
+"$TB" --experiment bad.toml --out badout > bad.log 2>&1
+check test $? -eq 1
+check grep -q 'bad.toml:3: width: expected an integer in \[1, 16384\], got the string "wide"' bad.log
+check test ! -e badout
+"$TB" --experiment resume.toml --shard 0/2 --out badout > bad2.log 2>&1
+check test $? -eq 2
+check grep -q -- '--shard 0/2: expected I/N with 1 <= I <= N' bad2.log
+"$TB" --quick --scene scene4.geom > bad3.log 2>&1
+check test $? -eq 2
+
+echo "$pass passed, $fail failed"
+[[ $fail -eq 0 ]]
