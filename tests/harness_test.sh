@@ -42,6 +42,8 @@ check test ! -e shard1/runs.csv  # a shard only runs; the merge finishes
 check test $? -eq 0
 check diff <(content full/runs.csv) <(content merged/runs.csv)
 for f in full/plots/data/*.npy; do check cmp -s "$f" "merged/plots/data/$(basename "$f")"; done
+# The per-budget mean and variance over repeats: the same bytes (their headers hold no times).
+for f in full/images/*/*/mean_*.exr full/images/*/*/var_*.exr; do check cmp -s "$f" "merged/${f#full/}"; done
 # A shard missing: an error naming what is missing, nothing merged.
 "$TB" --merge-results shard1 shard2 --out partial -q > partial.log 2>&1
 check test $? -eq 1
