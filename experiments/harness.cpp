@@ -235,7 +235,10 @@ bool finished(const std::string& out, const Run& r) {
     if (!fs::exists(path)) return false;
     try {
         const json j = json::parse(readFile(path));
-        return j.value("key", "") == r.key;
+        if (j.value("key", "") != r.key) return false;
+        for (const auto& s : j.at("snapshots"))  // e.g. a committed study whose per-run EXRs are not committed
+            if (!fs::exists(out + "/" + s.at("image").get<std::string>())) return false;
+        return true;
     } catch (const std::exception&) {
         return false;  // records are renamed into place whole; a bad one is simply redone
     }
@@ -518,11 +521,13 @@ int runExperiment(const HarnessOptions& opt) {
         std::vector<const Run*> mine;
         for (size_t i = 0; i < p.runs.size(); ++i)
             if (int(i % size_t(opt.shardCount)) == opt.shardIndex - 1) mine.push_back(&p.runs[i]);
-        int done = 0, skipped = 0, k = 0;
+        int done = 0, skipped = 0, k = 0, otherRevision = 0;
+        const std::string rev = gitRevision();
         for (const Run* r : mine) {
             ++k;
             if (finished(out, *r)) {
                 ++skipped;
+                otherRevision += json::parse(readFile(recordPath(out, *r))).value("git_revision", "") != rev;
                 continue;
             }
             if (opt.cancel && opt.cancel->load()) throw Interrupted{};
@@ -535,6 +540,9 @@ int runExperiment(const HarnessOptions& opt) {
         }
         std::fprintf(stderr, "%s: %d runs rendered, %d finished runs skipped (shard %d/%d: %zu of %zu runs)\n", out.c_str(), done, skipped,
                      opt.shardIndex, opt.shardCount, mine.size(), p.runs.size());
+        if (otherRevision)
+            std::fprintf(stderr, "note: %d of the skipped runs were rendered at another git revision than %s (their inputs are unchanged); "
+                                 "delete %s/runs/ to render them again\n", otherRevision, rev.c_str(), out.c_str());
         if (opt.shardCount > 1) {
             std::fprintf(stderr, "shard done; merge the shards with: testbed --merge-results DIR... --out DIR\n");
             return 0;
