@@ -28,6 +28,8 @@ find_package(benchmark CONFIG REQUIRED)
 add_library(testbed_core STATIC
   core/bsdf.cpp core/camera.cpp core/film.cpp core/image_io.cpp core/params.cpp
   core/parser.cpp core/render.cpp core/sampling.cpp core/scene.cpp core/subpath.cpp)
+# Hostile input (issue 10): the input-file gate, the cloud reader, the memory budget.
+target_sources(testbed_core PRIVATE core/input_file.cpp core/cloud.cpp core/memory_budget.cpp)
 target_include_directories(testbed_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(testbed_core PUBLIC TESTBED_SCENE_DIR="${CMAKE_CURRENT_SOURCE_DIR}/scenes")
 target_link_libraries(testbed_core PUBLIC embree TBB::tbb OpenEXR::OpenEXR PNG::PNG)

@@ -3,6 +3,7 @@
 #include <ImfChannelList.h>
 #include <ImfFrameBuffer.h>
 #include <ImfHeader.h>
+#include <ImfIO.h>
 #include <ImfInputFile.h>
 #include <ImfOutputFile.h>
 #include <ImfStringAttribute.h>
@@ -12,6 +13,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <stdexcept>
@@ -50,19 +52,59 @@ void writeExr(const std::string& path, const Image& img) {
     publish(tmp, path);
 }
 
-Image readExr(const std::string& path) {
+namespace {
+
+// The whole file in memory, as OpenEXR's input stream: reading past the end
+// throws, as IStream::read must.
+class MemoryIStream : public Imf::IStream {
+public:
+    MemoryIStream(const std::string& bytes, const std::string& name) : Imf::IStream(name.c_str()), bytes_(bytes) {}
+    bool read(char c[], int n) override {
+        if (n < 0 || uint64_t(n) > bytes_.size() - pos_) throw std::runtime_error("unexpected end of file");
+        std::memcpy(c, bytes_.data() + pos_, size_t(n));
+        pos_ += uint64_t(n);
+        return pos_ < bytes_.size();
+    }
+    uint64_t tellg() override { return pos_; }
+    void seekg(uint64_t pos) override {
+        if (pos > bytes_.size()) throw std::runtime_error("seek past the end of file");
+        pos_ = pos;
+    }
+
+private:
+    const std::string& bytes_;
+    uint64_t pos_ = 0;
+};
+
+}  // namespace
+
+Image readExr(const std::string& path, const ExrReadLimits& limits) {
+    return decodeExr(readInputFile(path, "EXR image", limits.maxFileBytes), path, limits);
+}
+
+Image decodeExr(const std::string& bytes, const std::string& path, const ExrReadLimits& limits) {
     try {
-        Imf::InputFile file(path.c_str());
+        MemoryIStream stream(bytes, path);
+        Imf::InputFile file(stream);
         const auto dw = file.header().dataWindow();
-        Image img;
-        img.width = dw.max.x - dw.min.x + 1;
-        img.height = dw.max.y - dw.min.y + 1;
-        img.pixels.assign(size_t(img.width) * img.height, 0.0f);
+        // In 64 bits: the corners are arbitrary ints in a hostile file.
+        const int64_t w = int64_t(dw.max.x) - dw.min.x + 1, h = int64_t(dw.max.y) - dw.min.y + 1;
+        if (w <= 0 || h <= 0) throw std::runtime_error("empty data window");
+        if (limits.width > 0 && (w != limits.width || h != limits.height))
+            throw std::runtime_error("image is " + std::to_string(w) + "x" + std::to_string(h) + ", expected " +
+                                     std::to_string(limits.width) + "x" + std::to_string(limits.height));
+        if (uint64_t(w) * uint64_t(h) > limits.maxPixels)
+            throw std::runtime_error("image is " + std::to_string(w) + "x" + std::to_string(h) + ", more than " +
+                                     std::to_string(limits.maxPixels) + " pixels");
         const char* channel = file.header().channels().findChannel("Y") ? "Y" : "R";
         if (!file.header().channels().findChannel(channel)) throw std::runtime_error("no Y or R channel");
+        Image img;
+        img.width = int(w);
+        img.height = int(h);
+        img.pixels.assign(size_t(w) * size_t(h), 0.0f);
         Imf::FrameBuffer fb;
-        char* base = (char*)(img.pixels.data() - dw.min.x - size_t(dw.min.y) * img.width);
-        fb.insert(channel, Imf::Slice(Imf::FLOAT, base, sizeof(float), sizeof(float) * img.width));
+        // Slice::Make computes the base pointer for the window's origin without overflow.
+        fb.insert(channel, Imf::Slice::Make(Imf::FLOAT, img.pixels.data(), dw, sizeof(float), sizeof(float) * size_t(w)));
         file.setFrameBuffer(fb);
         file.readPixels(dw.min.y, dw.max.y);
         for (auto it = file.header().begin(); it != file.header().end(); ++it) {

@@ -3,9 +3,12 @@
 // Every writer goes to a temporary file renamed into place when complete.
 #pragma once
 
+#include <cstdint>
 #include <map>
 #include <string>
 #include <vector>
+
+#include "input_file.h"
 
 namespace tb {
 
@@ -18,7 +21,17 @@ struct Image {
 };
 
 void writeExr(const std::string& path, const Image& img);
-Image readExr(const std::string& path);
+// Limits checked on the EXR header, before any pixel is allocated.
+struct ExrReadLimits {
+    uint64_t maxFileBytes = kDefaultMaxInputBytes;
+    uint64_t maxPixels = uint64_t(1) << 28;  // 1 GiB of floats
+    int width = 0, height = 0;               // required size; 0 = any
+};
+// A regular file of bounded size (core/input_file.h), decoded from memory.
+Image readExr(const std::string& path, const ExrReadLimits& limits = {});
+// `bytes` is a whole EXR file; `name` is used in messages. Throws
+// std::runtime_error "name: cannot read EXR: why".
+Image decodeExr(const std::string& bytes, const std::string& name, const ExrReadLimits& limits = {});
 // 8-bit grey PNG: v = clamp((x / white)^(1/gamma)) * 255, rounded.
 void writePng(const std::string& path, const Image& img, float white = 1.0f, float gamma = 1.0f);
 // Text file written atomically (JSON sidecars, CSV).

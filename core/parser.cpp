@@ -7,7 +7,6 @@
 #include <charconv>
 #include <cmath>
 #include <filesystem>
-#include <fstream>
 #include <sstream>
 #include <vector>
 
@@ -202,15 +201,14 @@ SceneDesc parseSceneText(const std::string& text, const std::string& file) {
     return desc;
 }
 
-SceneDesc parseSceneFile(const std::string& path) {
-    std::error_code ec;
-    if (std::filesystem::is_directory(path, ec)) throw ParseError(path + ":0: is a directory, expected a scene file");
-    std::ifstream f(path, std::ios::binary);
-    if (!f) throw ParseError(path + ":0: cannot open for reading (" + std::strerror(errno) + ")");
-    std::ostringstream ss;
-    ss << f.rdbuf();
-    if (f.bad()) throw ParseError(path + ":0: read error");
-    return parseSceneText(ss.str(), path);
+SceneDesc parseSceneFile(const std::string& path, uint64_t maxBytes) {
+    std::string text;
+    try {
+        text = readInputFile(path, "scene file", maxBytes);
+    } catch (const InputFileError& e) {
+        throw ParseError(path + ":0: " + e.reason());
+    }
+    return parseSceneText(text, path);
 }
 
 std::string resolveScenePath(const std::string& name) {

@@ -5,6 +5,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "input_file.h"
 #include "scene_desc.h"
 
 namespace tb {
@@ -18,7 +19,9 @@ struct ParseError : std::runtime_error {
 inline constexpr float kPlanarityTolerance = 1e-4f;
 
 SceneDesc parseSceneText(const std::string& text, const std::string& fileName);
-SceneDesc parseSceneFile(const std::string& path);
+// The file must be a regular file of at most maxBytes (core/input_file.h);
+// otherwise a ParseError "path:0: why".
+SceneDesc parseSceneFile(const std::string& path, uint64_t maxBytes = kDefaultMaxInputBytes);
 
 // `name` as given if it exists, else in the project's scenes/ folder
 // (TESTBED_SCENE_DIR, compiled in). Throws ParseError if neither exists.

@@ -10,6 +10,7 @@
 #include <stdexcept>
 
 #include "../core/image_io.h"
+#include "../core/memory_budget.h"
 #include "../core/parser.h"
 #include "../core/scene.h"
 #include "../integrators/registry.h"
@@ -98,20 +99,28 @@ JobResult runJob(const JobSpec& spec) {
     const ParamMap params = validatedParams(spec.integrator, ParamMap::fromStrings(spec.params));
     auto integrator = makeIntegrator(spec.integrator, params);
 
+    // The film's share first, before reading or building anything large.
+    const int layers = 1 + static_cast<int>(integrator->extraLayers().size());
+    const std::string runName = std::to_string(spec.width) + "x" + std::to_string(spec.height) + " with " + spec.integrator;
+    MemoryBudget budget{filmBytes(spec.width, spec.height, layers, !spec.reference.empty()), 0};
+    checkMemory(budget, spec.maxMemoryBytes, runName);
+
     Image reference;
     if (!spec.reference.empty()) {
-        reference = readExr(spec.reference);
+        reference = readExr(spec.reference, {spec.maxInputBytes, uint64_t(1) << 28, spec.width, spec.height});
         if (reference.width != spec.width || reference.height != spec.height)
             throw std::runtime_error("--reference " + spec.reference + ": image is " + std::to_string(reference.width) + "x" +
                                      std::to_string(reference.height) + ", expected " + std::to_string(spec.width) + "x" +
                                      std::to_string(spec.height));
     }
     const std::string path = resolveScenePath(spec.scene);
-    const SceneDesc desc = parseSceneFile(path);
+    const SceneDesc desc = parseSceneFile(path, spec.maxInputBytes);
     if (desc.luminaireCount() == 0) std::fprintf(stderr, "warning: %s has no luminaires; the image will be black\n", path.c_str());
     const Scene scene(desc);
     const Camera camera(spec.camera, spec.width, spec.height);
     RenderContext ctx{scene, camera, spec.maxBounces, spec.forced, spec.seed};
+    budget.integrator = integrator->memoryEstimate(ctx);
+    checkMemory(budget, spec.maxMemoryBytes, runName);
 
     RenderOutput ro = render(ctx, *integrator, spec.render);
     JobResult res;

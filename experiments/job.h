@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "../core/camera.h"
+#include "../core/input_file.h"
 #include "../core/render.h"
 
 namespace tb {
@@ -25,6 +26,8 @@ struct JobSpec {
     float gamma = 1, white = 1;       // PNG preview mapping
     std::string commandLine;
     std::string reference;            // EXR to compare against (RMSE in the sidecar)
+    uint64_t maxInputBytes = kDefaultMaxInputBytes;  // bound on each input file
+    uint64_t maxMemoryBytes = 0;      // refuse a run estimated above this; 0 = MemAvailable
 };
 
 // Error of an image against a reference of the same size.

@@ -39,6 +39,12 @@ public:
         if (ctx.maxBounces + 2 > kMaxPathVertices) throw ParamError("bdpt supports --max-bounces up to 64");
         specular_ = ctx.scene.features().specular() || ctx.forced.specular;
     }
+    // The driver's splat buffers: per sample at most one t = 1 splat per light
+    // vertex, three with strategy images (image, weighted, unweighted), kept for a pass.
+    uint64_t memoryEstimate(const RenderContext& ctx) const override {
+        return uint64_t(ctx.camera.width()) * ctx.camera.height() * uint64_t(ctx.maxBounces + 1) * (strategies_ ? 3 : 1) *
+               sizeof(Splat);
+    }
 
     std::string effects() const override {
         std::string e = std::string("all-strategies mis(") + (exponent_ == 2 ? "power" : "balance") + ")";

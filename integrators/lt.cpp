@@ -10,7 +10,13 @@ class LightTracer final : public Integrator {
 public:
     std::string name() const override { return "lt"; }
     void prepare(const RenderContext& ctx) override {
+        // A light subpath holds at most kMaxPathVertices vertices (core/subpath.h).
+        if (ctx.maxBounces + 2 > kMaxPathVertices) throw ParamError("lt supports --max-bounces up to 64");
         specular_ = ctx.scene.features().specular() || ctx.forced.specular;
+    }
+    // The driver's splat buffers: at most one splat per light vertex per sample, kept for a pass.
+    uint64_t memoryEstimate(const RenderContext& ctx) const override {
+        return uint64_t(ctx.camera.width()) * ctx.camera.height() * uint64_t(ctx.maxBounces + 1) * sizeof(Splat);
     }
     std::string effects() const override {
         return std::string("light-paths-to-camera") + (specular_ ? " specular-paths" : " diffuse-only-paths");

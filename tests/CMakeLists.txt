@@ -12,3 +12,9 @@ set_tests_properties(cli PROPERTIES TIMEOUT 300)
 
 add_test(NAME scripts COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts_test.sh ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR})
 set_tests_properties(scripts PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)
+
+# Hostile input (issue 10): input-file gate, cloud reader, EXR header checks, memory budget.
+add_executable(hostile_test hostile_test.cpp)
+target_link_libraries(hostile_test PRIVATE testbed_jobs GTest::gtest_main)
+target_compile_definitions(hostile_test PRIVATE TESTBED_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+gtest_discover_tests(hostile_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)

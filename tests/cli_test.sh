@@ -16,7 +16,7 @@ expect_error() {
   local name=$1 re=$2; shift 2
   rm -rf out; mkdir out
   local msg rc
-  msg=$("$TB" -q "$@" 2>&1); rc=$?
+  msg=$(timeout 60 "$TB" -q "$@" 2>&1); rc=$?
   if [[ $rc -eq 0 ]]; then bad "$name: exit 0"; return; fi
   if ! grep -Eq -- "$re" <<<"$msg"; then bad "$name: message '$msg' lacks /$re/"; return; fi
   if [[ -n $(ls out) ]]; then bad "$name: wrote $(ls out)"; return; fi
@@ -33,7 +33,45 @@ expect_error unknown-param "unknown parameter 'bogus' for integrator 'pt' \(vali
 expect_error bad-param-value "expected true or false" --integrator pt --scene scene3.geom --param nee=perhaps -o out/x.exr
 expect_error out-not-exr 'expected a file name ending in .exr' --scene scene3.geom -o out/x.png
 expect_error no-scene '--scene is required' -o out/x.exr
-expect_error bad-spp 'spp' --scene scene3.geom --spp 0 -o out/x.exr
+expect_error bad-spp '--spp must be an integer from 1 to 2147483647, got 0' --scene scene3.geom --spp 0 -o out/x.exr
+
+# Hostile input (issue 10): each case exits non-zero under a timeout, names the
+# problem and writes nothing (expect_error runs every command under `timeout`).
+expect_error width-zero '^--width must be an integer from 1 to 65536, got 0$' --scene scene3.geom --width 0 -o out/x.exr
+expect_error width-huge '--width must be an integer from 1 to 65536, got 100000' --scene scene3.geom --width 100000 --height 100000 -o out/x.exr
+expect_error width-text '--height must be an integer from 1 to 65536, got abc' --scene scene3.geom --height abc -o out/x.exr
+expect_error seed-negative '--seed must be an integer from 0 to 18446744073709551615, got -1' --scene scene3.geom --seed -1 -o out/x.exr
+expect_error seed-too-big '--seed must be an integer from 0 to 18446744073709551615, got 18446744073709551616' --scene scene3.geom --seed 18446744073709551616 -o out/x.exr
+expect_error spp-fraction '--spp must be an integer from 1 to 2147483647, got 1.5' --scene scene3.geom --spp 1.5 -o out/x.exr
+expect_error time-negative '--time must be a number of seconds greater than 0 and at most 1e\+09, got -1' --scene scene3.geom --time -1 -o out/x.exr
+expect_error vfov-range '--vfov must be a number of degrees from 0.01 to 179, got 180' --scene scene3.geom --vfov 180 -o out/x.exr
+expect_error bounces-range '--max-bounces must be an integer from 0 to 64, got 65' --scene scene3.geom --max-bounces 65 -o out/x.exr
+expect_error threads-range '--threads must be an integer from 0 to 1024, got -1' --scene scene3.geom --threads -1 -o out/x.exr
+expect_error gamma-range '--gamma must be a number greater than 0 and at most 1e\+06, got 0' --scene scene3.geom --gamma 0 -o out/x.exr
+expect_error white-nan '--white must be a number greater than 0 and at most 1e\+30, got nan' --scene scene3.geom --white nan -o out/x.exr
+expect_error lookfrom-inf '--lookfrom must be a number from -1e\+30 to 1e\+30, got inf' --scene scene3.geom --lookfrom 1 inf 2 -o out/x.exr
+expect_error max-input-range '--max-input-mb must be an integer from 1 to 2047, got 0' --scene scene3.geom --max-input-mb 0 -o out/x.exr
+expect_error scene-dev-zero '/dev/zero:0: is a character device, expected a regular scene file' --scene /dev/zero -o out/x.exr
+mkfifo fifo.geom
+expect_error scene-fifo 'fifo.geom:0: is a FIFO \(named pipe\), expected a regular scene file' --scene fifo.geom -o out/x.exr
+mkdir -p adir.geom
+expect_error scene-directory 'adir.geom:0: is a directory, expected a regular scene file' --scene adir.geom -o out/x.exr
+expect_error scene-too-big 'scene10.geom:0: is 2.1 MiB, larger than scene files may be \(the limit is 1.0 MiB; raise it with --max-input-mb\)' \
+  --scene scene10.geom --max-input-mb 1 -o out/x.exr
+expect_error reference-dev-zero '/dev/zero: is a character device, expected a regular EXR image' --scene scene3.geom --reference /dev/zero -o out/x.exr
+expect_error reference-fifo 'fifo.geom: is a FIFO' --scene scene3.geom --reference fifo.geom -o out/x.exr
+head -c 100 /dev/urandom > garbage.exr
+expect_error reference-garbage 'garbage.exr: cannot read EXR' --scene scene3.geom --reference garbage.exr --width 8 --height 6 -o out/x.exr
+expect_error memory-limit '^error: 4000x3000 with bdpt needs about 183.1 MiB \(film and images 183.1 MiB\), more than the --max-memory limit of 100.0 MiB$' \
+  --scene scene3.geom --width 4000 --height 3000 --max-memory 100 -o out/x.exr
+expect_error memory-splats 'with lt needs about .*integrator .*more than the --max-memory limit of 50.0 MiB' \
+  -i lt --scene scene3.geom --width 1000 --height 1000 --max-memory 50 -o out/x.exr
+# The largest image the flags allow needs more than most machines have: refused
+# with the figure from MemAvailable (skipped on a machine with more than 64 GiB).
+if (( $(awk '/MemAvailable/ {print $2}' /proc/meminfo) < 64 * 1024 * 1024 )); then
+  expect_error memory-available 'needs about 64.0 GiB .*the .* this machine has available \(MemAvailable; --max-memory overrides\)' \
+    --scene scene3.geom --width 65536 --height 65536 -o out/x.exr
+fi
 
 # A scene without luminaires warns, renders black, and still succeeds.
 printf 'q -1 0 -1  -1 0 1  1 0 1  1 0 -1  d 0.5\n' > dark.geom
