@@ -16,6 +16,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <mutex>
 #include <stdexcept>
 
 namespace tb {
@@ -76,6 +77,105 @@ private:
     uint64_t pos_ = 0;
 };
 
+// OpenEXR 3.1 trusts the sizes inside a file: a string attribute of declared
+// size 2^31 - 1 in a 100-byte file makes it allocate 2 GB before it reads a
+// byte (found by fuzz_exr), and a preview or string vector carries its own
+// counts. So walk the header(s) first, with the whole file known, and refuse
+// any attribute larger than the bytes left or with inconsistent inner counts.
+// Layout (openexr.com, "OpenEXR file layout"): magic 76 2f 31 01, a 4-byte
+// version with flags, then per part: attributes (name\0 type\0 int32 size,
+// value) ended by a \0; a multi-part file ends its list of headers with an
+// empty header (a lone \0).
+// Bytes of the fixed-size attribute types of OpenEXR 3.1 (0: not fixed).
+// OpenEXR reads these by their type, not by the declared size, so a
+// declared size that differs would put the reader out of step.
+size_t fixedAttributeSize(const std::string& t) {
+    static const std::map<std::string, size_t> sizes{
+        {"box2i", 16},  {"box2f", 16}, {"chromaticities", 32}, {"compression", 1}, {"deepImageState", 1},
+        {"double", 8},  {"envmap", 1}, {"float", 4},           {"int", 4},         {"keycode", 28},
+        {"lineOrder", 1}, {"m33d", 72}, {"m33f", 36},          {"m44d", 128},      {"m44f", 64},
+        {"rational", 8}, {"tiledesc", 9}, {"timecode", 8},     {"v2d", 16},        {"v2f", 8},
+        {"v2i", 8},     {"v3d", 24},   {"v3f", 12},            {"v3i", 12}};
+    const auto it = sizes.find(t);
+    return it == sizes.end() ? 0 : it->second;
+}
+
+void checkExrStructure(const std::string& b) {
+    auto fail = [](const std::string& why) { throw std::runtime_error(why); };
+    auto le32 = [&](size_t at) {
+        return int32_t(uint32_t(uint8_t(b[at])) | uint32_t(uint8_t(b[at + 1])) << 8 | uint32_t(uint8_t(b[at + 2])) << 16 |
+                       uint32_t(uint8_t(b[at + 3])) << 24);
+    };
+    if (b.size() < 8 || b.compare(0, 4, "\x76\x2f\x31\x01") != 0) fail("not an OpenEXR file (bad magic number)");
+    const uint32_t flags = uint32_t(le32(4));
+    const bool multipart = flags & 0x1000;
+    size_t pos = 8;
+    // OpenEXR reads at most 31 characters (255 with the long-names flag) and
+    // then carries on, out of step with the terminator: refuse longer ones.
+    const size_t maxName = flags & 0x400 ? 255 : 31;
+    auto cstring = [&](const char* what) {
+        const size_t end = b.find('\0', pos);
+        if (end == std::string::npos) fail(std::string("header ends inside an attribute ") + what);
+        if (end - pos > maxName) fail(std::string("attribute ") + what + " longer than " + std::to_string(maxName) + " characters");
+        std::string s = b.substr(pos, end - pos);
+        pos = end + 1;
+        return s;
+    };
+    for (int part = 0;; ++part) {
+        if (pos >= b.size()) fail("header is truncated");
+        if (b[pos] == '\0') {  // end of this header (or, multi-part, of the list)
+            ++pos;
+            if (!multipart || part > 0) break;
+            fail("empty header");
+        }
+        while (pos < b.size() && b[pos] != '\0') {
+            const std::string name = cstring("name"), type = cstring("type");
+            if (pos + 4 > b.size()) fail("header is truncated in attribute '" + name + "'");
+            const int32_t size = le32(pos);
+            pos += 4;
+            if (size < 0 || uint64_t(size) > b.size() - pos)
+                fail("attribute '" + name + "' declares " + std::to_string(size) + " bytes, more than the file holds");
+            const size_t fixed = fixedAttributeSize(type);
+            if (fixed && uint64_t(size) != fixed)
+                fail("attribute '" + name + "' of type " + type + " has " + std::to_string(size) + " bytes, expected " +
+                     std::to_string(fixed));
+            if (type == "idmanifest") fail("attribute '" + name + "': ID manifests are not supported");
+            if (type == "chlist") {  // entries name\0, int32 type, 4 bytes, int32 x, y sampling; then \0
+                size_t at = pos;
+                const size_t end = pos + size_t(size);
+                int channels = 0;
+                for (;;) {
+                    if (at >= end) fail("channel list is not terminated within its attribute");
+                    if (b[at] == '\0') break;
+                    const size_t nul = b.find('\0', at);
+                    if (nul >= end || nul - at > maxName) fail("channel list entry is malformed");
+                    at = nul + 1;
+                    if (end - at < 16) fail("channel list entry is truncated");
+                    at += 16;
+                    if (++channels > 64) fail("more than 64 channels");
+                }
+                if (at + 1 != end) fail("channel list is shorter than its attribute");
+            } else if (type == "preview") {  // uint32 width, height, then 4 bytes per pixel
+                if (size < 8) fail("preview attribute too short");
+                const uint64_t w = uint32_t(le32(pos)), h = uint32_t(le32(pos + 4));
+                if (8 + 4 * w * h != uint64_t(size)) fail("preview attribute size does not match its dimensions");
+            } else if (type == "stringvector") {  // int32 length + bytes, repeated
+                for (size_t at = pos, end = pos + size_t(size); at < end;) {
+                    if (end - at < 4) fail("string vector attribute is truncated");
+                    const int32_t n = le32(at);
+                    at += 4;
+                    if (n < 0 || size_t(n) > end - at) fail("string vector entry longer than its attribute");
+                    at += size_t(n);
+                }
+            }
+            pos += size_t(size);
+        }
+        if (!multipart) break;
+        if (pos >= b.size()) fail("header is truncated");
+        ++pos;  // this part's terminating \0
+    }
+}
+
 }  // namespace
 
 Image readExr(const std::string& path, const ExrReadLimits& limits) {
@@ -84,6 +184,13 @@ Image readExr(const std::string& path, const ExrReadLimits& limits) {
 
 Image decodeExr(const std::string& bytes, const std::string& path, const ExrReadLimits& limits) {
     try {
+        checkExrStructure(bytes);
+        // OpenEXR's own sanity check on the header: no window or tile beyond these.
+        static std::once_flag once;
+        std::call_once(once, [] {
+            Imf::Header::setMaxImageSize(65536, 65536);
+            Imf::Header::setMaxTileSize(4096, 4096);
+        });
         MemoryIStream stream(bytes, path);
         Imf::InputFile file(stream);
         const auto dw = file.header().dataWindow();

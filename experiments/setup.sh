@@ -11,7 +11,8 @@ packages=(cmake g++ make pkg-config git
           libembree-dev libtbb-dev libopenexr-dev libimath-dev libpng-dev
           libflann-dev liblz4-dev libgtest-dev libbenchmark-dev
           libcli11-dev libtomlplusplus-dev nlohmann-json3-dev
-          python3 python3-matplotlib)
+          python3 python3-matplotlib
+          clang libclang-rt-14-dev)  # libFuzzer and sanitizer runtimes (tests/run_fuzz.sh)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

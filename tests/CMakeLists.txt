@@ -18,3 +18,9 @@ add_executable(hostile_test hostile_test.cpp)
 target_link_libraries(hostile_test PRIVATE testbed_jobs GTest::gtest_main)
 target_compile_definitions(hostile_test PRIVATE TESTBED_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 gtest_discover_tests(hostile_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
+
+# libFuzzer targets (tests/fuzz, own clang build in BUILD/fuzz): a few thousand
+# executions each, so they keep building and passing; the long run is
+# `tests/run_fuzz.sh --runs 1000000 --out results/fuzz` (README).
+add_test(NAME fuzz_smoke COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run_fuzz.sh --runs 3000 --build ${CMAKE_BINARY_DIR}/fuzz)
+set_tests_properties(fuzz_smoke PROPERTIES TIMEOUT 900)

@@ -240,3 +240,42 @@ TEST(Regressions, JobRefusesMemoryBeforeRendering) {
     spec.maxMemoryBytes = uint64_t(10) << 20;
     EXPECT_NE(errorOf<std::runtime_error>([&] { runJob(spec); }).find("2000x1000 with pt needs about 30.5 MiB"), std::string::npos);
 }
+
+// Found by fuzz_exr (files in tests/fuzz/regressions/exr/): OpenEXR 3.1 trusts
+// sizes inside the file. Each is now refused by the header walk before
+// OpenEXR allocates, with a message naming the attribute.
+TEST(Regressions, ExrSizesInsideTheFile) {
+    const std::string dir = kSource + "/tests/fuzz/regressions/exr/";
+    auto msgOf = [&](const std::string& bytes) {
+        return errorOf<std::runtime_error>([&] { decodeExr(bytes, "x.exr"); });
+    };
+    auto file = [&](const std::string& name) {
+        std::ifstream f(dir + name, std::ios::binary);
+        return std::string((std::istreambuf_iterator<char>(f)), {});
+    };
+    // A 29-byte file whose string attribute declares 2^31 - 1 bytes (OpenEXR allocated 2 GB).
+    EXPECT_NE(msgOf(file("string-attribute-2GB.exr")).find("attribute 'owner' declares 2147483647 bytes, more than the file holds"),
+              std::string::npos);
+    // A channel list one byte longer than its declared size: OpenEXR read on
+    // out of step and took the next bytes as an opaque attribute of 1.6 GB.
+    EXPECT_NE(msgOf(file("chlist-size-desync-opaque-1GB.exr")).find("channel list is not terminated within its attribute"),
+              std::string::npos);
+    const std::string head("v/1\x01\x02\0\0\0", 8);
+    auto attr = [](const std::string& name, const std::string& type, const std::string& value) {
+        std::string a = name + '\0' + type + '\0';
+        const uint32_t n = uint32_t(value.size());
+        for (int i = 0; i < 4; ++i) a += char(n >> (8 * i));
+        return a + value;
+    };
+    // Names longer than OpenEXR reads (31 characters without the long-names flag).
+    EXPECT_NE(msgOf(head + attr(std::string(32, 'n'), "int", std::string(4, '\0')) + '\0').find("longer than 31 characters"),
+              std::string::npos);
+    // A fixed-size type with another declared size.
+    EXPECT_NE(msgOf(head + attr("dataWindow", "box2i", std::string(4, '\0')) + '\0').find("has 4 bytes, expected 16"), std::string::npos);
+    // A preview claiming 65535 x 65535 pixels in 8 bytes (16 GB for OpenEXR to allocate).
+    EXPECT_NE(msgOf(head + attr("preview", "preview", std::string("\xff\xff\0\0\xff\xff\0\0", 8)) + '\0').find("preview attribute size"),
+              std::string::npos);
+    // A string vector entry longer than its attribute.
+    EXPECT_NE(msgOf(head + attr("multiView", "stringvector", std::string("\xff\xff\xff\x0f" "ab", 6)) + '\0').find("string vector entry"),
+              std::string::npos);
+}

@@ -1,0 +1,34 @@
+# libFuzzer targets (issue 10): a separate, small clang build of just the
+# readers they exercise, so the main build and CI time are unaffected.
+#   CXX=clang++ cmake -S tests/fuzz -B build-fuzz && cmake --build build-fuzz
+# tests/run_fuzz.sh does this and runs each target.
+cmake_minimum_required(VERSION 3.25)
+project(testbed_fuzz LANGUAGES CXX)
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+  message(FATAL_ERROR "libFuzzer needs clang: configure with CXX=clang++ (Debian's clang, libclang-rt-14-dev)")
+endif()
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo)
+endif()
+set(root ${CMAKE_CURRENT_SOURCE_DIR}/../..)
+find_package(OpenEXR 3 CONFIG REQUIRED)
+find_package(PNG REQUIRED)
+
+set(sanitize -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+# Our readers, instrumented for coverage and the sanitizers.
+add_library(fuzz_readers STATIC ${root}/core/parser.cpp ${root}/core/cloud.cpp ${root}/core/input_file.cpp ${root}/core/image_io.cpp)
+target_include_directories(fuzz_readers PUBLIC ${root})
+target_compile_options(fuzz_readers PUBLIC -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+target_link_libraries(fuzz_readers PUBLIC OpenEXR::OpenEXR PNG::PNG)
+foreach(t fuzz_scene fuzz_cloud fuzz_exr)
+  add_executable(${t} ${t}.cpp)
+  target_compile_options(${t} PRIVATE ${sanitize})
+  target_link_options(${t} PRIVATE ${sanitize})
+  target_link_libraries(${t} PRIVATE fuzz_readers)
+endforeach()
+
+# Seed-corpus writer for fuzz_exr (not instrumented: it only writes files).
+add_executable(make_exr_seeds make_exr_seeds.cpp)
+target_link_libraries(make_exr_seeds PRIVATE OpenEXR::OpenEXR)
