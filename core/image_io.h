@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <map>
+#include <utility>
 #include <string>
 #include <vector>
 
@@ -21,6 +22,9 @@ struct Image {
 };
 
 void writeExr(const std::string& path, const Image& img);
+// With further float channels after "Y" (e.g. "variance.Y"), each width x height.
+void writeExr(const std::string& path, const Image& img,
+              const std::vector<std::pair<std::string, const std::vector<float>*>>& extraChannels);
 // Limits checked on the EXR header, before any pixel is allocated.
 struct ExrReadLimits {
     uint64_t maxFileBytes = kDefaultMaxInputBytes;

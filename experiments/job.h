@@ -28,6 +28,7 @@ struct JobSpec {
     std::string reference;            // EXR to compare against (RMSE in the sidecar)
     uint64_t maxInputBytes = kDefaultMaxInputBytes;  // bound on each input file
     uint64_t maxMemoryBytes = 0;      // refuse a run estimated above this; 0 = MemAvailable
+    PassCallback onPass;              // after every pass (experiments snapshot budgets here)
 };
 
 // Error of an image against a reference of the same size.
@@ -57,5 +58,9 @@ struct JobResult {
 JobResult runJob(const JobSpec& spec);
 
 std::string gitRevision();
+
+// Pixels of spec's image (scene, camera, size) that see no luminaire directly,
+// nor in a neighbouring pixel: the mask of ImageError::rmseIndirect.
+std::vector<char> indirectPixelMask(const JobSpec& spec);
 
 }  // namespace tb

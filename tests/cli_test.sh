@@ -66,6 +66,8 @@ expect_error memory-limit '^error: 4000x3000 with bdpt needs about 183.1 MiB \(f
   --scene scene3.geom --width 4000 --height 3000 --max-memory 100 -o out/x.exr
 expect_error memory-splats 'with lt needs about .*integrator .*more than the --max-memory limit of 50.0 MiB' \
   -i lt --scene scene3.geom --width 1000 --height 1000 --max-memory 50 -o out/x.exr
+expect_error config-dev-zero '/dev/zero: is a character device, expected a regular input file' --experiment /dev/zero -o out/e
+expect_error config-fifo 'fifo.geom: is a FIFO' --experiment fifo.geom -o out/e
 # The largest image the flags allow needs more than most machines have: refused
 # with the figure from MemAvailable (skipped on a machine with more than 64 GiB).
 if (( $(awk '/MemAvailable/ {print $2}' /proc/meminfo) < 64 * 1024 * 1024 )); then
@@ -81,7 +83,8 @@ if [[ $? -eq 0 ]] && grep -q 'warning: .*no luminaires' <<<"$msg" && grep -q 'me
 # --help explains every flag the foundation issue names.
 help=$("$TB" --help)
 for f in --integrator --scene --spp --time --width --height --max-bounces --seed --threads \
-         --lookfrom --lookat --vup --vfov --out --param --gamma --force-effects --reference; do
+         --lookfrom --lookat --vup --vfov --out --param --gamma --force-effects --reference \
+         --max-input-mb --max-memory; do
   grep -q -- "$f" <<<"$help" && ok || bad "--help lacks $f"
 done
 "$TB" --list | grep -q 'bdpt:.*' && ok || bad "--list lacks bdpt"

@@ -20,6 +20,7 @@
 #include "core/memory_budget.h"
 #include "core/parser.h"
 #include "core/params.h"
+#include "experiments/experiment_config.h"
 #include "experiments/job.h"
 
 namespace fs = std::filesystem;
@@ -277,5 +278,19 @@ TEST(Regressions, ExrSizesInsideTheFile) {
               std::string::npos);
     // A string vector entry longer than its attribute.
     EXPECT_NE(msgOf(head + attr("multiView", "stringvector", std::string("\xff\xff\xff\x0f" "ab", 6)) + '\0').find("string vector entry"),
+              std::string::npos);
+}
+
+// Found by fuzz_config (tests/fuzz/regressions/config/): toml++ 3.3.0 reaches
+// TOML_UNREACHABLE on some non-ASCII characters (its issues #190, #295), so
+// the config reader refuses non-ASCII bytes before toml++ sees them.
+TEST(Regressions, ConfigNonAsciiRefusedBeforeToml) {
+    std::ifstream f(kSource + "/tests/fuzz/regressions/config/toml-unicode-unreachable.toml", std::ios::binary);
+    const std::string found((std::istreambuf_iterator<char>(f)), {});
+    ASSERT_FALSE(found.empty());
+    EXPECT_EQ(errorOf<std::runtime_error>([&] { parseExperimentConfig(found, "c.toml"); }).rfind("c.toml:5: non-ASCII byte 0xcf", 0), 0u);
+    // toml++'s own reproducer (#190): U+00A7 after a line-ending backslash.
+    EXPECT_NE(errorOf<std::runtime_error>([] { parseExperimentConfig("s = \"\"\"\\\n\xc2\xa7\"\"\"\n", "c.toml"); })
+                  .find("c.toml:2: non-ASCII byte 0xc2; experiment configs must be ASCII"),
               std::string::npos);
 }

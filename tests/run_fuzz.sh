@@ -12,10 +12,11 @@
 # Options: --runs N, --build DIR (default build-fuzz/), --out DIR, --targets "a b".
 # Seeds: scenes/*.geom and *.quad up to 8 KB and every line the parser tests
 # feed to expectBadLine (fuzz_scene); small clouds of several shapes
-# (fuzz_cloud); EXRs written by make_exr_seeds in several layouts (fuzz_exr).
+# (fuzz_cloud); EXRs written by make_exr_seeds in several layouts (fuzz_exr);
+# experiments/configs/*.toml and the configs in the config tests (fuzz_config).
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
-runs=3000 build=$root/build-fuzz out="" targets="fuzz_scene fuzz_cloud fuzz_exr"
+runs=3000 build=$root/build-fuzz out="" targets="fuzz_scene fuzz_cloud fuzz_exr fuzz_config"
 while (($#)); do
   case $1 in
     --runs) runs=$2; shift 2 ;;
@@ -32,7 +33,7 @@ cmake --build "$build" -j2 >/dev/null
 
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
-mkdir -p "$work/fuzz_scene" "$work/fuzz_cloud" "$work/fuzz_exr" "$build/artifacts"
+mkdir -p "$work/fuzz_scene" "$work/fuzz_cloud" "$work/fuzz_exr" "$work/fuzz_config" "$build/artifacts"
 
 # Seed corpora (written fresh each run, so the committed tree is never touched).
 find "$root/scenes" -maxdepth 1 \( -name '*.geom' -o -name '*.quad' \) -size -8k -exec cp {} "$work/fuzz_scene/" \;
@@ -51,8 +52,14 @@ for nx, ny, nz in [(1, 1, 1), (2, 2, 2), (3, 2, 4), (4, 4, 4), (8, 8, 8)]:
 open(f"{sys.argv[1]}/header_only", "wb").write(struct.pack("<3I", 64, 64, 64))
 PY
 "$build/make_exr_seeds" "$work/fuzz_exr"
+cp "$root"/experiments/configs/*.toml "$work/fuzz_config/"
+python3 - "$root/tests/experiment_config_test.cpp" "$work/fuzz_config" <<'PY'
+import re, sys
+for i, m in enumerate(re.finditer(r'R"\((.*?)\)"', open(sys.argv[1]).read(), re.S)):
+    open(f"{sys.argv[2]}/test_{i:02d}.toml", "w").write(m.group(1))
+PY
 
-declare -A maxlen=([fuzz_scene]=8192 [fuzz_cloud]=4096 [fuzz_exr]=4096)
+declare -A maxlen=([fuzz_scene]=8192 [fuzz_cloud]=4096 [fuzz_exr]=4096 [fuzz_config]=8192)
 status=0
 rows=()
 for t in $targets; do
@@ -82,17 +89,24 @@ for t in $targets; do
 done
 
 if [[ -n $out ]]; then
-  mkdir -p "$out"
+  # One row file per target, so that a run of some targets (--targets) updates
+  # their rows and keeps the others'; summary.md is rebuilt from all of them.
+  mkdir -p "$out/rows"
+  rev=$(git -C "$root" rev-parse --short=12 HEAD)$(git -C "$root" diff --quiet HEAD -- core experiments tests || echo -dirty)
+  for r in "${rows[@]}"; do
+    t=$(awk -F'|' '{gsub(/ /, "", $2); print $2}' <<<"$r")
+    echo "${r%|} $(date -u +%Y-%m-%d) | $rev |" > "$out/rows/$t.md"
+  done
   {
-    echo "# Fuzzing run"
+    echo "# Fuzzing runs"
     echo
-    echo "Command: \`tests/run_fuzz.sh --runs $runs --out ${out#$root/}\`, $(date -u +%Y-%m-%dT%H:%M:%SZ),"
-    echo "revision $(git -C "$root" rev-parse --short=12 HEAD), $(clang++ --version | head -1),"
-    echo "\`-fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined\`, \`-seed=1\`, one process per target."
+    echo "Command: \`tests/run_fuzz.sh --runs $runs --out ${out#$root/}\` (one process per target, \`-seed=1\`),"
+    echo "$(clang++ --version | head -1), \`-fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined\`;"
+    echo "limits per input: 10 s, 2 GB RSS, 512 MB per allocation."
     echo
-    echo "| target | executions | seconds | coverage at the end | peak RSS MB | result |"
-    echo "|---|---|---|---|---|---|"
-    printf '%s\n' "${rows[@]}"
+    echo "| target | executions | seconds | coverage at the end | peak RSS MB | result | date | revision |"
+    echo "|---|---|---|---|---|---|---|---|"
+    cat "$out"/rows/*.md
   } > "$out/summary.md"
   echo "wrote $out/summary.md"
 fi

@@ -29,6 +29,33 @@ foreach(t fuzz_scene fuzz_cloud fuzz_exr)
   target_link_libraries(${t} PRIVATE fuzz_readers)
 endforeach()
 
+# The experiment config reader validates labels against the integrator
+# registry, so its target takes the whole core and every integrator; toml++
+# is compiled header-only here, so that its parser is instrumented too.
+find_package(embree 3 CONFIG REQUIRED)
+find_package(TBB CONFIG REQUIRED)
+find_package(flann CONFIG QUIET)
+find_package(PkgConfig QUIET)
+if(PkgConfig_FOUND)
+  pkg_check_modules(LZ4 QUIET IMPORTED_TARGET liblz4)
+endif()
+file(GLOB engine_sources ${root}/core/*.cpp ${root}/integrators/*.cpp)
+add_library(fuzz_engine STATIC ${engine_sources} ${root}/experiments/experiment_config.cpp)
+target_include_directories(fuzz_engine PUBLIC ${root})
+target_compile_definitions(fuzz_engine PRIVATE TOML_HEADER_ONLY=1 TOML_EXCEPTIONS=1)
+target_compile_options(fuzz_engine PUBLIC -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+target_link_libraries(fuzz_engine PUBLIC embree TBB::tbb OpenEXR::OpenEXR PNG::PNG)
+if(TARGET flann::flann_cpp)
+  target_link_libraries(fuzz_engine PUBLIC flann::flann_cpp)
+endif()
+if(TARGET PkgConfig::LZ4)
+  target_link_libraries(fuzz_engine PUBLIC PkgConfig::LZ4)
+endif()
+add_executable(fuzz_config fuzz_config.cpp)
+target_compile_options(fuzz_config PRIVATE ${sanitize})
+target_link_options(fuzz_config PRIVATE ${sanitize})
+target_link_libraries(fuzz_config PRIVATE fuzz_engine)
+
 # Seed-corpus writer for fuzz_exr (not instrumented: it only writes files).
 add_executable(make_exr_seeds make_exr_seeds.cpp)
 target_link_libraries(make_exr_seeds PRIVATE OpenEXR::OpenEXR)
