@@ -95,7 +95,7 @@ if [[ -n $out ]]; then
   rev=$(git -C "$root" rev-parse --short=12 HEAD)$(git -C "$root" diff --quiet HEAD -- core experiments tests || echo -dirty)
   for r in "${rows[@]}"; do
     t=$(awk -F'|' '{gsub(/ /, "", $2); print $2}' <<<"$r")
-    echo "${r%|} $(date -u +%Y-%m-%d) | $rev |" > "$out/rows/$t.md"
+    echo "$r $(date -u +%Y-%m-%d) | $rev |" > "$out/rows/$t.md"
   done
   {
     echo "# Fuzzing runs"
