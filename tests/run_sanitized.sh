@@ -26,7 +26,9 @@ export ASAN_OPTIONS="detect_leaks=1:halt_on_error=1:log_path=$reports/asan:suppr
 export LSAN_OPTIONS="suppressions=$root/tests/sanitizer/lsan.supp:print_suppressions=0"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1:log_path=$reports/ubsan"
 status=0
-(cd "$build" && ctest --output-on-failure -j"$jobs" "$@") || status=1
+# fuzz_smoke is left out: its targets are an ASan + UBSan build already
+# (clang), and they run in the normal suite.
+(cd "$build" && ctest --output-on-failure -j"$jobs" -E '^fuzz_smoke$' "$@") || status=1
 if compgen -G "$reports/*" >/dev/null; then
   echo "run_sanitized.sh: sanitizer reports:" >&2
   for f in "$reports"/*; do echo "== $f" >&2; head -40 "$f" >&2; done
