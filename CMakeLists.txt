@@ -34,6 +34,8 @@ add_library(testbed_core STATIC
   core/light_sampler.cpp core/light_emission.cpp)
 # Directly seen emission in bdpt and lt (issue 12).
 target_sources(testbed_core PRIVATE core/emission_mis.cpp)
+# Hostile input (issue 10): the input-file gate, the cloud reader, the memory budget.
+target_sources(testbed_core PRIVATE core/input_file.cpp core/cloud.cpp core/memory_budget.cpp)
 target_include_directories(testbed_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(testbed_core PUBLIC TESTBED_SCENE_DIR="${CMAKE_CURRENT_SOURCE_DIR}/scenes")
 target_link_libraries(testbed_core PUBLIC embree TBB::tbb OpenEXR::OpenEXR PNG::PNG)

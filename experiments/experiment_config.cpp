@@ -4,6 +4,7 @@
 
 #include <cctype>
 #include <cmath>
+#include <cstdio>
 #include <set>
 #include <sstream>
 #include <stdexcept>
@@ -160,6 +161,20 @@ private:
 }  // namespace
 
 ExperimentConfig parseExperimentConfig(const std::string& text, const std::string& fileName) {
+    // ASCII only: toml++ 3.3.0 (Debian 12) reaches undefined behaviour
+    // (TOML_UNREACHABLE in its Unicode whitespace table) on some non-ASCII
+    // characters, e.g. U+00A7 after a line-ending backslash (toml++ issues
+    // #190, #295; found by tests/fuzz/fuzz_config).
+    for (size_t i = 0, line = 1; i < text.size(); ++i) {
+        const unsigned char ch = static_cast<unsigned char>(text[i]);
+        if (ch == '\n') ++line;
+        if (ch >= 0x80) {
+            char hex[8];
+            std::snprintf(hex, sizeof hex, "0x%02x", ch);
+            throw std::runtime_error(fileName + ":" + std::to_string(line) + ": non-ASCII byte " + hex +
+                                     "; experiment configs must be ASCII (toml++ 3.3 mis-handles some non-ASCII characters)");
+        }
+    }
     toml::table root;
     try {
         root = toml::parse(text, fileName);

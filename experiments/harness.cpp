@@ -13,6 +13,7 @@
 #include <stdexcept>
 
 #include "../core/image_io.h"
+#include "../core/input_file.h"
 #include "../core/parser.h"
 #include "../integrators/registry.h"
 #include "experiment_config.h"
@@ -27,13 +28,8 @@ namespace {
 
 struct Interrupted {};  // SIGINT seen: unwind, leave a resumable folder
 
-std::string readFile(const std::string& path) {
-    std::ifstream f(path, std::ios::binary);
-    if (!f) throw std::runtime_error(path + ": cannot read");
-    std::ostringstream s;
-    s << f.rdbuf();
-    return s.str();
-}
+// Through the input-file gate (core/input_file.h): a regular file of bounded size.
+std::string readFile(const std::string& path) { return readInputFile(path, "input file"); }
 
 // FNV-1a, 64 bit: identifies a scene file's bytes and a run's inputs.
 std::string fnv1a(const std::string& bytes) {

@@ -52,6 +52,12 @@ public:
         resample_ = ctx.scene.lightCount() > 1 &&
                     (lights_->kind() != LightSamplerKind::Power || emissionKind_ != EmissionKind::Power);
     }
+    // The driver's splat buffers: per sample at most one t = 1 splat per light
+    // vertex, three with strategy images (image, weighted, unweighted), kept for a pass.
+    uint64_t memoryEstimate(const RenderContext& ctx) const override {
+        return uint64_t(ctx.camera.width()) * ctx.camera.height() * uint64_t(ctx.maxBounces + 1) * (strategies_ ? 3 : 1) *
+               sizeof(Splat);
+    }
 
 
     std::string effects() const override {

@@ -19,6 +19,8 @@ public:
           emissionMode_(parseEmissionMode(p.getString("emission"), "emission")) {}
     std::string name() const override { return "lt"; }
     void prepare(const RenderContext& ctx) override {
+        // A light subpath holds at most kMaxPathVertices vertices (core/subpath.h).
+        if (ctx.maxBounces + 2 > kMaxPathVertices) throw ParamError("lt supports --max-bounces up to 64");
         specular_ = ctx.scene.features().specular() || ctx.forced.specular;
         emission_ = std::make_unique<EmissionDistribution>(ctx.scene);
         multipleLights_ = ctx.scene.lightCount() > 1;
@@ -31,6 +33,10 @@ public:
         }
         if (emissionMode_ == EmissionMode::Footprint && (pass == 0 || !footprint_.builtFor(ctx.camera)))
             footprint_.build(ctx.scene, ctx.camera);
+    }
+    // The driver's splat buffers: at most one splat per light vertex per sample, kept for a pass.
+    uint64_t memoryEstimate(const RenderContext& ctx) const override {
+        return uint64_t(ctx.camera.width()) * ctx.camera.height() * uint64_t(ctx.maxBounces + 1) * sizeof(Splat);
     }
     std::string effects() const override {
         std::string e = std::string("light-paths-to-camera") + (specular_ ? " specular-paths" : " diffuse-only-paths");
