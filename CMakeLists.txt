@@ -31,6 +31,8 @@ add_library(testbed_core STATIC
   core/bsdf.cpp core/camera.cpp core/film.cpp core/image_io.cpp core/params.cpp
   core/parser.cpp core/render.cpp core/sampling.cpp core/scene.cpp core/subpath.cpp
   core/photon_map.cpp core/photon_map_nanoflann.cpp core/photon_tracer.cpp)
+# Participating media (issue 7): density and majorant grids, delta and ratio tracking.
+target_sources(testbed_core PRIVATE core/medium.cpp)
 # Hostile input (issue 10): the input-file gate, the cloud reader, the memory budget.
 target_sources(testbed_core PRIVATE core/input_file.cpp core/cloud.cpp core/memory_budget.cpp)
 target_include_directories(testbed_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

@@ -15,6 +15,10 @@
 
 namespace tb {
 
+// The registered integrators whose handlesMedia() is true, for render()'s
+// refusal message (integrator_test checks it against the registry).
+inline constexpr const char* kMediaIntegrators = "pt";
+
 struct RenderContext {
     const Scene& scene;
     const Camera& camera;
@@ -73,6 +77,9 @@ public:
     // Bytes this integrator will allocate for itself (photon maps, buffers) on
     // this scene, so a job can refuse before allocating; 0 = negligible.
     virtual uint64_t memoryEstimate(const RenderContext&) const { return 0; }
+    // Participating media ('v' lines): render() refuses a scene with media for
+    // an integrator that returns false here.
+    virtual bool handlesMedia() const { return false; }
 };
 
 }  // namespace tb

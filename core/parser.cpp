@@ -1,5 +1,7 @@
 #include "parser.h"
 
+#include "cloud.h"
+
 #include <cerrno>
 #include <cstring>
 #include <cfloat>
@@ -142,6 +144,51 @@ void checkQuad(const QuadDesc& q, const std::string& file, int line) {
     }
 }
 
+// `v x0 y0 z0 x1 y1 z1 GRID SIGMA_T ALBEDO G` (issue 7). GRID is `const` or a
+// cloud file relative to the scene file's folder (core/cloud.h).
+MediumDesc parseVolumeLine(LineParser& lp, const std::string& file, int line) {
+    const auto& toks = lp.tokens();
+    size_t pos = 1;
+    const auto b = lp.numbers(pos, 6, "volume 'v'");
+    MediumDesc m;
+    m.lo = {b[0], b[1], b[2]}, m.hi = {b[3], b[4], b[5]};
+    m.line = line;
+    for (int a = 0; a < 3; ++a)
+        if (!(m.lo[a] < m.hi[a])) fail(file, line, "volume box needs x0 < x1, y0 < y1 and z0 < z1");
+    if (pos >= toks.size()) fail(file, line, "volume 'v' needs a GRID (a cloud file or 'const') after the box");
+    m.grid = toks[pos++];
+    const auto v = lp.numbers(pos, 3, "volume 'v' after GRID (SIGMA_T ALBEDO G)");
+    if (pos < toks.size()) fail(file, line, "unexpected '" + toks[pos] + "' after G");
+    m.sigmaT = v[0], m.albedo = v[1], m.g = v[2];
+    if (!(m.sigmaT >= 0)) fail(file, line, "SIGMA_T must be >= 0, got " + std::to_string(m.sigmaT));
+    if (!(m.albedo >= 0 && m.albedo <= 1)) fail(file, line, "ALBEDO must be in [0, 1], got " + std::to_string(m.albedo));
+    if (!(m.g > -1 && m.g < 1)) fail(file, line, "Henyey-Greenstein G must be in (-1, 1), got " + std::to_string(m.g));
+    if (m.grid != "const") {
+        const std::filesystem::path dir = std::filesystem::path(file).parent_path();
+        const std::string path = (dir / m.grid).string();
+        try {
+            Cloud c = readCloud(path);
+            m.nx = c.nx, m.ny = c.ny, m.nz = c.nz;
+            m.density = std::move(c.density);
+        } catch (const CloudError& e) {
+            fail(file, line, std::string("volume grid: ") + e.what());
+        }
+        m.grid = path;
+    }
+    return m;
+}
+
+// Boxes may touch but not overlap (a point in two media is ambiguous).
+void checkVolumesDisjoint(const std::vector<MediumDesc>& media, const std::string& file) {
+    for (size_t i = 0; i < media.size(); ++i)
+        for (size_t j = 0; j < i; ++j) {
+            bool overlap = true;
+            for (int a = 0; a < 3; ++a) overlap &= media[i].lo[a] < media[j].hi[a] && media[j].lo[a] < media[i].hi[a];
+            if (overlap)
+                fail(file, media[i].line, "volume box overlaps the one on line " + std::to_string(media[j].line));
+        }
+}
+
 }  // namespace
 
 SceneDesc parseSceneText(const std::string& text, const std::string& file) {
@@ -191,11 +238,12 @@ SceneDesc parseSceneText(const std::string& text, const std::string& file) {
             s.line = lineNo;
             desc.spheres.push_back(s);
         } else if (kind == "v") {
-            fail(file, lineNo, "'v' (volume) is reserved for participating media and not supported yet");
+            desc.media.push_back(parseVolumeLine(lp, file, lineNo));
         } else {
-            fail(file, lineNo, "unknown primitive '" + kind + "' (expected 'q' quad or 's' sphere)");
+            fail(file, lineNo, "unknown primitive '" + kind + "' (expected 'q' quad, 's' sphere or 'v' volume)");
         }
     }
+    checkVolumesDisjoint(desc.media, file);
     if (desc.quads.empty() && desc.spheres.empty())
         fail(file, lineNo, "no primitives (expected at least one 'q' or 's' line)");
     return desc;

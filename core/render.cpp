@@ -1,5 +1,7 @@
 #include "render.h"
 
+#include <stdexcept>
+
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
@@ -69,6 +71,9 @@ RenderOutput render(const RenderContext& ctx, Integrator& integrator, const Rend
 
     const int64_t maxPasses = settings.timeLimit > 0 ? (settings.spp > 0 ? settings.spp : INT64_MAX) : settings.spp;
     tbb::task_arena arena(settings.threads > 0 ? settings.threads : tbb::task_arena::automatic);
+    if (ctx.scene.features().media && !integrator.handlesMedia())
+        throw std::runtime_error("integrator '" + integrator.name() + "' does not handle participating media (" +
+                                 ctx.scene.path() + " has 'v' lines); integrators that do: " + kMediaIntegrators);
     integrator.prepare(ctx);
     Progress progress(settings.progress);
 

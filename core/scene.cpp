@@ -167,6 +167,8 @@ Scene::Scene(const SceneDesc& desc) : path_(desc.path), embree_(std::make_unique
         }
     }
     features_.spheres = !desc.spheres.empty();
+    for (const MediumDesc& m : desc.media) media_.emplace_back(m);
+    features_.media = !media_.empty();
     features_.luminaires = static_cast<int>(lights_.size());
     lightDistribution_ = Distribution1D(power);
     lightPower_ = lightDistribution_.total();

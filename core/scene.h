@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "math.h"
+#include "medium.h"
 #include "sampling.h"
 #include "scene_desc.h"
 #include "stats.h"
@@ -24,7 +25,7 @@ struct SceneFeatures {
     bool mirrors = false;
     bool dielectrics = false;
     bool spheres = false;
-    bool media = false;  // no medium primitive exists yet ('v' is reserved)
+    bool media = false;  // 'v' boxes of participating medium (core/medium.h)
     int luminaires = 0;
     bool specular() const { return mirrors || dielectrics; }
     bool multipleLights() const { return luminaires > 1; }
@@ -34,6 +35,7 @@ struct SceneFeatures {
 // Forcing an effect on lets benchmarks measure what skipping it saves.
 struct ForcedEffects {
     bool specular = false;  // run the general material code on an all-diffuse scene
+    bool media = false;     // run the media code (with no medium) on a scene without 'v'
 };
 
 struct SurfaceHit {
@@ -92,6 +94,9 @@ public:
     // Embree's headers stay out of the integrators).
     void* embreeHandle() const;
 
+    // Participating media, one per 'v' line (empty: features().media is false).
+    const std::vector<Medium>& media() const { return media_; }
+
     Vec3 boundsMin() const { return bmin_; }
     Vec3 boundsMax() const { return bmax_; }
 
@@ -105,6 +110,7 @@ private:
     double lightPower_ = 0;
     SceneFeatures features_;
     Vec3 bmin_, bmax_;
+    std::vector<Medium> media_;
     std::unique_ptr<EmbreeState> embree_;
     RTCScene rtc_ = nullptr;  // owned by embree_
     unsigned quadGeomID_ = RTC_INVALID_GEOMETRY_ID;

@@ -36,10 +36,23 @@ struct SphereDesc {
     int line = 0;
 };
 
+// `v x0 y0 z0 x1 y1 z1 GRID SIGMA_T ALBEDO G` (issue 7): a box of participating
+// medium with no surface. Density grid nx x ny x nz bytes, x fastest (a cloud
+// file, or 1 x 1 x 1 of 255 for `const`); extinction = sigmaT * density / 255.
+struct MediumDesc {
+    Vec3 lo, hi;
+    std::string grid;  // "const" or the cloud file's path as resolved
+    uint32_t nx = 1, ny = 1, nz = 1;
+    std::vector<uint8_t> density{255};
+    float sigmaT = 0, albedo = 0, g = 0;
+    int line = 0;
+};
+
 struct SceneDesc {
     std::string path;
     std::vector<QuadDesc> quads;
     std::vector<SphereDesc> spheres;
+    std::vector<MediumDesc> media;
     int luminaireCount() const;
 };
 

@@ -1,6 +1,7 @@
 #include "pt.h"
 
 #include "../core/bsdf.h"
+#include "../core/phase.h"
 
 namespace tb {
 
@@ -9,36 +10,73 @@ namespace {
 class PathTracer final : public Integrator {
 public:
     explicit PathTracer(const ParamMap& p)
-        : nee_(p.getBool("nee")), rr_(p.getBool("rr")), rrDepth_(p.getInt("rr_depth")) {}
+        : nee_(p.getBool("nee")), rr_(p.getBool("rr")), rrDepth_(p.getInt("rr_depth")) {
+        try {
+            majorant_ = parseMajorantMode(p.getString("majorant"));
+        } catch (const std::invalid_argument& e) {
+            throw ParamError(std::string("pt: ") + e.what());
+        }
+    }
 
     std::string name() const override { return "pt"; }
 
     void prepare(const RenderContext& ctx) override {
         specular_ = ctx.scene.features().specular() || ctx.forced.specular;
+        media_ = ctx.scene.features().media || ctx.forced.media;
     }
+
+    bool handlesMedia() const override { return true; }
 
     std::string effects() const override {
         std::string e = nee_ ? "nee+mis(power)" : "bsdf-sampling-only";
         e += specular_ ? " specular-paths" : " diffuse-only-paths";
         if (rr_) e += " russian-roulette";
+        if (media_) e += std::string(" media(delta+ratio-tracking, majorant=") + (majorant_ == MajorantMode::Grid ? "grid)" : "global)");
         return e;
     }
 
     float sample(const RenderContext& ctx, int px, int py, Rng& rng, SampleSink&) const override {
         const float ux = rng.uniform(), uy = rng.uniform();
         const Ray ray = ctx.camera.generateRay(float(px) + ux, float(py) + uy);
+        if (media_) return specular_ ? Li<true, true>(ctx, ray, rng) : Li<false, true>(ctx, ray, rng);
         return specular_ ? Li<true>(ctx, ray, rng) : Li<false>(ctx, ray, rng);
     }
 
 private:
     // kSpecular = false compiles out the delta-material branches (the scene has none).
-    template <bool kSpecular>
+    // kMedia = false compiles out participating media (the scene has no 'v'): delta
+    // tracking of each segment, medium vertices (phase sampling, NEE with ratio-tracked
+    // transmittance), each a bounce for --max-bounces.
+    template <bool kSpecular, bool kMedia = false>
     float Li(const RenderContext& ctx, Ray ray, Rng& rng) const {
         const Scene& scene = ctx.scene;
         float L = 0, beta = 1, prevPdfW = 0;
         bool prevDelta = false;
         for (int depth = 0;; ++depth) {
             const auto hit = scene.intersect(ray);
+            if constexpr (kMedia) {
+                const auto mi = sampleCollision(scene.media(), ray, hit ? hit->t : INFINITY, rng, majorant_);
+                if (mi) {  // a real collision: the density T sigma_t leaves weight albedo
+                    if (depth >= ctx.maxBounces) break;
+                    beta *= mi->medium->albedo();
+                    if (beta <= 0) break;
+                    const Vec3 wo = -ray.d;
+                    const float g = mi->medium->g();
+                    const float uLight = rng.uniform(), ul0 = rng.uniform(), ul1 = rng.uniform();
+                    if (nee_) L += beta * directLightMedium(scene, mi->p, wo, g, uLight, {ul0, ul1}, rng);
+                    const float u0 = rng.uniform(), u1 = rng.uniform();
+                    const PhaseSample ps = samplePhase(g, wo, {u0, u1});  // weight p / pdf = 1
+                    prevPdfW = ps.pdfW;
+                    prevDelta = false;
+                    if (rr_ && depth + 1 >= rrDepth_) {
+                        const float q = std::min(1.0f, beta);
+                        if (rng.uniform() >= q) break;
+                        beta /= q;
+                    }
+                    ray = {mi->p, ps.wi, INFINITY};
+                    continue;
+                }
+            }
             if (!hit) break;
             const Material& m = scene.material(hit->prim);
             const Vec3 wo = -ray.d;
@@ -53,7 +91,8 @@ private:
             }
             if (depth >= ctx.maxBounces) break;
             const float uLight = rng.uniform(), ul0 = rng.uniform(), ul1 = rng.uniform();
-            if (nee_ && !(kSpecular && m.isDelta())) L += beta * directLight<kSpecular>(scene, *hit, m, wo, uLight, {ul0, ul1});
+            if (nee_ && !(kSpecular && m.isDelta()))
+                L += beta * directLight<kSpecular, kMedia>(scene, *hit, m, wo, uLight, {ul0, ul1}, &rng, majorant_);
             const float uLobe = rng.uniform(), u0 = rng.uniform(), u1 = rng.uniform();
             const auto bs = kSpecular ? bsdfSample(m, hit->ng, wo, uLobe, {u0, u1}, TransportMode::Radiance)
                                       : sampleDiffuse(m.R, hit->frame, wo, {u0, u1});
@@ -74,8 +113,9 @@ private:
     }
 
     // One light sample, MIS-weighted against BSDF sampling of the same direction.
-    template <bool kSpecular>
-    static float directLight(const Scene& scene, const SurfaceHit& hit, const Material& m, Vec3 wo, float uLight, Vec2 u) {
+    template <bool kSpecular, bool kMedia = false>
+    static float directLight(const Scene& scene, const SurfaceHit& hit, const Material& m, Vec3 wo, float uLight, Vec2 u,
+                             Rng* rng = nullptr, MajorantMode majorant = MajorantMode::Grid) {
         const LightPoint lp = scene.sampleLightPoint(uLight, u);
         if (lp.pdfA <= 0) return 0;
         const Vec3 d = lp.p - hit.p;
@@ -87,16 +127,41 @@ private:
         if (!kSpecular && cosWo * cosWi <= 0) return 0;  // Lambertian: f = R / pi on wo's side
         const float f = kSpecular ? bsdfEval(m, hit.ng, wo, wi, TransportMode::Radiance) : m.R * kInvPi;
         if (f <= 0) return 0;
-        if (scene.occluded(spawnRayTo(hit.p, hit.ng, lp.p, lp.ng))) return 0;
+        const Ray shadow = spawnRayTo(hit.p, hit.ng, lp.p, lp.ng);
+        if (scene.occluded(shadow)) return 0;
+        float T = 1;
+        if constexpr (kMedia) T = transmittanceRatio(scene.media(), shadow.o, shadow.d, shadow.tMax, *rng, majorant);
         const float pdfLightW = lp.pdfA * dist2 / cosL;
         const float pdfBsdfW = kSpecular ? bsdfPdf(m, hit.ng, wo, wi) : std::fabs(cosWi) * kInvPi;
         const float w = powerHeuristic(pdfLightW, pdfBsdfW);
-        return f * std::fabs(dot(hit.ng, wi)) * lp.Le * w / pdfLightW;
+        return f * std::fabs(dot(hit.ng, wi)) * lp.Le * T * w / pdfLightW;
+    }
+
+    // Light sample at a medium vertex p: phase function HG(g) instead of a BSDF,
+    // transmittance by ratio tracking, MIS against phase sampling (power heuristic).
+    float directLightMedium(const Scene& scene, Vec3 p, Vec3 wo, float g, float uLight, Vec2 u, Rng& rng) const {
+        const LightPoint lp = scene.sampleLightPoint(uLight, u);
+        if (lp.pdfA <= 0) return 0;
+        const Vec3 d = lp.p - p;
+        const float dist2 = lengthSquared(d);
+        const Vec3 wi = d * (1 / std::sqrt(dist2));
+        const float cosL = -dot(lp.ng, wi);
+        if (cosL <= 0) return 0;
+        const Vec3 target = offsetRayOrigin(lp.p, lp.ng, -wi);
+        const Ray shadow{p, target - p, 1.0f - 1e-4f};
+        if (scene.occluded(shadow)) return 0;
+        const float T = transmittanceRatio(scene.media(), shadow.o, shadow.d, shadow.tMax, rng, majorant_);
+        if (T <= 0) return 0;
+        const float f = phaseEval(g, wo, wi);
+        const float pdfLightW = lp.pdfA * dist2 / cosL;
+        return f * lp.Le * T * powerHeuristic(pdfLightW, f) / pdfLightW;
     }
 
     bool nee_, rr_;
     int rrDepth_;
     bool specular_ = true;
+    bool media_ = false;
+    MajorantMode majorant_ = MajorantMode::Grid;
 };
 
 }  // namespace
@@ -104,7 +169,8 @@ private:
 std::vector<ParamSpec> pathTracerParams() {
     return {{"nee", "true", "next-event estimation with MIS (false: BSDF sampling only)"},
             {"rr", "false", "Russian roulette"},
-            {"rr_depth", "3", "first bounce at which Russian roulette may end a path"}};
+            {"rr_depth", "3", "first bounce at which Russian roulette may end a path"},
+            {"majorant", "grid", "media: majorant for delta/ratio tracking, grid (3-D DDA over coarse cells) or global"}};
 }
 
 std::unique_ptr<Integrator> makePathTracer(const ParamMap& params) { return std::make_unique<PathTracer>(params); }

@@ -5,6 +5,12 @@
 //   nee=true       next-event estimation; false = BSDF sampling only
 //   rr=false       Russian roulette on the path throughput
 //   rr_depth=3     first bounce at which roulette may end a path
+//   majorant=grid  media: delta/ratio tracking against the majorant grid, or
+//                  global (one majorant per box), for comparison
+// Media ('v' lines, core/medium.h): free flights by delta tracking, a medium
+// collision scatters by Henyey-Greenstein with weight albedo, next-event
+// estimation multiplies by the ratio-tracked transmittance. Medium events
+// count as bounces.
 // Bounce counting: directly seen emission is bounce 0; --max-bounces N keeps
 // paths with at most N scattering events.
 #pragma once

@@ -239,8 +239,9 @@ TEST(ParserErrors, BinaryContent) {
     expectError(std::string("\x89PNG\r\n\x1a\n", 8) + "rest", 2, "binary");
 }
 
-TEST(ParserErrors, VolumeReserved) {
-    expectBadLine("v volume/cloud.64 0 0 0 1 1 1", "reserved");
+// The 'v' syntax itself is tested in medium_test.cpp.
+TEST(ParserErrors, VolumeLineMalformed) {
+    expectBadLine("v volume/cloud.64 0 0 0 1 1 1", "volume 'v' needs 6 numbers, got 0 before 'volume/cloud.64'");
     expectBadLine("v", "volume");
 }
 

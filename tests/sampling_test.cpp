@@ -5,8 +5,8 @@
 // expected count below 5, and reject if the p-value is below 1e-6.
 //
 // Significance: each chi-square test rejects a correct sampler with probability
-// 1e-6; with the 17 chi-square tests and 4 binomial checks (5 sigma, two-sided
-// 5.7e-7) of this file, the chance of any false alarm is below 21 x 1e-6
+// 1e-6; with the 23 chi-square tests (6 of them Henyey-Greenstein) and 4 binomial checks (5 sigma, two-sided
+// 5.7e-7) of this file, the chance of any false alarm is below 27 x 1e-6
 // (Bonferroni). Deterministic checks use float-rounding tolerances. Every test uses a fixed seed (kSeed = 20240611, stream = a per-test
 // constant), so the outcome is reproducible; the p-values are printed.
 #include <gtest/gtest.h>
@@ -26,6 +26,7 @@
 #include "core/parser.h"
 #include "core/rng.h"
 #include "core/sampling.h"
+#include "core/phase.h"
 #include "core/scene.h"
 
 using namespace tb;
@@ -428,6 +429,49 @@ TEST(Sampling, UniformSphere) {
     EXPECT_CHI2_PASSES(directionChi2(
         12, {0.3f, -0.5f, 0.8f}, [](Rng& rng) { return sampleUniformSphere(uniform2(rng)); },
         [](Vec3) { return double(pdfUniformSphere()); }));
+}
+
+// Henyey-Greenstein (core/phase.h): samplePhase binned in (cos theta, phi)
+// about the propagation axis -wo, 64 x 16 cells, against expected counts from
+// the exact CDF of cos theta, P(cos <= x) = (1 - g^2) / (2 g) (1 / sqrt(1 + g^2
+// - 2 g x) - 1 / (1 + g)), and a uniform phi (midpoint quadrature cannot
+// resolve the peak at g = 0.95). One chi-square test per g (stream 40 + i),
+// from strong back- to strong forward scattering. Also: pdfW == phaseEval for
+// every sample, and 2 pi times the integral of p over cos theta is 1 (fine
+// midpoint rule, 2e6 steps) for the same g.
+TEST(Phase, HenyeyGreensteinSampling) {
+    const Vec3 wo = normalize(Vec3{0.3f, -0.5f, 0.8f});
+    const float gs[] = {-0.9f, -0.3f, 0.0f, 0.5f, 0.9f, 0.95f};
+    const int nc = 64, nphi = 16;
+    const SphericalCoords sc(-wo);
+    for (int i = 0; i < 6; ++i) {
+        const double g = gs[i];
+        SCOPED_TRACE("g = " + std::to_string(g));
+        auto cdf = [&](double x) {
+            if (g == 0) return 0.5 * (x + 1);
+            return (1 - g * g) / (2 * g) * (1 / std::sqrt(1 + g * g - 2 * g * x) - 1 / (1 + g));
+        };
+        std::vector<double> obs(nc * nphi, 0.0), expected(nc * nphi, 0.0);
+        for (int a = 0; a < nc; ++a)
+            for (int b = 0; b < nphi; ++b)
+                expected[a * nphi + b] = kN * (cdf(-1 + 2.0 * (a + 1) / nc) - cdf(-1 + 2.0 * a / nc)) / nphi;
+        Rng rng(kSeed, 40 + i, 0);
+        float worst = 0;
+        for (int k = 0; k < kN; ++k) {
+            const PhaseSample s = samplePhase(gs[i], wo, uniform2(rng));
+            worst = std::max(worst, std::fabs(s.pdfW - phaseEval(gs[i], wo, s.wi)) / s.pdfW);
+            double c, phi;
+            sc.coords(s.wi, &c, &phi);
+            const int a = std::min(int((c + 1) / 2 * nc), nc - 1), b = std::min(int(phi / kTwoPi * nphi), nphi - 1);
+            obs[a * nphi + b] += 1;
+        }
+        EXPECT_CHI2_PASSES(chi2Test(obs, expected));
+        EXPECT_LT(worst, 1e-3f);
+        double integral = 0;
+        const int steps = 2000000;
+        for (int k = 0; k < steps; ++k) integral += henyeyGreenstein(float(-1 + (k + 0.5) * 2.0 / steps), gs[i]) * (2.0 / steps);
+        EXPECT_NEAR(2 * kPi * integral, 1.0, 1e-3);
+    }
 }
 
 // Lambertian sampling (two-sided diffuse): bsdfSample and sampleDiffuse from wo

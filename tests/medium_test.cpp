@@ -1,0 +1,416 @@
+// Participating media (issue 7): the density grid's voxel mapping, the majorant
+// grid's bound, delta and ratio tracking against closed-form and numerically
+// integrated transmittance, the 'v' syntax and the refusal by integrators
+// without media support.
+//
+// Statistical tests: every estimate is a mean of N i.i.d. samples compared with
+// the exact value within z standard errors (estimated from the samples), z the
+// two-sided Bonferroni threshold for a family-wise false-alarm rate 1e-4 over
+// the kZTests z-tests of this file (z = 4.9). Seed kSeed, one stream per test.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "core/medium.h"
+#include "core/parser.h"
+#include "core/render.h"
+#include "core/scene.h"
+#include "integrators/registry.h"
+#include "test_util.h"
+
+using namespace tb;
+
+namespace {
+
+constexpr uint64_t kSeed = 20261213;
+constexpr int kZTests = 64;  // upper bound on the z-tests below
+const double kZ = tbtest::bonferroniZ(1e-4, kZTests);
+
+struct MeanSe {
+    double mean = 0, se = 0;
+};
+template <class F>
+MeanSe meanOf(int n, F&& f) {
+    double s1 = 0, s2 = 0;
+    for (int i = 0; i < n; ++i) {
+        const double v = f(i);
+        s1 += v, s2 += v * v;
+    }
+    MeanSe r;
+    r.mean = s1 / n;
+    r.se = std::sqrt(std::max(0.0, (s2 / n - r.mean * r.mean) / (n - 1)));
+    return r;
+}
+
+// |estimate - exact| <= z se, with a floor for a zero-variance estimator.
+void expectZ(const MeanSe& m, double exact, const std::string& what) {
+    EXPECT_LE(std::fabs(m.mean - exact), kZ * std::max(m.se, 1e-7)) << what << ": " << m.mean << " vs " << exact << " se " << m.se;
+}
+
+MediumDesc constBox(Vec3 lo, Vec3 hi, float sigmaT) {
+    MediumDesc d;
+    d.lo = lo, d.hi = hi, d.grid = "const", d.sigmaT = sigmaT, d.albedo = 1, d.g = 0;
+    return d;
+}
+
+// An 8 x 6 x 5 grid of hashed densities in a box of unequal sides.
+MediumDesc randomGrid(float sigmaT) {
+    MediumDesc d;
+    d.lo = {-1, 0, -0.5f}, d.hi = {1, 1.5f, 0.5f};
+    d.nx = 8, d.ny = 6, d.nz = 5;
+    d.density.resize(8 * 6 * 5);
+    Rng rng(kSeed, 999, 0);
+    for (auto& v : d.density) v = uint8_t(std::min(255.0f, rng.uniform() * 256));
+    for (int i = 0; i < 40; ++i) d.density[size_t(rng.uniform() * 240)] = 0;  // empty voxels too
+    d.sigmaT = sigmaT, d.albedo = 1, d.g = 0;
+    return d;
+}
+
+// Optical depth along o + t d (d unit), t in [0, tMax], by the midpoint rule in double.
+double opticalDepth(const Medium& m, Vec3 o, Vec3 d, double tMax, int steps = 200000) {
+    double tau = 0;
+    const double h = tMax / steps;
+    for (int i = 0; i < steps; ++i) {
+        const float t = float((i + 0.5) * h);
+        tau += m.sigmaT(o + d * t) * h;
+    }
+    return tau;
+}
+
+}  // namespace
+
+TEST(Medium, VoxelCentresAndTrilinearInterpolation) {
+    MediumDesc d;
+    d.lo = {0, 0, 0}, d.hi = {2, 1, 1};
+    d.nx = 2, d.ny = 1, d.nz = 1;
+    d.density = {0, 255};
+    d.sigmaT = 3;
+    const Medium m(d);
+    EXPECT_FLOAT_EQ(m.sigmaT({0.5f, 0.5f, 0.5f}), 0);      // centre of voxel 0
+    EXPECT_FLOAT_EQ(m.sigmaT({1.5f, 0.5f, 0.5f}), 3);      // centre of voxel 1
+    EXPECT_FLOAT_EQ(m.sigmaT({1.0f, 0.5f, 0.5f}), 1.5f);   // halfway
+    EXPECT_FLOAT_EQ(m.sigmaT({1.25f, 0.2f, 0.9f}), 2.25f); // linear between centres
+    EXPECT_FLOAT_EQ(m.sigmaT({0.1f, 0.5f, 0.5f}), 0);      // clamp-to-edge
+    EXPECT_FLOAT_EQ(m.sigmaT({1.9f, 0.5f, 0.5f}), 3);
+    EXPECT_FLOAT_EQ(m.sigmaT({2.1f, 0.5f, 0.5f}), 0);      // outside
+    // x fastest, then y, then z: voxel (i, j, k) = density[(k ny + j) nx + i].
+    MediumDesc e;
+    e.lo = {0, 0, 0}, e.hi = {3, 2, 2};
+    e.nx = 3, e.ny = 2, e.nz = 2;
+    for (int k = 0; k < 2; ++k)
+        for (int j = 0; j < 2; ++j)
+            for (int i = 0; i < 3; ++i) e.density.push_back(uint8_t(20 * (i + 3 * j + 6 * k)));
+    e.density.erase(e.density.begin());  // the default {255}
+    e.sigmaT = 255;
+    const Medium me(e);
+    for (int k = 0; k < 2; ++k)
+        for (int j = 0; j < 2; ++j)
+            for (int i = 0; i < 3; ++i)
+                EXPECT_FLOAT_EQ(me.sigmaT({i + 0.5f, j + 0.5f, k + 0.5f}), float(20 * (i + 3 * j + 6 * k))) << i << j << k;
+}
+
+// The majorant of a cell bounds sigma_t at every point of the cell (checked at
+// 200000 hashed points, corners of cells included), and is tighter than the
+// global one on the project's cloud.
+TEST(Medium, MajorantGridBoundsExtinction) {
+    const Medium m(randomGrid(4), 3);
+    ASSERT_EQ(m.majorantRes(0), 3);
+    ASSERT_EQ(m.majorantRes(1), 2);
+    ASSERT_EQ(m.majorantRes(2), 2);
+    Rng rng(kSeed, 1, 0);
+    const Vec3 lo = m.lo(), e = m.hi() - m.lo();
+    for (int i = 0; i < 200000; ++i) {
+        int c[3];
+        Vec3 p;
+        float q[3];
+        for (int a = 0; a < 3; ++a) {
+            c[a] = std::min(int(rng.uniform() * m.majorantRes(a)), m.majorantRes(a) - 1);
+            float f = rng.uniform();
+            if (i % 4 == 0) f = 0;  // on the cell's lower faces
+            if (i % 4 == 1) f = 0.999999f;
+            q[a] = lo[a] + e[a] * (c[a] + f) / m.majorantRes(a);
+        }
+        p = {q[0], q[1], q[2]};
+        ASSERT_LE(m.sigmaT(p), m.majorantCell(c[0], c[1], c[2]) * (1 + 1e-6f)) << p.x << " " << p.y << " " << p.z;
+    }
+    const SceneDesc sd = parseSceneText("q -3 0 -3  -3 0 3  3 0 3  3 0 -3  d 0.5\n"
+                                        "v -1 1 -1 1 2 1 volume/cloud.64 10 1 0\n",
+                                        std::string(TESTBED_SOURCE_DIR) + "/scenes/inline.geom");
+    const Medium cloud(sd.media[0]);
+    double sum = 0;
+    int n = 0;
+    for (int z = 0; z < cloud.majorantRes(2); ++z)
+        for (int y = 0; y < cloud.majorantRes(1); ++y)
+            for (int x = 0; x < cloud.majorantRes(0); ++x) sum += cloud.majorantCell(x, y, z), ++n;
+    std::printf("    cloud.64: %d majorant cells, mean majorant %.3f / global %.3f per m\n", n, sum / n, cloud.globalMajorant());
+    EXPECT_LT(sum / n, 0.5 * cloud.globalMajorant());
+}
+
+// Homogeneous slab: T = exp(-sigma_t d) by ratio and delta tracking, both
+// majorant modes; sampleCollision's distance has P(t < s) = 1 - exp(-sigma_t s).
+TEST(Medium, HomogeneousSlabTransmittance) {
+    const std::vector<Medium> media{Medium(constBox({0, -5, -5}, {1.2f, 5, 5}, 1.5f))};
+    const Vec3 o{-1, 0.3f, 0.2f}, d = normalize(Vec3{1, 0.2f, -0.1f});
+    const double path = 1.2 / d.x;
+    const double exact = std::exp(-1.5 * path);
+    const int N = 40000;
+    for (MajorantMode mode : {MajorantMode::Grid, MajorantMode::Global}) {
+        const std::string tag = mode == MajorantMode::Grid ? " grid" : " global";
+        expectZ(meanOf(N, [&](int i) { Rng r(kSeed, 10, i); return transmittanceRatio(media, o, d * 2.0f, 5.0f, r, mode); }), exact,
+                "ratio" + tag);
+        expectZ(meanOf(N, [&](int i) { Rng r(kSeed, 11, i); return transmittanceDelta(media, o, d * 2.0f, 5.0f, r, mode); }), exact,
+                "delta" + tag);
+        for (double s : {0.3, 0.8}) {
+            const double tEnter = 1 / d.x;
+            expectZ(meanOf(N, [&](int i) {
+                        Rng r(kSeed, 12, i);
+                        const auto c = sampleCollision(media, {o, d, INFINITY}, INFINITY, r, mode);
+                        return c && c->t < tEnter + s * path ? 1.0 : 0.0;
+                    }),
+                    1 - std::exp(-1.5 * s * path), "collision cdf" + tag);
+        }
+    }
+}
+
+// Heterogeneous grid: ratio tracking, delta tracking and delta-tracked
+// collisions against exp(-tau), tau the fine midpoint integral of the trilinear
+// density, for four rays (through, grazing, starting inside, axis-parallel),
+// both majorant modes; the two modes also agree with each other.
+TEST(Medium, HeterogeneousGridTransmittance) {
+    const std::vector<Medium> media{Medium(randomGrid(3), 3)};
+    struct R {
+        Vec3 o, d;
+        float tMax;
+    };
+    const R rays[] = {{{-2, 0.2f, -0.3f}, normalize(Vec3{1, 0.35f, 0.15f}), 10},
+                      {{-1.5f, 1.4f, 0.45f}, normalize(Vec3{1, -0.05f, -0.02f}), 10},
+                      {{0.1f, 0.7f, 0.0f}, normalize(Vec3{-0.3f, 0.5f, 0.4f}), 0.6f},
+                      {{-2, 0.75f, 0.1f}, {1, 0, 0}, 10}};
+    const int N = 30000;
+    int ri = 0;
+    for (const R& ray : rays) {
+        const double tau = opticalDepth(media[0], ray.o, ray.d, std::min(ray.tMax, 6.0f));
+        const double exact = std::exp(-tau);
+        std::printf("    ray %d: tau %.4f, T %.5f\n", ri, tau, exact);
+        MeanSe byMode[2];
+        for (MajorantMode mode : {MajorantMode::Grid, MajorantMode::Global}) {
+            const std::string tag = std::string(mode == MajorantMode::Grid ? " grid" : " global") + " ray " + std::to_string(ri);
+            const uint64_t st = 100 + 10 * ri + (mode == MajorantMode::Grid ? 0 : 5);
+            const MeanSe ratio =
+                meanOf(N, [&](int i) { Rng r(kSeed, st, i); return transmittanceRatio(media, ray.o, ray.d, ray.tMax, r, mode); });
+            expectZ(ratio, exact, "ratio" + tag);
+            byMode[mode == MajorantMode::Grid ? 0 : 1] = ratio;
+            expectZ(meanOf(N, [&](int i) { Rng r(kSeed, st + 1, i); return transmittanceDelta(media, ray.o, ray.d, ray.tMax, r, mode); }),
+                    exact, "delta" + tag);
+            expectZ(meanOf(N, [&](int i) {
+                        Rng r(kSeed, st + 2, i);
+                        return sampleCollision(media, {ray.o, ray.d, ray.tMax}, ray.tMax, r, mode) ? 0.0 : 1.0;
+                    }),
+                    exact, "collision escape" + tag);
+        }
+        const double diff = byMode[0].mean - byMode[1].mean;
+        EXPECT_LE(std::fabs(diff), kZ * std::hypot(byMode[0].se, byMode[1].se)) << "grid vs global ray " << ri;
+        ++ri;
+    }
+}
+
+TEST(Medium, MediumsAlongARayInOrder) {
+    // Two touching boxes of different density: T multiplies.
+    const std::vector<Medium> media{Medium(constBox({1, -1, -1}, {2, 1, 1}, 0.7f)), Medium(constBox({0, -1, -1}, {1, 1, 1}, 0.4f))};
+    const double exact = std::exp(-(0.7 + 0.4));
+    expectZ(meanOf(30000, [&](int i) { Rng r(kSeed, 200, i); return transmittanceRatio(media, {-1, 0, 0}, {1, 0, 0}, 10, r); }), exact,
+            "two boxes ratio");
+    // The first collision is in the nearer box with probability 1 - exp(-0.4).
+    expectZ(meanOf(30000, [&](int i) {
+                Rng r(kSeed, 201, i);
+                const auto c = sampleCollision(media, {{-1, 0, 0}, {1, 0, 0}, INFINITY}, INFINITY, r);
+                return c && c->p.x < 1 ? 1.0 : 0.0;
+            }),
+            1 - std::exp(-0.4), "two boxes first collision");
+}
+
+// ---------------------------------------------------------------- syntax
+
+namespace {
+std::string errorOf(const std::string& text, const std::string& file = "m.geom") {
+    try {
+        parseSceneText(text, file);
+    } catch (const ParseError& e) {
+        return e.what();
+    }
+    return "";
+}
+const char* kFloor = "q -3 0 -3  -3 0 3  3 0 3  3 0 -3  d 0.5\n";
+}  // namespace
+
+TEST(MediumSyntax, ValidAndInvalidLines) {
+    const SceneDesc d = parseSceneText(std::string(kFloor) + "v -1 0.5 -1  1 2 1  const 2.5 0.8 -0.3\n", "m.geom");
+    ASSERT_EQ(d.media.size(), 1u);
+    EXPECT_EQ(d.media[0].grid, "const");
+    EXPECT_EQ(d.media[0].density, std::vector<uint8_t>{255});
+    EXPECT_FLOAT_EQ(d.media[0].sigmaT, 2.5f);
+    EXPECT_FLOAT_EQ(d.media[0].albedo, 0.8f);
+    EXPECT_FLOAT_EQ(d.media[0].g, -0.3f);
+    EXPECT_EQ(d.media[0].line, 2);
+    const Scene s(d);
+    EXPECT_TRUE(s.features().media);
+    EXPECT_FALSE(Scene(parseSceneText(kFloor, "m.geom")).features().media);
+    struct Bad {
+        const char* line;
+        const char* message;
+    };
+    const Bad bad[] = {
+        {"v -1 0 -1 1 2 1 const 1 1.5 0", "m.geom:2: ALBEDO must be in [0, 1]"},
+        {"v -1 0 -1 1 2 1 const 1 0.5 1", "m.geom:2: Henyey-Greenstein G must be in (-1, 1)"},
+        {"v -1 0 -1 1 2 1 const 1 0.5 -1", "m.geom:2: Henyey-Greenstein G must be in (-1, 1)"},
+        {"v -1 0 -1 1 2 1 const -1 0.5 0", "m.geom:2: SIGMA_T must be >= 0"},
+        {"v 1 0 -1 1 2 1 const 1 0.5 0", "m.geom:2: volume box needs x0 < x1"},
+        {"v -1 0 -1 1 2 const 1 0.5 0", "m.geom:2: volume 'v' needs 6 numbers, got 5"},
+        {"v -1 0 -1 1 2 1", "m.geom:2: volume 'v' needs a GRID"},
+        {"v -1 0 -1 1 2 1 const 1 0.5", "m.geom:2: volume 'v' after GRID (SIGMA_T ALBEDO G) needs 3 numbers, got 2"},
+        {"v -1 0 -1 1 2 1 const 1 0.5 0 7", "m.geom:2: volume 'v' after GRID (SIGMA_T ALBEDO G) needs 3 numbers, got 4"},
+        {"v -1 0 -1 1 2 1 const 1 0.5 0 x", "m.geom:2: unexpected 'x' after G"},
+        {"v -1 0 -1 1 2 1 nosuch.cloud 1 0.5 0", "m.geom:2: volume grid: "},
+    };
+    for (const Bad& b : bad) {
+        const std::string e = errorOf(std::string(kFloor) + b.line + "\n");
+        EXPECT_EQ(e.rfind(b.message, 0), 0u) << b.line << " gave: " << e;
+    }
+    // Overlapping boxes are refused; touching ones are fine.
+    const std::string two = std::string(kFloor) + "v -1 0 -1 1 2 1 const 1 0.5 0\n";
+    EXPECT_EQ(errorOf(two + "v 0.5 1 0.5 3 3 3 const 1 0.5 0\n").rfind("m.geom:3: volume box overlaps the one on line 2", 0), 0u);
+    EXPECT_EQ(errorOf(two + "v 1 0 -1 3 2 1 const 1 0.5 0\n"), "");
+}
+
+namespace {
+std::string cloudBytes(uint32_t nx, uint32_t ny, uint32_t nz, size_t payload) {
+    std::string b(12, '\0');
+    const uint32_t dims[3] = {nx, ny, nz};
+    for (int i = 0; i < 3; ++i)
+        for (int k = 0; k < 4; ++k) b[4 * i + k] = char((dims[i] >> (8 * k)) & 0xff);
+    for (size_t i = 0; i < payload; ++i) b += char(uint8_t(i * 7));
+    return b;
+}
+}  // namespace
+
+// A cloud file next to the scene, relative path, x-fastest voxels; truncated
+// and oversized files are refused naming the scene file and line.
+TEST(MediumSyntax, CloudFileRelativeToTheScene) {
+    namespace fs = std::filesystem;
+    const fs::path dir = fs::temp_directory_path() / ("tb_medium_test_" + std::to_string(::getpid()));
+    fs::create_directories(dir / "vol");
+    auto write = [&](const std::string& name, const std::string& bytes) {
+        std::ofstream(dir / name, std::ios::binary) << bytes;
+    };
+    write("vol/ok.cloud", cloudBytes(3, 2, 2, 12));
+    write("vol/short.cloud", cloudBytes(4, 4, 4, 63));
+    write("vol/long.cloud", cloudBytes(4, 4, 4, 65));
+    const std::string scene = (dir / "s.geom").string();
+    auto parse = [&](const std::string& grid) { return parseSceneText(std::string(kFloor) + "v 0 0 0 3 2 2 " + grid + " 255 1 0\n", scene); };
+    const SceneDesc d = parse("vol/ok.cloud");
+    ASSERT_EQ(d.media.size(), 1u);
+    const Medium m(d.media[0]);
+    for (int k = 0; k < 2; ++k)
+        for (int j = 0; j < 2; ++j)
+            for (int i = 0; i < 3; ++i)
+                EXPECT_FLOAT_EQ(m.sigmaT({i + 0.5f, j + 0.5f, k + 0.5f}), float(uint8_t(((k * 2 + j) * 3 + i) * 7)));
+    for (const char* f : {"vol/short.cloud", "vol/long.cloud"}) {
+        std::string e;
+        try {
+            parse(f);
+        } catch (const ParseError& x) {
+            e = x.what();
+        }
+        EXPECT_EQ(e.rfind(scene + ":2: volume grid: ", 0), 0u) << e;
+        EXPECT_NE(e.find("expected 12 + 4 x 4 x 4"), std::string::npos) << e;
+    }
+    fs::remove_all(dir);
+}
+
+// Integrators without media support refuse a scene with a 'v' line, naming
+// the ones that do; kMediaIntegrators lists exactly those.
+TEST(MediumSyntax, IntegratorsWithoutMediaRefuse) {
+    const auto scene = tbtest::loadScene(std::string(kFloor) + "v -1 0.5 -1 1 2 1 const 1 1 0\n", true);
+    std::string supported;
+    for (const std::string& name : integratorNames()) {
+        auto integ = makeIntegrator(name, {});
+        if (integ->handlesMedia()) {
+            supported += (supported.empty() ? "" : ", ") + name;
+            continue;
+        }
+        const Camera cam(CameraParams{}, 8, 6);
+        const RenderContext ctx{*scene, cam, 5, {}, 1};
+        RenderSettings rs;
+        rs.spp = 1;
+        std::string e;
+        try {
+            render(ctx, *integ, rs);
+        } catch (const std::runtime_error& x) {
+            e = x.what();
+        }
+        EXPECT_NE(e.find("integrator '" + name + "' does not handle participating media"), std::string::npos) << e;
+        EXPECT_NE(e.find(std::string("integrators that do: ") + kMediaIntegrators), std::string::npos) << e;
+    }
+    EXPECT_EQ(supported, kMediaIntegrators);
+}
+
+// ---------------------------------------------------------------- integrators
+
+namespace {
+// scene0's closed furnace (every surface l 0.5 0.25) with a box of purely
+// scattering medium (albedo 1, forward-scattering g = 0.5, optical depth 2.4
+// across): the medium neither absorbs nor emits, so radiance stays 0.5 everywhere.
+const char* kMediumFurnace =
+    "q -3 0 -3  -3 0 3  3 0 3  3 0 -3  l 0.5 0.25\n"
+    "q -3 3 -3  3 3 -3  3 3 3  -3 3 3  l 0.5 0.25\n"
+    "q -3 0 -3  3 0 -3  3 3 -3  -3 3 -3  l 0.5 0.25\n"
+    "q -3 0 3  -3 3 3  3 3 3  3 0 3  l 0.5 0.25\n"
+    "q -3 0 -3  -3 3 -3  -3 3 3  -3 0 3  l 0.5 0.25\n"
+    "q 3 0 -3  3 0 3  3 3 3  3 3 -3  l 0.5 0.25\n"
+    "v -2 0.4 -2  2 2.6 2  const 0.6 1 0.5\n";
+}  // namespace
+
+// pt: unbiased, so every 6 x 6 block within the Bonferroni z (family-wise 1e-3)
+// of 0.5, with standard errors from 48 passes (seed 7). Russian roulette ends
+// the paths (unbiased); max-bounces 1000 truncates at most 0.5 * 0.5^(surface
+// events in 1000), negligible. Both majorant modes.
+TEST(MediumIntegrators, PtFurnaceStaysAtHalf) {
+    const auto scene = tbtest::loadScene(kMediumFurnace, true);
+    for (const char* maj : {"majorant=grid", "majorant=global"}) {
+        tbtest::RenderSpec rs;
+        rs.integrator = "pt";
+        rs.params = {"rr=true", maj};
+        rs.maxBounces = 1000;
+        rs.spp = 48;
+        const tbtest::BlockImage b = tbtest::renderBlocks(*scene, rs);
+        int m = 0;
+        for (int p : b.pixels) m += p > 0;
+        const double z = tbtest::bonferroniZ(1e-3, m);
+        ASSERT_LT(b.imageStderr, 0.005) << "too noisy to see a 1% bias";
+        for (size_t k = 0; k < b.mean.size(); ++k)
+            EXPECT_LE(std::fabs(b.mean[k] - 0.5), z * b.stderr_[k]) << maj << " block " << k << " mean " << b.mean[k];
+        std::printf("    %s: image mean %.5f +- %.5f\n", maj, b.imageMean, b.imageStderr);
+        EXPECT_LE(std::fabs(b.imageMean - 0.5), 4 * b.imageStderr) << maj << " image " << b.imageMean;
+        EXPECT_EQ(b.stats.counters.invalidSamples, 0u);
+    }
+}
+
+// Scenes without a medium: forcing pt's media path on (ForcedEffects::media,
+// no medium to track) gives the bit-identical image, so the media code changes
+// nothing there; with media off the template compiles it out.
+TEST(MediumIntegrators, PtWithoutMediaIsBitIdentical) {
+    for (int i = 0; i <= 10; ++i) {
+        const auto scene = tbtest::loadScene("scene" + std::to_string(i) + ".geom");
+        tbtest::RenderSpec rs;
+        rs.width = 24, rs.height = 18, rs.spp = 2;
+        const auto a = tbtest::renderBlocks(*scene, rs);
+        rs.forced.media = true;
+        const auto b = tbtest::renderBlocks(*scene, rs);
+        EXPECT_EQ(a.image, b.image) << "scene" << i;
+    }
+}
