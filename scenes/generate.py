@@ -370,6 +370,9 @@ def mat_text(mat):
 def prim_line(p):
     if p[0] == "#":
         return "# " + p[1]
+    if p[0] == "v":
+        return "v %s  %s  %s  %s" % (" ".join(num(c) for c in p[1]), " ".join(num(c) for c in p[2]), p[3],
+                                     " ".join(num(c) for c in p[4]))
     if p[0] == "q":
         coords = "  ".join(" ".join(num(c) for c in v) for v in p[1])
         return "q %s  %s" % (coords, mat_text(p[2]))
@@ -393,6 +396,8 @@ def geom_text(name, description, prims):
             % (q, s, lum),
             "# q x1 y1 z1  x2 y2 z2  x3 y3 z3  x4 y4 z4  MATERIAL | s cx cy cz r  MATERIAL",
             ""]
+    if any(p[0] == "v" for p in prims):
+        head.insert(-1, "# v x0 y0 z0  x1 y1 z1  GRID  SIGMA_T ALBEDO G  (participating medium, no surface)")
     body = []
     for p in prims:
         if p[0] == "#" and body:
@@ -416,8 +421,44 @@ DESCRIPTIONS = {
 }
 
 
+# --------------------------------------------------------------------------
+# The cloud scenes (issue 7): scene3's room and fixture (scene4's 0.1 m fixture
+# for cloud_small) with the cloud hanging under the light. The cloud's box is
+# 2.2 m a side, x and z in [-1.1, 1.1], y in [0.5, 2.7] (below the fixture at
+# 2.8). SIGMA_T = 18 per metre at density 255: the mean density along the
+# four lines around the grid's centre is 0.185 (x), 0.245 (y), 0.164 (z) of 255 in
+# cloud.128, so the optical depth through the centre is 7.3 along x, 9.7 along
+# y and 6.5 along z (generate.py --check recomputes them); near the edges, where the noise erodes the blobs, it falls
+# to well below 1. Albedo 0.9, Henyey-Greenstein g = 0.5 (forward).
+
+CLOUD_BOX = ((-1.1, 0.5, -1.1), (1.1, 2.7, 1.1))
+CLOUD_MEDIUM = (18.0, 0.9, 0.5)   # SIGMA_T, ALBEDO, G
+
+
+def cloud_scene(grid, small_light):
+    prims = scene3_room()
+    if small_light:
+        prims += [comment("fixture: 0.1 m square at y = 2.8, facing down"), fixture(0.0, 0.0, 0.1, FIXTURE_10CM)]
+    else:
+        prims += [comment("fixture: 1 m square at y = 2.8, facing down"), fixture(0.0, 0.0, 1.0, FIXTURE_1M)]
+    prims += [comment("the cloud: optical depth through the centre 7.3 (x), 9.7 (y), 6.5 (z)"),
+              ("v", CLOUD_BOX[0], CLOUD_BOX[1], grid, CLOUD_MEDIUM)]
+    return prims
+
+
+CLOUD_SCENES = {
+    "cloud.geom": ("scene3 with volume/cloud.128 hanging under the fixture (sigma_t 18, albedo 0.9, g 0.5)",
+                   "volume/cloud.128", False),
+    "cloud64.geom": ("cloud.geom with the 64^3 level of detail volume/cloud.64", "volume/cloud.64", False),
+    "cloud_small.geom": ("cloud.geom lit by scene4's 0.1 m fixture l 0.7 1800 (the small-light case)",
+                         "volume/cloud.128", True),
+}
+
+
 def geometry_files():
     files = {}
+    for name, (desc, grid, small) in CLOUD_SCENES.items():
+        files[name] = geom_text(name, desc, cloud_scene(grid, small))
     for n in range(11):
         files["scene%d.geom" % n] = geom_text("scene%d.geom" % n, DESCRIPTIONS[n], scene(n))
     files["table.quad"] = geom_text(
@@ -433,7 +474,7 @@ def geometry_files():
 
 
 GEOM_ORDER = ["scene%d.geom" % n for n in range(11)] + ["table.quad", "chair.geom",
-                                                        "tableAndChairs.geom"]
+                                                        "tableAndChairs.geom"] + list(CLOUD_SCENES)
 
 
 # --------------------------------------------------------------------------
@@ -636,6 +677,9 @@ def parse_geom(text, errors, name):
         tok = line.split()
         where = "%s:%d" % (name, lineno)
         kind = tok[0]
+        if kind == "v":
+            parse_volume_line(tok, where, errors, prims)
+            continue
         ncoord = {"q": 12, "s": 4}.get(kind)
         if ncoord is None:
             errors.append("%s: unknown primitive %r" % (where, kind))
@@ -674,6 +718,44 @@ def parse_geom(text, errors, name):
                 errors.append("%s: radius <= 0" % where)
             prims.append(("s", tuple(vals[:3]), vals[3], mat, where))
     return prims
+
+
+def parse_volume_line(tok, where, errors, prims):
+    """v x0 y0 z0 x1 y1 z1 GRID SIGMA_T ALBEDO G -> ("v", lo, hi, grid, (sigma_t, albedo, g), where)."""
+    if len(tok) != 11:
+        errors.append("%s: volume line has %d tokens, expected 11" % (where, len(tok)))
+        return
+    try:
+        vals = [float(t) for t in tok[1:7] + tok[8:]]
+    except ValueError:
+        errors.append("%s: not a number" % where)
+        return
+    lo, hi, (sig, alb, g) = tuple(vals[:3]), tuple(vals[3:6]), vals[6:]
+    if not all(lo[k] < hi[k] for k in range(3)):
+        errors.append("%s: volume box not x0 < x1, y0 < y1, z0 < z1" % where)
+    if not (sig >= 0 and 0 <= alb <= 1 and -1 < g < 1):
+        errors.append("%s: SIGMA_T / ALBEDO / G out of range" % where)
+    if tok[7] != "const" and not os.path.isfile(os.path.join(HERE, tok[7])):
+        errors.append("%s: grid file %s missing" % (where, tok[7]))
+    prims.append(("v", lo, hi, tok[7], (sig, alb, g), where))
+
+
+def centre_optical_depths(vox, n, lo, hi, sigma_t):
+    """Optical depth along the three axis lines through the grid's centre (voxel
+    row n/2 and the mean of its two neighbours' nearest rows, x fastest)."""
+    def v(x, y, z):
+        return vox[(z * n + y) * n + x]
+    c = n // 2
+    out = []
+    for axis in range(3):
+        acc = 0.0
+        for i in range(n):
+            for a, b in ((c - 1, c - 1), (c - 1, c), (c, c - 1), (c, c)):
+                idx = [a, b]
+                idx.insert(axis, i)
+                acc += v(*idx) / 4.0
+        out.append(sigma_t * acc / 255.0 / n * (hi[axis] - lo[axis]))
+    return out
 
 
 def quad_normal(verts):
@@ -952,6 +1034,24 @@ def run_check():
                 errors.append("%s: default camera outside the scene bounds" % name)
             extra = "bounds %s..%s, %d shell quads face inward" % (
                 tuple(num(c) for c in lo), tuple(num(c) for c in hi), shell)
+        elif name in CLOUD_SCENES:
+            shell, _ = check_shell(quads, errors, name)
+            check_room_spec(4 if CLOUD_SCENES[name][2] else 3, quads, spheres, errors)
+            vols_ = [p for p in prims if p[0] == "v"]
+            if len(vols_) != 1 or vols_[0][3] != CLOUD_SCENES[name][1]:
+                errors.append("%s: expected one volume line with %s" % (name, CLOUD_SCENES[name][1]))
+            else:
+                _, vlo, vhi, grid, (sig, alb, g), _ = vols_[0]
+                if not all(lo[k] < vlo[k] and vhi[k] < hi[k] for k in range(3)) or vhi[1] >= 2.8:
+                    errors.append("%s: cloud box not inside the room below the fixture" % name)
+                with open(os.path.join(HERE, grid), "rb") as f:
+                    vox = f.read()[12:]
+                n = round(len(vox) ** (1 / 3))
+                tau = centre_optical_depths(vox, n, vlo, vhi, sig)
+                if not all(5 <= t <= 11 for t in tau):
+                    errors.append("%s: optical depth through the centre %s, expected about 5 to 10" % (name, tau))
+                extra = "%d shell quads face inward; cloud %s, optical depth through the centre x %.1f y %.1f z %.1f" % (
+                    shell, grid, *tau)
         else:
             check_boxes(quads, errors, name)
             if lo[1] != 0.0 or abs(lo[0] + hi[0]) > 1e-9 or abs(lo[2] + hi[2]) > 1e-9:

@@ -90,12 +90,13 @@ uint32_t le32(const std::vector<uint8_t>& b, size_t o) {
 
 TEST(SceneFiles, TableListsEveryFile) {
     const auto rows = readCountsTable();
-    std::set<std::string> want = {"table.quad", "chair.geom", "tableAndChairs.geom"};
+    std::set<std::string> want = {"table.quad", "chair.geom", "tableAndChairs.geom", "cloud.geom", "cloud64.geom",
+                                  "cloud_small.geom"};
     for (int i = 0; i <= 10; ++i) want.insert("scene" + std::to_string(i) + ".geom");
     std::set<std::string> got;
     for (const auto& [name, c] : rows) got.insert(name);
     EXPECT_EQ(got, want);
-    EXPECT_EQ(rows.size(), 14u);
+    EXPECT_EQ(rows.size(), 17u);
 }
 
 TEST(SceneFiles, CountsMatchTheTable) {
@@ -121,7 +122,9 @@ TEST(SceneFiles, EmbreeScenesMatchTheTable) {
         EXPECT_EQ(scene.lightCount(), c.luminaires);  // every file's luminaires have Le > 0
         EXPECT_EQ(scene.features().luminaires, c.luminaires);
         EXPECT_EQ(scene.features().spheres, c.spheres > 0);
-        EXPECT_FALSE(scene.features().media);
+        // One 'v' line in each cloud scene (issue 7), none elsewhere.
+        EXPECT_EQ(scene.features().media, name.rfind("cloud", 0) == 0);
+        EXPECT_EQ(scene.media().size(), name.rfind("cloud", 0) == 0 ? 1u : 0u);
         features[name] = scene.features();
     }
     EXPECT_TRUE(features["scene2.geom"].mirrors);
