@@ -32,7 +32,7 @@ add_library(testbed_core STATIC
   core/parser.cpp core/render.cpp core/sampling.cpp core/scene.cpp core/subpath.cpp
   core/photon_map.cpp core/photon_map_nanoflann.cpp core/photon_tracer.cpp)
 # Participating media (issue 7): density and majorant grids, delta and ratio tracking.
-target_sources(testbed_core PRIVATE core/medium.cpp)
+target_sources(testbed_core PRIVATE core/medium.cpp core/volume_photon_tracer.cpp)
 # Hostile input (issue 10): the input-file gate, the cloud reader, the memory budget.
 target_sources(testbed_core PRIVATE core/input_file.cpp core/cloud.cpp core/memory_budget.cpp)
 target_include_directories(testbed_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
@@ -45,6 +45,7 @@ target_link_libraries(testbed_core PRIVATE flann::flann_cpp PkgConfig::LZ4 nanof
 add_library(testbed_integrators STATIC
   integrators/registry.cpp integrators/pt.cpp integrators/bdpt.cpp integrators/lt.cpp
   integrators/pm.cpp integrators/ppm.cpp)
+target_sources(testbed_integrators PRIVATE integrators/vpm.cpp)
 target_link_libraries(testbed_integrators PUBLIC testbed_core)
 
 # experiments/: jobs, the CLI, benchmarks.

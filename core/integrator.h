@@ -17,7 +17,7 @@ namespace tb {
 
 // The registered integrators whose handlesMedia() is true, for render()'s
 // refusal message (integrator_test checks it against the registry).
-inline constexpr const char* kMediaIntegrators = "pt";
+inline constexpr const char* kMediaIntegrators = "pt, vpm";
 
 struct RenderContext {
     const Scene& scene;

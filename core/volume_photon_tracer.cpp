@@ -71,8 +71,8 @@ VolumePhotonTraceResult traceVolumePhotons(const RenderContext& ctx, const Volum
     r.emitted = s.count;
     if (s.count <= 0 || ctx.scene.lightCount() == 0 || s.maxStoredBounces < 0) return r;
     const int64_t chunks = (s.count + kChunk - 1) / kChunk;
-    std::vector<std::vector<Photon>> surf(size_t(chunks)), vol(size_t(chunks));
-    std::vector<uint64_t> rays(size_t(chunks), 0);
+    std::vector<std::vector<Photon>> surf(static_cast<size_t>(chunks)), vol(static_cast<size_t>(chunks));
+    std::vector<uint64_t> rays(static_cast<size_t>(chunks), 0);
     tbb::parallel_for(tbb::blocked_range<int64_t>(0, chunks, 1), [&](const tbb::blocked_range<int64_t>& range) {
         for (int64_t c = range.begin(); c < range.end(); ++c) {
             const uint64_t before = threadCounters().rays;

@@ -5,6 +5,7 @@
 #include "pm.h"
 #include "ppm.h"
 #include "pt.h"
+#include "vpm.h"
 
 namespace tb {
 
@@ -15,6 +16,7 @@ const std::vector<IntegratorInfo>& integratorRegistry() {
         {"lt", "light tracing (BDPT's t = 1 strategies alone)", lightTracerParams(), makeLightTracer},
         {"pm", "photon mapping (Jensen): global + caustic FLANN maps, final gathering", photonMapperParams(), makePhotonMapper},
         {"ppm", "progressive photon mapping (Knaus-Zwicker), shrinking radius", progressivePhotonMapperParams(), makeProgressivePhotonMapper},
+        {"vpm", "volumetric photon mapping (Jensen-Christensen): surface + volume FLANN maps", volumetricPhotonMapperParams(), makeVolumetricPhotonMapper},
     };
     return table;
 }

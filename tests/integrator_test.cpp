@@ -70,7 +70,8 @@ struct PhotonBias {
     double block = 0, image = 0;
 };
 PhotonBias photonBiasBound(const std::string& integrator, double photonTerm) {
-    const double r = integrator == "pm" ? 0.3 : integrator == "ppm" ? 0.06 : 0.0;
+    // vpm reads its surface map at the first diffuse hit with pm's default radius cap.
+    const double r = integrator == "pm" || integrator == "vpm" ? 0.3 : integrator == "ppm" ? 0.06 : 0.0;
     if (r == 0) return {};
     const double meanLoss = 2 / (3 * 3.14159265358979);
     return {meanLoss * photonTerm, 120.0 / 144.0 * r * meanLoss * photonTerm};
@@ -88,9 +89,10 @@ TEST_P(AllIntegrators, Scene0FurnaceMatchesClosedForm) {
         const BlockImage b = tbtest::renderBlocks(*scene, rs);
         const double expected = 0.5 * (1 - std::pow(0.5, N + 1));
         ASSERT_LT(b.imageStderr, 0.01 * expected) << "test too noisy to detect a 1% bias";
-        // Photon mappers: pm estimates emission and one direct bounce (0.375) without
-        // photons; ppm only the emission (0.25).
-        const PhotonBias pb = photonBiasBound(GetParam(), expected - (GetParam() == "pm" ? std::min(expected, 0.375) : 0.25));
+        // Photon mappers: pm and vpm estimate emission and one direct bounce (0.375)
+        // without photons; ppm only the emission (0.25).
+        const bool directByLightSampling = GetParam() == "pm" || GetParam() == "vpm";
+        const PhotonBias pb = photonBiasBound(GetParam(), expected - (directByLightSampling ? std::min(expected, 0.375) : 0.25));
         expectBlocksNear(b, expected, pb.block, GetParam() + " N=" + std::to_string(N), pb.image);
         EXPECT_EQ(b.stats.counters.invalidSamples, 0u);
     }

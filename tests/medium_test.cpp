@@ -414,3 +414,104 @@ TEST(MediumIntegrators, PtWithoutMediaIsBitIdentical) {
         EXPECT_EQ(a.image, b.image) << "scene" << i;
     }
 }
+
+// No NaN, Inf or negative pixel on the three cloud scenes, for pt and vpm
+// (both estimators), and the image is bit-identical for 1, 2 and 3 threads.
+TEST(MediumIntegrators, CloudScenesValidAndThreadIndependent) {
+    struct Case {
+        std::string integrator;
+        std::vector<std::string> params;
+    };
+    const Case cases[] = {{"pt", {}},
+                          {"vpm", {"photons=4000", "volume_photons=4000"}},
+                          {"vpm", {"photons=4000", "volume_photons=4000", "estimator=march", "step=0.1"}}};
+    for (const char* name : {"cloud.geom", "cloud64.geom", "cloud_small.geom"}) {
+        const auto scene = tbtest::loadScene(name);
+        for (const Case& c : cases) {
+            SCOPED_TRACE(std::string(name) + " " + c.integrator + (c.params.size() > 2 ? " march" : ""));
+            std::vector<float> first;
+            for (int threads : {1, 2, 3}) {
+                tbtest::RenderSpec rs;
+                rs.integrator = c.integrator;
+                rs.params = c.params;
+                rs.width = 24, rs.height = 18, rs.spp = 2, rs.threads = threads;
+                const auto b = tbtest::renderBlocks(*scene, rs);
+                EXPECT_EQ(b.stats.counters.invalidSamples, 0u);
+                for (float v : b.image) ASSERT_TRUE(std::isfinite(v) && v >= 0) << v;
+                if (threads == 1) {
+                    first = b.image;
+                    EXPECT_GT(b.imageMean, 0.0);
+                } else {
+                    EXPECT_EQ(b.image, first) << threads << " threads";
+                }
+                if (std::string(name) != "cloud.geom") break;  // thread counts on cloud.geom only
+            }
+        }
+    }
+}
+
+// vpm in the medium furnace (seed 7, 32 passes). Its estimates without photons
+// (emission, light-sampled direct light at surfaces and in the medium) are
+// unbiased; the photon estimates lose weight where the kernel reaches past
+// the support of the photons: a surface disc past a quad's edge (pm's bound in
+// integrator_test: 2 / (3 pi) of the surface photon term on average over the
+// band, here r = 0.15 m), and the volume sphere past a face of the medium's
+// box: at distance s < r from the face the sphere loses the cap beyond it,
+// (1 - s/r)^2 (2 + s/r) / 4 of its volume, 3/16 on average over the band. The
+// photon terms are at most 0.25 (0.5 less the emission), so the bias is at
+// most 0.25 x 3/16 = 0.047 for a block whose points all lie in a band, and
+// for the image mean at most 0.25 x (3/16) x (fraction of the box's volume
+// within r of its faces, 2 r x 67.2 m^2 / 35.2 m^3 = 0.57 at r = 0.15) = 0.027.
+TEST(MediumIntegrators, VpmFurnaceWithinItsBiasBound) {
+    const auto scene = tbtest::loadScene(kMediumFurnace, true);
+    for (const char* est : {"estimator=collision", "estimator=march"}) {
+        tbtest::RenderSpec rs;
+        rs.integrator = "vpm";
+        rs.params = {"photons=20000", "volume_photons=20000", "max_radius=0.15", est, "step=0.1"};
+        rs.maxBounces = 1000;
+        rs.spp = 32;
+        const tbtest::BlockImage b = tbtest::renderBlocks(*scene, rs);
+        int m = 0;
+        for (int p : b.pixels) m += p > 0;
+        const double z = tbtest::bonferroniZ(1e-3, m);
+        double worst = 0;
+        for (size_t k = 0; k < b.mean.size(); ++k) {
+            worst = std::max(worst, std::fabs(b.mean[k] - 0.5));
+            EXPECT_LE(std::fabs(b.mean[k] - 0.5), z * b.stderr_[k] + 0.047) << est << " block " << k << " mean " << b.mean[k];
+        }
+        std::printf("    vpm %s: image mean %.5f +- %.5f, worst block |mean - 0.5| %.4f\n", est, b.imageMean, b.imageStderr, worst);
+        EXPECT_LE(std::fabs(b.imageMean - 0.5), 4 * b.imageStderr + 0.027) << est;
+        EXPECT_EQ(b.stats.counters.invalidSamples, 0u);
+    }
+}
+
+// vpm against pt on cloud.geom, 48 x 36 pixels in 6 x 6 blocks (seed 7): pt
+// with 512 passes is the reference. Tolerance per block: the Bonferroni z
+// (family-wise 1e-3) of the two standard errors combined, plus the density
+// estimation bias, stated as 5% of pt's block mean + 0.003 (the cloud's
+// edges, where the kernel reaches past the medium, and the room's corners);
+// image mean within 4 sigma + 3%.
+TEST(MediumIntegrators, VpmAgreesWithPtOnCloud) {
+    const auto scene = tbtest::loadScene("cloud.geom");
+    tbtest::RenderSpec rs;
+    rs.spp = 512;
+    const auto ref = tbtest::renderBlocks(*scene, rs);
+    rs.integrator = "vpm";
+    rs.params = {"photons=20000", "volume_photons=20000"};
+    rs.spp = 32;
+    const auto b = tbtest::renderBlocks(*scene, rs);
+    int m = 0;
+    for (int p : b.pixels) m += p > 0;
+    const double z = tbtest::bonferroniZ(1e-3, m);
+    double worst = 0;
+    for (size_t k = 0; k < b.mean.size(); ++k) {
+        const double se = std::hypot(b.stderr_[k], ref.stderr_[k]);
+        const double excess = std::fabs(b.mean[k] - ref.mean[k]) - z * se;
+        worst = std::max(worst, excess / (ref.mean[k] + 1e-9));
+        EXPECT_LE(std::fabs(b.mean[k] - ref.mean[k]), z * se + 0.05 * ref.mean[k] + 0.003)
+            << "block " << k << ": vpm " << b.mean[k] << " pt " << ref.mean[k] << " se " << se;
+    }
+    std::printf("    cloud.geom: vpm %.5f +- %.5f, pt %.5f +- %.5f; worst block excess over z se: %.3f of pt's mean\n", b.imageMean,
+                b.imageStderr, ref.imageMean, ref.imageStderr, worst);
+    EXPECT_LE(std::fabs(b.imageMean - ref.imageMean), 4 * std::hypot(b.imageStderr, ref.imageStderr) + 0.03 * ref.imageMean);
+}
