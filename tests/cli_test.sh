@@ -28,7 +28,12 @@ expect_error unknown-integrator 'foo not in \{bdpt,pt,lt(,[a-z]+)*\}' --integrat
 expect_error unknown-flag 'Valid flags:.*--integrator' --scene scene3.geom --bogus -o out/x.exr
 expect_error missing-scene 'nope.geom:0: no such scene file' --scene nope.geom -o out/x.exr
 expect_error parse-error 'bad.geom:3: reflectance must be in \[0, 1\]' --scene bad.geom -o out/x.exr
-expect_error unknown-param "unknown parameter 'bogus' for integrator 'pt' \(valid: nee, rr, rr_depth\)" \
+# Participating media (issue 7): refused by integrators without media support; a truncated cloud file.
+expect_error media-refused "integrator 'bdpt' does not handle participating media.*integrators that do: pt, vpm" --integrator bdpt --scene cloud.geom -o out/x.exr
+mkdir -p vol && printf '\x40\0\0\0\x40\0\0\0\x40\0\0\0' > vol/c.64 && head -c 988 /dev/zero >> vol/c.64
+printf 'q -3 0 -3  -3 0 3  3 0 3  3 0 -3  d 0.5\nv -1 0 -1 1 1 1 vol/c.64 1 1 0\n' > cloudbad.geom
+expect_error cloud-truncated 'cloudbad.geom:2: volume grid: .*1000 bytes, expected 12 \+ 64 x 64 x 64 bytes \(it is truncated\)' --integrator pt --scene cloudbad.geom -o out/x.exr
+expect_error unknown-param "unknown parameter 'bogus' for integrator 'pt' \(valid: nee, rr, rr_depth(, [a-z_]+)*\)" \
   --integrator pt --scene scene3.geom --param bogus=1 -o out/x.exr
 expect_error bad-param-value "expected true or false" --integrator pt --scene scene3.geom --param nee=perhaps -o out/x.exr
 expect_error out-not-exr 'expected a file name ending in .exr' --scene scene3.geom -o out/x.png

@@ -26,7 +26,7 @@ export TESTBED_BUILD=$build
 check demo env DEMO_SPP=1 DEMO_OUT="$work/demo/d.exr" bash "$src/experiments/run_demo.sh" --width 32 --height 24 -q
 [[ -s $work/demo/d.exr && -s $work/demo/d.png && -s $work/demo/d.json ]] && pass=$((pass + 1)) || { fail=$((fail + 1)); echo "FAIL: demo files"; }
 check gallery bash "$src/experiments/gallery.sh" 1 16 12 "$work/gallery"
-[[ $(ls "$work/gallery"/*.png 2>/dev/null | wc -l) -eq 11 ]] && pass=$((pass + 1)) || { fail=$((fail + 1)); echo "FAIL: gallery has $(ls "$work/gallery" | wc -l) files"; }
+[[ $(ls "$work/gallery"/*.png 2>/dev/null | wc -l) -eq 14 ]] && pass=$((pass + 1)) || { fail=$((fail + 1)); echo "FAIL: gallery has $(ls "$work/gallery" | wc -l) files"; }
 check equal-time "$src/experiments/equal_time.py" --seconds 0.2 --ref-seconds 0.5 --seeds 1 --width 16 --height 12 --out "$work/eq"
 [[ -s $work/eq/equal_time.csv && -s $work/eq/summary.md ]] && pass=$((pass + 1)) || { fail=$((fail + 1)); echo "FAIL: equal-time outputs"; }
 check bench-report "$src/experiments/bench_report.py" --quick --out "$work/bench"

@@ -6,6 +6,14 @@
 //   BDPT/<scene>, LT/<scene>
 //   *_ForcedSpecular      the same with the specular code forced on: what
 //                         the scene analysis saves on all-diffuse scenes
+//   PT/cloud*, VPM/cloud* pt and vpm on the cloud scenes, one pass of 64x48 per
+//                         iteration (vpm: including its photon tracing and map builds)
+//   PT/scene3_ForcedMedia pt with its media path forced on (no medium): what
+//                         media support costs a scene without media
+//   Medium/Transmittance_{Grid,Global}/<scene>  ratio-tracking queries/s, shadow
+//                         segments from points in the cloud's box to the fixture
+//   VPM/VolumeMapBuild, VPM/VolumeMapKnn  volume photon map build (photons/s)
+//                         and k = 50 queries (queries/s) on cloud.geom's map
 #include <benchmark/benchmark.h>
 #include <embree3/rtcore.h>
 
@@ -17,6 +25,8 @@
 
 #include "core/bsdf.h"
 #include "core/camera.h"
+#include "core/medium.h"
+#include "core/volume_photon_tracer.h"
 #include "core/parser.h"
 #include "core/render.h"
 #include "core/sampling.h"
@@ -100,6 +110,115 @@ void Render(benchmark::State& state, const std::string& integrator, const std::s
     state.counters["closest_per_s"] = C(double(rays), C::kIsRate);
     state.counters["shadow_per_s"] = C(double(shadow), C::kIsRate);
 }
+
+// Participating media (issue 7).
+void MediumRender(benchmark::State& state, const std::string& integrator, const std::string& name,
+                  const std::vector<std::string>& params, bool forceMedia) {
+    const tb::Scene& s = scene(name);
+    const tb::Camera camera(tb::CameraParams{}, 64, 48);
+    tb::ForcedEffects forced;
+    forced.media = forceMedia;
+    const tb::RenderContext ctx{s, camera, 5, forced, 1};
+    auto integ = tb::makeIntegrator(integrator, tb::ParamMap::fromStrings(params));
+    tb::RenderSettings settings;
+    settings.spp = 1;
+    settings.threads = 1;
+    uint64_t samples = 0;
+    for (auto _ : state) samples += uint64_t(tb::render(ctx, *integ, settings).stats.samples());
+    state.counters["samples_per_s"] = benchmark::Counter(double(samples), benchmark::Counter::kIsRate);
+}
+
+// Shadow segments as next-event estimation from inside the cloud traces them:
+// uniform points in the medium's box to uniform points on the fixture.
+std::vector<std::pair<tb::Vec3, tb::Vec3>> cloudSegments(const tb::Scene& s, size_t n) {
+    std::vector<std::pair<tb::Vec3, tb::Vec3>> seg;
+    const tb::Medium& m = s.media().at(0);
+    for (size_t i = 0; i < n; ++i) {
+        tb::Rng rng(11, 0, i);
+        const tb::Vec3 e = m.hi() - m.lo();
+        const tb::Vec3 p = m.lo() + tb::Vec3{e.x * rng.uniform(), e.y * rng.uniform(), e.z * rng.uniform()};
+        const tb::LightPoint lp = s.sampleLightPoint(rng.uniform(), {rng.uniform(), rng.uniform()});
+        seg.push_back({p, lp.p});
+    }
+    return seg;
+}
+
+void Transmittance(benchmark::State& state, const std::string& name, tb::MajorantMode mode) {
+    const tb::Scene& s = scene(name);
+    const auto seg = cloudSegments(s, 1 << 14);
+    size_t i = 0;
+    double sum = 0;
+    for (auto _ : state) {
+        const auto& [a, b] = seg[i & (seg.size() - 1)];
+        tb::Rng rng(3, 1, i++);
+        sum += tb::transmittanceRatio(s.media(), a, b - a, 1.0f, rng, mode);
+    }
+    benchmark::DoNotOptimize(sum);
+    state.counters["queries_per_s"] = benchmark::Counter(double(state.iterations()), benchmark::Counter::kIsRate);
+    state.counters["mean_T"] = sum / double(state.iterations());
+}
+
+// cloud.geom's volume map: 100000 emitted photons (one vpm pass's worth x 2).
+const std::vector<tb::Photon>& cloudVolumePhotons() {
+    static const std::vector<tb::Photon> photons = [] {
+        const tb::Scene& s = scene("cloud.geom");
+        const tb::Camera camera(tb::CameraParams{}, 64, 48);
+        const tb::RenderContext ctx{s, camera, 5, {}, 1};
+        tb::VolumePhotonTraceSettings vs;
+        vs.count = 100000;
+        vs.storeSurface = false;
+        return tb::traceVolumePhotons(ctx, vs).volume;
+    }();
+    return photons;
+}
+
+void VolumeMapBuild(benchmark::State& state) {
+    const auto& photons = cloudVolumePhotons();
+    for (auto _ : state) {
+        tb::PhotonMap map;
+        map.build(photons);
+        benchmark::DoNotOptimize(map.size());
+    }
+    state.counters["photons"] = double(photons.size());
+    state.counters["photons_per_s"] =
+        benchmark::Counter(double(photons.size()) * double(state.iterations()), benchmark::Counter::kIsRate);
+}
+
+void VolumeMapKnn(benchmark::State& state) {
+    const auto& photons = cloudVolumePhotons();
+    tb::PhotonMap map;
+    map.build(photons);
+    std::vector<tb::PhotonNeighbor> nb;
+    size_t i = 0, found = 0;
+    for (auto _ : state) {
+        const tb::Photon& p = photons[(i++ * 7919) % photons.size()];  // queries where the photons are
+        map.knn(p.p + tb::Vec3{0.01f, -0.02f, 0.015f}, 50, 0.3f * 0.3f, nb);
+        found += nb.size();
+    }
+    benchmark::DoNotOptimize(found);
+    state.counters["queries_per_s"] = benchmark::Counter(double(state.iterations()), benchmark::Counter::kIsRate);
+}
+
+const int registeredMedia = [] {
+    for (const char* sc : {"cloud.geom", "cloud64.geom"}) {
+        const std::string s = sc, id = s.substr(0, s.find('.'));
+        benchmark::RegisterBenchmark(("PT/" + id).c_str(), [s](benchmark::State& st) { MediumRender(st, "pt", s, {}, false); })
+            ->Unit(benchmark::kMillisecond);
+        benchmark::RegisterBenchmark(("VPM/" + id).c_str(), [s](benchmark::State& st) { MediumRender(st, "vpm", s, {}, false); })
+            ->Unit(benchmark::kMillisecond);
+        benchmark::RegisterBenchmark(("Medium/Transmittance_Grid/" + id).c_str(),
+                                     [s](benchmark::State& st) { Transmittance(st, s, tb::MajorantMode::Grid); });
+        benchmark::RegisterBenchmark(("Medium/Transmittance_Global/" + id).c_str(),
+                                     [s](benchmark::State& st) { Transmittance(st, s, tb::MajorantMode::Global); });
+    }
+    benchmark::RegisterBenchmark("PT/scene3_ForcedMedia", [](benchmark::State& st) { MediumRender(st, "pt", "scene3.geom", {}, true); })
+        ->Unit(benchmark::kMillisecond);
+    benchmark::RegisterBenchmark("PT/scene3_MediaBaseline", [](benchmark::State& st) { MediumRender(st, "pt", "scene3.geom", {}, false); })
+        ->Unit(benchmark::kMillisecond);
+    benchmark::RegisterBenchmark("VPM/VolumeMapBuild", VolumeMapBuild)->Unit(benchmark::kMillisecond);
+    benchmark::RegisterBenchmark("VPM/VolumeMapKnn", VolumeMapKnn);
+    return 0;
+}();
 
 const int registered = [] {
     for (const char* sc : {"scene3.geom", "scene7.geom", "scene10.geom"}) {
