@@ -8,6 +8,12 @@
 //   light_sampler=tree  which luminaire next-event estimation samples: tree
 //                  (light BVH: power, distance, orientation), power, uniform;
 //                  one-light scenes always sample their one light
+//   majorant=grid  media: delta/ratio tracking against the majorant grid, or
+//                  global (one majorant per box), for comparison
+// Media ('v' lines, core/medium.h): free flights by delta tracking, a medium
+// collision scatters by Henyey-Greenstein with weight albedo, next-event
+// estimation multiplies by the ratio-tracked transmittance. Medium events
+// count as bounces.
 // Bounce counting: directly seen emission is bounce 0; --max-bounces N keeps
 // paths with at most N scattering events.
 #pragma once

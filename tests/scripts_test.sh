@@ -27,7 +27,7 @@ export TESTBED_BUILD=$build
 check demo env DEMO_SPP=1 DEMO_OUT="$work/demo/d.exr" bash "$src/experiments/run_demo.sh" --width 32 --height 24 -q
 [[ -s $work/demo/d.exr && -s $work/demo/d.png && -s $work/demo/d.json ]] && pass=$((pass + 1)) || { fail=$((fail + 1)); echo "FAIL: demo files"; }
 check gallery bash "$src/experiments/gallery.sh" 1 16 12 "$work/gallery"
-[[ $(ls "$work/gallery"/*.png 2>/dev/null | wc -l) -eq 11 ]] && pass=$((pass + 1)) || { fail=$((fail + 1)); echo "FAIL: gallery has $(ls "$work/gallery" | wc -l) files"; }
+[[ $(ls "$work/gallery"/*.png 2>/dev/null | wc -l) -eq 14 ]] && pass=$((pass + 1)) || { fail=$((fail + 1)); echo "FAIL: gallery has $(ls "$work/gallery" | wc -l) files"; }
 cp "$src/README.md" "$work/README.md"
 check bench-report "$src/experiments/bench_report.py" --quick --out "$work/bench" --readme "$work/README.md"
 grep -q 'PT / Embree' "$work/bench/summary.md" 2>/dev/null && pass=$((pass + 1)) || { fail=$((fail + 1)); echo "FAIL: bench summary"; }
