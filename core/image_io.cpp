@@ -184,7 +184,7 @@ void checkExrStructure(const std::string& b) {
 
 }  // namespace
 
-Image readExr(const std::string& path, const std::string& channel) {
+Image readExrChannel(const std::string& path, const std::string& channel) {
     ExrReadLimits limits;
     limits.channel = channel;
     return readExr(path, limits);

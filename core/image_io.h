@@ -38,7 +38,7 @@ Image readExr(const std::string& path, const ExrReadLimits& limits = {});
 // std::runtime_error "name: cannot read EXR: why".
 Image decodeExr(const std::string& bytes, const std::string& name, const ExrReadLimits& limits = {});
 // One named float channel (e.g. "variance.Y"); an error if the file lacks it.
-Image readExr(const std::string& path, const std::string& channel);
+Image readExrChannel(const std::string& path, const std::string& channel);
 // 8-bit grey PNG: v = clamp((x / white)^(1/gamma)) * 255, rounded.
 void writePng(const std::string& path, const Image& img, float white = 1.0f, float gamma = 1.0f);
 // Text file written atomically (JSON sidecars, CSV).

@@ -401,7 +401,7 @@ void finish(const Plan& p, const std::string& out, const std::atomic<bool>* canc
         // so its per-pixel variance is the floor under every mse of this scene.
         double refVar = 0, refVarIndirect = 0;
         {
-            const Image rv = readExr(out + "/" + refRel, "variance.Y");
+            const Image rv = readExrChannel(out + "/" + refRel, "variance.Y");
             int64_t m = 0;
             for (size_t i = 0; i < n; ++i) {
                 refVar += rv.pixels[i];

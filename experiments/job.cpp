@@ -112,7 +112,7 @@ JobResult runJob(const JobSpec& spec) {
 
     Image reference;
     if (!spec.reference.empty()) {
-        reference = readExr(spec.reference, {spec.maxInputBytes, uint64_t(1) << 28, spec.width, spec.height});
+        reference = readExr(spec.reference, {spec.maxInputBytes, uint64_t(1) << 28, spec.width, spec.height, ""});
         if (reference.width != spec.width || reference.height != spec.height)
             throw std::runtime_error("--reference " + spec.reference + ": image is " + std::to_string(reference.width) + "x" +
                                      std::to_string(reference.height) + ", expected " + std::to_string(spec.width) + "x" +

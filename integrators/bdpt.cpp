@@ -56,9 +56,9 @@ public:
     // vertex, three with strategy images (image, weighted, unweighted), kept for a pass.
     uint64_t memoryEstimate(const RenderContext& ctx) const override {
         return uint64_t(ctx.camera.width()) * ctx.camera.height() * uint64_t(ctx.maxBounces + 1) * (strategies_ ? 3 : 1) *
-               sizeof(Splat);
+               sizeof(Splat) +
+               (emissionMode_ == EmissionMode::Footprint ? EmissionFootprint::bytesFor(ctx.camera.width(), ctx.camera.height()) : 0);
     }
-
 
     std::string effects() const override {
         std::string e = std::string("all-strategies mis(") + (exponent_ == 2 ? "power" : "balance") + ")";
@@ -98,12 +98,6 @@ public:
         st.numbers["footprint_pixels_edge"] = footprint_.pixelsMixed();
         st.numbers["footprint_probe_rays"] = double(footprint_.probeRays());
         st.numbers["footprint_probe_s"] = footprint_.buildSeconds();
-    }
-
-    uint64_t memoryEstimate(const RenderContext& ctx) const override {
-        return emissionMode_ == EmissionMode::Footprint
-                   ? EmissionFootprint::bytesFor(ctx.camera.width(), ctx.camera.height())
-                   : 0;
     }
 
     // Whether the footprint model gives (1, 1) weight 0 for a light point at p.

@@ -36,7 +36,8 @@ public:
     }
     // The driver's splat buffers: at most one splat per light vertex per sample, kept for a pass.
     uint64_t memoryEstimate(const RenderContext& ctx) const override {
-        return uint64_t(ctx.camera.width()) * ctx.camera.height() * uint64_t(ctx.maxBounces + 1) * sizeof(Splat);
+        return uint64_t(ctx.camera.width()) * ctx.camera.height() * uint64_t(ctx.maxBounces + 1) * sizeof(Splat) +
+               (emissionMode_ == EmissionMode::Footprint ? EmissionFootprint::bytesFor(ctx.camera.width(), ctx.camera.height()) : 0);
     }
     std::string effects() const override {
         std::string e = std::string("light-paths-to-camera") + (specular_ ? " specular-paths" : " diffuse-only-paths");
@@ -60,12 +61,6 @@ public:
         st.numbers["footprint_probe_rays"] = double(footprint_.probeRays());
         st.numbers["footprint_probe_s"] = footprint_.buildSeconds();
     }
-    uint64_t memoryEstimate(const RenderContext& ctx) const override {
-        return emissionMode_ == EmissionMode::Footprint
-                   ? EmissionFootprint::bytesFor(ctx.camera.width(), ctx.camera.height())
-                   : 0;
-    }
-
     float sample(const RenderContext& ctx, int px, int py, Rng& rng, SampleSink& sink) const override {
         thread_local Subpath light, camera;
         thread_local PathDensities dens;

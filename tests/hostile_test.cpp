@@ -185,9 +185,9 @@ TEST(ExrReader, RoundTripAndHeaderChecks) {
     EXPECT_EQ(back.pixels, img.pixels);
     EXPECT_EQ(back.metadata.at("k"), "v");
     // Refused from the header, before pixels are allocated.
-    EXPECT_NE(errorOf<std::runtime_error>([&] { readExr(p, {kDefaultMaxInputBytes, 1u << 28, 4, 3}); }).find("image is 5x3, expected 4x3"),
+    EXPECT_NE(errorOf<std::runtime_error>([&] { readExr(p, {kDefaultMaxInputBytes, 1u << 28, 4, 3, ""}); }).find("image is 5x3, expected 4x3"),
               std::string::npos);
-    EXPECT_NE(errorOf<std::runtime_error>([&] { readExr(p, {kDefaultMaxInputBytes, 14, 0, 0}); }).find("more than 14 pixels"),
+    EXPECT_NE(errorOf<std::runtime_error>([&] { readExr(p, {kDefaultMaxInputBytes, 14, 0, 0, ""}); }).find("more than 14 pixels"),
               std::string::npos);
     // Truncated and garbage files are errors naming the file.
     std::ifstream f(p, std::ios::binary);
