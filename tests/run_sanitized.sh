@@ -15,7 +15,10 @@ root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 build=${ASAN_BUILD:-$root/build-asan}
 jobs=${JOBS:-2}
 flags="-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer"
-cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS="$flags" \
+# Release, as experiments/setup.sh configures: the scripts test runs the demo,
+# whose set-up step re-runs cmake on this build dir and would otherwise
+# switch it to Release and rebuild everything inside the test.
+cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS="$flags -g" \
   -DCMAKE_EXE_LINKER_FLAGS="$flags" >/dev/null
 cmake --build "$build" -j"$jobs"
 
