@@ -65,6 +65,13 @@ public:
     int pixelsMixed() const { return mixed_; }            // 1 < kappa < inf: an edge
     uint64_t probeRays() const { return probeRays_; }
     double buildSeconds() const { return seconds_; }
+    // The table's figures under "footprint_*" keys (bdpt and lt report it alike).
+    void report(IntegratorStats& st) const {
+        st.numbers["footprint_pixels_camera_only"] = pixelsCameraOnly();
+        st.numbers["footprint_pixels_edge"] = pixelsMixed();
+        st.numbers["footprint_probe_rays"] = double(probeRays());
+        st.numbers["footprint_probe_s"] = buildSeconds();
+    }
     static uint64_t bytesFor(int width, int height) { return uint64_t(width) * uint64_t(height) * sizeof(float); }
 
 private:

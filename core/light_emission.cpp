@@ -100,4 +100,12 @@ LightPoint EmissionDistribution::sampleByImage(float uLight, Vec2 u) const {
     return lp;
 }
 
+void reportLightPaths(const EmissionDistribution& emission, IntegratorStats& st) {
+    st.text["light_paths"] = emissionName(emission.kind());
+    if (emission.kind() != EmissionKind::Image) return;
+    st.numbers["light_paths_estimate_ms"] = emission.estimateSeconds() * 1e3;
+    st.numbers["light_paths_estimate_paths"] = emission.estimatePaths();
+    st.numbers["light_paths_lights_for_80_percent"] = emission.lightsHolding(0.8);
+}
+
 }  // namespace tb

@@ -60,4 +60,8 @@ private:
     int paths_ = 0;
 };
 
+// The choice and, for `image`, the estimate's cost and concentration, under
+// "light_paths*" keys (bdpt and lt report it alike).
+void reportLightPaths(const EmissionDistribution& emission, IntegratorStats& st);
+
 }  // namespace tb

@@ -85,19 +85,11 @@ public:
             st.numbers["light_sampler_build_ms"] = lights_->buildSeconds() * 1e3;
             st.numbers["light_sampler_bytes"] = double(lights_->memoryBytes());
             st.numbers["light_sampler_nodes"] = lights_->nodeCount();
-            st.text["light_paths"] = emissionName(emission_->kind());
-            if (emission_->kind() == EmissionKind::Image) {
-                st.numbers["light_paths_estimate_ms"] = emission_->estimateSeconds() * 1e3;
-                st.numbers["light_paths_estimate_paths"] = emission_->estimatePaths();
-                st.numbers["light_paths_lights_for_80_percent"] = emission_->lightsHolding(0.8);
-            }
+            reportLightPaths(*emission_, st);
         }
         st.text["emission"] = emissionModeName(emissionMode_);
         if (emissionMode_ != EmissionMode::Footprint) return;
-        st.numbers["footprint_pixels_camera_only"] = footprint_.pixelsCameraOnly();
-        st.numbers["footprint_pixels_edge"] = footprint_.pixelsMixed();
-        st.numbers["footprint_probe_rays"] = double(footprint_.probeRays());
-        st.numbers["footprint_probe_s"] = footprint_.buildSeconds();
+        footprint_.report(st);
     }
 
     // Whether the footprint model gives (1, 1) weight 0 for a light point at p.

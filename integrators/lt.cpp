@@ -46,20 +46,10 @@ public:
         return e + " emission(" + emissionModeName(emissionMode_) + ")";
     }
     void reportStats(IntegratorStats& st) const override {
-        if (emission_) {
-            st.text["light_paths"] = emissionName(emission_->kind());
-            if (emission_->kind() == EmissionKind::Image) {
-                st.numbers["light_paths_estimate_ms"] = emission_->estimateSeconds() * 1e3;
-                st.numbers["light_paths_estimate_paths"] = emission_->estimatePaths();
-                st.numbers["light_paths_lights_for_80_percent"] = emission_->lightsHolding(0.8);
-            }
-        }
+        if (emission_) reportLightPaths(*emission_, st);
         st.text["emission"] = emissionModeName(emissionMode_);
         if (emissionMode_ != EmissionMode::Footprint) return;
-        st.numbers["footprint_pixels_camera_only"] = footprint_.pixelsCameraOnly();
-        st.numbers["footprint_pixels_edge"] = footprint_.pixelsMixed();
-        st.numbers["footprint_probe_rays"] = double(footprint_.probeRays());
-        st.numbers["footprint_probe_s"] = footprint_.buildSeconds();
+        footprint_.report(st);
     }
     float sample(const RenderContext& ctx, int px, int py, Rng& rng, SampleSink& sink) const override {
         thread_local Subpath light, camera;

@@ -1,6 +1,6 @@
 // Pearson's chi-square test with pooling of small cells, shared by the
-// sampling tests that need it (same method and code as sampling_test.cpp:
-// Mitsuba's chi2.py; incomplete gamma after Numerical Recipes, 3rd ed., 6.2).
+// sampling tests (sampling_test.cpp, light_sampler_test.cpp): Mitsuba's
+// chi2.py; incomplete gamma after Numerical Recipes, 3rd ed., 6.2.
 #pragma once
 
 #include <algorithm>
