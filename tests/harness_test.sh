@@ -24,7 +24,9 @@ rows_ok() { awk -F, 'NR == 1 { n = NF } NF != n { bad = 1 } END { exit bad }' "$
 "$TB" --experiment "$cfg" --quick --out full -q > full.log 2>&1
 check test $? -eq 0
 check test "$(head -1 full/runs.csv)" = "scene,label,integrator,params,repeat,seed,budget,budget_unit,spp,time_s,mean,mse,rel_mse,variance,bias2,efficiency,mse_indirect,rel_mse_indirect,image,reference,variance_repeats,ref_variance,ref_variance_indirect"
-check test "$(($(wc -l < full/runs.csv) - 1))" -eq $((2 * 5 * 2 * 4))  # scenes x labels x repeats x budgets
+labels=$(grep -c '^\[\[integrators\]\]' "$cfg")  # the study's labels (all of them run in --quick)
+check test "$labels" -ge 5
+check test "$(($(wc -l < full/runs.csv) - 1))" -eq $((2 * labels * 2 * 4))  # scenes x labels x repeats x budgets
 check rows_ok full/runs.csv
 check test -s full/summary.md -a -s full/plots/scene4_curves.png -a -s full/plots/scene7_error_maps.png
 check test -s full/images/scene4/bdpt_power/mean_16spp.exr -a -s full/images/scene7/lt/var_16spp.exr -a -s full/references/scene4.exr
