@@ -6,7 +6,10 @@ Film::Film(int width, int height, int layers)
     : width_(width), height_(height), sum_(layers, std::vector<double>(size_t(width) * height, 0.0)) {}
 
 void Film::addSplats(const std::vector<Splat>& s) {
-    for (const Splat& sp : s) sum_[sp.layer][sp.pixel] += sp.value;
+    for (const Splat& sp : s) {
+        if (sp.layer == kStatsLayer) stats_[sp.pixel] += sp.value;
+        else sum_[sp.layer][sp.pixel] += sp.value;
+    }
 }
 
 std::vector<float> Film::image(int layer, int64_t spp) const {

@@ -16,6 +16,9 @@ struct Splat {
     uint32_t pixel;
     float value;
 };
+// A splat with this layer adds to slot `pixel` of the film's statistics
+// (integrator-defined sums, e.g. variance-aware MIS), not to an image.
+constexpr uint32_t kStatsLayer = 0xffffffffu;
 
 class Film {
 public:
@@ -30,10 +33,14 @@ public:
     std::vector<float> image(int layer, int64_t spp) const;
     // The running sums themselves (per-pass values for variance estimates).
     const std::vector<double>& sums(int layer) const { return sum_[layer]; }
+    // Integrator statistics, merged like splats (deterministic order).
+    void resizeStats(size_t slots) { stats_.assign(slots, 0.0); }
+    const std::vector<double>& stats() const { return stats_; }
 
 private:
     int width_, height_;
     std::vector<std::vector<double>> sum_;
+    std::vector<double> stats_;
 };
 
 }  // namespace tb

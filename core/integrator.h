@@ -38,6 +38,10 @@ public:
         if (px < 0 || py < 0 || px >= width_ || py >= height_ || v == 0) return;
         splats_->push_back({uint32_t(layer), uint32_t(py * width_ + px), v});
     }
+    // Adds v to the film's statistics slot (Integrator::statSlots).
+    void stat(uint32_t slot, float v) {
+        if (v != 0) splats_->push_back({kStatsLayer, slot, v});
+    }
     // Contribution to the current pixel in an extra layer.
     void addPixel(int layer, float v) {
         if (v != 0) extra_.push_back({uint32_t(layer), 0, v});
@@ -68,6 +72,11 @@ public:
     virtual void prepare(const RenderContext&) {}
     // Before each pass (one sample per pixel): photon tracing goes here.
     virtual void beginPass(const RenderContext&, int /*pass*/) {}
+    // Statistics slots the film keeps for this integrator (SampleSink::stat),
+    // and after each pass their sums so far, to adapt the next pass (its
+    // estimate stays unbiased: what a pass uses is fixed before it starts).
+    virtual size_t statSlots(const RenderContext&) const { return 0; }
+    virtual void endPass(const RenderContext&, const std::vector<double>& /*stats*/, int64_t /*passesDone*/) {}
     // One camera sample through pixel (px, py); returns its layer-0 estimate.
     virtual float sample(const RenderContext& ctx, int px, int py, Rng& rng, SampleSink& sink) const = 0;
     // What this run simulates (e.g. "nee mis specular"), reported with the run.

@@ -75,6 +75,7 @@ RenderOutput render(const RenderContext& ctx, Integrator& integrator, const Rend
         throw std::runtime_error("integrator '" + integrator.name() + "' does not handle participating media (" +
                                  ctx.scene.path() + " has 'v' lines); integrators that do: " + kMediaIntegrators);
     integrator.prepare(ctx);
+    out.film.resizeStats(integrator.statSlots(ctx));
     Progress progress(settings.progress);
 
     auto checked = [&](float v, int px, int py, int64_t pass) -> float {
@@ -113,7 +114,9 @@ RenderOutput render(const RenderContext& ctx, Integrator& integrator, const Rend
                             out.film.add(0, pixel, checked(v, px, py, pass));
                             for (const Splat& e : sink.extras()) out.film.add(e.layer, pixel, checked(e.value, px, py, pass));
                         }
-                    for (Splat& s : splats) s.value = checked(s.value, int(s.pixel % W), int(s.pixel / W), pass);
+                    for (Splat& s : splats)
+                        s.value = s.layer == kStatsLayer ? (std::isfinite(s.value) ? s.value : 0.0f)
+                                                         : checked(s.value, int(s.pixel % W), int(s.pixel / W), pass);
                     const Counters d = threadCounters() - before;
                     rays += d.rays, shadowRays += d.shadowRays, invalid += d.invalidSamples;
                     const int done = ++tilesDone;
@@ -125,6 +128,7 @@ RenderOutput render(const RenderContext& ctx, Integrator& integrator, const Rend
             });
         });
         for (const auto& s : tileSplats) out.film.addSplats(s);  // tile order: deterministic
+        integrator.endPass(ctx, out.film.stats(), pass + 1);
         if (onPass) onPass(out.film, pass + 1, progress.elapsed());
     }
     progress.done();

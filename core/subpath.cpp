@@ -157,13 +157,17 @@ bool strategyValid(const PathDensities& d, int i) {
     return (i == 0 || !d.delta[i - 1]) && (i == d.n || !d.delta[i]);
 }
 
-float misWeight(const PathDensities& d, int s, float exponent) {
+float misWeight(const PathDensities& d, int s, float exponent, const float* scale) {
     // sum_i (p_i / p_s)^beta over valid strategies i, walking outward from s.
     auto pw = [exponent](float r) { return exponent == 1 ? r : r * r; };
     // r is p_i / p_s with pL[0] for every strategy; strategy 1 may sample
     // vertex 0 with pL0s1 instead, which scales p_1 by c1 = pL0s1 / pL[0].
     const double c1 = d.pL0s1 >= 0 && d.pL[0] > 0 ? double(d.pL0s1) / d.pL[0] : 1.0;
-    auto ratio = [&](int i, double r) { return i == 1 ? r * c1 : (s == 1 ? r / c1 : r); };
+    auto ratio = [&](int i, double r) {
+        const double q = i == 1 ? r * c1 : (s == 1 ? r / c1 : r);
+        // scale[] covers s = 0..n-1; the t = 0 strategy (never valid for a pinhole) keeps 1.
+        return scale ? q * (i < d.n ? scale[i] : 1.0f) / (s < d.n ? scale[s] : 1.0f) : q;
+    };
     double sum = 1, r = 1;
     for (int i = s + 1; i <= d.n; ++i) {
         r *= d.pC[i - 1] > 0 ? double(d.pL[i - 1]) / d.pC[i - 1] : 0.0;

@@ -75,7 +75,8 @@ void recomputeDensities(const RenderContext& ctx, const Subpath& light, int s, c
 
 // Weight of strategy s among all valid strategies of the path: balance
 // (exponent 1) or power (exponent 2) heuristic, Veach 1997 eq. 10.9 / 9.13.
-float misWeight(const PathDensities& d, int s, float exponent);
+// `scale` (variance_mis.h), if given, multiplies strategy i's density by scale[i].
+float misWeight(const PathDensities& d, int s, float exponent, const float* scale = nullptr);
 bool strategyValid(const PathDensities& d, int i);
 
 // Unweighted contribution of strategy (s, t), t >= 2; the caller has checked

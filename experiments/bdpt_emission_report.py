@@ -26,7 +26,7 @@ from collections import defaultdict
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 BDPT_CHOICES = ["bdpt_veach_power", "bdpt_veach_balance", "bdpt_camera_power", "bdpt_footprint_power",
-                "bdpt_footprint_balance"]
+                "bdpt_footprint_balance", "bdpt_footprint_power_vmis", "bdpt_footprint_balance_vmis"]
 
 
 def indirect_pixels(tb, scene, ref, w, h):

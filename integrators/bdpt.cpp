@@ -7,6 +7,7 @@
 #include "../core/light_emission.h"
 #include "../core/light_sampler.h"
 #include "../core/subpath.h"
+#include "../core/variance_mis.h"
 
 namespace tb {
 
@@ -18,7 +19,7 @@ public:
         : strategies_(p.getBool("strategies")), strategiesMax_(p.getInt("strategies_max")),
           lightKind_(parseLightSamplerKind(p.getString("light_sampler"), "light_sampler")),
           emissionKind_(parseEmissionKind(p.getString("light_paths"), "light_paths")),
-          emissionMode_(parseEmissionMode(p.getString("emission"), "emission")) {
+          emissionMode_(parseEmissionMode(p.getString("emission"), "emission")), vmis_(p.getBool("vmis")) {
         const std::string mis = p.getString("mis");
         if (mis == "power") exponent_ = 2;
         else if (mis == "balance") exponent_ = 1;
@@ -51,19 +52,28 @@ public:
         // differs from the light subpath's (one-light scenes: never).
         resample_ = ctx.scene.lightCount() > 1 &&
                     (lights_->kind() != LightSamplerKind::Power || emissionKind_ != EmissionKind::Power);
+        if (vmis_) variance_.init(ctx.camera.width(), ctx.camera.height(), ctx.maxBounces + 2);
+    }
+    size_t statSlots(const RenderContext&) const override { return vmis_ ? variance_.slots() : 0; }
+    void endPass(const RenderContext&, const std::vector<double>& stats, int64_t passesDone) override {
+        if (vmis_) variance_.update(stats, passesDone);
     }
     // The driver's splat buffers: per sample at most one t = 1 splat per light
     // vertex, three with strategy images (image, weighted, unweighted), kept for a pass.
     uint64_t memoryEstimate(const RenderContext& ctx) const override {
         return uint64_t(ctx.camera.width()) * ctx.camera.height() * uint64_t(ctx.maxBounces + 1) * (strategies_ ? 3 : 1) *
                sizeof(Splat) +
-               (emissionMode_ == EmissionMode::Footprint ? EmissionFootprint::bytesFor(ctx.camera.width(), ctx.camera.height()) : 0);
+               (emissionMode_ == EmissionMode::Footprint ? EmissionFootprint::bytesFor(ctx.camera.width(), ctx.camera.height()) : 0) +
+               // variance-aware MIS: its sums, and up to two statistics splats per strategy and sample
+               (vmis_ ? uint64_t(ctx.camera.width()) * ctx.camera.height() *
+                            (uint64_t(ctx.maxBounces + 2) * (ctx.maxBounces + 3) * sizeof(Splat) + 8) : 0);
     }
 
     std::string effects() const override {
         std::string e = std::string("all-strategies mis(") + (exponent_ == 2 ? "power" : "balance") + ")";
         e += specular_ ? " specular-paths" : " diffuse-only-paths";
         e += std::string(" emission(") + emissionModeName(emissionMode_) + ")";
+        if (vmis_) e += " variance-aware-mis";
         if (strategies_) e += " strategy-images";
         if (resample_)
             e += std::string(" light-sampler(") + lightSamplerName(lights_->kind()) + ") light-paths(" +
@@ -88,6 +98,10 @@ public:
             reportLightPaths(*emission_, st);
         }
         st.text["emission"] = emissionModeName(emissionMode_);
+        if (vmis_) {
+            st.numbers["vmis_passes_measured"] = double(variance_.passesUsed());
+            st.numbers["vmis_blocks_adapted"] = variance_.blocksAdapted();
+        }
         if (emissionMode_ != EmissionMode::Footprint) return;
         footprint_.report(st);
     }
@@ -117,7 +131,9 @@ public:
         thread_local PathDensities dens;
         const int maxVertices = ctx.maxBounces + 2;
         const float ux = rng.uniform(), uy = rng.uniform();
-        cameraSubpath(ctx, float(px) + ux, float(py) + uy, rng, maxVertices, specular_, camera);
+        const float cx = float(px) + ux, cy = float(py) + uy;  // raster point of every t >= 2 path
+        cameraSubpath(ctx, cx, cy, rng, maxVertices, specular_, camera);
+        const bool collect = vmis_ && variance_.collecting();
         lightSubpath(ctx, rng, maxVertices - 1, specular_, light,
                      emission_->kind() == EmissionKind::Power ? nullptr : emission_.get());
         // Strategy 1's density for the light subpath's vertex 0, from its vertex 1 (for all s >= 2).
@@ -164,7 +180,11 @@ public:
                     } else {
                         connectionDensities(ctx, light, s, camera, t, dens);
                         if (resample_) vertex0Densities(light, s, camera, t, lightPathS1, dens);
-                        w = misWeight(dens, s, exponent_);
+                        w = misWeight(dens, s, exponent_, vmis_ ? variance_.scales(c.x, c.y, n) : nullptr);
+                        if (collect) {  // t = 1: only the sum of v^2 (variance_mis.h)
+                            const int64_t k = variance_.slot(c.x, c.y, n, s, 1);
+                            if (k >= 0) sink.stat(uint32_t(k), c.value * c.value);
+                        }
                     }
                     sink.splat(0, c.x, c.y, w * c.value);
                     if (strategies_ && n <= strategiesMax_) {
@@ -181,7 +201,11 @@ public:
                 } else {
                     connectionDensities(ctx, *lightPath, s, camera, t, dens);
                     if (resample_) vertex0Densities(*lightPath, s, camera, t, s == 1 ? s1PdfA : lightPathS1, dens);
-                    w = misWeight(dens, s, exponent_);
+                    w = misWeight(dens, s, exponent_, vmis_ ? variance_.scales(cx, cy, n) : nullptr);
+                    if (collect) {
+                        const int64_t k = variance_.slot(cx, cy, n, s, 0);
+                        if (k >= 0) sink.stat(uint32_t(k), value), sink.stat(uint32_t(k + 1), value * value);
+                    }
                 }
                 L += w * value;
                 if (strategies_ && n <= strategiesMax_) {
@@ -223,6 +247,8 @@ private:
     EmissionMode emissionMode_;
     float exponent_ = 2;
     EmissionFootprint footprint_;
+    bool vmis_ = false;
+    VarianceMis variance_;
     bool specular_ = true;
     std::vector<std::string> layers_;
     int layerIndex_[13][13] = {};
@@ -236,7 +262,8 @@ std::vector<ParamSpec> bdptParams() {
             {"strategies_max", "5", "longest path, in vertices s + t, with strategy images"},
             {"light_sampler", "tree", "light selection of the s = 1 strategy: tree (light BVH), power or uniform"},
             {"light_paths", "image", "luminaire choice of light subpaths: image (estimated contribution) or power"},
-            {"emission", "footprint", "directly seen emission (two-vertex paths): footprint, veach, camera or light"}};
+            {"emission", "footprint", "directly seen emission (two-vertex paths): footprint, veach, camera or light"},
+            {"vmis", "false", "variance-aware MIS for paths of 3-8 vertices: densities scaled by 1 / the strategy's measured variance"}};
 }
 
 std::unique_ptr<Integrator> makeBdpt(const ParamMap& params) { return std::make_unique<Bdpt>(params); }

@@ -69,6 +69,7 @@ std::string testName(std::string variant) {
 // (bdpt's defaults are emission=footprint mis=balance: the registry cases.)
 const std::vector<std::string> kEmissionVariants = {"bdpt:emission=camera", "bdpt:emission=veach",
                                                     "bdpt:emission=light",  "bdpt:mis=power",
+                                                    "bdpt:vmis=true",
                                                     "lt:emission=camera",   "lt:emission=veach",
                                                     "lt:emission=footprint"};
 
@@ -239,7 +240,9 @@ INSTANTIATE_TEST_SUITE_P(Emission, Agreement,
                                          AgreementCase{"scene4.geom", "bdpt:mis=power"},
                                          AgreementCase{"scene2.geom", "bdpt:emission=camera"},
                                          AgreementCase{"scene4.geom", "lt:emission=footprint"},
-                                         AgreementCase{"scene2.geom", "lt:emission=camera"}),
+                                         AgreementCase{"scene2.geom", "lt:emission=camera"},
+                                         AgreementCase{"scene5.geom", "bdpt:vmis=true"},
+                                         AgreementCase{"scene4.geom", "bdpt:vmis=true"}),
                          [](const auto& info) {
                              return info.param.scene.substr(0, info.param.scene.find('.')) + "_" +
                                     testName(info.param.integrator);

@@ -13,6 +13,7 @@
 
 #include "core/emission_mis.h"
 #include "core/subpath.h"
+#include "core/variance_mis.h"
 #include "test_util.h"
 
 namespace {
@@ -84,6 +85,20 @@ void checkScene(const tb::Scene& scene, bool specular, int maxBounces, int paths
                         sum += w;
                     }
                     EXPECT_NEAR(sum, 1.0, 1e-4) << "(s,t)=(" << s << "," << t << ") beta " << beta;
+                    // Variance-aware MIS: densities scaled by c_i (variance_mis.h), c in [1, 1e6].
+                    std::vector<float> c(n);
+                    for (float& ci : c) ci = std::exp(float(rng.uniform()) * 13.8f);
+                    double cden = 0, csum = 0;
+                    for (int i = 0; i <= n; ++i)
+                        if (tb::strategyValid(ref, i)) cden += std::pow(p[i] * (i < n ? c[i] : 1.0), beta);
+                    for (int i = 0; i <= n; ++i) {
+                        if (!tb::strategyValid(ref, i) || p[i] == 0) continue;
+                        const double w = tb::misWeight(ref, i, beta, c.data());
+                        EXPECT_NEAR(w, std::pow(p[i] * (i < n ? c[i] : 1.0), beta) / cden, 1e-4)
+                            << "scaled strategy " << i << " of (s,t)=(" << s << "," << t << ")";
+                        csum += w;
+                    }
+                    EXPECT_NEAR(csum, 1.0, 1e-4) << "scaled (s,t)=(" << s << "," << t << ") beta " << beta;
                 }
                 EXPECT_GT(p[s], 0.0) << "the sampled strategy has zero density";
                 EXPECT_TRUE(tb::strategyValid(ref, s));
@@ -289,3 +304,55 @@ TEST(TwoVertexWeights, FootprintKappaFromCoverage) {
 }
 
 }  // namespace
+
+// Variance-aware MIS statistics: the scales follow the inverse variances the
+// sums imply (the camera strategy's -E[v]^2 term, none for t = 1), unseen
+// strategies take the smallest scale, and nothing adapts before kFirstUse passes.
+TEST(VarianceMis, ScalesAreInverseVariancesOfTheStrategies) {
+    tb::VarianceMis vm;
+    vm.init(20, 17, 5);  // blocks of 16: 2 x 2, the last ones partial; paths of 3-5 vertices
+    std::vector<double> stats(vm.slots(), 0.0);
+    // Slots are distinct and in range.
+    std::vector<int> used(vm.slots(), 0);
+    for (float y : {0.5f, 16.5f})
+        for (float x : {0.5f, 19.5f})
+            for (int n = 3; n <= 5; ++n)
+                for (int s = 0; s < n; ++s)
+                    for (int k = 0; k < 2; ++k) {
+                        const int64_t i = vm.slot(x, y, n, s, k);
+                        ASSERT_GE(i, 0);
+                        ASSERT_LT(i, int64_t(vm.slots()));
+                        ++used[size_t(i)];
+                    }
+    for (int u : used) EXPECT_EQ(u, 1);
+    EXPECT_EQ(vm.slot(0.5f, 0.5f, 2, 0, 0), -1);
+    EXPECT_EQ(vm.slot(0.5f, 0.5f, 6, 0, 0), -1);
+    // Block (0, 0): 256 pixels, 3-vertex paths. s = 0: constant v = 0.5 (V = 0,
+    // the furnace); s = 1: v = 1 or 0 with equal odds (V = 1/4); s = 2 (t = 1):
+    // splats of v = 2 at 1/8 per pixel-pass (V = E[v^2] = 1/2).
+    const double passes = 4, N = 256 * passes;
+    auto put = [&](int s, double sum, double sum2) {
+        stats[size_t(vm.slot(1, 1, 3, s, 0))] = sum;
+        stats[size_t(vm.slot(1, 1, 3, s, 1))] = sum2;
+    };
+    put(0, 0.5 * N, 0.25 * N);
+    put(1, 0.5 * N, 0.5 * N);
+    put(2, 0, 4 * N / 8);
+    // 4-vertex paths: only s = 1 seen; s = 0, 2, 3 take its scale.
+    stats[size_t(vm.slot(1, 1, 4, 1, 0))] = N;
+    stats[size_t(vm.slot(1, 1, 4, 1, 1))] = 3 * N;
+    vm.update(stats, 1);
+    EXPECT_EQ(vm.scales(1, 1, 3), nullptr) << "adapted before kFirstUse passes";
+    vm.update(stats, int64_t(passes));
+    const float* c = vm.scales(1, 1, 3);
+    ASSERT_NE(c, nullptr);
+    EXPECT_FLOAT_EQ(c[2], 1.0f);         // the largest variance
+    EXPECT_FLOAT_EQ(c[1], 2.0f);         // V = 1/4 against 1/2
+    EXPECT_FLOAT_EQ(c[0], 1e6f);         // V = 0, clamped to 1e-6 of the largest
+    const float* c4 = vm.scales(1, 1, 4);
+    ASSERT_NE(c4, nullptr);
+    for (int s = 0; s < 4; ++s) EXPECT_FLOAT_EQ(c4[s], 1.0f);
+    EXPECT_EQ(vm.scales(1, 1, 5), nullptr) << "nothing seen: plain heuristic";
+    EXPECT_EQ(vm.scales(18, 1, 3), nullptr) << "another block";
+    EXPECT_EQ(vm.blocksAdapted(), 1);
+}
