@@ -7,8 +7,14 @@ Film::Film(int width, int height, int layers)
 
 void Film::addSplats(const std::vector<Splat>& s) {
     for (const Splat& sp : s) {
-        if (sp.layer == kStatsLayer) stats_[sp.pixel] += sp.value;
-        else sum_[sp.layer][sp.pixel] += sp.value;
+        if (sp.layer == kStatsLayer) {
+            stats_[sp.pixel] += sp.value;
+        } else if (sp.layer == kMomentsLayer) {
+            stats_[sp.pixel] += sp.value;
+            stats_[sp.pixel + 1] += double(sp.value) * sp.value;
+        } else {
+            sum_[sp.layer][sp.pixel] += sp.value;
+        }
     }
 }
 

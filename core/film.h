@@ -19,6 +19,9 @@ struct Splat {
 // A splat with this layer adds to slot `pixel` of the film's statistics
 // (integrator-defined sums, e.g. variance-aware MIS), not to an image.
 constexpr uint32_t kStatsLayer = 0xffffffffu;
+// ... and this one adds value to slot `pixel` and value^2 to the next (first
+// and second moments in one splat).
+constexpr uint32_t kMomentsLayer = 0xfffffffeu;
 
 class Film {
 public:

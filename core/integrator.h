@@ -38,9 +38,13 @@ public:
         if (px < 0 || py < 0 || px >= width_ || py >= height_ || v == 0) return;
         splats_->push_back({uint32_t(layer), uint32_t(py * width_ + px), v});
     }
-    // Adds v to the film's statistics slot (Integrator::statSlots).
+    // Adds v to the film's statistics slot (Integrator::statSlots); moments:
+    // v to `slot` and v^2 to `slot + 1`.
     void stat(uint32_t slot, float v) {
         if (v != 0) splats_->push_back({kStatsLayer, slot, v});
+    }
+    void statMoments(uint32_t slot, float v) {
+        if (v != 0) splats_->push_back({kMomentsLayer, slot, v});
     }
     // Contribution to the current pixel in an extra layer.
     void addPixel(int layer, float v) {

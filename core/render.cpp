@@ -115,7 +115,7 @@ RenderOutput render(const RenderContext& ctx, Integrator& integrator, const Rend
                             for (const Splat& e : sink.extras()) out.film.add(e.layer, pixel, checked(e.value, px, py, pass));
                         }
                     for (Splat& s : splats)
-                        s.value = s.layer == kStatsLayer ? (std::isfinite(s.value) ? s.value : 0.0f)
+                        s.value = s.layer >= kMomentsLayer ? (std::isfinite(s.value) ? s.value : 0.0f)
                                                          : checked(s.value, int(s.pixel % W), int(s.pixel / W), pass);
                     const Counters d = threadCounters() - before;
                     rays += d.rays, shadowRays += d.shadowRays, invalid += d.invalidSamples;

@@ -1,7 +1,6 @@
 #include "variance_mis.h"
 
 #include <algorithm>
-#include <cmath>
 
 namespace tb {
 
@@ -32,36 +31,25 @@ void VarianceMis::update(const std::vector<double>& stats, int64_t passesDone) {
     passesDone_ = passesDone;
     if (passesDone < kFirstUse) return;
     blocksAdapted_ = 0;
-    std::vector<double> V(kMaxVertices);
-    std::vector<bool> seen(kMaxVertices);
     for (int b = 0; b < blocks_; ++b) {
         const int bx = (b % blocksX_) * kBlock, by = (b / blocksX_) * kBlock;
         const double pixels = double(std::min(kBlock, width_ - bx)) * std::min(kBlock, height_ - by);
-        const double N = pixels * double(passesDone);  // camera samples (and pixel-passes) in the block
+        const double N = pixels * double(passesDone);  // camera samples in the block
         bool any = false;
         for (int n = 3; n <= nMax_; ++n) {
             const double* sum = stats.data() + size_t(b) * perBlock_ + offset(n);
-            double vMax = 0;
-            for (int s = 0; s < n; ++s) {
-                const double m1 = sum[2 * s] / N, m2 = sum[2 * s + 1] / N;
-                // t >= 2: one sample per pixel and pass; t = 1: compound Poisson (header).
-                V[s] = s < n - 1 ? std::max(m2 - m1 * m1, 0.0) : m2;
-                seen[s] = s < n - 1 ? sum[2 * s] > 0 : sum[2 * s + 1] > 0;
-                if (seen[s]) vMax = std::max(vMax, V[s]);
-            }
-            uint8_t& ready = ready_[size_t(b) * (kMaxVertices + 1) + n];
-            ready = vMax > 0;
-            if (!ready) continue;
-            any = true;
             float* c = c_.data() + (size_t(b) * perBlock_ + offset(n)) / 2;
-            float cMin = INFINITY;
-            for (int s = 0; s < n; ++s)
-                if (seen[s]) {
-                    c[s] = float(vMax / std::max(V[s], 1e-6 * vMax));  // in [1, 1e6]
-                    cMin = std::min(cMin, c[s]);
-                }
-            for (int s = 0; s < n; ++s)
-                if (!seen[s]) c[s] = cMin;
+            bool seen = false;
+            for (int s = 0; s < n; ++s) {
+                c[s] = 1;  // t = 1, and a camera strategy not seen yet: the heuristic's own weight
+                if (s == n - 1 || !(sum[2 * s] > 0)) continue;
+                const double m1 = sum[2 * s] / N, m2 = sum[2 * s + 1] / N;
+                const double V = std::max(m2 - m1 * m1, 0.0);
+                c[s] = float(m2 / std::max(V, 1e-6 * m2));  // kappa_s in [1, 1e6]
+                seen = true;
+            }
+            ready_[size_t(b) * (kMaxVertices + 1) + n] = seen;
+            any |= seen;
         }
         blocksAdapted_ += any;
     }

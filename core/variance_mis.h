@@ -1,24 +1,31 @@
-// Variance-aware MIS (Grittmann, Georgiev, Slusallek and Krivanek 2019,
-// "Variance-Aware Multiple Importance Sampling", ACM TOG 38(6)): the balance
-// or power heuristic with each strategy's density scaled by c_i = 1 / V_i, the
-// inverse of the variance of that strategy's own (unweighted) pixel estimate,
-//   w_s = (c_s p_s)^beta / sum_i (c_i p_i)^beta.
-// Weights still sum to one over the strategies of every path, so each pass is
-// unbiased as long as its c_i were fixed before it began. The c_i come from the
-// passes already rendered: per 16 x 16 block of pixels, per path length n
-// (vertices) and strategy s, the sums of v and v^2 of every unweighted
-// contribution v. For a camera strategy (t >= 2), one sample per pixel per
-// pass: V = E[v^2] - E[v]^2. For t = 1, the pixel's pass estimate is a sum of
-// splats landing at random (compound Poisson): V = E[sum of v^2] per pixel and
-// pass, with no -E[v]^2 term. This is the footprint model of emission_mis.h
-// for every path length, measured instead of modelled: in a furnace the
-// camera strategy s = 0 is exact (V = 0) and gets the whole weight.
+// Variance-aware MIS for paths of three or more vertices: the footprint
+// model of emission_mis.h for every path length, measured instead of modelled.
+// The balance heuristic weighs strategies as inverse-second-moment weights
+// would (for a strategy used alone, m2_i = int f^2 / p_i), but what should
+// be weighed is each one's variance V_i = m2_i - mu^2 (Veach 1997, thm. 9.2:
+// the heuristic's loss is that missing mu^2 term). A camera strategy (t >= 2)
+// takes one sample per pixel and pass, so its variance is m2 - mu^2; the
+// t = 1 splats land at random in the pixel (a compound Poisson sum) and their
+// variance is m2 itself. So each camera strategy's density is scaled by
+//   c_s = kappa_s = m2_s / (m2_s - mu^2) >= 1,   t = 1: c = 1,
+//   w_s = (c_s p_s)^beta / sum_i (c_i p_i)^beta,
+// which is footprint's kappa for two-vertex paths. This is variance-aware MIS
+// in the sense of Grittmann, Georgiev, Slusallek and Krivanek 2019 ("Variance-
+// Aware Multiple Importance Sampling", ACM TOG 38(6)), whose c_i = 1 / V_i we
+// measured first: it lost 7-15% on scene1 and scene2, where the techniques are
+// complementary and the heuristic's own per-path adaptation already does
+// most of the work; the ratio above keeps it and corrects only the mu^2 term.
 //
-// Guards (a rare strategy seen few times must not get a huge c): a strategy
-// with no contribution yet in its block gets the smallest c of the others;
-// V is clamped to >= 1e-6 of the block's largest; statistics are collected in
-// the first kPasses passes only and used from pass kFirstUse on (before that,
-// and for n > kMaxVertices, every c_i = 1: the plain heuristic).
+// m1 = E[v] and m2 = E[v^2] of the unweighted contributions v come from the
+// passes already rendered, per 16 x 16 block of pixels, path length n and
+// strategy (the block mean stands in for each pixel's mu: that can only lower
+// kappa, towards the plain heuristic). In a furnace the camera strategy s = 0
+// is exact (V = 0, kappa clamped at 1e6) and takes the whole weight. Weights
+// still sum to one over the strategies of every path, and a pass uses only
+// what earlier passes measured, so each pass is unbiased. Statistics are
+// collected in the first kPasses passes and used from pass kFirstUse on
+// (before that, for strategies not seen yet and for n > kMaxVertices:
+// the plain heuristic).
 #pragma once
 
 #include <cstddef>
@@ -31,7 +38,7 @@ class VarianceMis {
 public:
     static constexpr int kBlock = 16;        // pixels per block side
     static constexpr int kMaxVertices = 8;   // longest path (s + t) that is adapted
-    static constexpr int kPasses = 16;       // passes that collect statistics
+    static constexpr int kPasses = 8;        // passes that collect statistics (2048 samples per block)
     static constexpr int kFirstUse = 2;      // first pass whose weights use them
 
     // Slots for an image of width x height and paths of up to maxVertices.

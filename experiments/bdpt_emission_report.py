@@ -46,7 +46,11 @@ def paired_table(d, tb, default):
     pairs = [("bdpt_footprint_power", "bdpt_veach_power", "footprint / veach (power)"),
              ("bdpt_footprint_balance", "bdpt_veach_balance", "footprint / veach (balance)"),
              ("bdpt_footprint_balance", "bdpt_footprint_power", "balance / power (footprint)"),
-             ("bdpt_veach_balance", "bdpt_veach_power", "balance / power (veach)")]
+             ("bdpt_veach_balance", "bdpt_veach_power", "balance / power (veach)"),
+             ("bdpt_footprint_balance_vmis", "bdpt_footprint_balance", "vmis / plain (footprint, balance)"),
+             ("bdpt_footprint_power_vmis", "bdpt_footprint_power", "vmis / plain (footprint, power)")]
+    present = {r["label"] for r in rows}
+    pairs = [p for p in pairs if p[0] in present and p[1] in present]
     scenes = []
     for r in rows:
         if r["scene"] not in scenes:
@@ -56,7 +60,7 @@ def paired_table(d, tb, default):
            "pair trace the same paths)\n",
            "MSE ratio A / B, median over repeats of the per-repeat ratio (< 1: A better); whole image / away from "
            "the luminaires / luminaire pixels.\n",
-           "| scene | " + " | ".join(p[2] for p in pairs) + f" | {default} / best of the four (whole) |",
+           "| scene | " + " | ".join(p[2] for p in pairs) + f" | {default} / best bdpt choice (whole) |",
            "|---|" + "---|" * (len(pairs) + 1)]
     for s in scenes:
         ref = os.path.join(d, next(r["reference"] for r in rows if r["scene"] == s))
@@ -73,7 +77,7 @@ def paired_table(d, tb, default):
             i = statistics.median(float(ra[k]["mse_indirect"]) / float(rb[k]["mse_indirect"]) for k in ks)
             l = statistics.median(lum(ra[k]) / lum(rb[k]) for k in ks if lum(rb[k]) > 0)
             cells.append(f"{w:.3f} / {i:.3f} / {l:.3f}")
-        labs = ["bdpt_veach_power", "bdpt_veach_balance", "bdpt_footprint_power", "bdpt_footprint_balance"]
+        labs = [l for l in BDPT_CHOICES if l in present]
         by = {l: {r["repeat"]: float(r["mse"]) for r in rows if r["scene"] == s and r["label"] == l} for l in labs}
         ks = sorted(set.intersection(*(set(v) for v in by.values())))
         best = statistics.median(by[default][k] / min(by[l][k] for l in labs) for k in ks)
@@ -84,7 +88,7 @@ def paired_table(d, tb, default):
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("dir", nargs="?", default=os.path.join(ROOT, "results", "bdpt_emission"))
-    ap.add_argument("--default", default="bdpt_footprint_balance", help="the label of bdpt's default")
+    ap.add_argument("--default", default="bdpt_footprint_balance_vmis", help="the label of bdpt's default")
     ap.add_argument("--paired", default=os.path.join(ROOT, "results", "bdpt_emission_paired"),
                     help="folder of experiments/configs/bdpt_emission_paired.toml (equal spp, same seeds)")
     ap.add_argument("--build", default=os.environ.get("TESTBED_BUILD", os.path.join(ROOT, "build")))

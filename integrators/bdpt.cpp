@@ -64,9 +64,9 @@ public:
         return uint64_t(ctx.camera.width()) * ctx.camera.height() * uint64_t(ctx.maxBounces + 1) * (strategies_ ? 3 : 1) *
                sizeof(Splat) +
                (emissionMode_ == EmissionMode::Footprint ? EmissionFootprint::bytesFor(ctx.camera.width(), ctx.camera.height()) : 0) +
-               // variance-aware MIS: its sums, and up to two statistics splats per strategy and sample
+               // variance-aware MIS: one moments splat per camera strategy and sample, and its sums
                (vmis_ ? uint64_t(ctx.camera.width()) * ctx.camera.height() *
-                            (uint64_t(ctx.maxBounces + 2) * (ctx.maxBounces + 3) * sizeof(Splat) + 8) : 0);
+                            (uint64_t(ctx.maxBounces + 2) * (ctx.maxBounces + 3) / 2 * sizeof(Splat) + 8) : 0);
     }
 
     std::string effects() const override {
@@ -180,11 +180,8 @@ public:
                     } else {
                         connectionDensities(ctx, light, s, camera, t, dens);
                         if (resample_) vertex0Densities(light, s, camera, t, lightPathS1, dens);
+                        // t = 1 keeps c = 1 (variance_mis.h): nothing to measure
                         w = misWeight(dens, s, exponent_, vmis_ ? variance_.scales(c.x, c.y, n) : nullptr);
-                        if (collect) {  // t = 1: only the sum of v^2 (variance_mis.h)
-                            const int64_t k = variance_.slot(c.x, c.y, n, s, 1);
-                            if (k >= 0) sink.stat(uint32_t(k), c.value * c.value);
-                        }
                     }
                     sink.splat(0, c.x, c.y, w * c.value);
                     if (strategies_ && n <= strategiesMax_) {
@@ -204,7 +201,7 @@ public:
                     w = misWeight(dens, s, exponent_, vmis_ ? variance_.scales(cx, cy, n) : nullptr);
                     if (collect) {
                         const int64_t k = variance_.slot(cx, cy, n, s, 0);
-                        if (k >= 0) sink.stat(uint32_t(k), value), sink.stat(uint32_t(k + 1), value * value);
+                        if (k >= 0) sink.statMoments(uint32_t(k), value);
                     }
                 }
                 L += w * value;
@@ -263,7 +260,7 @@ std::vector<ParamSpec> bdptParams() {
             {"light_sampler", "tree", "light selection of the s = 1 strategy: tree (light BVH), power or uniform"},
             {"light_paths", "image", "luminaire choice of light subpaths: image (estimated contribution) or power"},
             {"emission", "footprint", "directly seen emission (two-vertex paths): footprint, veach, camera or light"},
-            {"vmis", "false", "variance-aware MIS for paths of 3-8 vertices: densities scaled by 1 / the strategy's measured variance"}};
+            {"vmis", "true", "variance-aware MIS for paths of 3-8 vertices: camera strategies' densities scaled by m2 / (m2 - mu^2), measured"}};
 }
 
 std::unique_ptr<Integrator> makeBdpt(const ParamMap& params) { return std::make_unique<Bdpt>(params); }

@@ -66,10 +66,10 @@ std::string testName(std::string variant) {
         if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
     return variant;
 }
-// (bdpt's defaults are emission=footprint mis=balance: the registry cases.)
+// (bdpt's defaults are emission=footprint mis=balance vmis=true: the registry cases.)
 const std::vector<std::string> kEmissionVariants = {"bdpt:emission=camera", "bdpt:emission=veach",
                                                     "bdpt:emission=light",  "bdpt:mis=power",
-                                                    "bdpt:vmis=true",
+                                                    "bdpt:vmis=false",
                                                     "lt:emission=camera",   "lt:emission=veach",
                                                     "lt:emission=footprint"};
 
@@ -241,8 +241,7 @@ INSTANTIATE_TEST_SUITE_P(Emission, Agreement,
                                          AgreementCase{"scene2.geom", "bdpt:emission=camera"},
                                          AgreementCase{"scene4.geom", "lt:emission=footprint"},
                                          AgreementCase{"scene2.geom", "lt:emission=camera"},
-                                         AgreementCase{"scene5.geom", "bdpt:vmis=true"},
-                                         AgreementCase{"scene4.geom", "bdpt:vmis=true"}),
+                                         AgreementCase{"scene4.geom", "bdpt:vmis=false"}),
                          [](const auto& info) {
                              return info.param.scene.substr(0, info.param.scene.find('.')) + "_" +
                                     testName(info.param.integrator);

@@ -305,9 +305,9 @@ TEST(TwoVertexWeights, FootprintKappaFromCoverage) {
 
 }  // namespace
 
-// Variance-aware MIS statistics: the scales follow the inverse variances the
-// sums imply (the camera strategy's -E[v]^2 term, none for t = 1), unseen
-// strategies take the smallest scale, and nothing adapts before kFirstUse passes.
+// Variance-aware MIS statistics: a camera strategy's scale is kappa = m2 / (m2 - m1^2)
+// from the sums, t = 1 and strategies not seen keep 1, and nothing adapts
+// before kFirstUse passes.
 TEST(VarianceMis, ScalesAreInverseVariancesOfTheStrategies) {
     tb::VarianceMis vm;
     vm.init(20, 17, 5);  // blocks of 16: 2 x 2, the last ones partial; paths of 3-5 vertices
@@ -328,8 +328,8 @@ TEST(VarianceMis, ScalesAreInverseVariancesOfTheStrategies) {
     EXPECT_EQ(vm.slot(0.5f, 0.5f, 2, 0, 0), -1);
     EXPECT_EQ(vm.slot(0.5f, 0.5f, 6, 0, 0), -1);
     // Block (0, 0): 256 pixels, 3-vertex paths. s = 0: constant v = 0.5 (V = 0,
-    // the furnace); s = 1: v = 1 or 0 with equal odds (V = 1/4); s = 2 (t = 1):
-    // splats of v = 2 at 1/8 per pixel-pass (V = E[v^2] = 1/2).
+    // the furnace); s = 1: v = 1 or 0 with equal odds (m2 = 1/2, V = 1/4); s = 2
+    // (t = 1): splats of v = 2 at 1/8 per pixel-pass (ignored: c = 1).
     const double passes = 4, N = 256 * passes;
     auto put = [&](int s, double sum, double sum2) {
         stats[size_t(vm.slot(1, 1, 3, s, 0))] = sum;
@@ -338,7 +338,9 @@ TEST(VarianceMis, ScalesAreInverseVariancesOfTheStrategies) {
     put(0, 0.5 * N, 0.25 * N);
     put(1, 0.5 * N, 0.5 * N);
     put(2, 0, 4 * N / 8);
-    // 4-vertex paths: only s = 1 seen; s = 0, 2, 3 take its scale.
+    // 4-vertex paths: only s = 1 seen (m2 = 3, V = 2); the others keep 1.
+    // 5-vertex paths: only t = 1 seen: nothing to adapt.
+    stats[size_t(vm.slot(1, 1, 5, 4, 1))] = N;
     stats[size_t(vm.slot(1, 1, 4, 1, 0))] = N;
     stats[size_t(vm.slot(1, 1, 4, 1, 1))] = 3 * N;
     vm.update(stats, 1);
@@ -346,13 +348,13 @@ TEST(VarianceMis, ScalesAreInverseVariancesOfTheStrategies) {
     vm.update(stats, int64_t(passes));
     const float* c = vm.scales(1, 1, 3);
     ASSERT_NE(c, nullptr);
-    EXPECT_FLOAT_EQ(c[2], 1.0f);         // the largest variance
-    EXPECT_FLOAT_EQ(c[1], 2.0f);         // V = 1/4 against 1/2
-    EXPECT_FLOAT_EQ(c[0], 1e6f);         // V = 0, clamped to 1e-6 of the largest
+    EXPECT_FLOAT_EQ(c[2], 1.0f);         // t = 1
+    EXPECT_FLOAT_EQ(c[1], 2.0f);         // (1/2) / (1/4)
+    EXPECT_FLOAT_EQ(c[0], 1e6f);         // V = 0, clamped to 1e-6 of m2
     const float* c4 = vm.scales(1, 1, 4);
     ASSERT_NE(c4, nullptr);
-    for (int s = 0; s < 4; ++s) EXPECT_FLOAT_EQ(c4[s], 1.0f);
-    EXPECT_EQ(vm.scales(1, 1, 5), nullptr) << "nothing seen: plain heuristic";
+    for (int s = 0; s < 4; ++s) EXPECT_FLOAT_EQ(c4[s], s == 1 ? 1.5f : 1.0f) << "s = " << s;
+    EXPECT_EQ(vm.scales(1, 1, 5), nullptr) << "only splats seen: plain heuristic";
     EXPECT_EQ(vm.scales(18, 1, 3), nullptr) << "another block";
     EXPECT_EQ(vm.blocksAdapted(), 1);
 }
