@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #include "params.h"
 
@@ -43,7 +46,134 @@ float angleBetween(Vec3 a, Vec3 b) {
     return 2 * std::asin(std::min(1.0f, length(b - a) / 2));
 }
 
+// Four floats in one SSE register where there is one (x86-64 always), else
+// four scalars: the same IEEE operations lane by lane either way.
+#if defined(__SSE2__)
+struct F4 {
+    __m128 v;
+    static F4 load(const float* a) { return {_mm_load_ps(a)}; }
+    static F4 all(float x) { return {_mm_set1_ps(x)}; }
+    void store(float* a) const { _mm_storeu_ps(a, v); }
+};
+inline F4 operator+(F4 a, F4 b) { return {_mm_add_ps(a.v, b.v)}; }
+inline F4 operator-(F4 a, F4 b) { return {_mm_sub_ps(a.v, b.v)}; }
+inline F4 operator*(F4 a, F4 b) { return {_mm_mul_ps(a.v, b.v)}; }
+inline F4 operator/(F4 a, F4 b) { return {_mm_div_ps(a.v, b.v)}; }
+inline F4 min(F4 a, F4 b) { return {_mm_min_ps(a.v, b.v)}; }
+inline F4 max(F4 a, F4 b) { return {_mm_max_ps(a.v, b.v)}; }
+inline F4 sqrt(F4 a) { return {_mm_sqrt_ps(a.v)}; }
+inline F4 abs(F4 a) { return {_mm_andnot_ps(_mm_set1_ps(-0.0f), a.v)}; }
+struct M4 {
+    __m128 v;
+};
+inline M4 operator<(F4 a, F4 b) { return {_mm_cmplt_ps(a.v, b.v)}; }
+inline M4 operator<=(F4 a, F4 b) { return {_mm_cmple_ps(a.v, b.v)}; }
+inline M4 operator&(M4 a, M4 b) { return {_mm_and_ps(a.v, b.v)}; }
+inline M4 andNot(M4 a, M4 b) { return {_mm_andnot_ps(b.v, a.v)}; }  // a and not b
+inline F4 select(M4 m, F4 a, F4 b) { return {_mm_or_ps(_mm_and_ps(m.v, a.v), _mm_andnot_ps(m.v, b.v))}; }
+inline M4 allMask(bool b) { return {_mm_castsi128_ps(_mm_set1_epi32(b ? -1 : 0))}; }
+#else
+struct F4 {
+    float v[4];
+    static F4 load(const float* a) { return {{a[0], a[1], a[2], a[3]}}; }
+    static F4 all(float x) { return {{x, x, x, x}}; }
+    void store(float* a) const { for (int i = 0; i < 4; ++i) a[i] = v[i]; }
+};
+struct M4 {
+    bool v[4];
+};
+template <class Op>
+inline F4 map(F4 a, F4 b, Op op) { return {{op(a.v[0], b.v[0]), op(a.v[1], b.v[1]), op(a.v[2], b.v[2]), op(a.v[3], b.v[3])}}; }
+template <class Op>
+inline M4 cmp(F4 a, F4 b, Op op) { return {{op(a.v[0], b.v[0]), op(a.v[1], b.v[1]), op(a.v[2], b.v[2]), op(a.v[3], b.v[3])}}; }
+inline F4 operator+(F4 a, F4 b) { return map(a, b, [](float x, float y) { return x + y; }); }
+inline F4 operator-(F4 a, F4 b) { return map(a, b, [](float x, float y) { return x - y; }); }
+inline F4 operator*(F4 a, F4 b) { return map(a, b, [](float x, float y) { return x * y; }); }
+inline F4 operator/(F4 a, F4 b) { return map(a, b, [](float x, float y) { return x / y; }); }
+inline F4 min(F4 a, F4 b) { return map(a, b, [](float x, float y) { return y < x ? y : x; }); }
+inline F4 max(F4 a, F4 b) { return map(a, b, [](float x, float y) { return y > x ? y : x; }); }
+inline F4 sqrt(F4 a) { return map(a, a, [](float x, float) { return std::sqrt(x); }); }
+inline F4 abs(F4 a) { return map(a, a, [](float x, float) { return std::fabs(x); }); }
+inline M4 operator<(F4 a, F4 b) { return cmp(a, b, [](float x, float y) { return x < y; }); }
+inline M4 operator<=(F4 a, F4 b) { return cmp(a, b, [](float x, float y) { return x <= y; }); }
+inline M4 operator&(M4 a, M4 b) { return {{a.v[0] && b.v[0], a.v[1] && b.v[1], a.v[2] && b.v[2], a.v[3] && b.v[3]}}; }
+inline M4 andNot(M4 a, M4 b) { return {{a.v[0] && !b.v[0], a.v[1] && !b.v[1], a.v[2] && !b.v[2], a.v[3] && !b.v[3]}}; }
+inline F4 select(M4 m, F4 a, F4 b) {
+    return {{m.v[0] ? a.v[0] : b.v[0], m.v[1] ? a.v[1] : b.v[1], m.v[2] ? a.v[2] : b.v[2], m.v[3] ? a.v[3] : b.v[3]}};
+}
+inline M4 allMask(bool b) { return {{b, b, b, b}}; }
+#endif
+
+// LightBounds::Importance (as NodeBounds::importanceRatio) for four lanes at
+// once, every angle kept as the pair (D cos, D sin) with D = |p - pc|, so that
+// no division, arc cosine or 1 / D is needed and the square roots are
+// independent of one another:
+//   theta_w  between the cone axis and p:        (w . d, |d|^2 - (w . d)^2)^(1/2)
+//   theta_b  half-angle of the bounding sphere:  ((|d|^2 - r^2)^(1/2), r)
+//   theta_x = max(0, theta_w - theta_o), theta' = max(0, theta_x - theta_b),
+//            cos(a - b) = cos a cos b + sin a sin b, and the clamp where cos a > cos b;
+//   receiver |cos theta_i| from |n . d|, bounded by cos max(0, theta_i - theta_b).
+// num = phi cos theta' cos theta_i' (times D^2 D^2 / |d|^4 = 1), d2 = max(|d|^2, d2min).
+inline void importance4(const LightSampler::Block& b, int o, Vec3 p, Vec3 n, M4 hasN, float* num, float* d2) {
+    const F4 dx = F4::all(p.x) - F4::load(b.pcx + o), dy = F4::all(p.y) - F4::load(b.pcy + o),
+             dz = F4::all(p.z) - F4::load(b.pcz + o);
+    const F4 dc2 = dx * dx + dy * dy + dz * dz;
+    const F4 r = F4::load(b.r + o), zero = F4::all(0);
+    const F4 dist = sqrt(dc2);
+    const F4 cW = F4::load(b.wx + o) * dx + F4::load(b.wy + o) * dy + F4::load(b.wz + o) * dz;
+    const F4 sW = sqrt(max(zero, dc2 - cW * cW));
+    const F4 cB = sqrt(max(zero, dc2 - r * r));  // sB = r outside the sphere
+    const F4 cosO = F4::load(b.cosThetaO + o), sinO = F4::load(b.sinThetaO + o);
+    const M4 clampX = cosO * dist < cW;  // cos theta_w > cos theta_o: theta_x = 0
+    const F4 cX = select(clampX, dist, cW * cosO + sW * sinO);
+    const F4 sX = select(clampX, zero, sW * cosO - cW * sinO);
+    const M4 clampP = cB < cX;  // theta_x < theta_b: theta' = 0
+    const F4 cP = select(clampP, dc2, cX * cB + sX * r);  // D^2 cos theta'
+    const M4 behind = andNot(cP <= F4::load(b.cosThetaE + o) * dc2, clampX);
+    const F4 nd = F4::all(n.x) * dx + F4::all(n.y) * dy + F4::all(n.z) * dz;
+    const F4 cI = abs(nd), sI = sqrt(max(zero, dc2 - cI * cI));
+    const F4 cR = select(hasN & (cI <= cB), cI * cB + sI * r, dc2);  // D^2 cos theta_i'
+    const F4 phi = F4::load(b.phi + o);
+    const F4 inv = F4::all(1) / max(dc2, F4::all(1e-30f));
+    const F4 outside = max(zero, phi * (cP * inv) * (cR * inv));
+    const M4 inside = dc2 < r * r;  // every direction possible: theta' = 0, receiver bound 1
+    select(inside, phi, select(behind, zero, outside)).store(num);
+    max(dc2, F4::load(b.d2min + o)).store(d2);
+}
+
+// Probability of the first of two nodes: I0 / (I0 + I1) with I = num / d2,
+// as num0 d2_1 / (num0 d2_1 + num1 d2_0); negative if both are 0.
+inline float firstProb(const float* num, const float* d2, int a) {
+    const float x = num[a] * d2[a + 1], y = num[a + 1] * d2[a];
+    return x + y > 0 ? x / (x + y) : -1.0f;
+}
+
+// Descend into the first node with probability p0: rescale u to [0, 1) for the next choice.
+inline bool takeFirst(float& u, float p0, float& pmf) {
+    if (u < p0) {
+        u = std::min(u / p0, 0x1.fffffep-1f);
+        pmf *= p0;
+        return true;
+    }
+    u = std::min((u - p0) / (1 - p0), 0x1.fffffep-1f);
+    pmf *= 1 - p0;
+    return false;
+}
+
 }  // namespace
+
+void LightSampler::importanceBlock(const Block& b, Vec3 p, Vec3 n, float num[Block::kLanes], float d2[Block::kLanes]) {
+    const M4 hasN = allMask(n.x != 0 || n.y != 0 || n.z != 0);
+    importance4(b, 0, p, n, hasN, num, d2);
+    importance4(b, 4, p, n, hasN, num + 4, d2 + 4);
+}
+
+void LightSampler::Block::set(int lane, const NodeBounds& nb) {
+    pcx[lane] = nb.pc.x, pcy[lane] = nb.pc.y, pcz[lane] = nb.pc.z;
+    wx[lane] = nb.w.x, wy[lane] = nb.w.y, wz[lane] = nb.w.z;
+    r[lane] = nb.r, d2min[lane] = nb.d2min, phi[lane] = nb.phi;
+    cosThetaO[lane] = nb.cosThetaO, sinThetaO[lane] = nb.sinThetaO, cosThetaE[lane] = nb.cosThetaE;
+}
 
 LightBounds lightBounds(const Primitive& prim) {
     LightBounds b;
@@ -146,16 +276,6 @@ LightSampler::Importance LightSampler::NodeBounds::importanceRatio(Vec3 p, Vec3 
     return {std::max(num, 0.0f), d2};
 }
 
-// Probability of the first child: I0 / (I0 + I1) with I = num / d2, as
-// num0 d2_1 / (num0 d2_1 + num1 d2_0); negative if both are 0. sample() and
-// pmf() both call this, so they agree to the bit.
-inline float LightSampler::firstChildProb(int node, Vec3 p, Vec3 n) const {
-    const Importance a = nodes_[node + 1].bounds.importanceRatio(p, n);
-    const Importance b = nodes_[nodes_[node].index].bounds.importanceRatio(p, n);
-    const float x = a.num * b.d2, y = b.num * a.d2;
-    return x + y > 0 ? x / (x + y) : -1.0f;
-}
-
 float lightImportance(const LightBounds& b, Vec3 p, Vec3 n) {
     const auto i = LightSampler::NodeBounds::from(b).importanceRatio(p, n);
     return i.num / i.d2;
@@ -170,23 +290,27 @@ LightSampler::LightSampler(const Scene& scene, LightSamplerKind kind)
     std::vector<int> order(n);
     for (int i = 0; i < n; ++i) lb[i] = lightBounds(scene.primitive(scene.lightPrim(i))), order[i] = i;
     trail_.assign(n, 0);
-    nodes_.reserve(2 * n);
-    build(order, 0, n, lb, 0, 0);
+    std::vector<Node> nodes;
+    nodes.reserve(2 * n);
+    build(nodes, order, 0, n, lb, 0, 0);
+    nodeCount_ = static_cast<int>(nodes.size());
+    blocks_.reserve(nodes.size() / 2 + 1);
+    buildBlock(nodes, 0);
     buildSeconds_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
 // Median split of the centroids along their longest axis: light counts halve
 // at every level, so depth is ceil(log2 N) + 1.
-int LightSampler::build(std::vector<int>& lights, int begin, int end, const std::vector<LightBounds>& lb,
-                        uint64_t trail, int depth) {
-    const int self = static_cast<int>(nodes_.size());
-    nodes_.push_back({});
+int LightSampler::build(std::vector<Node>& nodes, std::vector<int>& lights, int begin, int end,
+                        const std::vector<LightBounds>& lb, uint64_t trail, int depth) {
+    const int self = static_cast<int>(nodes.size());
+    nodes.push_back({});
     depth_ = std::max(depth_, depth + 1);
     if (end - begin == 1) {
         const int li = lights[begin];
-        nodes_[self].bounds = NodeBounds::from(lb[li]);
-        nodes_[self].index = li;
-        nodes_[self].leaf = true;
+        nodes[self].bounds = NodeBounds::from(lb[li]);
+        nodes[self].index = li;
+        nodes[self].leaf = true;
         trail_[li] = trail;
         return self;
     }
@@ -205,12 +329,42 @@ int LightSampler::build(std::vector<int>& lights, int begin, int end, const std:
         return ka < kb || (ka == kb && a < b);
     });
     const int mid = begin + (end - begin) / 2;
-    build(lights, begin, mid, lb, trail, depth + 1);
-    const int second = build(lights, mid, end, lb, trail | (uint64_t(1) << depth), depth + 1);
+    build(nodes, lights, begin, mid, lb, trail, depth + 1);
+    const int second = build(nodes, lights, mid, end, lb, trail | (uint64_t(1) << depth), depth + 1);
     LightBounds u;
     for (int i = begin; i < end; ++i) u = unionBounds(u, lb[lights[i]]);
-    nodes_[self].index = second;
-    nodes_[self].bounds = NodeBounds::from(u);
+    nodes[self].index = second;
+    nodes[self].bounds = NodeBounds::from(u);
+    return self;
+}
+
+// The block of interior node `node`: its children in lanes 0, 1, theirs in 2-5.
+int LightSampler::buildBlock(const std::vector<Node>& nodes, int node) {
+    const int self = static_cast<int>(blocks_.size());
+    blocks_.emplace_back();
+    Block empty;
+    NodeBounds none;
+    none.phi = 0, none.d2min = 1;
+    for (int lane = 0; lane < Block::kLanes; ++lane) empty.set(lane, none);
+    blocks_[self] = empty;
+    const int child[2] = {node + 1, nodes[node].index};
+    int next[6] = {0, 0, 0, 0, 0, 0};
+    for (int k = 0; k < 2; ++k) {
+        const Node& c = nodes[child[k]];
+        blocks_[self].set(k, c.bounds);
+        if (c.leaf) {
+            next[k] = -1 - c.index;
+            continue;
+        }
+        const int grand[2] = {child[k] + 1, c.index};
+        for (int g = 0; g < 2; ++g) {
+            const Node& gc = nodes[grand[g]];
+            const int lane = 2 + 2 * k + g;
+            blocks_[self].set(lane, gc.bounds);
+            next[lane] = gc.leaf ? -1 - gc.index : buildBlock(nodes, grand[g]);
+        }
+    }
+    std::copy(next, next + 6, blocks_[self].next);
     return self;
 }
 
@@ -228,22 +382,19 @@ LightChoice LightSampler::sample(Vec3 p, Vec3 n, float u) const {
         const int li = std::min(static_cast<int>(u * float(count)), count - 1);
         return {li, 1.0f / float(count)};
     }
-    int node = 0;
-    float pmf = 1;
-    for (;;) {
-        const Node& nd = nodes_[node];
-        if (nd.leaf) return {nd.index, pmf};
-        const float p0 = firstChildProb(node, p, n);
+    float pmf = 1, num[Block::kLanes], d2[Block::kLanes];
+    for (int bi = 0;;) {
+        const Block& b = blocks_[bi];
+        importanceBlock(b, p, n, num, d2);
+        float p0 = firstProb(num, d2, 0);
         if (p0 < 0) return {};
-        if (u < p0) {
-            u = std::min(u / p0, 0x1.fffffep-1f);
-            pmf *= p0;
-            node = node + 1;
-        } else {
-            u = std::min((u - p0) / (1 - p0), 0x1.fffffep-1f);
-            pmf *= 1 - p0;
-            node = nd.index;
-        }
+        const int k = takeFirst(u, p0, pmf) ? 0 : 1;
+        if (b.next[k] < 0) return {-1 - b.next[k], pmf};
+        p0 = firstProb(num, d2, 2 + 2 * k);
+        if (p0 < 0) return {};
+        const int lane = 2 + 2 * k + (takeFirst(u, p0, pmf) ? 0 : 1);
+        if (b.next[lane] < 0) return {-1 - b.next[lane], pmf};
+        bi = b.next[lane];
     }
 }
 
@@ -253,17 +404,23 @@ float LightSampler::pmf(Vec3 p, Vec3 n, int light) const {
     if (kind_ == LightSamplerKind::Power) return scene_.lightPickPmf(scene_.lightPrim(light));
     if (kind_ == LightSamplerKind::Uniform) return 1.0f / float(count);
     const uint64_t trail = trail_[light];
-    int node = 0, depth = 0;
-    float pmf = 1;
-    while (!nodes_[node].leaf) {
-        const Node& nd = nodes_[node];
-        const float p0 = firstChildProb(node, p, n);
+    float pmf = 1, num[Block::kLanes], d2[Block::kLanes];
+    for (int bi = 0, depth = 0;; depth += 2) {
+        const Block& b = blocks_[bi];
+        importanceBlock(b, p, n, num, d2);
+        float p0 = firstProb(num, d2, 0);
         if (p0 < 0) return 0;
-        if ((trail >> depth) & 1) pmf *= 1 - p0, node = nd.index;
-        else pmf *= p0, node = node + 1;
-        ++depth;
+        const int k = int((trail >> depth) & 1);
+        pmf *= k ? 1 - p0 : p0;
+        if (b.next[k] < 0) return pmf;
+        p0 = firstProb(num, d2, 2 + 2 * k);
+        if (p0 < 0) return 0;
+        const int g = int((trail >> (depth + 1)) & 1);
+        pmf *= g ? 1 - p0 : p0;
+        const int lane = 2 + 2 * k + g;
+        if (b.next[lane] < 0) return pmf;
+        bi = b.next[lane];
     }
-    return pmf;
 }
 
 LightPoint LightSampler::sampleLightPointAt(Vec3 p, Vec3 n, float uLight, Vec2 u) const {
@@ -280,7 +437,7 @@ LightPoint LightSampler::sampleLightPointAt(Vec3 p, Vec3 n, float uLight, Vec2 u
 }
 
 uint64_t LightSampler::memoryBytes() const {
-    return sizeof(*this) + nodes_.capacity() * sizeof(Node) + trail_.capacity() * sizeof(uint64_t);
+    return sizeof(*this) + blocks_.capacity() * sizeof(Block) + trail_.capacity() * sizeof(uint64_t);
 }
 
 }  // namespace tb

@@ -15,7 +15,13 @@
 //
 // pmf(p, n, light) repeats the traversal along the light's path from the
 // root with the same float arithmetic, so it equals the probability sample()
-// uses. A zero importance is returned only where the bounds prove that no
+// uses. Traversal takes two levels per step: a block holds a node's two
+// children and their (up to) four children in SIMD lanes, whose importances
+// one branch-free 4-wide kernel evaluates (without division or trigonometry:
+// the cosines of the angle differences from dot products and the
+// half-angle-free identities cos(a - b) = cos a cos b + sin a sin b, scaled
+// by the distance, as pbrt-v4's LightBounds::Importance uses them). The
+// probabilities are those of the binary tree, descended one level at a time. A zero importance is returned only where the bounds prove that no
 // light in the node emits toward p (front-face emitters); the estimators stay
 // unbiased anyway because MIS gives such points to the other strategies.
 // Deterministic (the build sorts by centroid, ties by index) and read-only
@@ -81,7 +87,7 @@ public:
     // Build facts for the run report.
     double buildSeconds() const { return buildSeconds_; }
     uint64_t memoryBytes() const;
-    int nodeCount() const { return static_cast<int>(nodes_.size()); }
+    int nodeCount() const { return nodeCount_; }
     int depth() const { return depth_; }
 
     struct Importance {
@@ -94,8 +100,24 @@ public:
         float r = 0, d2min = 0, phi = 0, cosThetaO = 1, sinThetaO = 0, cosThetaE = 0;
         static NodeBounds from(const LightBounds& b);
         // Importance as num / d2, so that two children compare without a division each.
+        // The scalar reference (pbrt-v4's formulas); traversal uses importanceBlock.
         Importance importanceRatio(Vec3 p, Vec3 n) const;
     };
+
+    // Eight NodeBounds in structure-of-arrays form (two 4-wide halves):
+    // lanes 0, 1 the children A, B of a node, lanes 2, 3 the children of A,
+    // lanes 4, 5 those of B; lanes without a node have phi = 0 (importance 0).
+    struct alignas(16) Block {
+        static constexpr int kLanes = 8;
+        float pcx[kLanes], pcy[kLanes], pcz[kLanes], wx[kLanes], wy[kLanes], wz[kLanes];
+        float r[kLanes], d2min[kLanes], phi[kLanes], cosThetaO[kLanes], sinThetaO[kLanes], cosThetaE[kLanes];
+        // Per lane 0-5: < 0 a leaf, light -1 - next; else lanes 2-5: the block of that
+        // node, lanes 0, 1: 0 (its children are lanes 2, 3 or 4, 5 of this block).
+        int next[6];
+        void set(int lane, const NodeBounds& b);
+    };
+    // Importances (num / d2, as importanceRatio) of a block's eight lanes at (p, n).
+    static void importanceBlock(const Block& b, Vec3 p, Vec3 n, float num[Block::kLanes], float d2[Block::kLanes]);
 
 private:
     struct Node {
@@ -103,13 +125,15 @@ private:
         int index = -1;  // leaf: light index; interior: second child (first is this + 1)
         bool leaf = false;
     };
-    int build(std::vector<int>& lights, int begin, int end, const std::vector<LightBounds>& lb, uint64_t trail, int depth);
+    int build(std::vector<Node>& nodes, std::vector<int>& lights, int begin, int end,
+              const std::vector<LightBounds>& lb, uint64_t trail, int depth);
+    int buildBlock(const std::vector<Node>& nodes, int node);
     LightPoint sampleLightPointAt(Vec3 p, Vec3 n, float uLight, Vec2 u) const;
-    float firstChildProb(int node, Vec3 p, Vec3 n) const;
 
     const Scene& scene_;
     LightSamplerKind kind_;
-    std::vector<Node> nodes_;
+    std::vector<Block> blocks_;  // blocks_[0]: the root's
+    int nodeCount_ = 0;
     std::vector<uint64_t> trail_;  // per light: bit k = branch taken at depth k (1 = second child)
     int depth_ = 0;
     double buildSeconds_ = 0;

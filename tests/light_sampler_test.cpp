@@ -181,6 +181,60 @@ TEST(LightTree, ZeroOnlyWhereNoLightCanReach) {
     EXPECT_LE(tree.depth(), 9);  // median split: ceil(log2 100) + 1 levels
 }
 
+// The traversal's 4-wide importance kernel (distance-scaled cosines, no
+// division or trigonometry) computes the scalar reference, pbrt-v4's
+// LightBounds::Importance as NodeBounds::importanceRatio writes it, for random
+// boxes, cones (point-like to full sphere), emission half-angles, points in
+// and outside the bounding sphere, two-sided and absent (n = 0) normals. The
+// two round differently: sin from sqrt(1 - cos^2) loses up to sqrt(2 eps)
+// ~ 5e-4 near cos = 1, so the tolerance is 2e-3 of the bound phi / d2 (the
+// largest importance the node can have). Points within 1e-3 of the bounding
+// sphere are skipped: the importance jumps there (inside: every direction
+// counts) in both. Seed: Rng(kSeed, 7000, trial).
+TEST(LightTree, BlockImportanceMatchesTheScalarReference) {
+    constexpr int kLanes = tb::LightSampler::Block::kLanes;
+    int compared = 0, nonzero = 0, inside = 0;
+    for (int trial = 0; trial < 4000; ++trial) {
+        tb::Rng rng(kSeed, 7000, uint64_t(trial));
+        tb::LightSampler::Block block;
+        tb::LightSampler::NodeBounds nb[kLanes];
+        for (int lane = 0; lane < kLanes; ++lane) {
+            tb::LightBounds lb;
+            const tb::Vec3 lo{rng.uniform() * 4 - 2, rng.uniform() * 4 - 2, rng.uniform() * 4 - 2};
+            const float e = lane % 3 == 0 ? 0.01f : 1.5f;  // small (a fixture) or large (an inner node)
+            lb.bmin = lo, lb.bmax = lo + tb::Vec3{rng.uniform() * e, rng.uniform() * e, rng.uniform() * e};
+            lb.w = tb::sampleUniformSphere({rng.uniform(), rng.uniform()});
+            const int cone = trial % 4;  // one normal, a random cone, a hemisphere, every direction
+            lb.cosThetaO = cone == 0 ? 1.0f : cone == 1 ? std::cos(rng.uniform() * tb::kPi) : cone == 2 ? 0.0f : -1.0f;
+            lb.cosThetaE = lane % 2 == 0 ? 0.0f : std::cos(rng.uniform() * tb::kPi / 2);
+            lb.phi = 0.1f + 10 * rng.uniform();
+            nb[lane] = tb::LightSampler::NodeBounds::from(lb);
+            block.set(lane, nb[lane]);
+        }
+        const tb::Vec3 p = trial % 3 == 0  // every third point near a node, often inside its sphere
+                               ? nb[trial % kLanes].pc + tb::Vec3{rng.uniform() - 0.5f, rng.uniform() - 0.5f, rng.uniform() - 0.5f}
+                               : tb::Vec3{rng.uniform() * 8 - 4, rng.uniform() * 8 - 4, rng.uniform() * 8 - 4};
+        const tb::Vec3 n = trial % 5 == 0 ? tb::Vec3{0, 0, 0} : tb::sampleUniformSphere({rng.uniform(), rng.uniform()});
+        float num[kLanes], d2[kLanes];
+        tb::LightSampler::importanceBlock(block, p, n, num, d2);
+        for (int lane = 0; lane < kLanes; ++lane) {
+            const float dc = tb::length(p - nb[lane].pc);
+            if (std::fabs(dc - nb[lane].r) < 1e-3f) continue;
+            const tb::LightSampler::Importance ref = nb[lane].importanceRatio(p, n);
+            const double bound = nb[lane].phi / ref.d2;
+            ASSERT_FLOAT_EQ(d2[lane], ref.d2);
+            EXPECT_NEAR(double(num[lane]) / d2[lane], double(ref.num) / ref.d2, 2e-3 * bound)
+                << "trial " << trial << " lane " << lane;
+            ++compared, nonzero += ref.num > 0, inside += dc < nb[lane].r;
+        }
+    }
+    // Every case occurred: zero importance (behind the cone or the emission angle), positive, inside.
+    EXPECT_GT(compared, 30000);
+    EXPECT_GT(nonzero, compared / 4);
+    EXPECT_LT(nonzero, compared - 1000);
+    EXPECT_GT(inside, 500);
+}
+
 // misWeight with strategy 1's own density for vertex 0 (pL0s1) equals
 // p_s^beta / sum_i p_i^beta with explicit products, where p_1 uses pL0s1 and
 // every other strategy pL[0]; weights sum to 1. Random densities, seed kSeed.
