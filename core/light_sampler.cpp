@@ -382,10 +382,13 @@ LightChoice LightSampler::sample(Vec3 p, Vec3 n, float u) const {
         const int li = std::min(static_cast<int>(u * float(count)), count - 1);
         return {li, 1.0f / float(count)};
     }
-    float pmf = 1, num[Block::kLanes], d2[Block::kLanes];
+    const M4 hasN = allMask(n.x != 0 || n.y != 0 || n.z != 0);
+    alignas(16) float num[Block::kLanes], d2[Block::kLanes];
+    float pmf = 1;
     for (int bi = 0;;) {
         const Block& b = blocks_[bi];
-        importanceBlock(b, p, n, num, d2);
+        importance4(b, 0, p, n, hasN, num, d2);
+        if (b.next[1] >= 0) importance4(b, 4, p, n, hasN, num + 4, d2 + 4);  // B's children, if B is a node
         float p0 = firstProb(num, d2, 0);
         if (p0 < 0) return {};
         const int k = takeFirst(u, p0, pmf) ? 0 : 1;
@@ -404,13 +407,16 @@ float LightSampler::pmf(Vec3 p, Vec3 n, int light) const {
     if (kind_ == LightSamplerKind::Power) return scene_.lightPickPmf(scene_.lightPrim(light));
     if (kind_ == LightSamplerKind::Uniform) return 1.0f / float(count);
     const uint64_t trail = trail_[light];
-    float pmf = 1, num[Block::kLanes], d2[Block::kLanes];
+    const M4 hasN = allMask(n.x != 0 || n.y != 0 || n.z != 0);
+    alignas(16) float num[Block::kLanes], d2[Block::kLanes];
+    float pmf = 1;
     for (int bi = 0, depth = 0;; depth += 2) {
         const Block& b = blocks_[bi];
-        importanceBlock(b, p, n, num, d2);
+        const int k = int((trail >> depth) & 1);
+        importance4(b, 0, p, n, hasN, num, d2);
+        if (k == 1 && b.next[1] >= 0) importance4(b, 4, p, n, hasN, num + 4, d2 + 4);  // only the lanes on the path
         float p0 = firstProb(num, d2, 0);
         if (p0 < 0) return 0;
-        const int k = int((trail >> depth) & 1);
         pmf *= k ? 1 - p0 : p0;
         if (b.next[k] < 0) return pmf;
         p0 = firstProb(num, d2, 2 + 2 * k);
