@@ -296,6 +296,7 @@ LightSampler::LightSampler(const Scene& scene, LightSamplerKind kind)
     nodeCount_ = static_cast<int>(nodes.size());
     blocks_.reserve(nodes.size() / 2 + 1);
     buildBlock(nodes, 0);
+    blocks_.shrink_to_fit();
     buildSeconds_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
