@@ -106,8 +106,8 @@ inline M4 allMask(bool b) { return {{b, b, b, b}}; }
 
 // LightBounds::Importance (as NodeBounds::importanceRatio) for four lanes at
 // once, every angle kept as the pair (D cos, D sin) with D = |p - pc|, so that
-// no division, arc cosine or 1 / D is needed and the square roots are
-// independent of one another:
+// no arc cosine or 1 / D is needed (one division, by |d|^2, at the end) and
+// the square roots are independent of one another:
 //   theta_w  between the cone axis and p:        (w . d, |d|^2 - (w . d)^2)^(1/2)
 //   theta_b  half-angle of the bounding sphere:  ((|d|^2 - r^2)^(1/2), r)
 //   theta_x = max(0, theta_w - theta_o), theta' = max(0, theta_x - theta_b),

@@ -17,10 +17,10 @@
 // root with the same float arithmetic, so it equals the probability sample()
 // uses. Traversal takes two levels per step: a block holds a node's two
 // children and their (up to) four children in SIMD lanes, whose importances
-// one branch-free 4-wide kernel evaluates (without division or trigonometry:
-// the cosines of the angle differences from dot products and the
-// half-angle-free identities cos(a - b) = cos a cos b + sin a sin b, scaled
-// by the distance, as pbrt-v4's LightBounds::Importance uses them). The
+// one branch-free 4-wide kernel evaluates (no trigonometry and one division
+// per lane: the cosines of the angle differences from dot products and the
+// identity cos(a - b) = cos a cos b + sin a sin b, each angle's cosine and
+// sine scaled by the distance, the clamps of pbrt-v4's LightBounds::Importance). The
 // probabilities are those of the binary tree, descended one level at a time. A zero importance is returned only where the bounds prove that no
 // light in the node emits toward p (front-face emitters); the estimators stay
 // unbiased anyway because MIS gives such points to the other strategies.
