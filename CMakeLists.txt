@@ -34,6 +34,7 @@ add_library(testbed_core STATIC
   core/light_sampler.cpp core/light_emission.cpp)
 # Directly seen emission in bdpt and lt (issue 12).
 target_sources(testbed_core PRIVATE core/emission_mis.cpp)
+target_sources(testbed_core PRIVATE core/sampler.cpp)
 # Participating media (issue 7): density and majorant grids, delta and ratio tracking.
 target_sources(testbed_core PRIVATE core/medium.cpp core/volume_photon_tracer.cpp)
 # Hostile input (issue 10): the input-file gate, the cloud reader, the memory budget.

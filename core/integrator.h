@@ -10,7 +10,7 @@
 
 #include "camera.h"
 #include "film.h"
-#include "rng.h"
+#include "sampler.h"
 #include "scene.h"
 
 namespace tb {
@@ -69,7 +69,8 @@ public:
     // Before each pass (one sample per pixel): photon tracing goes here.
     virtual void beginPass(const RenderContext&, int /*pass*/) {}
     // One camera sample through pixel (px, py); returns its layer-0 estimate.
-    virtual float sample(const RenderContext& ctx, int px, int py, Rng& rng, SampleSink& sink) const = 0;
+    // Draws come from `sampler` at the dimensions of core/sampler.h's layout.
+    virtual float sample(const RenderContext& ctx, int px, int py, Sampler& sampler, SampleSink& sink) const = 0;
     // What this run simulates (e.g. "nee mis specular"), reported with the run.
     virtual std::string effects() const = 0;
     // After the render: facts for the sidecar (see IntegratorStats).

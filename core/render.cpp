@@ -107,9 +107,9 @@ RenderOutput render(const RenderContext& ctx, Integrator& integrator, const Rend
                     for (int py = y0; py < std::min(y0 + ts, H); ++py)
                         for (int px = x0; px < std::min(x0 + ts, W); ++px) {
                             const int pixel = py * W + px;
-                            Rng rng(ctx.seed, uint64_t(pixel), uint64_t(pass));
+                            Sampler sampler(settings.sampler, ctx.seed, uint64_t(pixel), uint64_t(pass), settings.spp);
                             sink.extras().clear();
-                            const float v = integrator.sample(ctx, px, py, rng, sink);
+                            const float v = integrator.sample(ctx, px, py, sampler, sink);
                             out.film.add(0, pixel, checked(v, px, py, pass));
                             for (const Splat& e : sink.extras()) out.film.add(e.layer, pixel, checked(e.value, px, py, pass));
                         }

@@ -1,6 +1,6 @@
 // The driver: owns tiles, passes, threads, the time budget, progress and film
-// accumulation. A pass takes one sample in every pixel; the RNG of sample k in
-// pixel i is Rng(seed, i, k), so the image after k passes is independent of
+// accumulation. A pass takes one sample in every pixel; the sampler of sample k
+// in pixel i is Sampler(kind, seed, i, k, spp) (for independent: Rng(seed, i, k)), so the image after k passes is independent of
 // the thread count and of the time budget that decided k.
 #pragma once
 
@@ -21,6 +21,8 @@ struct RenderSettings {
     int threads = 0;         // 0 = all cores
     bool progress = false;   // progress bar with ETA on stderr
     int tileSize = 16;
+    // Numbers of each pixel sample (core/sampler.h); stratified plans spp samples.
+    SamplerKind sampler = SamplerKind::Independent;
     // Set (e.g. by a SIGINT handler) to stop after the pass under way; the
     // output then holds the passes completed, and RenderStats::cancelled is set.
     const std::atomic<bool>* cancel = nullptr;

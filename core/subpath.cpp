@@ -16,8 +16,12 @@ float deltaLobeProb(const Material& m, Vec3 ng, Vec3 wo, Vec3 wi) {
 }
 
 template <bool kSpecular>
-void randomWalk(const RenderContext& ctx, Ray ray, Rng& rng, float beta, int maxVertices, TransportMode mode,
+void randomWalk(const RenderContext& ctx, Ray ray, Sampler& sampler, float beta, int maxVertices, TransportMode mode,
                 Subpath& path) {
+    // Bounce b (after vertex b + 1) draws at its slot of the camera or light layout (core/sampler.h).
+    const auto dim = [mode](int bounce, dims::Slot s) {
+        return mode == TransportMode::Radiance ? dims::camera(bounce, s) : dims::light(bounce, s);
+    };
     // Densities are evaluated from vertex positions (pdfArea), not from the
     // sampled directions, so the MIS weight of a path is one function of its
     // vertices whichever strategy produced it.
@@ -40,9 +44,10 @@ void randomWalk(const RenderContext& ctx, Ray ray, Rng& rng, float beta, int max
         v.pdfRev = 0;
         if (k >= 2) path.v[k - 2].pdfRev = pdfArea(ctx, prev, &v, path.v[k - 2]);
         if (path.size >= maxVertices) break;
-        const float uLobe = rng.uniform(), u0 = rng.uniform(), u1 = rng.uniform();
-        const auto bs = kSpecular ? bsdfSample(*v.material, v.ng, v.wo, uLobe, {u0, u1}, mode)
-                                  : sampleDiffuse(v.material->R, hit->frame, v.wo, {u0, u1});
+        const float uLobe = sampler.get1D(dim(k - 1, dims::kLobe));
+        const Vec2 u = sampler.get2DPolar(dim(k - 1, dims::kDirection));
+        const auto bs = kSpecular ? bsdfSample(*v.material, v.ng, v.wo, uLobe, u, mode)
+                                  : sampleDiffuse(v.material->R, hit->frame, v.wo, u);
         if (!bs || bs->weight <= 0) break;
         beta *= bs->weight;
         ray = spawnRay(v.p, v.ng, bs->wi);
@@ -51,7 +56,7 @@ void randomWalk(const RenderContext& ctx, Ray ray, Rng& rng, float beta, int max
 
 }  // namespace
 
-void cameraSubpath(const RenderContext& ctx, float x, float y, Rng& rng, int maxVertices, bool specular, Subpath& out) {
+void cameraSubpath(const RenderContext& ctx, float x, float y, Sampler& sampler, int maxVertices, bool specular, Subpath& out) {
     PathVertex& e = out.v[0];
     e = PathVertex{};
     e.type = PathVertex::Type::Camera;
@@ -61,17 +66,18 @@ void cameraSubpath(const RenderContext& ctx, float x, float y, Rng& rng, int max
     e.pdfFwd = 1;
     out.size = 1;
     const Ray ray = ctx.camera.generateRay(x, y);
-    if (specular) randomWalk<true>(ctx, ray, rng, 1.0f, maxVertices, TransportMode::Radiance, out);
-    else randomWalk<false>(ctx, ray, rng, 1.0f, maxVertices, TransportMode::Radiance, out);
+    if (specular) randomWalk<true>(ctx, ray, sampler, 1.0f, maxVertices, TransportMode::Radiance, out);
+    else randomWalk<false>(ctx, ray, sampler, 1.0f, maxVertices, TransportMode::Radiance, out);
 }
 
-void lightSubpath(const RenderContext& ctx, Rng& rng, int maxVertices, bool specular, Subpath& out,
+void lightSubpath(const RenderContext& ctx, Sampler& sampler, int maxVertices, bool specular, Subpath& out,
                   const EmissionDistribution* emission) {
     out.size = 0;
-    const float uL = rng.uniform(), u0 = rng.uniform(), u1 = rng.uniform();
-    const float u2 = rng.uniform(), u3 = rng.uniform();
+    const float uL = sampler.get1D(dims::kLightEmitChoice);
+    const Vec2 uP = sampler.get2D(dims::kLightEmitPoint);
+    const Vec2 uD = sampler.get2DPolar(dims::kLightEmitDirection);
     if (maxVertices < 1) return;
-    const LightPoint lp = emission ? emission->sampleLightPoint(uL, {u0, u1}) : ctx.scene.sampleLightPoint(uL, {u0, u1});
+    const LightPoint lp = emission ? emission->sampleLightPoint(uL, uP) : ctx.scene.sampleLightPoint(uL, uP);
     if (lp.pdfA <= 0) return;
     PathVertex& l = out.v[0];
     l = PathVertex{};
@@ -83,13 +89,13 @@ void lightSubpath(const RenderContext& ctx, Rng& rng, int maxVertices, bool spec
     l.prim = lp.prim;
     l.material = &ctx.scene.material(lp.prim);
     out.size = 1;
-    const Vec3 local = sampleCosineHemisphere({u2, u3});
+    const Vec3 local = sampleCosineHemisphere(uD);
     if (local.z <= 0) return;
     const Vec3 dir = Frame(lp.ng).toWorld(local);
     const float beta = lp.Le * kPi / lp.pdfA;  // Le cos / (pdfA pdfDirW), pdfDirW = cos / pi
     const Ray ray = spawnRay(lp.p, lp.ng, dir);
-    if (specular) randomWalk<true>(ctx, ray, rng, beta, maxVertices, TransportMode::Importance, out);
-    else randomWalk<false>(ctx, ray, rng, beta, maxVertices, TransportMode::Importance, out);
+    if (specular) randomWalk<true>(ctx, ray, sampler, beta, maxVertices, TransportMode::Importance, out);
+    else randomWalk<false>(ctx, ray, sampler, beta, maxVertices, TransportMode::Importance, out);
 }
 
 float pdfArea(const RenderContext& ctx, const PathVertex& v, const PathVertex* prev, const PathVertex& next,

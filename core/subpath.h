@@ -43,11 +43,11 @@ struct Subpath {
 };
 
 // Camera subpath through raster point (x, y) with at most maxVertices vertices.
-void cameraSubpath(const RenderContext& ctx, float x, float y, Rng& rng, int maxVertices, bool specular, Subpath& out);
+void cameraSubpath(const RenderContext& ctx, float x, float y, Sampler& sampler, int maxVertices, bool specular, Subpath& out);
 // Light subpath: luminaire chosen by power (or by `emission`, see
 // light_emission.h), point by area, cosine direction.
 class EmissionDistribution;
-void lightSubpath(const RenderContext& ctx, Rng& rng, int maxVertices, bool specular, Subpath& out,
+void lightSubpath(const RenderContext& ctx, Sampler& sampler, int maxVertices, bool specular, Subpath& out,
                   const EmissionDistribution* emission = nullptr);
 
 // Area density with which vertex `v` (reached from `prev`, which may be null

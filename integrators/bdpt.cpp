@@ -112,13 +112,13 @@ public:
                                emissionMode_ == EmissionMode::Footprint ? footprint_.kappa(x, y) : 1.0f);
     }
 
-    float sample(const RenderContext& ctx, int px, int py, Rng& rng, SampleSink& sink) const override {
+    float sample(const RenderContext& ctx, int px, int py, Sampler& sampler, SampleSink& sink) const override {
         thread_local Subpath camera, light, light1;
         thread_local PathDensities dens;
         const int maxVertices = ctx.maxBounces + 2;
-        const float ux = rng.uniform(), uy = rng.uniform();
-        cameraSubpath(ctx, float(px) + ux, float(py) + uy, rng, maxVertices, specular_, camera);
-        lightSubpath(ctx, rng, maxVertices - 1, specular_, light,
+        const Vec2 uf = sampler.get2D(dims::kFilm);
+        cameraSubpath(ctx, float(px) + uf.x, float(py) + uf.y, sampler, maxVertices, specular_, camera);
+        lightSubpath(ctx, sampler, maxVertices - 1, specular_, light,
                      emission_->kind() == EmissionKind::Power ? nullptr : emission_.get());
         // Strategy 1's density for the light subpath's vertex 0, from its vertex 1 (for all s >= 2).
         const float lightPathS1 =
@@ -134,10 +134,12 @@ public:
                 const Subpath* lightPath = &light;
                 if (resample_ && s == 1 && t >= 2) {
                     // s = 1 with its own light point, chosen by the light sampler at the camera vertex.
-                    const float uL = rng.uniform(), u0 = rng.uniform(), u1 = rng.uniform();
+                    // At camera vertex t - 1, bounce t - 2: pt's next-event slots.
+                    const float uL = sampler.get1D(dims::camera(t - 2, dims::kLightChoice));
+                    const Vec2 u = sampler.get2D(dims::camera(t - 2, dims::kLightPoint));
                     const PathVertex& pt = camera.v[t - 1];
                     if (pt.delta) continue;
-                    const LightPoint lp = lights_->sampleLightPoint(pt.p, pt.ng, uL, {u0, u1});
+                    const LightPoint lp = lights_->sampleLightPoint(pt.p, pt.ng, uL, u);
                     if (!(lp.pdfA > 0)) continue;
                     PathVertex& l = light1.v[0];
                     l = PathVertex{};

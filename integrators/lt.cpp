@@ -51,18 +51,18 @@ public:
         if (emissionMode_ != EmissionMode::Footprint) return;
         footprint_.report(st);
     }
-    float sample(const RenderContext& ctx, int px, int py, Rng& rng, SampleSink& sink) const override {
+    float sample(const RenderContext& ctx, int px, int py, Sampler& sampler, SampleSink& sink) const override {
         thread_local Subpath light, camera;
         thread_local PathDensities dens;
-        lightSubpath(ctx, rng, ctx.maxBounces + 1, specular_, light,
+        lightSubpath(ctx, sampler, ctx.maxBounces + 1, specular_, light,
                      emission_->kind() == EmissionKind::Power ? nullptr : emission_.get());
         float L = 0;
         const bool cameraRay = emissionMode_ != EmissionMode::Light;
         if (cameraRay) {
             // Drawn after the light path, so that the light paths are those of emission=light.
-            const float ux = rng.uniform(), uy = rng.uniform();
-            cameraSubpath(ctx, float(px) + ux, float(py) + uy, rng, 2, specular_, camera);
-            if (camera.size == 2) L = cameraEmission(ctx, float(px) + 0.5f, float(py) + 0.5f, rng, camera, dens);
+            const Vec2 uf = sampler.get2D(dims::kFilm);
+            cameraSubpath(ctx, float(px) + uf.x, float(py) + uf.y, sampler, 2, specular_, camera);
+            if (camera.size == 2) L = cameraEmission(ctx, float(px) + 0.5f, float(py) + 0.5f, sampler, camera, dens);
         }
         for (int s = 1; s <= light.size; ++s) {
             // Not traced where the footprint model gives the (1, 1) splat weight 0 (kappa = inf).
@@ -98,7 +98,7 @@ private:
     // The camera strategy s = 0 for emission seen directly (weighted against
     // the (1, 1) splat) or through mirrors and glass (L S+ E: no other strategy
     // of lt or bdpt samples it, weight 1).
-    float cameraEmission(const RenderContext& ctx, float x, float y, Rng& rng, const Subpath& camera,
+    float cameraEmission(const RenderContext& ctx, float x, float y, Sampler& sampler, const Subpath& camera,
                          PathDensities& dens) const {
         const PathVertex& v = camera.v[1];
         if (!v.delta) {
@@ -110,8 +110,10 @@ private:
         Vec3 p = v.p, ng = v.ng, wo = v.wo;
         const Material* m = v.material;
         for (int bounce = 1; bounce <= ctx.maxBounces; ++bounce) {
-            const float uLobe = rng.uniform(), u0 = rng.uniform(), u1 = rng.uniform();
-            const auto bs = bsdfSample(*m, ng, wo, uLobe, {u0, u1}, TransportMode::Radiance);
+            // Camera vertex `bounce` (vertex 1 is bounce 0 of the layout).
+            const float uLobe = sampler.get1D(dims::camera(bounce - 1, dims::kLobe));
+            const Vec2 u = sampler.get2DPolar(dims::camera(bounce - 1, dims::kDirection));
+            const auto bs = bsdfSample(*m, ng, wo, uLobe, u, TransportMode::Radiance);
             if (!bs || bs->weight <= 0) return 0;
             beta *= bs->weight;
             const Ray ray = spawnRay(p, ng, bs->wi);

@@ -19,9 +19,10 @@ using Clock = std::chrono::steady_clock;
 // cosine sample is the final-gather ray's first hit (misEmission). Light
 // sampling alone has a heavy tail next to a luminaire (G ~ 1 / d^2 at room
 // corners of the scene0 furnace), which per-pass error bars do not see.
-float directLight(const Scene& scene, const SurfaceHit& hit, const Material& m, Vec3 wo, Rng& rng) {
-    const float uL = rng.uniform(), u0 = rng.uniform(), u1 = rng.uniform();
-    const LightPoint lp = scene.sampleLightPoint(uL, {u0, u1});
+float directLight(const Scene& scene, const SurfaceHit& hit, const Material& m, Vec3 wo, Sampler& sampler, int bounce) {
+    const float uL = sampler.get1D(dims::camera(bounce, dims::kLightChoice));
+    const Vec2 u = sampler.get2D(dims::camera(bounce, dims::kLightPoint));
+    const LightPoint lp = scene.sampleLightPoint(uL, u);
     if (lp.pdfA <= 0) return 0;
     const Vec3 d = lp.p - hit.p;
     const float dist2 = lengthSquared(d);
@@ -120,9 +121,9 @@ public:
         bytes_ = std::max(bytes_, global_.bytes() + caustic_.bytes());
     }
 
-    float sample(const RenderContext& ctx, int px, int py, Rng& rng, SampleSink& sink) const override {
-        const float ux = rng.uniform(), uy = rng.uniform();
-        Ray ray = ctx.camera.generateRay(float(px) + ux, float(py) + uy);
+    float sample(const RenderContext& ctx, int px, int py, Sampler& sampler, SampleSink& sink) const override {
+        const Vec2 uf = sampler.get2D(dims::kFilm);
+        Ray ray = ctx.camera.generateRay(float(px) + uf.x, float(py) + uf.y);
         const Scene& scene = ctx.scene;
         const int N = ctx.maxBounces;
         thread_local std::vector<PhotonNeighbor> scratch;
@@ -137,8 +138,9 @@ public:
             L += beta * emittedRadiance(m, hit->ng, wo);  // every event so far was specular
             if (d >= N) break;
             if (specular_ && m.isDelta()) {
-                const float uLobe = rng.uniform(), u0 = rng.uniform(), u1 = rng.uniform();
-                const auto bs = bsdfSample(m, hit->ng, wo, uLobe, {u0, u1}, TransportMode::Radiance);
+                const float uLobe = sampler.get1D(dims::camera(d, dims::kLobe));
+                const Vec2 u = sampler.get2D(dims::camera(d, dims::kDirection));
+                const auto bs = bsdfSample(m, hit->ng, wo, uLobe, u, TransportMode::Radiance);
                 if (!bs || bs->weight <= 0) break;
                 beta *= bs->weight;
                 ray = spawnRay(hit->p, hit->ng, bs->wi);
@@ -146,7 +148,7 @@ public:
             }
             // First diffuse vertex, after d specular events.
             const Vec3 n = dot(hit->ng, wo) > 0 ? hit->ng : -hit->ng;
-            L += beta * directLight(scene, *hit, m, wo, rng);
+            L += beta * directLight(scene, *hit, m, wo, sampler, d);
             if (causticMap_) {
                 ++queries;
                 L += beta * m.R * kInvPi *
@@ -163,7 +165,7 @@ public:
                 L += beta * m.R * kInvPi *
                      photonDensityKnn(global_, {hit->p, n, N - 1 - d, true}, k_, maxRadius_, kernel_, scratch);
             }
-            L += beta * m.R * cosineBounce(ctx, *hit, wo, d, rng, scratch, queries);
+            L += beta * m.R * cosineBounce(ctx, *hit, wo, d, sampler, scratch, queries);
             break;
         }
         const auto ns = uint64_t(std::chrono::duration<double, std::nano>(Clock::now() - t0).count());
@@ -206,12 +208,11 @@ private:
     // global map's estimate at the diffuse vertex it reaches through specular
     // chains. Returns the incident-radiance estimate divided by R (the caller's
     // f cos / pdf = R).
-    float cosineBounce(const RenderContext& ctx, const SurfaceHit& hit, Vec3 wo, int d, Rng& rng,
+    float cosineBounce(const RenderContext& ctx, const SurfaceHit& hit, Vec3 wo, int d, Sampler& sampler,
                        std::vector<PhotonNeighbor>& scratch, uint64_t& queries) const {
         const Scene& scene = ctx.scene;
         const int N = ctx.maxBounces;
-        const float u0 = rng.uniform(), u1 = rng.uniform();
-        const auto bs = sampleDiffuse(1.0f, hit.frame, wo, {u0, u1});
+        const auto bs = sampleDiffuse(1.0f, hit.frame, wo, sampler.get2DPolar(dims::camera(d, dims::kDirection)));
         if (!bs) return 0;
         Ray ray = spawnRay(hit.p, hit.ng, bs->wi);
         float beta = 1, Li = 0;
@@ -223,8 +224,9 @@ private:
             if (d2 == d + 1) Li += misEmission(scene, *h, w, bs->pdfW);
             if (!gather_ || d2 >= N) break;
             if (specular_ && m.isDelta()) {
-                const float uLobe = rng.uniform(), v0 = rng.uniform(), v1 = rng.uniform();
-                const auto s = bsdfSample(m, h->ng, w, uLobe, {v0, v1}, TransportMode::Radiance);
+                const float uLobe = sampler.get1D(dims::camera(d2, dims::kLobe));
+                const Vec2 v = sampler.get2D(dims::camera(d2, dims::kDirection));
+                const auto s = bsdfSample(m, h->ng, w, uLobe, v, TransportMode::Radiance);
                 if (!s || s->weight <= 0) break;
                 beta *= s->weight;
                 ray = spawnRay(h->p, h->ng, s->wi);

@@ -74,9 +74,9 @@ public:
         ++passes_;
     }
 
-    float sample(const RenderContext& ctx, int px, int py, Rng& rng, SampleSink& sink) const override {
-        const float ux = rng.uniform(), uy = rng.uniform();
-        Ray ray = ctx.camera.generateRay(float(px) + ux, float(py) + uy);
+    float sample(const RenderContext& ctx, int px, int py, Sampler& sampler, SampleSink& sink) const override {
+        const Vec2 uf = sampler.get2D(dims::kFilm);
+        Ray ray = ctx.camera.generateRay(float(px) + uf.x, float(py) + uf.y);
         const Scene& scene = ctx.scene;
         const int N = ctx.maxBounces;
         thread_local std::vector<PhotonNeighbor> scratch;
@@ -89,8 +89,9 @@ public:
             L += beta * emittedRadiance(m, hit->ng, wo);  // only specular events so far
             if (d >= N) break;
             if (specular_ && m.isDelta()) {
-                const float uLobe = rng.uniform(), u0 = rng.uniform(), u1 = rng.uniform();
-                const auto bs = bsdfSample(m, hit->ng, wo, uLobe, {u0, u1}, TransportMode::Radiance);
+                const float uLobe = sampler.get1D(dims::camera(d, dims::kLobe));
+                const Vec2 u = sampler.get2D(dims::camera(d, dims::kDirection));
+                const auto bs = bsdfSample(m, hit->ng, wo, uLobe, u, TransportMode::Radiance);
                 if (!bs || bs->weight <= 0) break;
                 beta *= bs->weight;
                 ray = spawnRay(hit->p, hit->ng, bs->wi);

@@ -48,11 +48,11 @@ public:
         return e;
     }
 
-    float sample(const RenderContext& ctx, int px, int py, Rng& rng, SampleSink&) const override {
-        const float ux = rng.uniform(), uy = rng.uniform();
-        const Ray ray = ctx.camera.generateRay(float(px) + ux, float(py) + uy);
-        if (media_) return specular_ ? Li<true, true>(ctx, ray, rng) : Li<false, true>(ctx, ray, rng);
-        return specular_ ? Li<true>(ctx, ray, rng) : Li<false>(ctx, ray, rng);
+    float sample(const RenderContext& ctx, int px, int py, Sampler& sampler, SampleSink&) const override {
+        const Vec2 uf = sampler.get2D(dims::kFilm);
+        const Ray ray = ctx.camera.generateRay(float(px) + uf.x, float(py) + uf.y);
+        if (media_) return specular_ ? Li<true, true>(ctx, ray, sampler) : Li<false, true>(ctx, ray, sampler);
+        return specular_ ? Li<true>(ctx, ray, sampler) : Li<false>(ctx, ray, sampler);
     }
 
 private:
@@ -61,7 +61,7 @@ private:
     // tracking of each segment, medium vertices (phase sampling, NEE with ratio-tracked
     // transmittance), each a bounce for --max-bounces.
     template <bool kSpecular, bool kMedia = false>
-    float Li(const RenderContext& ctx, Ray ray, Rng& rng) const {
+    float Li(const RenderContext& ctx, Ray ray, Sampler& sampler) const {
         const Scene& scene = ctx.scene;
         const LightSampler& lights = *lights_;
         float L = 0, beta = 1, prevPdfW = 0;
@@ -70,23 +70,24 @@ private:
         for (int depth = 0;; ++depth) {
             const auto hit = scene.intersect(ray);
             if constexpr (kMedia) {
-                const auto mi = sampleCollision(scene.media(), ray, hit ? hit->t : INFINITY, rng, majorant_);
+                const auto mi = sampleCollision(scene.media(), ray, hit ? hit->t : INFINITY, sampler.rng(), majorant_);
                 if (mi) {  // a real collision: the density T sigma_t leaves weight albedo
                     if (depth >= ctx.maxBounces) break;
                     beta *= mi->medium->albedo();
                     if (beta <= 0) break;
                     const Vec3 wo = -ray.d;
                     const float g = mi->medium->g();
-                    const float uLight = rng.uniform(), ul0 = rng.uniform(), ul1 = rng.uniform();
-                    if (nee_) L += beta * directLightMedium(scene, lights, mi->p, wo, g, uLight, {ul0, ul1}, rng);
-                    const float u0 = rng.uniform(), u1 = rng.uniform();
-                    const PhaseSample ps = samplePhase(g, wo, {u0, u1});  // weight p / pdf = 1
+                    const float uLight = sampler.get1D(dims::camera(depth, dims::kLightChoice));
+                    const Vec2 ul = sampler.get2D(dims::camera(depth, dims::kLightPoint));
+                    if (nee_) L += beta * directLightMedium(scene, lights, mi->p, wo, g, uLight, ul, sampler.rng());
+                    const Vec2 u = sampler.get2D(dims::camera(depth, dims::kDirection));
+                    const PhaseSample ps = samplePhase(g, wo, u);  // weight p / pdf = 1
                     prevPdfW = ps.pdfW;
                     prevDelta = false;
                     prevP = mi->p, prevN = Vec3{0, 0, 0};
                     if (rr_ && depth + 1 >= rrDepth_) {
                         const float q = std::min(1.0f, beta);
-                        if (rng.uniform() >= q) break;
+                        if (sampler.get1D(dims::camera(depth, dims::kRoulette)) >= q) break;
                         beta /= q;
                     }
                     ray = {mi->p, ps.wi, INFINITY};
@@ -106,12 +107,14 @@ private:
                 }
             }
             if (depth >= ctx.maxBounces) break;
-            const float uLight = rng.uniform(), ul0 = rng.uniform(), ul1 = rng.uniform();
+            const float uLight = sampler.get1D(dims::camera(depth, dims::kLightChoice));
+            const Vec2 ul = sampler.get2D(dims::camera(depth, dims::kLightPoint));
             if (nee_ && !(kSpecular && m.isDelta()))
-                L += beta * directLight<kSpecular, kMedia>(scene, lights, *hit, m, wo, uLight, {ul0, ul1}, &rng, majorant_);
-            const float uLobe = rng.uniform(), u0 = rng.uniform(), u1 = rng.uniform();
-            const auto bs = kSpecular ? bsdfSample(m, hit->ng, wo, uLobe, {u0, u1}, TransportMode::Radiance)
-                                      : sampleDiffuse(m.R, hit->frame, wo, {u0, u1});
+                L += beta * directLight<kSpecular, kMedia>(scene, lights, *hit, m, wo, uLight, ul, &sampler.rng(), majorant_);
+            const float uLobe = sampler.get1D(dims::camera(depth, dims::kLobe));
+            const Vec2 u = sampler.get2DPolar(dims::camera(depth, dims::kDirection));
+            const auto bs = kSpecular ? bsdfSample(m, hit->ng, wo, uLobe, u, TransportMode::Radiance)
+                                      : sampleDiffuse(m.R, hit->frame, wo, u);
             if (!bs || bs->weight <= 0) break;
             beta *= bs->weight;
             prevPdfW = bs->pdfW;
@@ -119,7 +122,7 @@ private:
             prevP = hit->p, prevN = hit->ng;
             if (rr_ && depth + 1 >= rrDepth_) {
                 const float q = std::min(1.0f, beta);
-                if (rng.uniform() >= q) break;
+                if (sampler.get1D(dims::camera(depth, dims::kRoulette)) >= q) break;
                 beta /= q;
             }
             // Lambertian reflection leaves on wo's side; delta lobes may refract.

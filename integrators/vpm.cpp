@@ -89,9 +89,9 @@ public:
         bytes_ = std::max(bytes_, surface_.bytes() + volume_.bytes());
     }
 
-    float sample(const RenderContext& ctx, int px, int py, Rng& rng, SampleSink&) const override {
-        const float ux = rng.uniform(), uy = rng.uniform();
-        Ray ray = ctx.camera.generateRay(float(px) + ux, float(py) + uy);
+    float sample(const RenderContext& ctx, int px, int py, Sampler& sampler, SampleSink&) const override {
+        const Vec2 uf = sampler.get2D(dims::kFilm);
+        Ray ray = ctx.camera.generateRay(float(px) + uf.x, float(py) + uf.y);
         const Scene& scene = ctx.scene;
         const int N = ctx.maxBounces;
         thread_local std::vector<PhotonNeighbor> scratch;
@@ -102,14 +102,14 @@ public:
             const float tHit = hit ? hit->t : INFINITY;
             if (media_) {
                 if (estimator_ == VolumeEstimator::Collision) {
-                    const auto mi = sampleCollision(scene.media(), ray, tHit, rng, majorant_);
+                    const auto mi = sampleCollision(scene.media(), ray, tHit, sampler.rng(), majorant_);
                     if (mi) {
-                        if (d < N) L += beta * mi->medium->albedo() * inScattered(ctx, *mi, -ray.d, d, rng, scratch, queries);
+                        if (d < N) L += beta * mi->medium->albedo() * inScattered(ctx, *mi, -ray.d, d, sampler, scratch, queries);
                         break;
                     }
                 } else {
                     float T = 1;
-                    L += beta * march(ctx, ray, tHit, d, rng, scratch, queries, &T);
+                    L += beta * march(ctx, ray, tHit, d, sampler, scratch, queries, &T);
                     beta *= T;
                     if (d >= N) break;
                 }
@@ -120,15 +120,16 @@ public:
             L += beta * emittedRadiance(m, hit->ng, wo);  // every event so far was specular
             if (d >= N) break;
             if (m.isDelta()) {
-                const float uLobe = rng.uniform(), u0 = rng.uniform(), u1 = rng.uniform();
-                const auto bs = bsdfSample(m, hit->ng, wo, uLobe, {u0, u1}, TransportMode::Radiance);
+                const float uLobe = sampler.get1D(dims::camera(d, dims::kLobe));
+                const Vec2 u = sampler.get2D(dims::camera(d, dims::kDirection));
+                const auto bs = bsdfSample(m, hit->ng, wo, uLobe, u, TransportMode::Radiance);
                 if (!bs || bs->weight <= 0) break;
                 beta *= bs->weight;
                 ray = spawnRay(hit->p, hit->ng, bs->wi);
                 continue;
             }
             const Vec3 n = dot(hit->ng, wo) > 0 ? hit->ng : -hit->ng;
-            L += beta * surfaceDirect(scene, *hit, m, wo, rng);
+            L += beta * surfaceDirect(scene, *hit, m, wo, sampler, d);
             ++queries;
             L += beta * m.R * kInvPi *
                  photonDensityKnn(surface_, {hit->p, n, N - 1 - d, true}, k_, maxRadius_, PhotonKernel::Epanechnikov, scratch);
@@ -168,9 +169,8 @@ public:
 private:
     // Light sample at a medium point x: p(wo, wi) Le T / pdf (no MIS: the
     // camera path ends at x, the volume map supplies the rest).
-    float singleScattering(const Scene& scene, Vec3 x, Vec3 wo, float g, Rng& rng) const {
-        const float uL = rng.uniform(), u0 = rng.uniform(), u1 = rng.uniform();
-        const LightPoint lp = scene.sampleLightPoint(uL, {u0, u1});
+    float singleScattering(const Scene& scene, Vec3 x, Vec3 wo, float g, float uL, Vec2 u, Rng& rng) const {
+        const LightPoint lp = scene.sampleLightPoint(uL, u);
         if (lp.pdfA <= 0) return 0;
         const Vec3 dv = lp.p - x;
         const float dist2 = lengthSquared(dv);
@@ -204,10 +204,12 @@ private:
 
     // Collision estimator at x (density T sigma_t): single + multiple scattering
     // divided by albedo (the caller multiplies).
-    float inScattered(const RenderContext& ctx, const MediumInteraction& mi, Vec3 wo, int d, Rng& rng,
+    float inScattered(const RenderContext& ctx, const MediumInteraction& mi, Vec3 wo, int d, Sampler& sampler,
                       std::vector<PhotonNeighbor>& nb, uint64_t& queries) const {
         const float g = mi.medium->g();
-        float L = singleScattering(ctx.scene, mi.p, wo, g, rng);
+        const float uL = sampler.get1D(dims::camera(d, dims::kLightChoice));
+        const Vec2 u = sampler.get2D(dims::camera(d, dims::kLightPoint));
+        float L = singleScattering(ctx.scene, mi.p, wo, g, uL, u, sampler.rng());
         const float sigmaT = mi.medium->sigmaT(mi.p);
         if (sigmaT > 0) {
             ++queries;
@@ -218,11 +220,14 @@ private:
 
     // Ray marching over [0, tHit) of every medium the ray crosses; returns the
     // in-scattered radiance and the marched transmittance in *transmittance.
-    float march(const RenderContext& ctx, const Ray& ray, float tHit, int d, Rng& rng, std::vector<PhotonNeighbor>& nb,
+    // The jitter takes bounce d's roulette slot (vpm has no roulette); the light
+    // samples of the unbounded number of steps come from the sampler's Rng.
+    float march(const RenderContext& ctx, const Ray& ray, float tHit, int d, Sampler& sampler, std::vector<PhotonNeighbor>& nb,
                 uint64_t& queries, float* transmittance) const {
         const Scene& scene = ctx.scene;
         const bool scatter = d < ctx.maxBounces;
-        const float jitter = rng.uniform();
+        const float jitter = sampler.get1D(dims::camera(d, dims::kRoulette));
+        Rng& rng = sampler.rng();
         float L = 0, T = 1;
         for (const Medium& m : scene.media()) {  // boxes do not overlap: their order does not matter for T
             float t0, t1;
@@ -235,7 +240,8 @@ private:
                 if (sigmaT <= 0) continue;
                 if (scatter) {
                     ++queries;
-                    const float S = sigmaT * singleScattering(scene, x, -ray.d, m.g(), rng) +
+                    const float uL = rng.uniform(), u0 = rng.uniform(), u1 = rng.uniform();
+                    const float S = sigmaT * singleScattering(scene, x, -ray.d, m.g(), uL, {u0, u1}, rng) +
                                     volumeDensity(x, -ray.d, m.g(), ctx.maxBounces - 1 - d, nb);
                     L += T * m.albedo() * S * dt;
                 }
@@ -248,10 +254,11 @@ private:
 
     // Direct light at a diffuse surface: a light sample and a cosine sample,
     // power heuristic, each with ratio-tracked transmittance (1 without media).
-    float surfaceDirect(const Scene& scene, const SurfaceHit& hit, const Material& m, Vec3 wo, Rng& rng) const {
+    float surfaceDirect(const Scene& scene, const SurfaceHit& hit, const Material& m, Vec3 wo, Sampler& sampler, int d) const {
         float L = 0;
-        const float uL = rng.uniform(), u0 = rng.uniform(), u1 = rng.uniform();
-        const LightPoint lp = scene.sampleLightPoint(uL, {u0, u1});
+        Rng& rng = sampler.rng();  // transmittance (unbounded)
+        const float uL = sampler.get1D(dims::camera(d, dims::kLightChoice));
+        const LightPoint lp = scene.sampleLightPoint(uL, sampler.get2D(dims::camera(d, dims::kLightPoint)));
         if (lp.pdfA > 0) {
             const Vec3 dv = lp.p - hit.p;
             const float dist2 = lengthSquared(dv);
@@ -267,8 +274,7 @@ private:
                 }
             }
         }
-        const float v0 = rng.uniform(), v1 = rng.uniform();
-        const auto bs = sampleDiffuse(m.R, hit.frame, wo, {v0, v1});
+        const auto bs = sampleDiffuse(m.R, hit.frame, wo, sampler.get2DPolar(dims::camera(d, dims::kDirection)));
         if (!bs) return L;
         const Ray ray = spawnRay(hit.p, hit.ng, bs->wi);
         const auto h = scene.intersect(ray);

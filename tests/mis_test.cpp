@@ -42,8 +42,8 @@ void checkScene(const tb::Scene& scene, bool specular, int maxBounces, int paths
     int checked = 0, withDelta = 0;
     const int maxV = maxBounces + 2;
     for (int k = 0; k < paths; ++k) {
-        tb::Rng rng(99, uint64_t(k), 0);
-        const float x = rng.uniform() * 64, y = rng.uniform() * 48;
+        tb::Sampler rng(tb::SamplerKind::Independent, 99, uint64_t(k), 0);
+        const float x = rng.rng().uniform() * 64, y = rng.rng().uniform() * 48;
         tb::cameraSubpath(ctx, x, y, rng, maxV, specular, cam);
         tb::lightSubpath(ctx, rng, maxV - 1, specular, light);
         for (int t = 1; t <= cam.size; ++t)
@@ -157,8 +157,8 @@ TEST(TwoVertexWeights, SumToOneInEveryModeAndKappa) {
         tb::PathDensities d;
         int byCamera = 0, byLight = 0;
         for (int k = 0; k < 20000; ++k) {
-            tb::Rng rng(98, uint64_t(k), 0);
-            const float x = rng.uniform() * 64, y = rng.uniform() * 48;
+            tb::Sampler rng(tb::SamplerKind::Independent, 98, uint64_t(k), 0);
+            const float x = rng.rng().uniform() * 64, y = rng.rng().uniform() * 48;
             tb::cameraSubpath(ctx, x, y, rng, 2, false, cam);
             tb::lightSubpath(ctx, rng, 1, false, light);
             for (int s = 0; s <= 1; ++s) {
@@ -237,7 +237,7 @@ TEST(TwoVertexWeights, LambdaIsTheExpectedSplatCountPerPixel) {
         // E[splats per pass] = mean over the pixel of lambda (0 where no emission is seen).
         tb::Subpath cam, light;
         tb::PathDensities d;
-        tb::Rng unused(0, 0, 0);
+        tb::Sampler unused(tb::SamplerKind::Independent, 0, 0, 0);
         auto meanLambda = [&](int g) {
             double sum = 0;
             for (int k = 0; k < g * g; ++k) {
@@ -255,7 +255,7 @@ TEST(TwoVertexWeights, LambdaIsTheExpectedSplatCountPerPixel) {
         int64_t count = 0;
         for (int pass = 0; pass < passes; ++pass)
             for (int i = 0; i < W * H; ++i) {
-                tb::Rng rng(97, uint64_t(i), uint64_t(pass));
+                tb::Sampler rng(tb::SamplerKind::Independent, 97, uint64_t(i), uint64_t(pass));
                 tb::lightSubpath(ctx, rng, 1, false, light);
                 if (light.size < 1) continue;
                 const tb::CameraSplat c = tb::connectToCamera(ctx, light, 1);
