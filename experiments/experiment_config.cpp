@@ -240,6 +240,14 @@ ExperimentConfig parseExperimentConfig(const std::string& text, const std::strin
                 ir.fail(ir.get("integrator"), "integrator", ex.what());
             }
             if (auto m = ir.get("params")) l.params = ir.params(m, "params", l.integrator);
+            if (auto m = ir.get("sampler")) {
+                l.sampler = ir.string(m, "sampler", true);
+                try {
+                    parseSamplerKind(l.sampler);
+                } catch (const std::exception& ex) {
+                    ir.fail(m, "sampler", ex.what());
+                }
+            }
             if (!labels.insert(l.label).second) ir.fail(ir.get("label"), "label", "expected a unique label, \"" + l.label + "\" is used twice");
             ir.finish();
             c.labels.push_back(l);

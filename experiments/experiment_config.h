@@ -20,6 +20,7 @@ struct LabelSpec {
     std::string label;
     std::string integrator;
     std::vector<std::string> params;  // key=value, as given (validated against the registry)
+    std::string sampler = "independent";  // core/sampler.h: independent, stratified or sobol
 };
 
 // A budget ladder: increasing seconds, or increasing samples per pixel.

@@ -112,6 +112,8 @@ Plan makePlan(const std::string& configText, const std::string& configPath, bool
                               {"width", c.width}, {"height", c.height}, {"max_bounces", c.maxBounces},
                               {"camera", cameraJson(c.camera)}, {"seed", run.seed}, {"threads", c.threads},
                               {"budget", {{"unit", c.budget.seconds ? "s" : "spp"}, {"values", c.budget.values}}}};
+                // Only a non-default sampler joins the inputs: records made before samplers stay valid.
+                if (l.sampler != "independent") run.inputs["sampler"] = l.sampler;
                 run.key = fnv1a(run.inputs.dump());
                 p.runs.push_back(run);
             }
@@ -247,6 +249,7 @@ void executeRun(const Plan& p, const Run& run, const std::string& out, const std
     spec.integrator = run.label->integrator;
     spec.params = run.label->params;
     spec.seed = run.seed;
+    spec.render.sampler = parseSamplerKind(run.label->sampler);
     spec.commandLine = "testbed --experiment " + p.configPath + (p.quick ? " --quick" : "") + "  (run " + run.id + ")";
     RenderResult rr = renderLadder(spec, p.cfg.budget, cancel);
     const std::string dir = "images/" + run.scene->stem + "/" + run.label->label;

@@ -151,6 +151,7 @@ JobResult runJob(const JobSpec& spec) {
     j["effects_simulated"] = res.effects;
     j["forced_effects"] = {{"specular", spec.forced.specular}};
     j["seed"] = spec.seed;
+    j["sampler"] = samplerName(spec.render.sampler);
     j["spp"] = res.stats.spp;
     j["time_limit_s"] = spec.render.timeLimit;
     j["width"] = spec.width;

@@ -99,6 +99,7 @@ int main(int argc, char** argv) {
     bool quiet = false, list = false;
     double timeLimit = 0;
     int spp = 16;
+    std::string sampler = tb::samplerName(spec.render.sampler);
 
     const auto names = tb::integratorNames();
     app.add_option("--integrator,-i", spec.integrator, "light-transport algorithm")
@@ -116,6 +117,11 @@ int main(int argc, char** argv) {
     app.add_option("--seed", spec.seed, "random seed (same seed, same image, any thread count)")
         ->capture_default_str()
         ->check(integerIn(0, UINT64_MAX));
+    app.add_option("--sampler", sampler,
+                   "numbers of each pixel sample: independent, stratified (plans --spp samples; beyond, or with --time "
+                   "alone, independent) or sobol (Owen-scrambled, hash-shuffled per pixel)")
+        ->check(CLI::IsMember({"independent", "stratified", "sobol"}))
+        ->capture_default_str();
     app.add_option("--threads", spec.render.threads, "worker threads (0 = all cores)")->capture_default_str()->check(integerIn(0, 1024));
     app.add_option("--lookfrom", lookfrom, "eye position X Y Z (default 2.6 2.04 -2.8)")->expected(3)->check(numberIn(-1e30, 1e30, false));
     app.add_option("--lookat", lookat, "point looked at X Y Z (default 0 0.8 0)")->expected(3)->check(numberIn(-1e30, 1e30, false));
@@ -196,6 +202,7 @@ int main(int argc, char** argv) {
     for (const auto& f : force)
         if (f == "specular") spec.forced.specular = true;
     spec.render.spp = spp;
+    spec.render.sampler = tb::parseSamplerKind(sampler);
     spec.maxInputBytes = maxInputMb << 20;
     spec.maxMemoryBytes = maxMemoryMb << 20;
     spec.render.timeLimit = timeLimit;
@@ -216,6 +223,7 @@ int main(int argc, char** argv) {
         std::printf("integrator   %s\n", spec.integrator.c_str());
         std::printf("scene        %s  (%s)\n", spec.scene.c_str(), r.sceneFeatures.c_str());
         std::printf("effects      %s\n", r.effects.c_str());
+        std::printf("sampler      %s\n", tb::samplerName(spec.render.sampler));
         std::printf("image        %dx%d, %lld spp, max bounces %d, seed %llu\n", spec.width, spec.height,
                     (long long)r.stats.spp, spec.maxBounces, (unsigned long long)spec.seed);
         std::printf("time         %.3f s, %.3g samples/s, %.3g rays/s (%llu closest + %llu shadow)\n", r.stats.seconds,

@@ -89,4 +89,189 @@ TEST(IndependentSampler, ReproducesThePreSamplerImagesBitForBit) {
     for (const std::string& name : tb::integratorNames()) EXPECT_TRUE(covered.count(name)) << name << " has no golden image";
 }
 
+
+// Every elementary interval [a 2^-k, (a+1) 2^-k) x [b 2^-(m-k), (b+1) 2^-(m-k))
+// of the unit square holds exactly one of the 2^m points, for every k: a (0,m,2)-net.
+::testing::AssertionResult isNet(const std::vector<tb::Vec2>& pts, int m) {
+    const uint32_t n = 1u << m;
+    if (pts.size() != n) return ::testing::AssertionFailure() << pts.size() << " points, expected " << n;
+    for (int k = 0; k <= m; ++k) {
+        std::vector<int> count(n, 0);
+        for (const tb::Vec2& p : pts) {
+            const uint32_t a = uint32_t(double(p.x) * double(1u << k)), b = uint32_t(double(p.y) * double(1u << (m - k)));
+            ++count[(a << (m - k)) | b];
+        }
+        for (uint32_t c = 0; c < n; ++c)
+            if (count[c] != 1)
+                return ::testing::AssertionFailure() << "interval " << c << " of shape 2^-" << k << " x 2^-" << (m - k)
+                                                     << " holds " << count[c] << " points (m = " << m << ")";
+    }
+    return ::testing::AssertionSuccess();
+}
+
+// Each of the n intervals [i / n, (i + 1) / n) holds exactly one value.
+::testing::AssertionResult isStratified1D(const std::vector<float>& xs) {
+    const size_t n = xs.size();
+    std::vector<int> count(n, 0);
+    for (float x : xs) ++count[std::min(n - 1, size_t(double(x) * double(n)))];
+    for (size_t i = 0; i < n; ++i)
+        if (count[i] != 1) return ::testing::AssertionFailure() << "interval " << i << " of " << n << " holds " << count[i];
+    return ::testing::AssertionSuccess();
+}
+
+TEST(Sobol, UnscrambledPairsAreNetsInEveryAlignedBlock) {
+    for (int m = 0; m <= 12; ++m)
+        for (uint32_t block : {0u, 1u, 5u, 977u}) {
+            std::vector<tb::Vec2> pts;
+            for (uint32_t i = 0; i < (1u << m); ++i) {
+                const uint32_t j = (block << m) + i;
+                pts.push_back({float(double(lowdisc::sobol0(j)) * 0x1p-32), float(double(lowdisc::sobol1(j)) * 0x1p-32)});
+            }
+            EXPECT_TRUE(isNet(pts, m)) << "block " << block;
+        }
+}
+
+TEST(Sobol, OwenScrambleIsABijectionThatKeepsPrefixesTogether) {
+    // Bit k of the scrambled index depends on bits >= k only, so the indices
+    // 0..2^m - 1 map onto one aligned block of 2^m (what keeps prefixes nets).
+    for (uint32_t seed : {0u, 1u, 0xdeadbeefu}) {
+        for (int m : {1, 4, 10}) {
+            std::set<uint32_t> seen;
+            uint32_t high = lowdisc::owenScramble(0, seed) >> m;
+            for (uint32_t i = 0; i < (1u << m); ++i) {
+                const uint32_t j = lowdisc::owenScramble(i, seed);
+                EXPECT_EQ(j >> m, high) << "index " << i << " left its block (m = " << m << ", seed " << seed << ")";
+                seen.insert(j);
+            }
+            EXPECT_EQ(seen.size(), size_t(1) << m);
+        }
+    }
+}
+
+// The sampler's draws at several dimensions (the film, a bounce's light point
+// and BSDF direction, the light subpath, one past the table: Rng), in two
+// pixels and two seeds.
+TEST(Sobol, ScrambledPrefixesOfEveryPixelAreNets) {
+    for (uint64_t seed : {1ull, 12345ull})
+        for (uint64_t pixel : {0ull, 777ull})
+            for (int dim : {tb::dims::kFilm, tb::dims::camera(0, tb::dims::kLightPoint), tb::dims::camera(3, tb::dims::kDirection),
+                            tb::dims::kLightEmitDirection, tb::dims::light(2, tb::dims::kDirection)})
+                for (int m : {0, 1, 4, 7, 10}) {
+                    std::vector<tb::Vec2> pts;
+                    std::vector<float> xs;
+                    for (uint32_t i = 0; i < (1u << m); ++i) {
+                        Sampler s(SamplerKind::Sobol, seed, pixel, i);
+                        pts.push_back(s.get2D(dim));
+                        xs.push_back(s.get1D(dim + 1));
+                    }
+                    EXPECT_TRUE(isNet(pts, m)) << "seed " << seed << " pixel " << pixel << " dim " << dim;
+                    EXPECT_TRUE(isStratified1D(xs)) << "1-D, seed " << seed << " pixel " << pixel << " dim " << dim + 1;
+                }
+}
+
+// A non-power-of-two count is a prefix of the sequence: stratified at the
+// largest power of two below it, and within one point per interval of 1/n of it.
+TEST(Sobol, NonPowerOfTwoCountsStayWellDistributed) {
+    for (int n : {3, 12, 100, 1000}) {
+        std::vector<int> count(n, 0);
+        for (int i = 0; i < n; ++i) ++count[size_t(double(Sampler(SamplerKind::Sobol, 3, 9, uint64_t(i)).get1D(5)) * n)];
+        // 1-D discrepancy of a prefix of a (0,1)-sequence: at most 2 points per interval of 1/n (powers of two are nets).
+        EXPECT_LE(*std::max_element(count.begin(), count.end()), 2) << "n = " << n;
+    }
+}
+
+TEST(Stratified, EveryStratumOnceForSquareRectangularAndPrimeCounts) {
+    for (int n : {16, 32, 7, 1, 100})
+        for (uint64_t pixel : {0ull, 42ull})
+            for (int dim : {tb::dims::kFilm, tb::dims::camera(1, tb::dims::kDirection)}) {
+                int nx = 1;
+                for (int d = 1; d * d <= n; ++d)
+                    if (n % d == 0) nx = d;
+                const int ny = n / nx;
+                std::vector<int> cells(n, 0);
+                std::vector<float> xs;
+                for (int i = 0; i < n; ++i) {
+                    Sampler s(SamplerKind::Stratified, 5, pixel, uint64_t(i), n);
+                    const tb::Vec2 u = s.get2D(dim);
+                    ASSERT_TRUE(u.x >= 0 && u.x < 1 && u.y >= 0 && u.y < 1);
+                    ++cells[int(u.y * float(ny)) * nx + int(u.x * float(nx))];
+                    xs.push_back(s.get1D(dim + 1));
+                }
+                for (int c = 0; c < n; ++c) EXPECT_EQ(cells[c], 1) << "n = " << n << " (" << nx << " x " << ny << ") cell " << c;
+                EXPECT_TRUE(isStratified1D(xs)) << "n = " << n;
+            }
+}
+
+TEST(Stratified, PastThePlannedCountOrWithoutOneItIsIndependent) {
+    for (uint64_t k : {16ull, 40ull}) {
+        Sampler s(SamplerKind::Stratified, 5, 3, k, 16);
+        tb::Rng r(5, 3, k);
+        EXPECT_EQ(s.get1D(0), r.uniform());
+    }
+    Sampler s(SamplerKind::Stratified, 5, 3, 2, 0);
+    tb::Rng r(5, 3, 2);
+    EXPECT_EQ(s.get1D(0), r.uniform());
+}
+
+TEST(Samplers, ScramblesDifferBetweenPixelsAndSeeds) {
+    for (SamplerKind kind : {SamplerKind::Sobol, SamplerKind::Stratified}) {
+        std::set<float> firstOfPixel, firstOfSeed;
+        for (uint64_t pixel = 0; pixel < 256; ++pixel) firstOfPixel.insert(Sampler(kind, 1, pixel, 0, 64).get2D(0).x);
+        for (uint64_t seed = 0; seed < 256; ++seed) firstOfSeed.insert(Sampler(kind, seed, 7, 0, 64).get2D(0).x);
+        // 256 draws of 2^24 values: a repeat has probability < 256^2 / 2^25 = 0.002 per set; allow a few.
+        EXPECT_GE(firstOfPixel.size(), 250u) << tb::samplerName(kind);
+        EXPECT_GE(firstOfSeed.size(), 250u) << tb::samplerName(kind);
+        // Two dimensions of one pixel are scrambled apart too.
+        int same = 0;
+        for (uint64_t k = 0; k < 64; ++k) same += Sampler(kind, 1, 7, k, 64).get1D(3) == Sampler(kind, 1, 7, k, 64).get1D(4);
+        EXPECT_LT(same, 4) << tb::samplerName(kind);
+    }
+}
+
+TEST(Samplers, NamesRoundTripAndUnknownNamesThrow) {
+    for (SamplerKind k : {SamplerKind::Independent, SamplerKind::Stratified, SamplerKind::Sobol})
+        EXPECT_EQ(tb::parseSamplerKind(tb::samplerName(k)), k);
+    EXPECT_THROW(tb::parseSamplerKind("halton"), std::invalid_argument);
+}
+
+// Shirley-Chiu concentric map (1997, eqs. 4-5) evaluated directly, against the
+// polar map fed with concentricAsPolar; and uniformity (chi-square, 8 x 8 bins of
+// the output, 2^16 points from Rng(17, 0, 0): 63 degrees of freedom, threshold
+// 103.4 = the 1e-3 quantile).
+TEST(ConcentricMap, PolarMapOfItIsTheConcentricPointAndUniform) {
+    tb::Rng rng(17, 0, 0);
+    std::vector<int> bins(64, 0);
+    const int n = 1 << 16;
+    for (int i = 0; i < n; ++i) {
+        const tb::Vec2 u{rng.uniform(), rng.uniform()};
+        const tb::Vec2 v = tb::concentricAsPolar(u);
+        ASSERT_TRUE(v.x >= 0 && v.x < 1 && v.y >= 0 && v.y < 1) << u.x << " " << u.y;
+        ++bins[int(v.x * 8) * 8 + int(v.y * 8)];
+        const double a = 2.0 * u.x - 1, b = 2.0 * u.y - 1;
+        double r, phi;
+        if (a * a > b * b) r = a, phi = M_PI / 4 * (b / a);
+        else r = b, phi = (b == 0 ? 0 : M_PI / 2 - M_PI / 4 * (a / b));
+        const double ex = r * std::cos(phi), ey = r * std::sin(phi);
+        const double gx = std::sqrt(double(v.x)) * std::cos(2 * M_PI * v.y), gy = std::sqrt(double(v.x)) * std::sin(2 * M_PI * v.y);
+        ASSERT_NEAR(gx, ex, 2e-6) << u.x << " " << u.y;
+        ASSERT_NEAR(gy, ey, 2e-6) << u.x << " " << u.y;
+    }
+    double chi2 = 0;
+    for (int c : bins) chi2 += (c - n / 64.0) * (c - n / 64.0) / (n / 64.0);
+    EXPECT_LT(chi2, 103.4);
+}
+
+// Same bits for 1 and 2 threads, every sampler, every integrator (photon
+// tracers with their own Rng; scenes with glass for the specular paths and a
+// cloud for the media paths).
+TEST(Samplers, BitIdenticalForAnyThreadCount) {
+    for (SamplerKind kind : {SamplerKind::Stratified, SamplerKind::Sobol})
+        for (const Golden& g : kGolden) {
+            const auto scene = tbtest::loadScene(g.scene);
+            const auto a = renderSmall(*scene, g.integrator, g.params, kind, 1);
+            const auto b = renderSmall(*scene, g.integrator, g.params, kind, 2);
+            EXPECT_EQ(filmHash(a.film), filmHash(b.film)) << g.scene << " " << g.integrator << " " << tb::samplerName(kind);
+        }
+}
+
 }  // namespace
