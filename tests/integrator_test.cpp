@@ -28,7 +28,8 @@ constexpr double kAlpha = 1e-3;
 
 // Every block of `b` within z_Bonferroni standard errors (plus `bias` for a
 // known truncation bound) of `expected`.
-void expectBlocksNear(const BlockImage& b, double expected, double bias, const std::string& what, double imageBias = -1) {
+void expectBlocksNear(const BlockImage& b, double expected, double bias, const std::string& what, double imageBias = -1,
+                      double seFactor = 1) {
     if (imageBias < 0) imageBias = bias;
     int m = 0;
     for (int p : b.pixels) m += p > 0;
@@ -36,11 +37,11 @@ void expectBlocksNear(const BlockImage& b, double expected, double bias, const s
     for (size_t k = 0; k < b.mean.size(); ++k) {
         if (b.pixels[k] == 0) continue;
         // 1e-6 relative floor: float rounding of the accumulated samples.
-        const double se = std::max(b.stderr_[k], 1e-6 * expected);
+        const double se = std::max(seFactor * b.stderr_[k], 1e-6 * expected);
         EXPECT_LE(std::fabs(b.mean[k] - expected), z * se + bias)
             << what << " block " << k << ": mean " << b.mean[k] << " expected " << expected << " stderr " << se << " z " << z;
     }
-    EXPECT_LE(std::fabs(b.imageMean - expected), 4 * std::max(b.imageStderr, 1e-6 * expected) + imageBias)
+    EXPECT_LE(std::fabs(b.imageMean - expected), 4 * std::max(seFactor * b.imageStderr, 1e-6 * expected) + imageBias)
         << what << ": image mean " << b.imageMean << " expected " << expected << " stderr " << b.imageStderr;
 }
 
@@ -54,13 +55,38 @@ double medianRelativeStderr(const BlockImage& b) {
 
 // Registry names, and variants "name:key=value" of an integrator with one
 // parameter set: the choices for directly seen emission (issue 12) get the
-// furnaces, stability and determinism tests too.
-void setIntegrator(RenderSpec& rs, const std::string& variant) {
+// furnaces, stability and determinism tests too. "name@sampler" renders with
+// that sampler (core/sampler.h; default independent).
+void setIntegrator(RenderSpec& rs, std::string variant) {
+    if (const size_t at = variant.find('@'); at != std::string::npos) {
+        rs.sampler = tb::parseSamplerKind(variant.substr(at + 1));
+        variant.resize(at);
+    }
     const size_t colon = variant.find(':');
     rs.integrator = variant.substr(0, colon);
     if (colon != std::string::npos) rs.params.push_back(variant.substr(colon + 1));
 }
-std::string baseName(const std::string& variant) { return variant.substr(0, variant.find(':')); }
+std::string baseName(const std::string& variant) { return variant.substr(0, variant.find_first_of(":@")); }
+// Standard errors come from per-pass values, i.i.d. for the independent
+// sampler. Passes of stratified and sobol are dependent (one scrambled set per
+// pixel): their sample variance still estimates the per-sample variance
+// sigma^2, but the mean's variance is at most sigma^2 / (n - 1) for jittered /
+// Latin-hypercube padding and at most 2 sigma^2 / n for a scrambled (0,m,2)-net
+// in base 2 (Owen 1997, "Monte Carlo variance of scrambled net quadrature",
+// Gamma <= (b / (b - 1))^(s - 1) with b = s = 2). The tests scale the
+// per-pass standard error by the square root of that bound.
+double samplerSeFactor(const std::string& variant) {
+    const size_t at = variant.find('@');
+    if (at == std::string::npos) return 1;
+    return variant.substr(at + 1) == "sobol" ? std::sqrt(2.0) : 1.0;
+}
+// Every integrator with each sampler but independent (the default: the Registry cases).
+std::vector<std::string> samplerVariants() {
+    std::vector<std::string> v;
+    for (const char* s : {"stratified", "sobol"})
+        for (const std::string& n : tb::integratorNames()) v.push_back(n + "@" + s);
+    return v;
+}
 std::string testName(std::string variant) {
     for (char& ch : variant)
         if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
@@ -113,9 +139,10 @@ TEST_P(AllIntegrators, Scene0FurnaceMatchesClosedForm) {
         ASSERT_LT(b.imageStderr, 0.01 * expected) << "test too noisy to detect a 1% bias";
         // Photon mappers: pm and vpm estimate emission and one direct bounce (0.375)
         // without photons; ppm only the emission (0.25).
-        const bool directByLightSampling = GetParam() == "pm" || GetParam() == "vpm";
-        const PhotonBias pb = photonBiasBound(GetParam(), expected - (directByLightSampling ? std::min(expected, 0.375) : 0.25));
-        expectBlocksNear(b, expected, pb.block, GetParam() + " N=" + std::to_string(N), pb.image);
+        const std::string base = baseName(GetParam());
+        const bool directByLightSampling = base == "pm" || base == "vpm";
+        const PhotonBias pb = photonBiasBound(base, expected - (directByLightSampling ? std::min(expected, 0.375) : 0.25));
+        expectBlocksNear(b, expected, pb.block, GetParam() + " N=" + std::to_string(N), pb.image, samplerSeFactor(GetParam()));
         EXPECT_EQ(b.stats.counters.invalidSamples, 0u);
     }
 }
@@ -128,6 +155,11 @@ TEST_P(AllIntegrators, Scene0FurnaceMatchesClosedForm) {
 // test the pixels whose first hit is diffuse (which still see light that went
 // through the glass, so the adjoint 1/eta^2 handling is exercised).
 TEST_P(AllIntegrators, GlassAndMirrorFurnaceStaysUniform) {
+    // Time: the photon mappers' camera paths meet the samplers in Scene0Furnace (their photons keep their own Rng).
+    const std::string base = baseName(GetParam());
+    if (GetParam().find('@') != std::string::npos &&
+        (base == "pm" || base == "ppm" || base == "vpm"))
+        GTEST_SKIP() << "photon mappers with a sampler: covered by Scene0FurnaceMatchesClosedForm";
     std::string text =
         "q -3 0 -3  -3 0 3  3 0 3  3 0 -3  l 0.5 0.25\n"
         "q -3 3 -3  3 3 -3  3 3 3  -3 3 3  l 0.5 0.25\n"
@@ -150,14 +182,17 @@ TEST_P(AllIntegrators, GlassAndMirrorFurnaceStaysUniform) {
     const BlockImage b = tbtest::renderBlocks(*scene, rs);
     ASSERT_LT(b.imageStderr, 0.005);
     // Photon mappers: everything but directly seen emission (0.25) may come from photons.
-    const PhotonBias pb = photonBiasBound(GetParam(), 0.25);
-    expectBlocksNear(b, 0.5, 6.2e-5 + pb.block, GetParam() + " glass+mirror furnace", 6.2e-5 + pb.image);
+    const PhotonBias pb = photonBiasBound(baseName(GetParam()), 0.25);
+    expectBlocksNear(b, 0.5, 6.2e-5 + pb.block, GetParam() + " glass+mirror furnace", 6.2e-5 + pb.image,
+                     samplerSeFactor(GetParam()));
     EXPECT_EQ(b.stats.counters.invalidSamples, 0u);
 }
 
 INSTANTIATE_TEST_SUITE_P(Registry, AllIntegrators, testing::ValuesIn(tb::integratorNames()),
                          [](const auto& info) { return info.param; });
 INSTANTIATE_TEST_SUITE_P(Emission, AllIntegrators, testing::ValuesIn(kEmissionVariants),
+                         [](const auto& info) { return testName(info.param); });
+INSTANTIATE_TEST_SUITE_P(Samplers, AllIntegrators, testing::ValuesIn(samplerVariants()),
                          [](const auto& info) { return testName(info.param); });
 
 // bdpt and lt converge to pt's image: per-block z-test of the difference,
@@ -210,13 +245,14 @@ TEST_P(Agreement, ConvergesToPathTracer) {
     int m = 0;
     for (int p : b.pixels) m += p > 0;
     const double z = tbtest::bonferroniZ(kAlpha, m + 1);
+    const double f = samplerSeFactor(c.integrator);
     for (size_t k = 0; k < b.mean.size(); ++k) {
         if (b.pixels[k] == 0) continue;
-        const double se = std::hypot(ref.stderr_[k], b.stderr_[k]);
+        const double se = std::hypot(ref.stderr_[k], f * b.stderr_[k]);
         EXPECT_LE(std::fabs(b.mean[k] - ref.mean[k]), z * se)
             << c.scene << " " << c.integrator << " block " << k << ": " << b.mean[k] << " vs pt " << ref.mean[k] << " se " << se;
     }
-    EXPECT_LE(std::fabs(b.imageMean - ref.imageMean), z * std::hypot(ref.imageStderr, b.imageStderr))
+    EXPECT_LE(std::fabs(b.imageMean - ref.imageMean), z * std::hypot(ref.imageStderr, f * b.imageStderr))
         << c.scene << " " << c.integrator << " image mean " << b.imageMean << " vs pt " << ref.imageMean;
 }
 
@@ -231,6 +267,17 @@ INSTANTIATE_TEST_SUITE_P(Scenes, Agreement,
                              std::string s = info.param.scene.substr(0, info.param.scene.find('.'));
                              if (s == "glass-lamp") s = "glassLamp";
                              return s + "_" + info.param.integrator;
+                         });
+// The samplers against pt with the independent sampler: pt, bdpt and lt on
+// scene3 (diffuse) and scene5 (glass sphere on the floor); lt with stratified is
+// left out for time (its light paths take the same dimensions as bdpt's).
+INSTANTIATE_TEST_SUITE_P(Samplers, Agreement,
+                         testing::Values(AgreementCase{"scene5.geom", "pt@sobol"}, AgreementCase{"scene3.geom", "bdpt@sobol"},
+                                         AgreementCase{"scene3.geom", "lt@sobol"}, AgreementCase{"scene3.geom", "pt@stratified"},
+                                         AgreementCase{"scene3.geom", "bdpt@stratified"}),
+                         [](const auto& info) {
+                             return info.param.scene.substr(0, info.param.scene.find('.')) + "_" +
+                                    testName(info.param.integrator);
                          });
 // The emission choices where they matter: scene2's ceiling seen directly and in
 // the mirror, scene4's 0.1 m fixture seen edge-on.
@@ -381,6 +428,7 @@ INSTANTIATE_TEST_SUITE_P(Registry, Determinism, testing::ValuesIn(tb::integrator
                          [](const auto& info) { return info.param; });
 INSTANTIATE_TEST_SUITE_P(Emission, Determinism, testing::ValuesIn(kEmissionVariants),
                          [](const auto& info) { return testName(info.param); });
+// (Thread-count determinism of every integrator with every sampler: tests/sampler_test.cpp.)
 
 TEST(Effects, IntegratorsReportWhatTheSceneCallsFor) {
     const auto diffuse = tbtest::loadScene("scene3.geom");

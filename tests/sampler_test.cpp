@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstring>
 #include <numeric>
+#include <map>
 #include <set>
 
 #include "core/camera.h"
@@ -272,6 +273,127 @@ TEST(Samplers, BitIdenticalForAnyThreadCount) {
             const auto b = renderSmall(*scene, g.integrator, g.params, kind, 2);
             EXPECT_EQ(filmHash(a.film), filmHash(b.film)) << g.scene << " " << g.integrator << " " << tb::samplerName(kind);
         }
+}
+
+
+// Irradiance at x (normal n) from a one-sided polygon of radiance Le, unoccluded:
+// Lambert's formula, E = Le / 2 |sum_i theta_i n . (u_i x u_{i+1}) / |u_i x u_{i+1}||.
+double polygonIrradiance(const std::vector<tb::Vec3>& poly, tb::Vec3 x, tb::Vec3 n, double Le) {
+    double sum = 0;
+    for (size_t i = 0; i < poly.size(); ++i) {
+        const tb::Vec3 a = tb::normalize(poly[i] - x), b = tb::normalize(poly[(i + 1) % poly.size()] - x);
+        const tb::Vec3 c = tb::cross(a, b);
+        const double theta = std::acos(std::clamp(double(tb::dot(a, b)), -1.0, 1.0));
+        sum += theta * double(tb::dot(n, c)) / double(tb::length(c));
+    }
+    return Le / 2 * std::fabs(sum);
+}
+
+struct ConvergenceFit {
+    double slope, se;
+};
+
+// Least-squares slope of log MSE against log N; its standard error by the delta
+// method from each point's relative standard error of the MSE (the sample
+// variance of the squared errors over pixels x seeds).
+ConvergenceFit fitSlope(const std::vector<int>& Ns, const std::vector<std::vector<double>>& sqErr) {
+    const size_t K = Ns.size();
+    std::vector<double> x(K), y(K), sy(K);
+    for (size_t k = 0; k < K; ++k) {
+        const auto& e = sqErr[k];
+        const double m = std::accumulate(e.begin(), e.end(), 0.0) / double(e.size());
+        double v = 0;
+        for (double q : e) v += (q - m) * (q - m);
+        v /= double(e.size() - 1);
+        x[k] = std::log(double(Ns[k])), y[k] = std::log(m), sy[k] = std::sqrt(v / double(e.size())) / m;
+    }
+    const double xm = std::accumulate(x.begin(), x.end(), 0.0) / double(K);
+    double sxx = 0, sxy = 0;
+    for (size_t k = 0; k < K; ++k) sxx += (x[k] - xm) * (x[k] - xm), sxy += (x[k] - xm) * y[k];
+    double var = 0;
+    for (size_t k = 0; k < K; ++k) var += std::pow((x[k] - xm) / sxx, 2) * sy[k] * sy[k];
+    return {sxy / sxx, std::sqrt(var)};
+}
+
+// Convergence on pixel integrals with a known answer: scene3's floor (R = 0.3)
+// lit directly by the fixture (1 m square, Le = 18) seen from above through a
+// 4 x 3 image, max bounces 1, pt (light sample + BSDF sample, MIS): each pixel
+// is (R / pi) E(x) averaged over its footprint, E by Lambert's formula and the
+// footprint by 128 x 128 midpoint quadrature (error far below the MSE at 1024
+// spp). The error is measured over the 12 pixels and seeds 1..24 at N = 4 ...
+// 1024 spp (powers of two: nets for sobol). Independent must fall as N^-1
+// (slope -1 within 4 standard errors of the fit); sobol must fall faster than
+// independent by 4 combined standard errors, and be below it at every N by 4
+// standard errors of the difference. Measured (this code): independent -0.976
+// +- 0.021, sobol -1.138 +- 0.019, MSE ratio 10x at 4 spp and 25-30x from 16 to
+// 1024 spp. Sobol's slope stays near -1 because each dimension pair is shuffled
+// independently (Burley's padding): the interaction of film position with the
+// light point and the BSDF direction is integrated at the Monte Carlo rate;
+// only each pair's own part gets the net's rate.
+TEST(Convergence, SobolErrorFallsFasterThanIndependentOnADirectLightPixelIntegral) {
+    const auto scene = tbtest::loadScene("scene3.geom");
+    tb::CameraParams cp;
+    cp.lookfrom = {0.4f, 1.4f, 0.3f}, cp.lookat = {0.4f, 0.0f, 0.3f}, cp.vup = {0, 0, 1}, cp.vfovDeg = 30;
+    const int W = 4, H = 3;
+    const tb::Camera camera(cp, W, H);
+    const std::vector<tb::Vec3> fixture = {{-0.5f, 2.8f, -0.5f}, {0.5f, 2.8f, -0.5f}, {0.5f, 2.8f, 0.5f}, {-0.5f, 2.8f, 0.5f}};
+    std::vector<double> exact(W * H, 0.0);
+    const int Q = 128;
+    for (int py = 0; py < H; ++py)
+        for (int px = 0; px < W; ++px) {
+            double sum = 0;
+            for (int j = 0; j < Q; ++j)
+                for (int i = 0; i < Q; ++i) {
+                    const tb::Ray r = camera.generateRay(float(px) + (float(i) + 0.5f) / Q, float(py) + (float(j) + 0.5f) / Q);
+                    ASSERT_LT(r.d.y, 0);
+                    const tb::Vec3 x = r.o + r.d * (-r.o.y / r.d.y);
+                    ASSERT_LT(std::max(std::fabs(x.x), std::fabs(x.z)), 3.0f);  // on the floor
+                    sum += 0.3 / M_PI * polygonIrradiance(fixture, x, {0, 1, 0}, 18.0);
+                }
+            exact[py * W + px] = sum / (Q * Q);
+        }
+    const std::vector<int> Ns = {4, 16, 64, 256, 1024};
+    std::map<SamplerKind, ConvergenceFit> fits;
+    std::map<SamplerKind, std::vector<std::vector<double>>> errors;
+    for (SamplerKind kind : {SamplerKind::Independent, SamplerKind::Sobol}) {
+        std::vector<std::vector<double>> sqErr(Ns.size());
+        for (uint64_t seed = 1; seed <= 24; ++seed) {
+            tb::RenderContext ctx{*scene, camera, 1, {}, seed};
+            auto pt = tb::makeIntegrator("pt", tb::ParamMap::fromStrings({}));
+            tb::RenderSettings rs;
+            rs.spp = Ns.back();
+            rs.threads = 1;
+            rs.sampler = kind;
+            tb::render(ctx, *pt, rs, [&](const tb::Film& film, int64_t spp, double) {
+                const auto it = std::find(Ns.begin(), Ns.end(), int(spp));
+                if (it == Ns.end()) return;
+                const std::vector<float> img = film.image(0, spp);
+                for (int p = 0; p < W * H; ++p) sqErr[it - Ns.begin()].push_back(std::pow(double(img[p]) - exact[p], 2));
+            });
+        }
+        fits[kind] = fitSlope(Ns, sqErr);
+        errors[kind] = sqErr;
+        for (size_t k = 0; k < Ns.size(); ++k)
+            std::printf("%s N=%d MSE %.4g\n", tb::samplerName(kind), Ns[k],
+                        std::accumulate(sqErr[k].begin(), sqErr[k].end(), 0.0) / double(sqErr[k].size()));
+        std::printf("%s slope %.3f +- %.3f\n", tb::samplerName(kind), fits[kind].slope, fits[kind].se);
+    }
+    const ConvergenceFit ind = fits[SamplerKind::Independent], sob = fits[SamplerKind::Sobol];
+    EXPECT_LE(std::fabs(ind.slope + 1), 4 * ind.se) << "independent slope " << ind.slope << " +- " << ind.se;
+    EXPECT_LT(sob.slope, ind.slope - 4 * std::hypot(ind.se, sob.se)) << "sobol " << sob.slope << " vs independent " << ind.slope;
+    for (size_t k = 0; k < Ns.size(); ++k) {
+        double m[2], se2 = 0;
+        int i = 0;
+        for (SamplerKind kind : {SamplerKind::Independent, SamplerKind::Sobol}) {
+            const auto& e = errors[kind][k];
+            m[i] = std::accumulate(e.begin(), e.end(), 0.0) / double(e.size());
+            double v = 0;
+            for (double q : e) v += (q - m[i]) * (q - m[i]);
+            se2 += v / double(e.size() - 1) / double(e.size());
+            ++i;
+        }
+        EXPECT_GT(m[0] - m[1], 4 * std::sqrt(se2)) << "N = " << Ns[k] << ": MSE independent " << m[0] << " sobol " << m[1];
+    }
 }
 
 }  // namespace

@@ -35,6 +35,7 @@ struct RenderSpec {
     std::vector<std::string> params;
     int width = 48, height = 36, spp = 64, maxBounces = 5, threads = 0, block = 6;
     uint64_t seed = 7;
+    tb::SamplerKind sampler = tb::SamplerKind::Independent;
     tb::ForcedEffects forced;
     const std::vector<char>* mask = nullptr;  // pixels to count (nullptr = all)
 };
@@ -55,6 +56,7 @@ inline BlockImage renderBlocks(const tb::Scene& scene, const RenderSpec& rs) {
     tb::RenderSettings settings;
     settings.spp = rs.spp;
     settings.threads = rs.threads;
+    settings.sampler = rs.sampler;
     auto onPass = [&](const tb::Film& film, int64_t, double) {
         const std::vector<float> sums = film.image(0, 1);  // running sums
         std::vector<double> cur(nb + 1, 0.0);
