@@ -50,6 +50,31 @@ uint32_t permute(uint32_t i, uint32_t n, uint32_t p) {
     return (i + p) % n;
 }
 
+namespace {
+struct Sobol1Tables {
+    uint32_t t[4][256];
+};
+constexpr Sobol1Tables makeSobol1Tables() {
+    Sobol1Tables s{};
+    for (int b = 0; b < 4; ++b)
+        for (uint32_t v = 0; v < 256; ++v) s.t[b][v] = reverseBits(sobol1(v << (8 * b)));
+    return s;
+}
+constexpr Sobol1Tables kSobol1 = makeSobol1Tables();
+// A 32-bit integer hash (Wellons' lowbias32) for the y scramble's seed.
+constexpr uint32_t hash32(uint32_t x) {
+    x ^= x >> 16;
+    x *= 0x7feb352du;
+    x ^= x >> 15;
+    x *= 0x846ca68bu;
+    return x ^ (x >> 16);
+}
+}  // namespace
+
+uint32_t sobol1Reversed(uint32_t i) {
+    return kSobol1.t[0][i & 0xff] ^ kSobol1.t[1][(i >> 8) & 0xff] ^ kSobol1.t[2][(i >> 16) & 0xff] ^ kSobol1.t[3][i >> 24];
+}
+
 }  // namespace lowdisc
 
 Vec2 concentricAsPolar(Vec2 u) {
@@ -70,7 +95,7 @@ Vec2 concentricAsPolar(Vec2 u) {
 }
 
 Sampler::Sampler(SamplerKind kind, uint64_t seed, uint64_t pixel, uint64_t index, int64_t plannedCount)
-    : kind_(kind), index_(uint32_t(index)),
+    : kind_(kind), index_(uint32_t(index)), reversedIndex_(lowdisc::reverseBits(uint32_t(index))),
       pixelKey_(mix64(mix64(seed ^ 0x5851f42d4c957f2dull) ^ mix64(pixel + 0x14057b7ef767814full))),
       rng_(seed, pixel, index) {
     if (kind_ == SamplerKind::Stratified && plannedCount > 0 && plannedCount <= (int64_t(1) << 30)) {
@@ -81,18 +106,22 @@ Sampler::Sampler(SamplerKind kind, uint64_t seed, uint64_t pixel, uint64_t index
     }
 }
 
-// Burley 2020 listing: shuffle (Owen-scramble the index), Sobol, scramble the value.
+// Burley 2020 listing: j = owenScramble(index) (the shuffle), x =
+// owenScramble(sobol0(j)), y = owenScramble(sobol1(j)); with owenScramble(v) =
+// rev(LK(rev(v))) and sobol0 = rev, x = rev(LK(j)), and the reversals of the
+// index (once per sampler) and of sobol1 (in its tables) are folded away.
 float Sampler::sobol1D(int dim) const {
-    const uint32_t s = dimSeed(dim);
-    const uint32_t j = lowdisc::owenScramble(index_, s);
-    return lowdisc::toUnit(lowdisc::owenScramble(lowdisc::sobol0(j), uint32_t(mix64(s + 1))));
+    const uint64_t h = dimHash(dim);
+    const uint32_t j = lowdisc::reverseBits(lowdisc::laineKarras(reversedIndex_, uint32_t(h)));
+    return lowdisc::toUnit(lowdisc::reverseBits(lowdisc::laineKarras(j, uint32_t(h >> 32))));
 }
 
 Vec2 Sampler::sobol2D(int dim) const {
-    const uint32_t s = dimSeed(dim);
-    const uint32_t j = lowdisc::owenScramble(index_, s);
-    return {lowdisc::toUnit(lowdisc::owenScramble(lowdisc::sobol0(j), uint32_t(mix64(s + 1)))),
-            lowdisc::toUnit(lowdisc::owenScramble(lowdisc::sobol1(j), uint32_t(mix64(s + 2))))};
+    const uint64_t h = dimHash(dim);
+    const uint32_t j = lowdisc::reverseBits(lowdisc::laineKarras(reversedIndex_, uint32_t(h)));
+    const uint32_t sy = lowdisc::hash32(uint32_t(h >> 32) ^ 0x9e3779b9u);
+    return {lowdisc::toUnit(lowdisc::reverseBits(lowdisc::laineKarras(j, uint32_t(h >> 32)))),
+            lowdisc::toUnit(lowdisc::reverseBits(lowdisc::laineKarras(lowdisc::sobol1Reversed(j), sy)))};
 }
 
 namespace {

@@ -63,8 +63,7 @@ constexpr int light(int bounce, Slot s) { return kLightSubpath + 3 + kPerBounce 
 
 namespace lowdisc {
 constexpr uint32_t reverseBits(uint32_t x) {
-    x = (x << 16) | (x >> 16);
-    x = ((x & 0x00ff00ffu) << 8) | ((x & 0xff00ff00u) >> 8);
+    x = __builtin_bswap32(x);  // bytes; then nibbles, pairs, bits
     x = ((x & 0x0f0f0f0fu) << 4) | ((x & 0xf0f0f0f0u) >> 4);
     x = ((x & 0x33333333u) << 2) | ((x & 0xccccccccu) >> 2);
     return ((x & 0x55555555u) << 1) | ((x & 0xaaaaaaaau) >> 1);
@@ -92,6 +91,9 @@ constexpr uint32_t sobol1(uint32_t i) {
         if (i & 1) x ^= v;
     return x;
 }
+// reverseBits(sobol1(i)) by four byte tables (the map is linear over GF(2):
+// the XOR of the images of i's bytes), for the sampler's hot path.
+uint32_t sobol1Reversed(uint32_t i);
 // A pseudo-random permutation of [0, n) indexed by p (Kensler 2013,
 // "Correlated Multi-Jittered Sampling"): a hash bijective on the next power of
 // two, cycle-walked into [0, n).
@@ -142,16 +144,16 @@ public:
     Rng& rng() { return rng_; }
 
 private:
-    uint32_t dimSeed(int dim) const {
-        return uint32_t(mix64(pixelKey_ ^ (uint64_t(dim) + 1) * 0xd1b54a32d192ed03ull));
-    }
+    // 64 hashed bits per (seed, pixel, dimension): the index shuffle's seed and the x scramble's.
+    uint64_t dimHash(int dim) const { return mix64(pixelKey_ ^ (uint64_t(dim) + 1) * 0xd1b54a32d192ed03ull); }
+    uint32_t dimSeed(int dim) const { return uint32_t(dimHash(dim)); }
     float sobol1D(int dim) const;
     Vec2 sobol2D(int dim) const;
     float stratified1D(int dim);
     Vec2 stratified2D(int dim);
 
     SamplerKind kind_;
-    uint32_t index_;
+    uint32_t index_, reversedIndex_;
     uint32_t planned_ = 0;   // stratified: N (0 = unknown)
     uint32_t nx_ = 1, ny_ = 1;  // stratified 2-D: nx x ny = N
     uint64_t pixelKey_;

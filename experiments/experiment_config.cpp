@@ -220,6 +220,14 @@ ExperimentConfig parseExperimentConfig(const std::string& text, const std::strin
         if (p) c.reference.spp = rr.integer(rr.get("spp"), "spp", 1, 1 << 24);
         if (s) c.reference.seconds = rr.positive(rr.get("seconds"), "seconds");
         if (auto m = rr.get("seed")) c.reference.seed = uint64_t(rr.integer(m, "seed", 0, int64_t(1) << 53));
+        if (auto m = rr.get("sampler")) {
+            c.reference.sampler = rr.string(m, "sampler", true);
+            try {
+                parseSamplerKind(c.reference.sampler);
+            } catch (const std::exception& e) {
+                rr.fail(m, "sampler", e.what());
+            }
+        }
         rr.finish();
     }
     {

@@ -35,6 +35,7 @@ struct ReferenceSpec {
     int64_t spp = 0;       // exactly one of spp and seconds is > 0
     double seconds = 0;
     uint64_t seed = 1000000;
+    std::string sampler = "independent";
 };
 
 // What `--quick` changes (the small variant CI runs); unset fields keep the

@@ -288,10 +288,11 @@ void executeRun(const Plan& p, const Run& run, const std::string& out, const std
 std::string ensureReference(const Plan& p, const SceneEntry& s, const std::string& out, const std::atomic<bool>* cancel, bool quiet) {
     const ReferenceSpec& ref = p.cfg.reference;
     const auto params = validatedParams(ref.integrator, ParamMap::fromStrings(ref.params)).values();
-    const json inputs = {{"scene_hash", s.hash}, {"integrator", ref.integrator}, {"params", params},
-                         {"spp", ref.spp}, {"seconds", ref.seconds}, {"seed", ref.seed},
-                         {"width", p.cfg.width}, {"height", p.cfg.height}, {"max_bounces", p.cfg.maxBounces},
-                         {"camera", cameraJson(p.cfg.camera)}};
+    json inputs = {{"scene_hash", s.hash}, {"integrator", ref.integrator}, {"params", params},
+                   {"spp", ref.spp}, {"seconds", ref.seconds}, {"seed", ref.seed},
+                   {"width", p.cfg.width}, {"height", p.cfg.height}, {"max_bounces", p.cfg.maxBounces},
+                   {"camera", cameraJson(p.cfg.camera)}};
+    if (ref.sampler != "independent") inputs["sampler"] = ref.sampler;  // cached references made before samplers stay valid
     const std::string rel = "references/" + s.stem + ".exr";
     const std::string exr = out + "/" + rel, side = out + "/references/" + s.stem + ".json";
     if (fs::exists(exr) && fs::exists(side)) {
@@ -321,6 +322,7 @@ std::string ensureReference(const Plan& p, const SceneEntry& s, const std::strin
     spec.integrator = ref.integrator;
     spec.params = ref.params;
     spec.seed = ref.seed;
+    spec.render.sampler = parseSamplerKind(ref.sampler);
     spec.commandLine = "testbed --experiment " + p.configPath + (p.quick ? " --quick" : "") + "  (reference " + s.stem + ")";
     BudgetLadder ladder{ref.seconds > 0, {ref.seconds > 0 ? ref.seconds : double(ref.spp)}};
     RenderResult rr = renderLadder(spec, ladder, cancel);

@@ -132,6 +132,14 @@ TEST(Sobol, UnscrambledPairsAreNetsInEveryAlignedBlock) {
         }
 }
 
+TEST(Sobol, TablesMatchTheDirectionNumbers) {
+    tb::Rng rng(19, 0, 0);  // 10^4 random indices and the first 4096
+    for (uint32_t k = 0; k < 14096; ++k) {
+        const uint32_t i = k < 4096 ? k : uint32_t(rng.next64());
+        EXPECT_EQ(lowdisc::sobol1Reversed(i), lowdisc::reverseBits(lowdisc::sobol1(i))) << i;
+    }
+}
+
 TEST(Sobol, OwenScrambleIsABijectionThatKeepsPrefixesTogether) {
     // Bit k of the scrambled index depends on bits >= k only, so the indices
     // 0..2^m - 1 map onto one aligned block of 2^m (what keeps prefixes nets).
