@@ -39,6 +39,7 @@ integrator = "pt"
 label = "pt_nonee"
 integrator = "pt"
 params = { nee = false, rr_depth = 4 }
+sampler = "sobol"
 
 [quick]
 width = 8
@@ -89,6 +90,9 @@ TEST(ExperimentConfig, ParsesEveryKey) {
     ASSERT_EQ(c.labels.size(), 2u);
     EXPECT_EQ(c.labels[1].label, "pt_nonee");
     EXPECT_EQ(c.labels[1].params, (std::vector<std::string>{"nee=false", "rr_depth=4"}));
+    EXPECT_EQ(c.labels[0].sampler, "independent");  // the default
+    EXPECT_EQ(c.labels[1].sampler, "sobol");
+    EXPECT_EQ(c.reference.sampler, "independent");
 
     const tb::ExperimentConfig q = tb::applyQuick(c);
     EXPECT_EQ(q.width, 8);
@@ -103,15 +107,17 @@ TEST(ExperimentConfig, ParsesEveryKey) {
 }
 
 TEST(ExperimentConfig, CommittedConfigsParse) {
-    for (const char* f : {"small_lights.toml"}) {
+    for (const char* f : {"small_lights.toml", "samplers.toml"}) {
         const std::string path = std::string(TESTBED_SOURCE_DIR) + "/experiments/configs/" + f;
         std::ifstream in(path);
         ASSERT_TRUE(in) << path;
         std::stringstream s;
         s << in.rdbuf();
         const tb::ExperimentConfig c = tb::parseExperimentConfig(s.str(), path);
-        EXPECT_GE(c.budget.values.size(), 5u) << "the issue asks for a ladder of at least five budgets";
-        EXPECT_GE(c.repeats, 4);
+        if (std::string(f) == "small_lights.toml") {  // issue 2's requirements
+            EXPECT_GE(c.budget.values.size(), 5u) << "the issue asks for a ladder of at least five budgets";
+            EXPECT_GE(c.repeats, 4);
+        }
         EXPECT_TRUE(c.quick.has_value());
     }
 }
@@ -171,6 +177,10 @@ INSTANTIATE_TEST_SUITE_P(
         Case{"label integrator", edit("integrator = \"pt\"", "integrator = \"ptx\""), {"integrators[0].integrator: unknown integrator 'ptx'"}},
         Case{"label param", edit("nee = false", "nea = false"), {"integrators[1].params: unknown parameter 'nea' for integrator 'pt'"}},
         Case{"label param type", edit("nee = false", "nee = [1]"), {"integrators[1].params.nee: expected a string, boolean or number"}},
+        Case{"label sampler", edit("sampler = \"sobol\"", "sampler = \"halton\""),
+             {"cfg.toml:30:", "integrators[1].sampler: unknown sampler 'halton' (valid: independent, stratified, sobol)"}},
+        Case{"reference sampler", edit("seconds = 2.5", "seconds = 2.5\nsampler = \"zsobol\""),
+             {"reference.sampler: unknown sampler 'zsobol'"}},
         Case{"label duplicate", edit("label = \"pt_nonee\"", "label = \"pt\""), {"integrators[1].label: expected a unique label"}},
         Case{"label missing", edit("label = \"pt\"\n", ""), {"integrators[0].label: missing"}},
         Case{"integrators not tables", "integrators = 1\n" + std::string(kGood).substr(0, std::string(kGood).find("[[integrators]]")),
