@@ -80,11 +80,13 @@ double samplerSeFactor(const std::string& variant) {
     if (at == std::string::npos) return 1;
     return variant.substr(at + 1) == "sobol" ? std::sqrt(2.0) : 1.0;
 }
-// Every integrator with each sampler but independent (the default: the Registry cases).
-std::vector<std::string> samplerVariants() {
+// Integrators with each sampler but independent (the default: the Registry
+// cases): photon mappers or the others.
+std::vector<std::string> samplerVariants(bool photonMappers) {
     std::vector<std::string> v;
     for (const char* s : {"stratified", "sobol"})
-        for (const std::string& n : tb::integratorNames()) v.push_back(n + "@" + s);
+        for (const std::string& n : tb::integratorNames())
+            if ((n == "pm" || n == "ppm" || n == "vpm") == photonMappers) v.push_back(n + "@" + s);
     return v;
 }
 std::string testName(std::string variant) {
@@ -127,11 +129,17 @@ PhotonBias photonBiasBound(const std::string& integrator, double photonTerm) {
 
 // scene0: every surface l 0.5 0.25, so L = 0.25 sum_{k=0..N} 0.5^k = 0.5 (1 - 0.5^(N+1))
 // in every pixel for N levels of reflection (SCENES.md).
-TEST_P(AllIntegrators, Scene0FurnaceMatchesClosedForm) {
+void scene0Furnace(const std::string& variant);
+TEST_P(AllIntegrators, Scene0FurnaceMatchesClosedForm) { scene0Furnace(GetParam()); }
+// The photon mappers with each sampler (their camera paths draw from it; photons
+// keep their own Rng): the scene0 furnace only, for time.
+class PhotonMappersWithSamplers : public testing::TestWithParam<std::string> {};
+TEST_P(PhotonMappersWithSamplers, Scene0FurnaceMatchesClosedForm) { scene0Furnace(GetParam()); }
+void scene0Furnace(const std::string& variant) {
     const auto scene = tbtest::loadScene("scene0.geom");
     for (int N : {1, 5, 18}) {
         RenderSpec rs;
-        setIntegrator(rs, GetParam());
+        setIntegrator(rs, variant);
         rs.maxBounces = N;
         rs.spp = 32;
         const BlockImage b = tbtest::renderBlocks(*scene, rs);
@@ -139,10 +147,10 @@ TEST_P(AllIntegrators, Scene0FurnaceMatchesClosedForm) {
         ASSERT_LT(b.imageStderr, 0.01 * expected) << "test too noisy to detect a 1% bias";
         // Photon mappers: pm and vpm estimate emission and one direct bounce (0.375)
         // without photons; ppm only the emission (0.25).
-        const std::string base = baseName(GetParam());
+        const std::string base = baseName(variant);
         const bool directByLightSampling = base == "pm" || base == "vpm";
         const PhotonBias pb = photonBiasBound(base, expected - (directByLightSampling ? std::min(expected, 0.375) : 0.25));
-        expectBlocksNear(b, expected, pb.block, GetParam() + " N=" + std::to_string(N), pb.image, samplerSeFactor(GetParam()));
+        expectBlocksNear(b, expected, pb.block, variant + " N=" + std::to_string(N), pb.image, samplerSeFactor(variant));
         EXPECT_EQ(b.stats.counters.invalidSamples, 0u);
     }
 }
@@ -155,11 +163,6 @@ TEST_P(AllIntegrators, Scene0FurnaceMatchesClosedForm) {
 // test the pixels whose first hit is diffuse (which still see light that went
 // through the glass, so the adjoint 1/eta^2 handling is exercised).
 TEST_P(AllIntegrators, GlassAndMirrorFurnaceStaysUniform) {
-    // Time: the photon mappers' camera paths meet the samplers in Scene0Furnace (their photons keep their own Rng).
-    const std::string base = baseName(GetParam());
-    if (GetParam().find('@') != std::string::npos &&
-        (base == "pm" || base == "ppm" || base == "vpm"))
-        GTEST_SKIP() << "photon mappers with a sampler: covered by Scene0FurnaceMatchesClosedForm";
     std::string text =
         "q -3 0 -3  -3 0 3  3 0 3  3 0 -3  l 0.5 0.25\n"
         "q -3 3 -3  3 3 -3  3 3 3  -3 3 3  l 0.5 0.25\n"
@@ -192,7 +195,9 @@ INSTANTIATE_TEST_SUITE_P(Registry, AllIntegrators, testing::ValuesIn(tb::integra
                          [](const auto& info) { return info.param; });
 INSTANTIATE_TEST_SUITE_P(Emission, AllIntegrators, testing::ValuesIn(kEmissionVariants),
                          [](const auto& info) { return testName(info.param); });
-INSTANTIATE_TEST_SUITE_P(Samplers, AllIntegrators, testing::ValuesIn(samplerVariants()),
+INSTANTIATE_TEST_SUITE_P(Samplers, AllIntegrators, testing::ValuesIn(samplerVariants(false)),
+                         [](const auto& info) { return testName(info.param); });
+INSTANTIATE_TEST_SUITE_P(Samplers, PhotonMappersWithSamplers, testing::ValuesIn(samplerVariants(true)),
                          [](const auto& info) { return testName(info.param); });
 
 // bdpt and lt converge to pt's image: per-block z-test of the difference,
