@@ -333,7 +333,7 @@ ConvergenceFit fitSlope(const std::vector<int>& Ns, const std::vector<std::vecto
 // (slope -1 within 4 standard errors of the fit); sobol must fall faster than
 // independent by 4 combined standard errors, and be below it at every N by 4
 // standard errors of the difference. Measured (this code): independent -0.976
-// +- 0.021, sobol -1.138 +- 0.019, MSE ratio 10x at 4 spp and 25-30x from 16 to
+// +- 0.021, sobol -1.125 +- 0.022, MSE ratio 10x at 4 spp and 27-36x from 16 to
 // 1024 spp. Sobol's slope stays near -1 because each dimension pair is shuffled
 // independently (Burley's padding): the interaction of film position with the
 // light point and the BSDF direction is integrated at the Monte Carlo rate;
