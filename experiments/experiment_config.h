@@ -20,6 +20,7 @@ struct LabelSpec {
     std::string label;
     std::string integrator;
     std::vector<std::string> params;  // key=value, as given (validated against the registry)
+    std::string sampler = "independent";  // core/sampler.h: independent, stratified or sobol
 };
 
 // A budget ladder: increasing seconds, or increasing samples per pixel.
@@ -34,6 +35,7 @@ struct ReferenceSpec {
     int64_t spp = 0;       // exactly one of spp and seconds is > 0
     double seconds = 0;
     uint64_t seed = 1000000;
+    std::string sampler = "independent";
 };
 
 // What `--quick` changes (the small variant CI runs); unset fields keep the
