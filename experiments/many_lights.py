@@ -10,6 +10,7 @@ emission: the hard pixels, whose noise comes from where in the pixel the
 camera ray lands) and those that do not (the CLI's indirect mask).
 
 Usage: experiments/many_lights.py [--time 4] [--ref-time 60] [--out results/many_lights]
+       [--scenes scene8,...] [--integrators pt,bdpt,lt] [--sampler independent|stratified|sobol]
 Writes OUT/runs.json (every run's sidecar facts) and OUT/table.md.
 """
 import argparse
@@ -44,8 +45,9 @@ CONFIGS_ONE = [
 ]
 
 
-def run(testbed, scene, integrator, params, out, seconds, threads, seed, reference=None, width=160, height=120):
-    cmd = [testbed, "--integrator", integrator, "--scene", scene + ".geom", "--width", str(width), "--height",
+def run(testbed, scene, integrator, params, out, seconds, threads, seed, reference=None, width=160, height=120,
+        sampler="independent"):
+    cmd = [testbed, "--sampler", sampler, "--integrator", integrator, "--scene", scene + ".geom", "--width", str(width), "--height",
            str(height), "--time", str(seconds), "--spp", "1000000", "--threads", str(threads), "--seed", str(seed),
            "--quiet", "--out", out]
     for p in params:
@@ -65,23 +67,27 @@ def main():
     ap.add_argument("--ref-threads", type=int, default=2)
     ap.add_argument("--out", default=os.path.join(ROOT, "results", "many_lights"))
     ap.add_argument("--scenes", default=",".join(MULTI + ONE))
+    ap.add_argument("--integrators", default="pt,bdpt,lt", help="which integrators' configurations to run")
+    ap.add_argument("--sampler", default="independent", help="--sampler of every run and reference")
     args = ap.parse_args()
     scenes = args.scenes.split(",")
     os.makedirs(args.out, exist_ok=True)
     tmp = tempfile.mkdtemp(prefix="many_lights_")
     refs = {}
-    facts = {"time_s": args.time, "ref_time_s": args.ref_time, "runs": [], "references": {}}
+    facts = {"time_s": args.time, "ref_time_s": args.ref_time, "sampler": args.sampler, "runs": [], "references": {}}
     for sc in scenes:
         refs[sc] = os.path.join(tmp, sc + "_ref.exr")
-        j = run(args.testbed, sc, "pt", ["light_sampler=tree"], refs[sc], args.ref_time, args.ref_threads, 999)
+        j = run(args.testbed, sc, "pt", ["light_sampler=tree"], refs[sc], args.ref_time, args.ref_threads, 999,
+                sampler=args.sampler)
         facts["references"][sc] = {"spp": j["spp"], "wall_time_s": j["wall_time_s"], "git_revision": j["git_revision"]}
         print(f"reference {sc}: {j['spp']} spp in {j['wall_time_s']:.1f} s", flush=True)
-    jobs = [(sc, i, p) for sc in scenes for (i, p) in (CONFIGS_MULTI if sc in MULTI else CONFIGS_ONE)]
+    keep = args.integrators.split(",")
+    jobs = [(sc, i, p) for sc in scenes for (i, p) in (CONFIGS_MULTI if sc in MULTI else CONFIGS_ONE) if i in keep]
     random.Random(11).shuffle(jobs)  # interleaved: background load hits every method alike
     for k, (sc, integ, params) in enumerate(jobs):
         name = f"{sc}_{integ}_" + "_".join(p.split("=")[1] for p in params)
         out = os.path.join(tmp, name + ".exr")
-        j = run(args.testbed, sc, integ, params, out, args.time, 1, 1, refs[sc])
+        j = run(args.testbed, sc, integ, params, out, args.time, 1, 1, refs[sc], sampler=args.sampler)
         r = j["reference"]
         n = j["width"] * j["height"]
         ni = r["indirect_pixels"]
@@ -104,7 +110,8 @@ def main():
         json.dump(facts, f, indent=1)
     os.replace(os.path.join(args.out, "runs.json.tmp"), os.path.join(args.out, "runs.json"))
 
-    lines = [f"Equal time {args.time:g} s per run on one thread, 160x120, 5 bounces, seed 1; references: pt tree, "
+    lines = [f"Equal time {args.time:g} s per run on one thread, 160x120, 5 bounces, seed 1, sampler {args.sampler}; "
+             f"references: pt tree, "
              f"{args.ref_time:g} s on {args.ref_threads} threads, seed 999. Efficiency = 1 / (MSE x time); gain = "
              "efficiency over the same integrator's `power` (bdpt: `power`+`power`, lt: `power`) on the same scene. "
              "'not lum.': the pixels that do not see a luminaire; 'lum.': those that do.", "",
@@ -114,6 +121,8 @@ def main():
         rows = [r for r in facts["runs"] if r["scene"] == sc]
         order = CONFIGS_MULTI if sc in MULTI else CONFIGS_ONE
         rows.sort(key=lambda r: order.index((r["integrator"], r["params"])))
+        if not rows:
+            continue
         for r in rows:
             base = next(b for b in rows if b["integrator"] == r["integrator"] and
                         all(p.endswith("=power") for p in b["params"]))
