@@ -6,6 +6,7 @@
 
 #include "../core/bsdf.h"
 #include "../core/photon_estimate.h"
+#include "../core/specular_bounce.h"
 #include "../core/photon_tracer.h"
 
 namespace tb {
@@ -138,12 +139,7 @@ public:
             L += beta * emittedRadiance(m, hit->ng, wo);  // every event so far was specular
             if (d >= N) break;
             if (specular_ && m.isDelta()) {
-                const float uLobe = sampler.get1D(dims::camera(d, dims::kLobe));
-                const Vec2 u = sampler.get2D(dims::camera(d, dims::kDirection));
-                const auto bs = bsdfSample(m, hit->ng, wo, uLobe, u, TransportMode::Radiance);
-                if (!bs || bs->weight <= 0) break;
-                beta *= bs->weight;
-                ray = spawnRay(hit->p, hit->ng, bs->wi);
+                if (!followSpecularBounce(m, *hit, wo, sampler, d, beta, ray)) break;
                 continue;
             }
             // First diffuse vertex, after d specular events.
@@ -224,12 +220,7 @@ private:
             if (d2 == d + 1) Li += misEmission(scene, *h, w, bs->pdfW);
             if (!gather_ || d2 >= N) break;
             if (specular_ && m.isDelta()) {
-                const float uLobe = sampler.get1D(dims::camera(d2, dims::kLobe));
-                const Vec2 v = sampler.get2D(dims::camera(d2, dims::kDirection));
-                const auto s = bsdfSample(m, h->ng, w, uLobe, v, TransportMode::Radiance);
-                if (!s || s->weight <= 0) break;
-                beta *= s->weight;
-                ray = spawnRay(h->p, h->ng, s->wi);
+                if (!followSpecularBounce(m, *h, w, sampler, d2, beta, ray)) break;
                 continue;
             }
             ++queries;

@@ -6,6 +6,7 @@
 #include "../core/bsdf.h"
 #include "../core/phase.h"
 #include "../core/photon_estimate.h"
+#include "../core/specular_bounce.h"
 #include "../core/volume_photon_tracer.h"
 
 namespace tb {
@@ -120,12 +121,7 @@ public:
             L += beta * emittedRadiance(m, hit->ng, wo);  // every event so far was specular
             if (d >= N) break;
             if (m.isDelta()) {
-                const float uLobe = sampler.get1D(dims::camera(d, dims::kLobe));
-                const Vec2 u = sampler.get2D(dims::camera(d, dims::kDirection));
-                const auto bs = bsdfSample(m, hit->ng, wo, uLobe, u, TransportMode::Radiance);
-                if (!bs || bs->weight <= 0) break;
-                beta *= bs->weight;
-                ray = spawnRay(hit->p, hit->ng, bs->wi);
+                if (!followSpecularBounce(m, *hit, wo, sampler, d, beta, ray)) break;
                 continue;
             }
             const Vec3 n = dot(hit->ng, wo) > 0 ? hit->ng : -hit->ng;
