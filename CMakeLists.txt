@@ -32,6 +32,10 @@ add_library(testbed_core STATIC
   core/parser.cpp core/render.cpp core/sampling.cpp core/scene.cpp core/subpath.cpp
   core/photon_map.cpp core/photon_map_nanoflann.cpp core/photon_tracer.cpp
   core/light_sampler.cpp core/light_emission.cpp)
+# The Sobol block (core/sampler.cpp) vectorises its concentric map only if the
+# compiler may evaluate both arms of a select: no trapping math there. It
+# changes no IEEE result, only which transformations are allowed.
+set_source_files_properties(core/sampler.cpp PROPERTIES COMPILE_OPTIONS -fno-trapping-math)
 # Directly seen emission in bdpt and lt (issue 12).
 target_sources(testbed_core PRIVATE core/emission_mis.cpp)
 target_sources(testbed_core PRIVATE core/variance_mis.cpp)

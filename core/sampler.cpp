@@ -1,5 +1,7 @@
 #include "sampler.h"
 
+#include <immintrin.h>
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -50,78 +52,195 @@ uint32_t permute(uint32_t i, uint32_t n, uint32_t p) {
     return (i + p) % n;
 }
 
-namespace {
-struct Sobol1Tables {
-    uint32_t t[4][256];
-};
-constexpr Sobol1Tables makeSobol1Tables() {
-    Sobol1Tables s{};
-    for (int b = 0; b < 4; ++b)
-        for (uint32_t v = 0; v < 256; ++v) s.t[b][v] = reverseBits(sobol1(v << (8 * b)));
-    return s;
+// rev(sobol1(i)): bit r of it is the XOR of the bits k of i with C(k, r) odd,
+// i.e. (Lucas) with r's bits a subset of k's: a superset sum over GF(2), one
+// butterfly per bit of r (Pascal's matrix mod 2 is a Kronecker power of [1 1; 0 1]).
+uint32_t sobol1Reversed(uint32_t i) {
+    i ^= (i >> 1) & 0x55555555u;
+    i ^= (i >> 2) & 0x33333333u;
+    i ^= (i >> 4) & 0x0f0f0f0fu;
+    i ^= (i >> 8) & 0x00ff00ffu;
+    i ^= (i >> 16) & 0x0000ffffu;
+    return i;
 }
-constexpr Sobol1Tables kSobol1 = makeSobol1Tables();
-// A 32-bit integer hash (Wellons' lowbias32) for the y scramble's seed.
-constexpr uint32_t hash32(uint32_t x) {
-    x ^= x >> 16;
-    x *= 0x7feb352du;
-    x ^= x >> 15;
-    x *= 0x846ca68bu;
-    return x ^ (x >> 16);
+
+namespace {
+// The three seeds of one dimension: one hash of the pixel's first key offset
+// by a Weyl sequence in the dimension (distinct for every dim < 2^32), and
+// that hash keyed by the pixel's other two keys for the x and y scrambles.
+struct DimSeeds {
+    uint32_t index, x, y;
+};
+inline DimSeeds dimSeeds(SobolKeys keys, uint32_t dim) {
+    const uint32_t h = hash32(keys.index + (dim + 1) * 0x9e3779b9u);
+    return {h, h ^ keys.x, h + keys.y};
+}
+inline void sobolLane(uint32_t reversedIndex, SobolKeys keys, uint32_t dim, uint32_t& x, uint32_t& y) {
+    const DimSeeds s = dimSeeds(keys, dim);
+    const uint32_t j = reverseBits(laineKarras(reversedIndex, s.index));
+    x = reverseBits(laineKarras(j, s.x));
+    y = reverseBits(laineKarras(sobol1Reversed(j), s.y));
 }
 }  // namespace
 
-uint32_t sobol1Reversed(uint32_t i) {
-    return kSobol1.t[0][i & 0xff] ^ kSobol1.t[1][(i >> 8) & 0xff] ^ kSobol1.t[2][(i >> 16) & 0xff] ^ kSobol1.t[3][i >> 24];
+// Burley 2020 listing: j = owenScramble(index) (the shuffle), x =
+// owenScramble(sobol0(j)), y = owenScramble(sobol1(j)); with owenScramble(v) =
+// rev(LK(rev(v))) and sobol0 = rev, x = rev(LK(j)), and the reversals of the
+// index (once per sampler) and of sobol1 (in its butterfly) are folded away.
+namespace {
+void sobolBlockScalar(uint32_t reversedIndex, SobolKeys keys, int base, SobolBlock& out) {
+    for (int k = 0; k < kSobolBlock; ++k) {
+        uint32_t x, y;
+        sobolLane(reversedIndex, keys, uint32_t(base + k), x, y);
+        out.ux[k] = toUnit(x);
+        out.uy[k] = toUnit(y);
+    }
+}
+
+// The same arithmetic on 8 lanes (AVX2 has no vector bswap or bit reversal;
+// bytes are reversed by a shuffle and their bits by two nibble-table lookups).
+#define TB_AVX2 __attribute__((target("avx2")))
+TB_AVX2 inline __m256i mul8(__m256i a, uint32_t c) { return _mm256_mullo_epi32(a, _mm256_set1_epi32(int(c))); }
+TB_AVX2 inline __m256i xorShr8(__m256i a, int s) { return _mm256_xor_si256(a, _mm256_srli_epi32(a, s)); }
+TB_AVX2 inline __m256i hash8(__m256i x) { return xorShr8(mul8(xorShr8(mul8(xorShr8(x, 16), 0x7feb352du), 15), 0x846ca68bu), 16); }
+TB_AVX2 inline __m256i laineKarras8(__m256i x, __m256i seed) {
+    x = _mm256_add_epi32(x, seed);
+    for (uint32_t c : {0x6c50b47cu, 0xb82f1e52u, 0xc7afe638u, 0x8d22f6e6u}) x = _mm256_xor_si256(x, mul8(x, c));
+    return x;
+}
+TB_AVX2 inline __m256i reverseBits8(__m256i x) {
+    const __m256i bswap = _mm256_setr_epi32(0x00010203, 0x04050607, 0x08090a0b, 0x0c0d0e0f,  //
+                                            0x00010203, 0x04050607, 0x08090a0b, 0x0c0d0e0f);
+    // rev4(n) and rev4(n) << 4 for n = 0..15, one byte each
+    const __m256i rev = _mm256_setr_epi32(0x0c040800, 0x0e060a02, 0x0d050901, 0x0f070b03,  //
+                                          0x0c040800, 0x0e060a02, 0x0d050901, 0x0f070b03);
+    const __m256i revUp = _mm256_slli_epi32(rev, 4);
+    const __m256i nibble = _mm256_set1_epi8(0x0f);
+    x = _mm256_shuffle_epi8(x, bswap);
+    const __m256i lo = _mm256_and_si256(x, nibble), hi = _mm256_and_si256(_mm256_srli_epi32(x, 4), nibble);
+    return _mm256_or_si256(_mm256_shuffle_epi8(revUp, lo), _mm256_shuffle_epi8(rev, hi));
+}
+TB_AVX2 inline __m256i sobol1Reversed8(__m256i i) {
+    const int shift[5] = {1, 2, 4, 8, 16};
+    const uint32_t mask[5] = {0x55555555u, 0x33333333u, 0x0f0f0f0fu, 0x00ff00ffu, 0x0000ffffu};
+    for (int s = 0; s < 5; ++s)
+        i = _mm256_xor_si256(i, _mm256_and_si256(_mm256_srli_epi32(i, shift[s]), _mm256_set1_epi32(int(mask[s]))));
+    return i;
+}
+TB_AVX2 inline __m256 toUnit8(__m256i x) {
+    return _mm256_mul_ps(_mm256_cvtepi32_ps(_mm256_srli_epi32(x, 8)), _mm256_set1_ps(0x1p-24f));
+}
+TB_AVX2 void sobolBlockAvx2(uint32_t reversedIndex, SobolKeys keys, int base, SobolBlock& out) {
+    const __m256i index = _mm256_set1_epi32(int(reversedIndex));
+    const __m256i lane = _mm256_setr_epi32(1, 2, 3, 4, 5, 6, 7, 8);  // dim + 1 - base - 8 g
+#pragma GCC unroll 4
+    for (int g = 0; g < kSobolBlock; g += 8) {
+        const __m256i d = mul8(_mm256_add_epi32(lane, _mm256_set1_epi32(base + g)), 0x9e3779b9u);
+        const __m256i h = hash8(_mm256_add_epi32(_mm256_set1_epi32(int(keys.index)), d));
+        const __m256i j = reverseBits8(laineKarras8(index, h));
+        const __m256i x = reverseBits8(laineKarras8(j, _mm256_xor_si256(h, _mm256_set1_epi32(int(keys.x)))));
+        const __m256i y = reverseBits8(laineKarras8(sobol1Reversed8(j), _mm256_add_epi32(h, _mm256_set1_epi32(int(keys.y)))));
+        _mm256_storeu_ps(out.ux + g, toUnit8(x));
+        _mm256_storeu_ps(out.uy + g, toUnit8(y));
+    }
+}
+#undef TB_AVX2
+
+// 16 lanes with AVX-512 (F, BW) and GFNI: one affine byte transform reverses
+// the bits of every byte (the matrix is the anti-diagonal), a shuffle the bytes.
+// GCC 12's own AVX-512 headers trip -Wuninitialized (_mm512_undefined_*, a GCC 12 bug).
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wuninitialized"
+#define TB_AVX512 __attribute__((target("avx512f,avx512bw,gfni")))
+TB_AVX512 inline __m512i mul16(__m512i a, uint32_t c) { return _mm512_mullo_epi32(a, _mm512_set1_epi32(int(c))); }
+TB_AVX512 inline __m512i xorShr16(__m512i a, int s) { return _mm512_xor_si512(a, _mm512_srli_epi32(a, s)); }
+TB_AVX512 inline __m512i hash16(__m512i x) { return xorShr16(mul16(xorShr16(mul16(xorShr16(x, 16), 0x7feb352du), 15), 0x846ca68bu), 16); }
+TB_AVX512 inline __m512i laineKarras16(__m512i x, __m512i seed) {
+    x = _mm512_add_epi32(x, seed);
+    for (uint32_t c : {0x6c50b47cu, 0xb82f1e52u, 0xc7afe638u, 0x8d22f6e6u}) x = _mm512_xor_si512(x, mul16(x, c));
+    return x;
+}
+TB_AVX512 inline __m512i reverseBits16(__m512i x) {
+    const __m512i bswap = _mm512_broadcast_i32x4(_mm_setr_epi32(0x00010203, 0x04050607, 0x08090a0b, 0x0c0d0e0f));
+    return _mm512_gf2p8affine_epi64_epi8(_mm512_shuffle_epi8(x, bswap), _mm512_set1_epi64(0x8040201008040201ll), 0);
+}
+TB_AVX512 inline __m512i sobol1Reversed16(__m512i i) {
+    const int shift[5] = {1, 2, 4, 8, 16};
+    const uint32_t mask[5] = {0x55555555u, 0x33333333u, 0x0f0f0f0fu, 0x00ff00ffu, 0x0000ffffu};
+    for (int s = 0; s < 5; ++s)
+        i = _mm512_xor_si512(i, _mm512_and_si512(_mm512_srli_epi32(i, shift[s]), _mm512_set1_epi32(int(mask[s]))));
+    return i;
+}
+TB_AVX512 inline __m512 toUnit16(__m512i x) {
+    return _mm512_mul_ps(_mm512_cvtepi32_ps(_mm512_srli_epi32(x, 8)), _mm512_set1_ps(0x1p-24f));
+}
+TB_AVX512 void sobolBlockAvx512(uint32_t reversedIndex, SobolKeys keys, int base, SobolBlock& out) {
+    const __m512i index = _mm512_set1_epi32(int(reversedIndex));
+    const __m512i lane = _mm512_setr_epi32(1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16);
+#pragma GCC unroll 2
+    for (int g = 0; g < kSobolBlock; g += 16) {
+        const __m512i d = mul16(_mm512_add_epi32(lane, _mm512_set1_epi32(base + g)), 0x9e3779b9u);
+        const __m512i h = hash16(_mm512_add_epi32(_mm512_set1_epi32(int(keys.index)), d));
+        const __m512i j = reverseBits16(laineKarras16(index, h));
+        const __m512i x = reverseBits16(laineKarras16(j, _mm512_xor_si512(h, _mm512_set1_epi32(int(keys.x)))));
+        const __m512i y = reverseBits16(laineKarras16(sobol1Reversed16(j), _mm512_add_epi32(h, _mm512_set1_epi32(int(keys.y)))));
+        _mm512_storeu_ps(out.ux + g, toUnit16(x));
+        _mm512_storeu_ps(out.uy + g, toUnit16(y));
+    }
+}
+#undef TB_AVX512
+#pragma GCC diagnostic pop
+
+// concentricAsPolar of every point, a loop the compiler vectorises (for AVX2 too).
+__attribute__((target_clones("avx512f", "avx2", "default")))
+void polarBlock(SobolBlock& out) {
+    for (int k = 0; k < kSobolBlock; ++k) {
+        const Vec2 p = concentricAsPolar({out.ux[k], out.uy[k]});
+        out.polarR2[k] = p.x;
+        out.polarT[k] = p.y;
+    }
+}
+const bool kHasAvx2 = __builtin_cpu_supports("avx2");
+const bool kHasAvx512 = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") && __builtin_cpu_supports("gfni");
+}  // namespace
+
+void sobolBlock(uint32_t reversedIndex, SobolKeys keys, int base, SobolBlock& out) {
+    if (kHasAvx512) sobolBlockAvx512(reversedIndex, keys, base, out);
+    else if (kHasAvx2) sobolBlockAvx2(reversedIndex, keys, base, out);
+    else sobolBlockScalar(reversedIndex, keys, base, out);
+    polarBlock(out);
+}
+
+void sobolBlockPortable(uint32_t reversedIndex, SobolKeys keys, int base, SobolBlock& out) {
+    sobolBlockScalar(reversedIndex, keys, base, out);
+    for (int k = 0; k < kSobolBlock; ++k) {
+        const Vec2 p = concentricAsPolar({out.ux[k], out.uy[k]});
+        out.polarR2[k] = p.x;
+        out.polarT[k] = p.y;
+    }
+}
+
+void sobolPoint(uint32_t reversedIndex, SobolKeys keys, int dim, uint32_t& x, uint32_t& y) {
+    sobolLane(reversedIndex, keys, uint32_t(dim), x, y);
 }
 
 }  // namespace lowdisc
 
-Vec2 concentricAsPolar(Vec2 u) {
-    const float a = 2 * u.x - 1, b = 2 * u.y - 1;
-    if (a == 0 && b == 0) return {0, 0};
-    // Shirley-Chiu: |a| > |b|: r = a, phi = pi/4 b/a; else r = b, phi = pi/2 - pi/4 a/b.
-    // In turns (phi / 2 pi); a negative r is the opposite point, half a turn on.
-    float r, t;
-    if (std::fabs(a) > std::fabs(b)) {
-        r = a, t = b / (8 * a);
-    } else {
-        r = b, t = 0.25f - a / (8 * b);
-    }
-    if (r < 0) r = -r, t += 0.5f;
-    t -= std::floor(t);
-    constexpr float kBelowOne = 0x1.fffffep-1f;
-    return {std::min(r * r, kBelowOne), std::min(t, kBelowOne)};
-}
 
 Sampler::Sampler(SamplerKind kind, uint64_t seed, uint64_t pixel, uint64_t index, int64_t plannedCount)
     : kind_(kind), index_(uint32_t(index)), reversedIndex_(lowdisc::reverseBits(uint32_t(index))),
       pixelKey_(mix64(mix64(seed ^ 0x5851f42d4c957f2dull) ^ mix64(pixel + 0x14057b7ef767814full))),
       rng_(seed, pixel, index) {
+    if (kind_ == SamplerKind::Sobol) {
+        const uint64_t k2 = mix64(pixelKey_ ^ 0x2545f4914f6cdd1dull);
+        sobolKeys_ = {uint32_t(pixelKey_), uint32_t(pixelKey_ >> 32), uint32_t(k2)};
+    }
     if (kind_ == SamplerKind::Stratified && plannedCount > 0 && plannedCount <= (int64_t(1) << 30)) {
         planned_ = uint32_t(plannedCount);
         for (uint32_t d = 1; uint64_t(d) * d <= planned_; ++d)
             if (planned_ % d == 0) nx_ = d;
         ny_ = planned_ / nx_;
     }
-}
-
-// Burley 2020 listing: j = owenScramble(index) (the shuffle), x =
-// owenScramble(sobol0(j)), y = owenScramble(sobol1(j)); with owenScramble(v) =
-// rev(LK(rev(v))) and sobol0 = rev, x = rev(LK(j)), and the reversals of the
-// index (once per sampler) and of sobol1 (in its tables) are folded away.
-float Sampler::sobol1D(int dim) const {
-    const uint64_t h = dimHash(dim);
-    const uint32_t j = lowdisc::reverseBits(lowdisc::laineKarras(reversedIndex_, uint32_t(h)));
-    return lowdisc::toUnit(lowdisc::reverseBits(lowdisc::laineKarras(j, uint32_t(h >> 32))));
-}
-
-Vec2 Sampler::sobol2D(int dim) const {
-    const uint64_t h = dimHash(dim);
-    const uint32_t j = lowdisc::reverseBits(lowdisc::laineKarras(reversedIndex_, uint32_t(h)));
-    const uint32_t sy = lowdisc::hash32(uint32_t(h >> 32) ^ 0x9e3779b9u);
-    return {lowdisc::toUnit(lowdisc::reverseBits(lowdisc::laineKarras(j, uint32_t(h >> 32)))),
-            lowdisc::toUnit(lowdisc::reverseBits(lowdisc::laineKarras(lowdisc::sobol1Reversed(j), sy)))};
 }
 
 namespace {

@@ -61,6 +61,28 @@ inline constexpr int kLightEmitChoice = kLightSubpath, kLightEmitPoint = kLightS
 constexpr int light(int bounce, Slot s) { return kLightSubpath + 3 + kPerBounce * bounce + s; }
 }  // namespace dims
 
+// Shirley and Chiu 1997 concentric square-to-disk map, returned as (r^2,
+// phi / 2 pi): fed to a polar map (r = sqrt(u.x), phi = 2 pi u.y, as in
+// sampleCosineHemisphere) it gives the concentric point, which keeps strata
+// compact. Measure preserving: uniform in, uniform out.
+inline Vec2 concentricAsPolar(Vec2 u) {
+    const float a = 2 * u.x - 1, b = 2 * u.y - 1;
+    // Shirley-Chiu: |a| > |b|: r = a, phi = pi/4 b/a; else r = b, phi = pi/2 - pi/4 a/b.
+    // In turns (phi / 2 pi); a negative r is the opposite point, half a turn on.
+    // Written with selects, not branches: the octant of a low-discrepancy point
+    // is unpredictable, and mispredictions cost more than the map itself.
+    const bool major = std::fabs(a) > std::fabs(b);
+    const float r = major ? a : b;
+    const float num = major ? b : -a;
+    const float den = r == 0 ? 1.0f : r;  // a = b = 0: the centre, returned as (0, 0)
+    float t = (major ? 0.0f : 0.25f) + num / (8 * den);
+    const float rAbs = std::fabs(r);
+    t += r < 0 ? 0.5f : 0.0f;
+    t += t < 0 ? 1.0f : 0.0f;  // t - floor(t): t >= -1/8 here
+    constexpr float kBelowOne = 0x1.fffffep-1f;
+    return {std::min(rAbs * rAbs, kBelowOne), r == 0 ? 0.0f : std::min(t, kBelowOne)};
+}
+
 namespace lowdisc {
 constexpr uint32_t reverseBits(uint32_t x) {
     x = __builtin_bswap32(x);  // bytes; then nibbles, pairs, bits
@@ -82,6 +104,14 @@ constexpr uint32_t laineKarras(uint32_t x, uint32_t seed) {
 // Nested uniform (Owen) scramble of a 32-digit base-2 fraction: digit k (from
 // the most significant) is flipped by a hash of the digits before it.
 constexpr uint32_t owenScramble(uint32_t x, uint32_t seed) { return reverseBits(laineKarras(reverseBits(x), seed)); }
+// Wellons' lowbias32 integer hash (a bijection of 32-bit words).
+constexpr uint32_t hash32(uint32_t x) {
+    x ^= x >> 16;
+    x *= 0x7feb352du;
+    x ^= x >> 15;
+    x *= 0x846ca68bu;
+    return x ^ (x >> 16);
+}
 // Sobol dimension 0 (van der Corput) and 1 (generator: Pascal's triangle mod
 // 2, v_0 = 2^31, v_{k+1} = v_k ^ (v_k >> 1)), as 32-bit fractions.
 constexpr uint32_t sobol0(uint32_t i) { return reverseBits(i); }
@@ -91,9 +121,29 @@ constexpr uint32_t sobol1(uint32_t i) {
         if (i & 1) x ^= v;
     return x;
 }
-// reverseBits(sobol1(i)) by four byte tables (the map is linear over GF(2):
-// the XOR of the images of i's bytes), for the sampler's hot path.
+// reverseBits(sobol1(i)) in five shift-mask-XOR steps, for the sampler's hot path.
 uint32_t sobol1Reversed(uint32_t i);
+// One block of kSobolBlock consecutive dimensions (base, base + 1, ...) of
+// one pixel sample, as 32-bit fractions x[k], y[k]: the index shuffled per
+// dimension, j = rev(LK(rev(index), sIdx)), then x = rev(LK(j, sX)) and
+// y = rev(LK(rev(sobol1(j)), sY)), the three seeds hashed from the pixel's
+// keys and the dimension. The lanes are independent: 16 at a time with
+// AVX-512 and GFNI, 8 with AVX2, otherwise one by one (picked at run time;
+// all give the same bits). A whole block is evaluated at the first draw in it.
+inline constexpr int kSobolBlock = 32;
+struct SobolKeys {
+    uint32_t index, x, y;  // per (seed, pixel): hashed once per Sampler
+};
+// A block as the Sampler serves it: the points as floats (toUnit; x alone
+// serves a 1-D draw) and their concentricAsPolar images for get2DPolar.
+struct SobolBlock {
+    float ux[kSobolBlock], uy[kSobolBlock], polarR2[kSobolBlock], polarT[kSobolBlock];
+};
+void sobolBlock(uint32_t reversedIndex, SobolKeys keys, int base, SobolBlock& out);
+// The same block without vector code (tests compare the two bit for bit).
+void sobolBlockPortable(uint32_t reversedIndex, SobolKeys keys, int base, SobolBlock& out);
+// The same numbers one dimension at a time (tests compare it with the block).
+void sobolPoint(uint32_t reversedIndex, SobolKeys keys, int dim, uint32_t& x, uint32_t& y);
 // A pseudo-random permutation of [0, n) indexed by p (Kensler 2013,
 // "Correlated Multi-Jittered Sampling"): a hash bijective on the next power of
 // two, cycle-walked into [0, n).
@@ -101,12 +151,6 @@ uint32_t permute(uint32_t i, uint32_t n, uint32_t p);
 // The top 24 bits as a float in [0, 1) (exact).
 constexpr float toUnit(uint32_t x) { return float(x >> 8) * 0x1p-24f; }
 }  // namespace lowdisc
-
-// Shirley and Chiu 1997 concentric square-to-disk map, returned as (r^2,
-// phi / 2 pi): fed to a polar map (r = sqrt(u.x), phi = 2 pi u.y, as in
-// sampleCosineHemisphere) it gives the concentric point, which keeps strata
-// compact. Measure preserving: uniform in, uniform out.
-Vec2 concentricAsPolar(Vec2 u);
 
 class Sampler {
 public:
@@ -137,6 +181,11 @@ public:
     // A 2-D draw for a polar map (cosine hemisphere, disk): concentricAsPolar
     // of get2D, except for independent (the polar map as before, bit-identical).
     Vec2 get2DPolar(int dim) {
+        if (kind_ == SamplerKind::Sobol && dim < dims::kTableSize) {
+            const lowdisc::SobolBlock* b;
+            const int k = sobolLane(dim, b);  // mapped with the block, vectorised
+            return {b->polarR2[k], b->polarT[k]};
+        }
         const Vec2 u = get2D(dim);
         return kind_ == SamplerKind::Independent ? u : concentricAsPolar(u);
     }
@@ -144,11 +193,32 @@ public:
     Rng& rng() { return rng_; }
 
 private:
-    // 64 hashed bits per (seed, pixel, dimension): the index shuffle's seed and the x scramble's.
+    // stratified: 64 hashed bits per (seed, pixel, dimension), the permutation's seed.
     uint64_t dimHash(int dim) const { return mix64(pixelKey_ ^ (uint64_t(dim) + 1) * 0xd1b54a32d192ed03ull); }
     uint32_t dimSeed(int dim) const { return uint32_t(dimHash(dim)); }
-    float sobol1D(int dim) const;
-    Vec2 sobol2D(int dim) const;
+    float sobol1D(int dim) {
+        const lowdisc::SobolBlock* b;
+        const int k = sobolLane(dim, b);
+        return b->ux[k];
+    }
+    Vec2 sobol2D(int dim) {
+        const lowdisc::SobolBlock* b;
+        const int k = sobolLane(dim, b);
+        return {b->ux[k], b->uy[k]};
+    }
+    // The lane of dim in its cached block, filling the block first if needed.
+    // Two caches, camera dimensions and light-subpath ones, because bdpt
+    // interleaves them (connections draw camera dimensions after the light subpath).
+    int sobolLane(int dim, const lowdisc::SobolBlock*& block) {
+        const int base = dim & ~(lowdisc::kSobolBlock - 1);
+        const int c = dim >= dims::kLightSubpath;
+        if (base != sobolBase_[c]) {
+            lowdisc::sobolBlock(reversedIndex_, sobolKeys_, base, sobol_[c]);
+            sobolBase_[c] = base;
+        }
+        block = &sobol_[c];
+        return dim - base;
+    }
     float stratified1D(int dim);
     Vec2 stratified2D(int dim);
 
@@ -158,6 +228,10 @@ private:
     uint32_t nx_ = 1, ny_ = 1;  // stratified 2-D: nx x ny = N
     uint64_t pixelKey_;
     Rng rng_;
+    // sobol: per cache, the block of dimensions last evaluated (base -1: none yet).
+    lowdisc::SobolKeys sobolKeys_{};
+    int sobolBase_[2] = {-1, -1};
+    lowdisc::SobolBlock sobol_[2];
 };
 
 }  // namespace tb

@@ -136,7 +136,7 @@ TEST(Sobol, UnscrambledPairsAreNetsInEveryAlignedBlock) {
         }
 }
 
-TEST(Sobol, TablesMatchTheDirectionNumbers) {
+TEST(Sobol, ButterflyMatchesTheDirectionNumbers) {
     tb::Rng rng(19, 0, 0);  // 10^4 random indices and the first 4096
     for (uint32_t k = 0; k < 14096; ++k) {
         const uint32_t i = k < 4096 ? k : uint32_t(rng.next64());
@@ -180,6 +180,62 @@ TEST(Sobol, ScrambledPrefixesOfEveryPixelAreNets) {
                     EXPECT_TRUE(isNet(pts, m)) << "seed " << seed << " pixel " << pixel << " dim " << dim;
                     EXPECT_TRUE(isStratified1D(xs)) << "1-D, seed " << seed << " pixel " << pixel << " dim " << dim + 1;
                 }
+}
+
+// The block the Sampler serves (AVX-512 or AVX2 where the CPU has them) equals
+// the portable loop and the one-dimension formula bit for bit, at random keys,
+// every block of the table and indices past 2^16.
+TEST(Sobol, VectorBlockMatchesThePortableOneBitForBit) {
+    tb::Rng rng(23, 0, 0);
+    for (int trial = 0; trial < 200; ++trial) {
+        const lowdisc::SobolKeys keys{uint32_t(rng.next64()), uint32_t(rng.next64()), uint32_t(rng.next64())};
+        const uint32_t rev = lowdisc::reverseBits(trial < 100 ? uint32_t(trial) : uint32_t(rng.next64()));
+        const int base = lowdisc::kSobolBlock * (trial % (tb::dims::kTableSize / lowdisc::kSobolBlock));
+        lowdisc::SobolBlock a, b;
+        lowdisc::sobolBlock(rev, keys, base, a);
+        lowdisc::sobolBlockPortable(rev, keys, base, b);
+        for (int k = 0; k < lowdisc::kSobolBlock; ++k) {
+            uint32_t x, y;
+            lowdisc::sobolPoint(rev, keys, base + k, x, y);
+            ASSERT_EQ(a.ux[k], lowdisc::toUnit(x)) << base + k;
+            ASSERT_EQ(a.uy[k], lowdisc::toUnit(y)) << base + k;
+            ASSERT_EQ(a.ux[k], b.ux[k]);
+            ASSERT_EQ(a.uy[k], b.uy[k]);
+            const tb::Vec2 p = tb::concentricAsPolar({a.ux[k], a.uy[k]});
+            ASSERT_EQ(a.polarR2[k], p.x);
+            ASSERT_EQ(a.polarT[k], p.y);
+            ASSERT_EQ(b.polarR2[k], p.x);
+            ASSERT_EQ(b.polarT[k], p.y);
+        }
+    }
+}
+
+// Padding: two dimensions of one pixel are shuffled independently, so their
+// pairs across the samples look uniform and uncorrelated. 64 pixels x 256
+// samples, dims 2 and 7 (bounce 0's light choice, bounce 1's) and 0 and 1025:
+// chi-square over 8 x 8 bins of the 16384 pairs (63 degrees of freedom,
+// threshold 103.4 = 1e-3 quantile), and the mean per-pixel correlation of the
+// pair, whose sd under independence is 1 / sqrt(255 * 64) = 0.0078 (4 sigma: 0.031).
+TEST(Sobol, DimensionsArePaddedIndependently) {
+    for (auto [d0, d1] : {std::pair{2, 7}, std::pair{0, tb::dims::kLightSubpath + 1}}) {
+        std::vector<int> bins(64, 0);
+        double meanCorr = 0;
+        for (uint64_t pixel = 0; pixel < 64; ++pixel) {
+            double sx = 0, sy = 0, sxx = 0, syy = 0, sxy = 0;
+            for (uint64_t i = 0; i < 256; ++i) {
+                Sampler s(SamplerKind::Sobol, 29, pixel * 977, i);
+                const double x = s.get1D(d0), y = s.get1D(d1);
+                ++bins[int(x * 8) * 8 + int(y * 8)];
+                sx += x, sy += y, sxx += x * x, syy += y * y, sxy += x * y;
+            }
+            const double n = 256, cov = sxy / n - sx * sy / (n * n);
+            meanCorr += cov / std::sqrt((sxx / n - sx * sx / (n * n)) * (syy / n - sy * sy / (n * n))) / 64;
+        }
+        double chi2 = 0;
+        for (int c : bins) chi2 += (c - 256.0) * (c - 256.0) / 256.0;
+        EXPECT_LT(chi2, 103.4) << "dims " << d0 << ", " << d1;
+        EXPECT_LT(std::fabs(meanCorr), 0.031) << "dims " << d0 << ", " << d1;
+    }
 }
 
 // A non-power-of-two count is a prefix of the sequence: stratified at the

@@ -12,6 +12,8 @@
 //                                        at surface points; threads:2 = two threads querying
 //   FlannRadius, NanoflannRadius         radius-0.05 m queries/s on 1e6 photons
 //   PM/<scene>, PPM/<scene>              one pass of 160x120 per iteration at the defaults
+//   Sampler/PtPath_<kind>  the draws of one 5-bounce pt sample, no rays (samples/s)
+//   Sampler/<PT|BDPT|LT>_<kind>/<scene>  renders as above with that sampler
 //   LightSampler/Build_<scene>            light BVH construction (bytes, nodes)
 //   LightSampler/Sample_<kind>_<scene>    one light choice at a shading point
 //   LightSampler/Pmf_<kind>_<scene>       the pmf of a given light there (MIS)
@@ -44,6 +46,7 @@
 #include "core/photon_map.h"
 #include "core/photon_tracer.h"
 #include "core/render.h"
+#include "core/sampler.h"
 #include "core/sampling.h"
 #include "core/scene.h"
 #include "integrators/registry.h"
@@ -102,7 +105,8 @@ void Embree(benchmark::State& state, const std::string& name) {
     state.counters["rays_per_s"] = benchmark::Counter(double(state.iterations()), benchmark::Counter::kIsRate);
 }
 
-void Render(benchmark::State& state, const std::string& integrator, const std::string& name, bool forceSpecular) {
+void Render(benchmark::State& state, const std::string& integrator, const std::string& name, bool forceSpecular,
+            tb::SamplerKind sampler = tb::SamplerKind::Independent) {
     const tb::Scene& s = scene(name);
     const tb::Camera camera(tb::CameraParams{}, 64, 48);
     tb::ForcedEffects forced;
@@ -112,6 +116,7 @@ void Render(benchmark::State& state, const std::string& integrator, const std::s
     tb::RenderSettings settings;
     settings.spp = 1;
     settings.threads = 1;
+    settings.sampler = sampler;
     uint64_t rays = 0, shadow = 0, samples = 0;
     for (auto _ : state) {
         const auto out = tb::render(ctx, *integ, settings);
@@ -124,6 +129,28 @@ void Render(benchmark::State& state, const std::string& integrator, const std::s
     state.counters["rays_per_s"] = C(double(rays + shadow), C::kIsRate);
     state.counters["closest_per_s"] = C(double(rays), C::kIsRate);
     state.counters["shadow_per_s"] = C(double(shadow), C::kIsRate);
+}
+
+// The draws of one 5-bounce pt sample (film; per bounce light choice, light
+// point, polar direction, roulette), Sampler construction included: the
+// sampler's own cost per pixel sample, without the rays.
+void SamplerPath(benchmark::State& state, tb::SamplerKind kind) {
+    namespace d = tb::dims;
+    uint64_t i = 0;
+    float acc = 0;
+    for (auto _ : state) {
+        tb::Sampler sampler(kind, 1, i % 19200, i / 19200, 64);
+        ++i;
+        acc += sampler.get2D(d::kFilm).x;
+        for (int b = 0; b < 5; ++b) {
+            acc += sampler.get1D(d::camera(b, d::kLightChoice));
+            acc += sampler.get2D(d::camera(b, d::kLightPoint)).y;
+            acc += sampler.get2DPolar(d::camera(b, d::kDirection)).x;
+            acc += sampler.get1D(d::camera(b, d::kRoulette));
+        }
+    }
+    benchmark::DoNotOptimize(acc);
+    state.counters["samples_per_s"] = benchmark::Counter(double(state.iterations()), benchmark::Counter::kIsRate);
 }
 
 // Photon tracing on one thread: photons emitted per second, stored per second.
@@ -443,6 +470,20 @@ const int registered = [] {
         benchmark::RegisterBenchmark(("PPM/" + id).c_str(), [s](benchmark::State& st) { PhotonRender(st, "ppm", s); })
             ->Unit(benchmark::kMillisecond);
     }
+    // Samplers (issue 9): the draws alone, and renders with each sampler.
+    for (auto kind : {tb::SamplerKind::Independent, tb::SamplerKind::Stratified, tb::SamplerKind::Sobol})
+        benchmark::RegisterBenchmark(("Sampler/PtPath_" + std::string(tb::samplerName(kind))).c_str(),
+                                     [kind](benchmark::State& st) { SamplerPath(st, kind); });
+    for (const char* sc : {"scene3.geom", "scene4.geom", "scene7.geom"})
+        for (const char* integ : {"pt", "bdpt", "lt"})
+            for (auto kind : {tb::SamplerKind::Independent, tb::SamplerKind::Sobol}) {
+                const std::string s = sc, id = s.substr(0, s.find('.')), in = integ;
+                std::string up = in;
+                for (auto& ch : up) ch = char(std::toupper(ch));
+                benchmark::RegisterBenchmark(("Sampler/" + up + "_" + tb::samplerName(kind) + "/" + id).c_str(),
+                                             [s, in, kind](benchmark::State& st) { Render(st, in, s, false, kind); })
+                    ->Unit(benchmark::kMillisecond);
+            }
     // Light selection (issue 11).
     for (const char* sc : {"scene8.geom", "scene10.geom"}) {
         const std::string s = sc, id = s.substr(0, s.find('.'));
