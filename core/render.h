@@ -22,7 +22,7 @@ struct RenderSettings {
     bool progress = false;   // progress bar with ETA on stderr
     int tileSize = 16;
     // Numbers of each pixel sample (core/sampler.h); stratified plans spp samples.
-    SamplerKind sampler = SamplerKind::Independent;
+    SamplerKind sampler = kDefaultSampler;
     // Set (e.g. by a SIGINT handler) to stop after the pass under way; the
     // output then holds the passes completed, and RenderStats::cancelled is set.
     const std::atomic<bool>* cancel = nullptr;

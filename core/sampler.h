@@ -37,6 +37,11 @@ namespace tb {
 
 enum class SamplerKind { Independent, Stratified, Sobol };
 
+// The default everywhere (CLI, experiment configs, RenderSettings): the
+// sampler measured best (README "Samplers"). Tests that derive their
+// tolerances from i.i.d. passes ask for independent explicitly.
+inline constexpr SamplerKind kDefaultSampler = SamplerKind::Sobol;
+
 // "independent", "stratified" or "sobol"; anything else throws std::invalid_argument.
 SamplerKind parseSamplerKind(const std::string& name);
 const char* samplerName(SamplerKind kind);

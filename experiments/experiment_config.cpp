@@ -9,6 +9,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "../core/sampler.h"
 #include "../integrators/registry.h"
 
 namespace tb {
@@ -141,6 +142,17 @@ public:
         return b;
     }
 
+    // A sampler name (core/sampler.h), checked.
+    std::string sampler(const toml::node* n, const std::string& key) const {
+        const std::string name = string(n, key, true);
+        try {
+            parseSamplerKind(name);
+        } catch (const std::exception& e) {
+            fail(n, key, e.what());
+        }
+        return name;
+    }
+
     void finish() const {
         for (auto&& [k, v] : t_) {
             const std::string key(k.str());
@@ -192,6 +204,8 @@ ExperimentConfig parseExperimentConfig(const std::string& text, const std::strin
     if (auto n = r.get("repeats")) c.repeats = int(r.integer(n, "repeats", 1, 10000));
     if (auto n = r.get("seed")) c.seed = uint64_t(r.integer(n, "seed", 0, int64_t(1) << 53));
     if (auto n = r.get("threads")) c.threads = int(r.integer(n, "threads", 0, 4096));
+    c.sampler = samplerName(kDefaultSampler);
+    if (auto n = r.get("sampler")) c.sampler = r.sampler(n, "sampler");
     if (auto n = r.get("camera")) {
         Reader cr(r.table(n, "camera"), fileName, "camera");
         if (auto m = cr.get("lookfrom")) c.camera.lookfrom = cr.vec3(m, "lookfrom");
@@ -220,14 +234,8 @@ ExperimentConfig parseExperimentConfig(const std::string& text, const std::strin
         if (p) c.reference.spp = rr.integer(rr.get("spp"), "spp", 1, 1 << 24);
         if (s) c.reference.seconds = rr.positive(rr.get("seconds"), "seconds");
         if (auto m = rr.get("seed")) c.reference.seed = uint64_t(rr.integer(m, "seed", 0, int64_t(1) << 53));
-        if (auto m = rr.get("sampler")) {
-            c.reference.sampler = rr.string(m, "sampler", true);
-            try {
-                parseSamplerKind(c.reference.sampler);
-            } catch (const std::exception& e) {
-                rr.fail(m, "sampler", e.what());
-            }
-        }
+        c.reference.sampler = c.sampler;
+        if (auto m = rr.get("sampler")) c.reference.sampler = rr.sampler(m, "sampler");
         rr.finish();
     }
     {
@@ -248,14 +256,8 @@ ExperimentConfig parseExperimentConfig(const std::string& text, const std::strin
                 ir.fail(ir.get("integrator"), "integrator", ex.what());
             }
             if (auto m = ir.get("params")) l.params = ir.params(m, "params", l.integrator);
-            if (auto m = ir.get("sampler")) {
-                l.sampler = ir.string(m, "sampler", true);
-                try {
-                    parseSamplerKind(l.sampler);
-                } catch (const std::exception& ex) {
-                    ir.fail(m, "sampler", ex.what());
-                }
-            }
+            l.sampler = c.sampler;
+            if (auto m = ir.get("sampler")) l.sampler = ir.sampler(m, "sampler");
             if (!labels.insert(l.label).second) ir.fail(ir.get("label"), "label", "expected a unique label, \"" + l.label + "\" is used twice");
             ir.finish();
             c.labels.push_back(l);

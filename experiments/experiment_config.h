@@ -20,7 +20,7 @@ struct LabelSpec {
     std::string label;
     std::string integrator;
     std::vector<std::string> params;  // key=value, as given (validated against the registry)
-    std::string sampler = "independent";  // core/sampler.h: independent, stratified or sobol
+    std::string sampler;  // core/sampler.h: independent, stratified or sobol (empty: the config's)
 };
 
 // A budget ladder: increasing seconds, or increasing samples per pixel.
@@ -35,7 +35,7 @@ struct ReferenceSpec {
     int64_t spp = 0;       // exactly one of spp and seconds is > 0
     double seconds = 0;
     uint64_t seed = 1000000;
-    std::string sampler = "independent";
+    std::string sampler;  // empty: the config's
 };
 
 // What `--quick` changes (the small variant CI runs); unset fields keep the
@@ -56,6 +56,7 @@ struct ExperimentConfig {
     int repeats = 4;
     uint64_t seed = 1;  // repeat r of every label uses seed + r
     int threads = 0;    // 0 = all cores
+    std::string sampler;  // every label's and the reference's unless they name one (default: kDefaultSampler)
     std::vector<LabelSpec> labels;
     BudgetLadder budget;
     ReferenceSpec reference;

@@ -112,7 +112,7 @@ Plan makePlan(const std::string& configText, const std::string& configPath, bool
                               {"width", c.width}, {"height", c.height}, {"max_bounces", c.maxBounces},
                               {"camera", cameraJson(c.camera)}, {"seed", run.seed}, {"threads", c.threads},
                               {"budget", {{"unit", c.budget.seconds ? "s" : "spp"}, {"values", c.budget.values}}}};
-                // Only a non-default sampler joins the inputs: records made before samplers stay valid.
+                // Only a sampler other than independent joins the inputs: records made before samplers (all independent) stay valid.
                 if (l.sampler != "independent") run.inputs["sampler"] = l.sampler;
                 run.key = fnv1a(run.inputs.dump());
                 p.runs.push_back(run);

@@ -46,7 +46,7 @@ CONFIGS_ONE = [
 
 
 def run(testbed, scene, integrator, params, out, seconds, threads, seed, reference=None, width=160, height=120,
-        sampler="independent"):
+        sampler="sobol"):
     cmd = [testbed, "--sampler", sampler, "--integrator", integrator, "--scene", scene + ".geom", "--width", str(width), "--height",
            str(height), "--time", str(seconds), "--spp", "1000000", "--threads", str(threads), "--seed", str(seed),
            "--quiet", "--out", out]
@@ -68,7 +68,7 @@ def main():
     ap.add_argument("--out", default=os.path.join(ROOT, "results", "many_lights"))
     ap.add_argument("--scenes", default=",".join(MULTI + ONE))
     ap.add_argument("--integrators", default="pt,bdpt,lt", help="which integrators' configurations to run")
-    ap.add_argument("--sampler", default="independent", help="--sampler of every run and reference")
+    ap.add_argument("--sampler", default="sobol", help="--sampler of every run and reference (default: the testbed default)")
     args = ap.parse_args()
     scenes = args.scenes.split(",")
     os.makedirs(args.out, exist_ok=True)

@@ -6,6 +6,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "../core/sampler.h"
 #include "../experiments/experiment_config.h"
 
 namespace {
@@ -90,9 +91,17 @@ TEST(ExperimentConfig, ParsesEveryKey) {
     ASSERT_EQ(c.labels.size(), 2u);
     EXPECT_EQ(c.labels[1].label, "pt_nonee");
     EXPECT_EQ(c.labels[1].params, (std::vector<std::string>{"nee=false", "rr_depth=4"}));
-    EXPECT_EQ(c.labels[0].sampler, "independent");  // the default
+    EXPECT_EQ(c.sampler, tb::samplerName(tb::kDefaultSampler));  // the default, sobol
+    EXPECT_EQ(c.labels[0].sampler, "sobol");                    // inherited
     EXPECT_EQ(c.labels[1].sampler, "sobol");
-    EXPECT_EQ(c.reference.sampler, "independent");
+    EXPECT_EQ(c.reference.sampler, "sobol");
+    // A top-level sampler is every label's and the reference's unless they name their own.
+    std::string text = kGood;
+    text.replace(text.find("threads"), 0, "sampler = \"independent\"\n");
+    const tb::ExperimentConfig d = tb::parseExperimentConfig(text, "cfg.toml");
+    EXPECT_EQ(d.labels[0].sampler, "independent");
+    EXPECT_EQ(d.labels[1].sampler, "sobol");
+    EXPECT_EQ(d.reference.sampler, "independent");
 
     const tb::ExperimentConfig q = tb::applyQuick(c);
     EXPECT_EQ(q.width, 8);
@@ -181,6 +190,7 @@ INSTANTIATE_TEST_SUITE_P(
              {"cfg.toml:30:", "integrators[1].sampler: unknown sampler 'halton' (valid: independent, stratified, sobol)"}},
         Case{"reference sampler", edit("seconds = 2.5", "seconds = 2.5\nsampler = \"zsobol\""),
              {"reference.sampler: unknown sampler 'zsobol'"}},
+        Case{"top-level sampler", edit("threads", "sampler = 3\nthreads"), {"sampler: expected a string, got 3"}},
         Case{"label duplicate", edit("label = \"pt_nonee\"", "label = \"pt\""), {"integrators[1].label: expected a unique label"}},
         Case{"label missing", edit("label = \"pt\"\n", ""), {"integrators[0].label: missing"}},
         Case{"integrators not tables", "integrators = 1\n" + std::string(kGood).substr(0, std::string(kGood).find("[[integrators]]")),

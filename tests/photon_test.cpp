@@ -314,6 +314,7 @@ TEST(Convergence, PpmErrorSlopeMatchesTheory) {
         auto ppm = tb::makeIntegrator("ppm", tb::ParamMap::fromStrings({"photons_per_pass=10000"}));
         tb::RenderSettings settings;
         settings.spp = 256;
+        settings.sampler = tb::SamplerKind::Independent;  // i.i.d. camera passes, as the slope's theory assumes
         std::vector<double> logN, logE;
         const auto out = tb::render(ctx, *ppm, settings, [&](const tb::Film& film, int64_t spp, double) {
             if (spp < 16 || (spp & (spp - 1))) return;
