@@ -2,14 +2,16 @@
 """Many lights: efficiency of every light sampler and emission distribution at equal time.
 
 For each scene, a long reference (pt with the light tree, its own seed), then
-every (scene, integrator, light choice) run once for --time seconds on one
-thread, in one random order (seeded) so that background load on the shared
-machine hits all of them alike. Efficiency = 1 / (MSE * seconds), for the whole
+every (scene, integrator, light choice) run --repeats times (seeds 1, 2, ...)
+for --time seconds on one thread, in one random order (seeded) so that
+background load on the shared machine hits all of them alike. Gains are taken
+per repeat against the same seed's baseline; the table gives their median
+(and range). Efficiency = 1 / (MSE * seconds), for the whole
 image and separately for the pixels that see a luminaire (directly seen
 emission: the hard pixels, whose noise comes from where in the pixel the
 camera ray lands) and those that do not (the CLI's indirect mask).
 
-Usage: experiments/many_lights.py [--time 4] [--ref-time 60] [--out results/many_lights]
+Usage: experiments/many_lights.py [--time 4] [--repeats 3] [--ref-time 60] [--out results/many_lights]
        [--scenes scene8,...] [--integrators pt,bdpt,lt] [--sampler independent|stratified|sobol]
 Writes OUT/runs.json (every run's sidecar facts) and OUT/table.md.
 """
@@ -63,6 +65,7 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--testbed", default=os.path.join(ROOT, "build", "testbed"))
     ap.add_argument("--time", type=float, default=4)
+    ap.add_argument("--repeats", type=int, default=3, help="runs per configuration, seeds 1..N; gains are medians")
     ap.add_argument("--ref-time", type=float, default=60)
     ap.add_argument("--ref-threads", type=int, default=2)
     ap.add_argument("--out", default=os.path.join(ROOT, "results", "many_lights"))
@@ -74,7 +77,7 @@ def main():
     os.makedirs(args.out, exist_ok=True)
     tmp = tempfile.mkdtemp(prefix="many_lights_")
     refs = {}
-    facts = {"time_s": args.time, "ref_time_s": args.ref_time, "sampler": args.sampler, "runs": [], "references": {}}
+    facts = {"time_s": args.time, "repeats": args.repeats, "ref_time_s": args.ref_time, "sampler": args.sampler, "runs": [], "references": {}}
     for sc in scenes:
         refs[sc] = os.path.join(tmp, sc + "_ref.exr")
         j = run(args.testbed, sc, "pt", ["light_sampler=tree"], refs[sc], args.ref_time, args.ref_threads, 999,
@@ -82,26 +85,27 @@ def main():
         facts["references"][sc] = {"spp": j["spp"], "wall_time_s": j["wall_time_s"], "git_revision": j["git_revision"]}
         print(f"reference {sc}: {j['spp']} spp in {j['wall_time_s']:.1f} s", flush=True)
     keep = args.integrators.split(",")
-    jobs = [(sc, i, p) for sc in scenes for (i, p) in (CONFIGS_MULTI if sc in MULTI else CONFIGS_ONE) if i in keep]
+    jobs = [(sc, i, p, seed) for seed in range(1, args.repeats + 1) for sc in scenes
+            for (i, p) in (CONFIGS_MULTI if sc in MULTI else CONFIGS_ONE) if i in keep]
     random.Random(11).shuffle(jobs)  # interleaved: background load hits every method alike
-    for k, (sc, integ, params) in enumerate(jobs):
+    for k, (sc, integ, params, seed) in enumerate(jobs):
         name = f"{sc}_{integ}_" + "_".join(p.split("=")[1] for p in params)
-        out = os.path.join(tmp, name + ".exr")
-        j = run(args.testbed, sc, integ, params, out, args.time, 1, 1, refs[sc], sampler=args.sampler)
+        out = os.path.join(tmp, f"{name}_s{seed}.exr")
+        j = run(args.testbed, sc, integ, params, out, args.time, 1, seed, refs[sc], sampler=args.sampler)
         r = j["reference"]
         n = j["width"] * j["height"]
         ni = r["indirect_pixels"]
         mse, msei = r["rmse"] ** 2, r["rmse_indirect"] ** 2
         msel = (mse * n - msei * ni) / (n - ni) if n > ni else 0.0
         t = j["wall_time_s"]
-        row = {"scene": sc, "integrator": integ, "params": params, "spp": j["spp"], "seconds": t,
+        row = {"scene": sc, "integrator": integ, "params": params, "seed": seed, "spp": j["spp"], "seconds": t,
                "mse": mse, "mse_indirect": msei, "mse_luminaire_pixels": msel, "luminaire_pixels": n - ni,
                "efficiency": 1 / (mse * t), "efficiency_indirect": 1 / (msei * t),
                "integrator_stats": j.get("integrator_stats", {}), "order": k, "git_revision": j["git_revision"]}
         facts["runs"].append(row)
-        print(f"[{k + 1}/{len(jobs)}] {name}: {j['spp']} spp, {t:.2f} s, rmse {r['rmse']:.4g}, "
+        print(f"[{k + 1}/{len(jobs)}] {name} seed {seed}: {j['spp']} spp, {t:.2f} s, rmse {r['rmse']:.4g}, "
               f"indirect {r['rmse_indirect']:.4g}", flush=True)
-        if sc == "scene10" and integ == "pt":  # previews for the README
+        if sc == "scene10" and integ == "pt" and seed == 1:  # previews for the README
             subprocess.run(["cp", out[:-4] + ".png", os.path.join(args.out, name + ".png")], check=True)
     for sc in scenes:
         if sc == "scene10":
@@ -110,30 +114,38 @@ def main():
         json.dump(facts, f, indent=1)
     os.replace(os.path.join(args.out, "runs.json.tmp"), os.path.join(args.out, "runs.json"))
 
-    lines = [f"Equal time {args.time:g} s per run on one thread, 160x120, 5 bounces, seed 1, sampler {args.sampler}; "
+    lines = [f"Equal time {args.time:g} s per run on one thread, 160x120, 5 bounces, seeds 1-{args.repeats}, "
+             f"sampler {args.sampler}; spp, time and MSE are medians over the seeds, gains the median of the "
+             "per-seed gains (range in brackets); "
              f"references: pt tree, "
              f"{args.ref_time:g} s on {args.ref_threads} threads, seed 999. Efficiency = 1 / (MSE x time); gain = "
              "efficiency over the same integrator's `power` (bdpt: `power`+`power`, lt: `power`) on the same scene. "
              "'not lum.': the pixels that do not see a luminaire; 'lum.': those that do.", "",
              "| scene | integrator | light_sampler / light_paths | spp | s | MSE | MSE not lum. | MSE lum. | gain (whole) | gain (not lum.) | gain (lum.) |",
              "|---|---|---|---|---|---|---|---|---|---|---|"]
+    def median(v):
+        v = sorted(v)
+        return v[len(v) // 2] if len(v) % 2 else 0.5 * (v[len(v) // 2 - 1] + v[len(v) // 2])
     for sc in scenes:
-        rows = [r for r in facts["runs"] if r["scene"] == sc]
         order = CONFIGS_MULTI if sc in MULTI else CONFIGS_ONE
-        rows.sort(key=lambda r: order.index((r["integrator"], r["params"])))
-        if not rows:
-            continue
-        for r in rows:
-            base = next(b for b in rows if b["integrator"] == r["integrator"] and
-                        all(p.endswith("=power") for p in b["params"]))
-            def gain(key_mse):
-                a = r[key_mse] * r["seconds"]
-                b = base[key_mse] * base["seconds"]
-                return b / a if a > 0 else float("nan")
-            label = " / ".join(p.split("=")[1] for p in r["params"])
-            lines.append(f"| {sc} | {r['integrator']} | {label} | {r['spp']} | {r['seconds']:.2f} | {r['mse']:.3g} | "
-                         f"{r['mse_indirect']:.3g} | {r['mse_luminaire_pixels']:.3g} | {gain('mse'):.2f}x | "
-                         f"{gain('mse_indirect'):.2f}x | {gain('mse_luminaire_pixels'):.2f}x |")
+        for integ, params in order:
+            rows = [r for r in facts["runs"] if r["scene"] == sc and r["integrator"] == integ and r["params"] == params]
+            if not rows:
+                continue
+            base_params = next(p for i, p in order if i == integ and all(q.endswith("=power") for q in p))
+            def gains(key_mse):
+                g = []
+                for r in rows:
+                    b = next(b for b in facts["runs"] if b["scene"] == sc and b["integrator"] == integ and
+                             b["params"] == base_params and b["seed"] == r["seed"])
+                    a = r[key_mse] * r["seconds"]
+                    g.append(b[key_mse] * b["seconds"] / a if a > 0 else float("nan"))
+                return f"{median(g):.2f}x ({min(g):.2f}-{max(g):.2f})" if len(g) > 1 else f"{g[0]:.2f}x"
+            label = " / ".join(p.split("=")[1] for p in params)
+            m = {k: median([r[k] for r in rows]) for k in ("spp", "seconds", "mse", "mse_indirect", "mse_luminaire_pixels")}
+            lines.append(f"| {sc} | {integ} | {label} | {m['spp']:g} | {m['seconds']:.2f} | {m['mse']:.3g} | "
+                         f"{m['mse_indirect']:.3g} | {m['mse_luminaire_pixels']:.3g} | {gains('mse')} | "
+                         f"{gains('mse_indirect')} | {gains('mse_luminaire_pixels')} |")
     with open(os.path.join(args.out, "table.md.tmp"), "w") as f:
         f.write("\n".join(lines) + "\n")
     os.replace(os.path.join(args.out, "table.md.tmp"), os.path.join(args.out, "table.md"))
