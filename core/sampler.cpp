@@ -88,6 +88,8 @@ inline void sobolLane(uint32_t reversedIndex, SobolKeys keys, uint32_t dim, uint
 // rev(LK(rev(v))) and sobol0 = rev, x = rev(LK(j)), and the reversals of the
 // index (once per sampler) and of sobol1 (in its butterfly) are folded away.
 namespace {
+// The portable loop; compiled for AVX2 too (the compiler vectorises it, 8 lanes).
+__attribute__((target_clones("avx2", "default")))
 void sobolBlockScalar(uint32_t reversedIndex, SobolKeys keys, int base, SobolBlock& out) {
     for (int k = 0; k < kSobolBlock; ++k) {
         uint32_t x, y;
@@ -97,57 +99,9 @@ void sobolBlockScalar(uint32_t reversedIndex, SobolKeys keys, int base, SobolBlo
     }
 }
 
-// The same arithmetic on 8 lanes (AVX2 has no vector bswap or bit reversal;
-// bytes are reversed by a shuffle and their bits by two nibble-table lookups).
-#define TB_AVX2 __attribute__((target("avx2")))
-TB_AVX2 inline __m256i mul8(__m256i a, uint32_t c) { return _mm256_mullo_epi32(a, _mm256_set1_epi32(int(c))); }
-TB_AVX2 inline __m256i xorShr8(__m256i a, int s) { return _mm256_xor_si256(a, _mm256_srli_epi32(a, s)); }
-TB_AVX2 inline __m256i hash8(__m256i x) { return xorShr8(mul8(xorShr8(mul8(xorShr8(x, 16), 0x7feb352du), 15), 0x846ca68bu), 16); }
-TB_AVX2 inline __m256i laineKarras8(__m256i x, __m256i seed) {
-    x = _mm256_add_epi32(x, seed);
-    for (uint32_t c : {0x6c50b47cu, 0xb82f1e52u, 0xc7afe638u, 0x8d22f6e6u}) x = _mm256_xor_si256(x, mul8(x, c));
-    return x;
-}
-TB_AVX2 inline __m256i reverseBits8(__m256i x) {
-    const __m256i bswap = _mm256_setr_epi32(0x00010203, 0x04050607, 0x08090a0b, 0x0c0d0e0f,  //
-                                            0x00010203, 0x04050607, 0x08090a0b, 0x0c0d0e0f);
-    // rev4(n) and rev4(n) << 4 for n = 0..15, one byte each
-    const __m256i rev = _mm256_setr_epi32(0x0c040800, 0x0e060a02, 0x0d050901, 0x0f070b03,  //
-                                          0x0c040800, 0x0e060a02, 0x0d050901, 0x0f070b03);
-    const __m256i revUp = _mm256_slli_epi32(rev, 4);
-    const __m256i nibble = _mm256_set1_epi8(0x0f);
-    x = _mm256_shuffle_epi8(x, bswap);
-    const __m256i lo = _mm256_and_si256(x, nibble), hi = _mm256_and_si256(_mm256_srli_epi32(x, 4), nibble);
-    return _mm256_or_si256(_mm256_shuffle_epi8(revUp, lo), _mm256_shuffle_epi8(rev, hi));
-}
-TB_AVX2 inline __m256i sobol1Reversed8(__m256i i) {
-    const int shift[5] = {1, 2, 4, 8, 16};
-    const uint32_t mask[5] = {0x55555555u, 0x33333333u, 0x0f0f0f0fu, 0x00ff00ffu, 0x0000ffffu};
-    for (int s = 0; s < 5; ++s)
-        i = _mm256_xor_si256(i, _mm256_and_si256(_mm256_srli_epi32(i, shift[s]), _mm256_set1_epi32(int(mask[s]))));
-    return i;
-}
-TB_AVX2 inline __m256 toUnit8(__m256i x) {
-    return _mm256_mul_ps(_mm256_cvtepi32_ps(_mm256_srli_epi32(x, 8)), _mm256_set1_ps(0x1p-24f));
-}
-TB_AVX2 void sobolBlockAvx2(uint32_t reversedIndex, SobolKeys keys, int base, SobolBlock& out) {
-    const __m256i index = _mm256_set1_epi32(int(reversedIndex));
-    const __m256i lane = _mm256_setr_epi32(1, 2, 3, 4, 5, 6, 7, 8);  // dim + 1 - base - 8 g
-#pragma GCC unroll 4
-    for (int g = 0; g < kSobolBlock; g += 8) {
-        const __m256i d = mul8(_mm256_add_epi32(lane, _mm256_set1_epi32(base + g)), 0x9e3779b9u);
-        const __m256i h = hash8(_mm256_add_epi32(_mm256_set1_epi32(int(keys.index)), d));
-        const __m256i j = reverseBits8(laineKarras8(index, h));
-        const __m256i x = reverseBits8(laineKarras8(j, _mm256_xor_si256(h, _mm256_set1_epi32(int(keys.x)))));
-        const __m256i y = reverseBits8(laineKarras8(sobol1Reversed8(j), _mm256_add_epi32(h, _mm256_set1_epi32(int(keys.y)))));
-        _mm256_storeu_ps(out.ux + g, toUnit8(x));
-        _mm256_storeu_ps(out.uy + g, toUnit8(y));
-    }
-}
-#undef TB_AVX2
-
-// 16 lanes with AVX-512 (F, BW) and GFNI: one affine byte transform reverses
-// the bits of every byte (the matrix is the anti-diagonal), a shuffle the bytes.
+// 16 lanes with AVX-512 (F, BW) and GFNI, by hand: the compiler does not find
+// that one affine byte transform reverses the bits of every byte (the matrix
+// is the anti-diagonal) and a shuffle the bytes.
 // GCC 12's own AVX-512 headers trip -Wuninitialized (_mm512_undefined_*, a GCC 12 bug).
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wuninitialized"
@@ -200,13 +154,11 @@ void polarBlock(SobolBlock& out) {
         out.polarT[k] = p.y;
     }
 }
-const bool kHasAvx2 = __builtin_cpu_supports("avx2");
 const bool kHasAvx512 = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") && __builtin_cpu_supports("gfni");
 }  // namespace
 
 void sobolBlock(uint32_t reversedIndex, SobolKeys keys, int base, SobolBlock& out) {
     if (kHasAvx512) sobolBlockAvx512(reversedIndex, keys, base, out);
-    else if (kHasAvx2) sobolBlockAvx2(reversedIndex, keys, base, out);
     else sobolBlockScalar(reversedIndex, keys, base, out);
     polarBlock(out);
 }

@@ -133,8 +133,9 @@ uint32_t sobol1Reversed(uint32_t i);
 // dimension, j = rev(LK(rev(index), sIdx)), then x = rev(LK(j, sX)) and
 // y = rev(LK(rev(sobol1(j)), sY)), the three seeds hashed from the pixel's
 // keys and the dimension. The lanes are independent: 16 at a time with
-// AVX-512 and GFNI, 8 with AVX2, otherwise one by one (picked at run time;
-// all give the same bits). A whole block is evaluated at the first draw in it.
+// AVX-512 and GFNI, else a loop the compiler vectorises (8 lanes with AVX2),
+// picked at run time; all give the same bits. A whole block is evaluated at
+// the first draw in it.
 inline constexpr int kSobolBlock = 32;
 struct SobolKeys {
     uint32_t index, x, y;  // per (seed, pixel): hashed once per Sampler

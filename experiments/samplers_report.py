@@ -175,15 +175,14 @@ def main():
             g = gains[(s, integ, "sobol")]
             cells.append(f"{g[0]:.2f} / {g[1]:.2f} / {g[2]:.2f}")
         lines.append(f"| {integ} | " + " | ".join(cells) + " |")
-    lines.append("\n## samples/s per sampler (median over scenes of the per-scene medians; ratio to independent)\n")
-    lines.append("| integrator | independent | stratified | sobol |")
-    lines.append("|---|---|---|---|")
+    lines.append("\n## samples/s per sampler, as a ratio to independent on the same scene (per scene; median of the three)\n")
+    lines.append("| integrator | stratified | sobol |")
+    lines.append("|---|---|---|")
     for integ in ("pt", "bdpt", "lt"):
-        ind = statistics.median(speed[(integ, "independent")])
         cells = []
-        for sampler in ("independent", "stratified", "sobol"):
-            x = statistics.median(speed[(integ, sampler)])
-            cells.append(f"{x:.3g} ({x / ind:.2f})")
+        for sampler in ("stratified", "sobol"):
+            r = [speed[(integ, sampler)][k] / speed[(integ, "independent")][k] for k in range(len(scenes))]
+            cells.append(" / ".join(f"{x:.3f}" for x in r) + f" (median {statistics.median(r):.3f})")
         lines.append(f"| {integ} | " + " | ".join(cells) + " |")
     (out / "samplers_report.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
