@@ -75,19 +75,17 @@ inline DimSeeds dimSeeds(SobolKeys keys, uint32_t dim) {
     const uint32_t h = hash32(keys.index + (dim + 1) * 0x9e3779b9u);
     return {h, h ^ keys.x, h + keys.y};
 }
+// Burley 2020 listing: j = owenScramble(index) (the shuffle), x =
+// owenScramble(sobol0(j)), y = owenScramble(sobol1(j)); with owenScramble(v) =
+// rev(LK(rev(v))) and sobol0 = rev, x = rev(LK(j)), and the reversals of the
+// index (once per sampler) and of sobol1 (in its butterfly) are folded away.
 inline void sobolLane(uint32_t reversedIndex, SobolKeys keys, uint32_t dim, uint32_t& x, uint32_t& y) {
     const DimSeeds s = dimSeeds(keys, dim);
     const uint32_t j = reverseBits(laineKarras(reversedIndex, s.index));
     x = reverseBits(laineKarras(j, s.x));
     y = reverseBits(laineKarras(sobol1Reversed(j), s.y));
 }
-}  // namespace
 
-// Burley 2020 listing: j = owenScramble(index) (the shuffle), x =
-// owenScramble(sobol0(j)), y = owenScramble(sobol1(j)); with owenScramble(v) =
-// rev(LK(rev(v))) and sobol0 = rev, x = rev(LK(j)), and the reversals of the
-// index (once per sampler) and of sobol1 (in its butterfly) are folded away.
-namespace {
 // The portable loop; compiled for AVX2 too (the compiler vectorises it, 8 lanes).
 __attribute__((target_clones("avx2", "default")))
 void sobolBlockScalar(uint32_t reversedIndex, SobolKeys keys, int base, SobolBlock& out) {
@@ -154,7 +152,11 @@ void polarBlock(SobolBlock& out) {
         out.polarT[k] = p.y;
     }
 }
-const bool kHasAvx512 = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") && __builtin_cpu_supports("gfni");
+// Read during static initialisation, so the CPU model is initialised first (GCC's rule).
+const bool kHasAvx512 = [] {
+    __builtin_cpu_init();
+    return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") && __builtin_cpu_supports("gfni");
+}();
 }  // namespace
 
 void sobolBlock(uint32_t reversedIndex, SobolKeys keys, int base, SobolBlock& out) {
@@ -165,11 +167,7 @@ void sobolBlock(uint32_t reversedIndex, SobolKeys keys, int base, SobolBlock& ou
 
 void sobolBlockPortable(uint32_t reversedIndex, SobolKeys keys, int base, SobolBlock& out) {
     sobolBlockScalar(reversedIndex, keys, base, out);
-    for (int k = 0; k < kSobolBlock; ++k) {
-        const Vec2 p = concentricAsPolar({out.ux[k], out.uy[k]});
-        out.polarR2[k] = p.x;
-        out.polarT[k] = p.y;
-    }
+    polarBlock(out);
 }
 
 void sobolPoint(uint32_t reversedIndex, SobolKeys keys, int dim, uint32_t& x, uint32_t& y) {

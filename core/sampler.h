@@ -146,7 +146,8 @@ struct SobolBlock {
     float ux[kSobolBlock], uy[kSobolBlock], polarR2[kSobolBlock], polarT[kSobolBlock];
 };
 void sobolBlock(uint32_t reversedIndex, SobolKeys keys, int base, SobolBlock& out);
-// The same block without vector code (tests compare the two bit for bit).
+// The same block from the portable loop, never the AVX-512 kernel (tests
+// compare the two bit for bit).
 void sobolBlockPortable(uint32_t reversedIndex, SobolKeys keys, int base, SobolBlock& out);
 // The same numbers one dimension at a time (tests compare it with the block).
 void sobolPoint(uint32_t reversedIndex, SobolKeys keys, int dim, uint32_t& x, uint32_t& y);
