@@ -32,8 +32,8 @@ check test -s full/summary.md -a -s full/plots/scene4_curves.png -a -s full/plot
 check test -s full/images/scene4/bdpt_power/mean_16spp.exr -a -s full/images/scene7/lt/var_16spp.exr -a -s full/references/scene4.exr
 check grep -q '"variance_channel"' full/images/scene4/pt/r1_8spp.json
 check grep -q '| pt_nonee |' full/summary.md
-# A snapshot at 8 passes is the render of --spp 8 (same seed, the config's sampler): same mean, bit for bit.
-"$TB" -q --integrator pt --scene scene4.geom --width 32 --height 24 --spp 8 --seed 2 --sampler independent --out single.exr > /dev/null
+# A snapshot at 8 passes is the render of --spp 8 (same seed, the default sampler): same mean, bit for bit.
+"$TB" -q --integrator pt --scene scene4.geom --width 32 --height 24 --spp 8 --seed 2 --out single.exr > /dev/null
 check test "$(grep -o '"mean_radiance": [^,]*' single.json)" = "$(grep -o '"mean_radiance": [^,]*' full/images/scene4/pt/r1_8spp.json)"
 
 # 2. Three shards under GNU parallel, merged: the same content as unsharded.
