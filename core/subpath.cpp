@@ -169,10 +169,11 @@ float misWeight(const PathDensities& d, int s, float exponent, const float* scal
     // r is p_i / p_s with pL[0] for every strategy; strategy 1 may sample
     // vertex 0 with pL0s1 instead, which scales p_1 by c1 = pL0s1 / pL[0].
     const double c1 = d.pL0s1 >= 0 && d.pL[0] > 0 ? double(d.pL0s1) / d.pL[0] : 1.0;
+    // scale[] covers s = 0..n-1; the t = 0 strategy (never valid for a pinhole) keeps 1.
+    const float scaleS = scale && s < d.n ? scale[s] : 1.0f;  // once per call, not per strategy
     auto ratio = [&](int i, double r) {
         const double q = i == 1 ? r * c1 : (s == 1 ? r / c1 : r);
-        // scale[] covers s = 0..n-1; the t = 0 strategy (never valid for a pinhole) keeps 1.
-        return scale ? q * (i < d.n ? scale[i] : 1.0f) / (s < d.n ? scale[s] : 1.0f) : q;
+        return scale ? q * (i < d.n ? scale[i] : 1.0f) / scaleS : q;
     };
     double sum = 1, r = 1;
     for (int i = s + 1; i <= d.n; ++i) {

@@ -73,6 +73,8 @@ def main():
     ap.add_argument("--integrators", default="pt,bdpt,lt", help="which integrators' configurations to run")
     ap.add_argument("--sampler", default="sobol", help="--sampler of every run and reference (default: the testbed default)")
     args = ap.parse_args()
+    if args.repeats < 1:
+        ap.error(f"--repeats: expected an integer >= 1, got {args.repeats}")
     scenes = args.scenes.split(",")
     os.makedirs(args.out, exist_ok=True)
     tmp = tempfile.mkdtemp(prefix="many_lights_")

@@ -56,7 +56,8 @@ double medianRelativeStderr(const BlockImage& b) {
 // Registry names, and variants "name:key=value" of an integrator with one
 // parameter set: the choices for directly seen emission (issue 12) get the
 // furnaces, stability and determinism tests too. "name@sampler" renders with
-// that sampler (core/sampler.h; default independent).
+// that sampler (core/sampler.h; without one, RenderSpec's independent, whose
+// passes are i.i.d.: the product's default is sobol).
 void setIntegrator(RenderSpec& rs, std::string variant) {
     if (const size_t at = variant.find('@'); at != std::string::npos) {
         rs.sampler = tb::parseSamplerKind(variant.substr(at + 1));
