@@ -31,7 +31,7 @@ add_library(testbed_core STATIC
   core/bsdf.cpp core/camera.cpp core/film.cpp core/image_io.cpp core/params.cpp
   core/parser.cpp core/render.cpp core/sampling.cpp core/scene.cpp core/subpath.cpp
   core/photon_map.cpp core/photon_map_nanoflann.cpp core/photon_tracer.cpp
-  core/light_sampler.cpp core/light_emission.cpp)
+  core/light_sampler.cpp core/light_emission.cpp core/light_cache.cpp)
 # The Sobol block (core/sampler.cpp) vectorises its concentric map only if the
 # compiler may evaluate both arms of a select: no trapping math there. It
 # changes no IEEE result, only which transformations are allowed.

@@ -7,6 +7,7 @@
 #include <emmintrin.h>
 #endif
 
+#include "light_cache.h"
 #include "params.h"
 
 namespace tb {
@@ -15,7 +16,8 @@ LightSamplerKind parseLightSamplerKind(const std::string& value, const std::stri
     if (value == "power") return LightSamplerKind::Power;
     if (value == "uniform") return LightSamplerKind::Uniform;
     if (value == "tree") return LightSamplerKind::Tree;
-    throw ParamError("parameter '" + param + "': expected power, uniform or tree, got '" + value + "'");
+    if (value == "spatial") return LightSamplerKind::Spatial;
+    throw ParamError("parameter '" + param + "': expected power, uniform, tree or spatial, got '" + value + "'");
 }
 
 const char* lightSamplerName(LightSamplerKind kind) {
@@ -23,6 +25,7 @@ const char* lightSamplerName(LightSamplerKind kind) {
         case LightSamplerKind::Power: return "power";
         case LightSamplerKind::Uniform: return "uniform";
         case LightSamplerKind::Tree: return "tree";
+        case LightSamplerKind::Spatial: return "spatial";
     }
     return "?";
 }
@@ -283,8 +286,13 @@ float lightImportance(const LightBounds& b, Vec3 p, Vec3 n) {
 
 LightSampler::LightSampler(const Scene& scene, LightSamplerKind kind)
     : scene_(scene), kind_(scene.lightCount() > 1 ? kind : LightSamplerKind::Power) {
-    if (kind_ != LightSamplerKind::Tree) return;
     const auto t0 = std::chrono::steady_clock::now();
+    if (kind_ == LightSamplerKind::Spatial) {
+        cache_ = std::make_unique<SpatialLightCache>(scene);
+        buildSeconds_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        return;
+    }
+    if (kind_ != LightSamplerKind::Tree) return;
     const int n = scene.lightCount();
     std::vector<LightBounds> lb(n);
     std::vector<int> order(n);
@@ -299,6 +307,8 @@ LightSampler::LightSampler(const Scene& scene, LightSamplerKind kind)
     blocks_.shrink_to_fit();
     buildSeconds_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
+
+LightSampler::~LightSampler() = default;
 
 // Median split of the centroids along their longest axis: light counts halve
 // at every level, so depth is ceil(log2 N) + 1.
@@ -383,6 +393,7 @@ LightChoice LightSampler::sample(Vec3 p, Vec3 n, float u) const {
         const int li = std::min(static_cast<int>(u * float(count)), count - 1);
         return {li, 1.0f / float(count)};
     }
+    if (kind_ == LightSamplerKind::Spatial) return cache_->sample(p, u);
     const M4 hasN = allMask(n.x != 0 || n.y != 0 || n.z != 0);
     alignas(16) float num[Block::kLanes], d2[Block::kLanes];
     float pmf = 1;
@@ -407,6 +418,7 @@ float LightSampler::pmf(Vec3 p, Vec3 n, int light) const {
     if (light < 0 || light >= count) return 0;
     if (kind_ == LightSamplerKind::Power) return scene_.lightPickPmf(scene_.lightPrim(light));
     if (kind_ == LightSamplerKind::Uniform) return 1.0f / float(count);
+    if (kind_ == LightSamplerKind::Spatial) return cache_->pmf(p, light);
     const uint64_t trail = trail_[light];
     const M4 hasN = allMask(n.x != 0 || n.y != 0 || n.z != 0);
     alignas(16) float num[Block::kLanes], d2[Block::kLanes];
@@ -444,7 +456,8 @@ LightPoint LightSampler::sampleLightPointAt(Vec3 p, Vec3 n, float uLight, Vec2 u
 }
 
 uint64_t LightSampler::memoryBytes() const {
-    return sizeof(*this) + blocks_.capacity() * sizeof(Block) + trail_.capacity() * sizeof(uint64_t);
+    return sizeof(*this) + blocks_.capacity() * sizeof(Block) + trail_.capacity() * sizeof(uint64_t) +
+           (cache_ ? cache_->memoryBytes() : 0);
 }
 
 }  // namespace tb

@@ -6,6 +6,8 @@
 //   power    by emitted power Le pi A, independent of the point (the scene's
 //            own distribution: Scene::sampleLightPoint, bit for bit)
 //   uniform  1 / N
+//   spatial  a grid of per-cell distributions from the tree's importance and
+//            shadow rays, built lazily (core/light_cache.h)
 //   tree     a light BVH: at every node, descend into a child with
 //            probability proportional to its importance at (p, n), from
 //            power, distance and orientation bounds (Conty Estevez and Kulla
@@ -29,6 +31,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -36,9 +39,11 @@
 
 namespace tb {
 
-enum class LightSamplerKind : uint8_t { Power, Uniform, Tree };
+class SpatialLightCache;
 
-// "power", "uniform" or "tree"; anything else throws ParamError naming `param`.
+enum class LightSamplerKind : uint8_t { Power, Uniform, Tree, Spatial };
+
+// "power", "uniform", "tree" or "spatial"; anything else throws ParamError naming `param`.
 LightSamplerKind parseLightSamplerKind(const std::string& value, const std::string& param);
 const char* lightSamplerName(LightSamplerKind kind);
 
@@ -67,6 +72,9 @@ class LightSampler {
 public:
     // One-light scenes always get `power` (nothing to choose: bit-identical).
     LightSampler(const Scene& scene, LightSamplerKind kind);
+    ~LightSampler();
+    LightSampler(const LightSampler&) = delete;
+    LightSampler& operator=(const LightSampler&) = delete;
 
     LightSamplerKind kind() const { return kind_; }
     LightChoice sample(Vec3 p, Vec3 n, float u) const;
@@ -89,6 +97,8 @@ public:
     uint64_t memoryBytes() const;
     int nodeCount() const { return nodeCount_; }
     int depth() const { return depth_; }
+    // spatial only (else null): cells built so far and their build time.
+    const SpatialLightCache* cache() const { return cache_.get(); }
 
     struct Importance {
         float num = 0, d2 = 1;
@@ -132,6 +142,7 @@ private:
 
     const Scene& scene_;
     LightSamplerKind kind_;
+    std::unique_ptr<SpatialLightCache> cache_;  // spatial
     std::vector<Block> blocks_;  // blocks_[0]: the root's
     int nodeCount_ = 0;
     std::vector<uint64_t> trail_;  // per light: bit k = branch taken at depth k (1 = second child)

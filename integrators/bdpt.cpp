@@ -5,6 +5,7 @@
 
 #include "../core/emission_mis.h"
 #include "../core/light_emission.h"
+#include "../core/light_cache.h"
 #include "../core/light_sampler.h"
 #include "../core/subpath.h"
 #include "../core/variance_mis.h"
@@ -95,6 +96,11 @@ public:
             st.numbers["light_sampler_build_ms"] = lights_->buildSeconds() * 1e3;
             st.numbers["light_sampler_bytes"] = double(lights_->memoryBytes());
             st.numbers["light_sampler_nodes"] = lights_->nodeCount();
+            if (const SpatialLightCache* c = lights_->cache()) {
+                st.numbers["light_sampler_cells"] = c->cellsBuilt();
+                st.numbers["light_sampler_cell_build_ms"] = c->cellBuildSeconds() * 1e3;
+                st.numbers["light_sampler_cell_m"] = c->cellSize();
+            }
             reportLightPaths(*emission_, st);
         }
         st.text["emission"] = emissionModeName(emissionMode_);
@@ -259,7 +265,7 @@ std::vector<ParamSpec> bdptParams() {
     return {{"mis", "balance", "MIS heuristic: balance or power (beta = 2)"},
             {"strategies", "false", "also write weighted and unweighted images of every strategy (s, t)"},
             {"strategies_max", "5", "longest path, in vertices s + t, with strategy images"},
-            {"light_sampler", "tree", "light selection of the s = 1 strategy: tree (light BVH), power or uniform"},
+            {"light_sampler", "spatial", "light selection of the s = 1 strategy: spatial (per-cell cache of the lights' importance and visibility), tree (light BVH), power or uniform"},
             {"light_paths", "image", "luminaire choice of light subpaths: image (estimated contribution) or power"},
             {"emission", "footprint", "directly seen emission (two-vertex paths): footprint, veach, camera or light"},
             {"vmis", "true", "variance-aware MIS for paths of 3-8 vertices: camera strategies' densities scaled by m2 / (m2 - mu^2), measured"}};

@@ -1,6 +1,7 @@
 #include "pt.h"
 
 #include "../core/bsdf.h"
+#include "../core/light_cache.h"
 #include "../core/light_sampler.h"
 #include "../core/phase.h"
 
@@ -35,6 +36,11 @@ public:
         s.numbers["light_sampler_build_ms"] = lights_->buildSeconds() * 1e3;
         s.numbers["light_sampler_bytes"] = double(lights_->memoryBytes());
         s.numbers["light_sampler_nodes"] = lights_->nodeCount();
+        if (const SpatialLightCache* c = lights_->cache()) {
+            s.numbers["light_sampler_cells"] = c->cellsBuilt();
+            s.numbers["light_sampler_cell_build_ms"] = c->cellBuildSeconds() * 1e3;
+            s.numbers["light_sampler_cell_m"] = c->cellSize();
+        }
     }
 
     bool handlesMedia() const override { return true; }
@@ -194,7 +200,7 @@ std::vector<ParamSpec> pathTracerParams() {
     return {{"nee", "true", "next-event estimation with MIS (false: BSDF sampling only)"},
             {"rr", "false", "Russian roulette"},
             {"rr_depth", "3", "first bounce at which Russian roulette may end a path"},
-            {"light_sampler", "tree", "light selection for next-event estimation: tree (light BVH), power or uniform"},
+            {"light_sampler", "spatial", "light selection for next-event estimation: spatial (per-cell cache of the lights' importance and visibility), tree (light BVH), power or uniform"},
             {"majorant", "grid", "media: majorant for delta/ratio tracking, grid (3-D DDA over coarse cells) or global"}};
 }
 

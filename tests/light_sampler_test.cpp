@@ -6,9 +6,9 @@
 // Tolerances and seeds:
 // - Chi-square tests (Pearson, cells below 5 expected pooled, tests/chi2.h)
 //   reject at p < 1e-6 each; binomial frequency checks at 5 sigma two-sided
-//   (5.7e-7 each). With the 2 scenes x 3 samplers x 8 points x (2 chi-square
+//   (5.7e-7 each). With the 2 scenes x 4 samplers x 8 points x (2 chi-square
 //   + at most 100 frequency checks) of this file, the family-wise false-alarm
-//   rate stays below 1e-3 (Bonferroni). Seeds: Rng(kSeed, point, sample).
+//   rate stays below 4e-3 (Bonferroni). Seeds: Rng(kSeed, point, sample).
 // - Image tests use tests/test_util.h: block means with standard errors from
 //   the per-pass values, Bonferroni over blocks at family-wise 1e-3 per case,
 //   seeds 7 and 11 (RenderSpec).
@@ -17,8 +17,11 @@
 #include <gtest/gtest.h>
 
 #include <cstring>
+#include <set>
+#include <thread>
 
 #include "chi2.h"
+#include "core/light_cache.h"
 #include "core/light_emission.h"
 #include "core/light_sampler.h"
 #include "core/params.h"
@@ -146,7 +149,9 @@ INSTANTIATE_TEST_SUITE_P(Scenes, Selection,
                                          SamplerCase{"scene8.geom", tb::LightSamplerKind::Tree},
                                          SamplerCase{"scene9.geom", tb::LightSamplerKind::Power},
                                          SamplerCase{"scene9.geom", tb::LightSamplerKind::Uniform},
-                                         SamplerCase{"scene9.geom", tb::LightSamplerKind::Tree}),
+                                         SamplerCase{"scene9.geom", tb::LightSamplerKind::Tree},
+                                         SamplerCase{"scene8.geom", tb::LightSamplerKind::Spatial},
+                                         SamplerCase{"scene9.geom", tb::LightSamplerKind::Spatial}),
                          [](const auto& info) {
                              return info.param.scene.substr(0, info.param.scene.find('.')) + "_" +
                                     tb::lightSamplerName(info.param.kind);
@@ -293,11 +298,13 @@ const std::vector<Config> kEveryLightChoice = {
     {"pt", {"light_sampler=power"}},
     {"pt", {"light_sampler=uniform"}},
     {"pt", {"light_sampler=tree"}},
+    {"pt", {"light_sampler=spatial"}},
     {"bdpt", {"light_sampler=power", "light_paths=power"}},
     {"bdpt", {"light_sampler=uniform", "light_paths=power"}},
     {"bdpt", {"light_sampler=tree", "light_paths=power"}},
     {"bdpt", {"light_sampler=power", "light_paths=image"}},
     {"bdpt", {"light_sampler=tree", "light_paths=image"}},
+    {"bdpt", {"light_sampler=spatial", "light_paths=image"}},
     {"lt", {"light_paths=image"}},
 };
 
@@ -333,7 +340,8 @@ TEST(LightChoiceFurnace, GlassAndMirrorFurnaceWithLightSamplers) {
         "s 0.6 0.8 0.2 0.6 t 1.5\n"
         "s -1.0 1.0 0.9 0.6 s 1\n";
     const auto scene = tbtest::loadScene(text, true);
-    for (const Config& c : {Config{"pt", {"light_sampler=tree"}}, Config{"bdpt", {"light_sampler=tree", "light_paths=image"}}}) {
+    for (const Config& c : {Config{"pt", {"light_sampler=tree"}}, Config{"bdpt", {"light_sampler=tree", "light_paths=image"}},
+                            Config{"pt", {"light_sampler=spatial"}}}) {
         RenderSpec rs;
         rs.integrator = c.integrator;
         rs.params = c.params;
@@ -397,6 +405,10 @@ INSTANTIATE_TEST_SUITE_P(
     testing::Values(AgreeCase{"scene8.geom", {"pt", {"light_sampler=tree"}}, 512},
                     AgreeCase{"scene9.geom", {"pt", {"light_sampler=tree"}}, 512},
                     AgreeCase{"scene10.geom", {"pt", {"light_sampler=tree"}}, 512},
+                    AgreeCase{"scene8.geom", {"pt", {"light_sampler=spatial"}}, 512},
+                    AgreeCase{"scene9.geom", {"pt", {"light_sampler=spatial"}}, 512},
+                    AgreeCase{"scene10.geom", {"pt", {"light_sampler=spatial"}}, 512},
+                    AgreeCase{"scene8.geom", {"bdpt", {"light_sampler=spatial", "light_paths=image"}}, 256},
                     AgreeCase{"scene8.geom", {"bdpt", {"light_sampler=tree", "light_paths=power"}}, 256},
                     AgreeCase{"scene8.geom", {"bdpt", {"light_sampler=tree", "light_paths=image"}}, 256},
                     AgreeCase{"scene8.geom", {"lt", {"light_paths=image"}}, 1024}),
@@ -420,8 +432,9 @@ TEST(OneLight, EveryChoiceIsBitIdentical) {
                                              : std::vector<std::string>{"light_sampler=power", "light_paths=power"};
             const BlockImage base = tbtest::renderBlocks(*scene, rs);
             std::vector<std::vector<std::string>> others = {{}};  // the defaults
-            if (integrator == "pt") others.push_back({"light_sampler=uniform"});
-            if (integrator == "bdpt") others.push_back({"light_sampler=uniform", "light_paths=image"});
+            if (integrator == "pt") others.push_back({"light_sampler=uniform"}), others.push_back({"light_sampler=spatial"});
+            if (integrator == "bdpt")
+                others.push_back({"light_sampler=uniform", "light_paths=image"}), others.push_back({"light_sampler=spatial"});
             if (integrator != "pt") others.push_back({"light_paths=image"});
             for (const auto& params : others) {
                 rs.params = params;
@@ -433,10 +446,12 @@ TEST(OneLight, EveryChoiceIsBitIdentical) {
     }
 }
 
-// Counter-based randomness survives the tree and the emission pass.
+// Counter-based randomness survives the tree, the emission pass and the
+// spatial cache's cells (built by whichever thread gets there first).
 TEST(LightChoiceDeterminism, BitIdenticalAcrossThreadCounts) {
     const auto scene = tbtest::loadScene("scene8.geom");
-    for (const Config& c : {Config{"pt", {"light_sampler=tree"}}, Config{"bdpt", {"light_paths=image"}}, Config{"lt", {"light_paths=image"}}}) {
+    for (const Config& c : {Config{"pt", {"light_sampler=tree"}}, Config{"bdpt", {"light_paths=image"}}, Config{"lt", {"light_paths=image"}},
+                            Config{"pt", {"light_sampler=spatial"}}, Config{"bdpt", {"light_sampler=spatial"}}}) {
         std::vector<float> first;
         for (int threads : {1, 2}) {
             RenderSpec rs;
@@ -448,6 +463,44 @@ TEST(LightChoiceDeterminism, BitIdenticalAcrossThreadCounts) {
             else EXPECT_EQ(0, std::memcmp(first.data(), b.image.data(), first.size() * sizeof(float))) << describe(c);
         }
     }
+}
+
+// The spatial cache uses visibility: on the floor under a fixture of scene9,
+// that fixture gets more than half the probability (the tree gives it more
+// than a fifth, power 1 / 100), and every light keeps at least alpha times
+// its power share. A cell is a function of its index: cells built by two
+// threads in opposite orders equal those of a serial build, bit for bit.
+TEST(SpatialCache, FollowsVisibilityAndKeepsEveryLight) {
+    const auto scene = tbtest::loadScene("scene9.geom");
+    const tb::LightSampler spatial(*scene, tb::LightSamplerKind::Spatial);
+    ASSERT_NE(spatial.cache(), nullptr);
+    const int L = scene->lightCount();
+    for (int l = 0; l < L; l += 11) {
+        const tb::Primitive& q = scene->primitive(scene->lightPrim(l));
+        const tb::Vec3 c = (q.v[0] + q.v[2]) * 0.5f;
+        const tb::Vec3 floor{c.x + 0.4f, 0.0f, c.z - 0.3f};
+        EXPECT_GT(spatial.pmf(floor, {0, 1, 0}, l), 0.5f) << "light " << l;
+        double sum = 0;
+        for (int k = 0; k < L; ++k) {
+            const float p = spatial.pmf(floor, {0, 1, 0}, k);
+            EXPECT_GE(p, tb::SpatialLightCache::kAlpha * scene->lightPickPmf(scene->lightPrim(k)) * 0.999f) << k;
+            sum += p;
+        }
+        EXPECT_NEAR(sum, 1.0, 1e-5);
+    }
+    const auto points = shadingPoints(*scene, 200);
+    const tb::SpatialLightCache serial(*scene), racing(*scene);
+    std::thread a([&] { for (const ShadingPoint& sp : points) (void)racing.pmf(sp.p, 0); });
+    std::thread b([&] { for (auto it = points.rbegin(); it != points.rend(); ++it) (void)racing.pmf(it->p, 0); });
+    a.join(), b.join();
+    std::set<int> cells;
+    for (const ShadingPoint& sp : points) cells.insert(serial.cellIndex(sp.p));
+    EXPECT_EQ(racing.cellsBuilt(), int(cells.size())) << "a cell was published twice";
+    for (const ShadingPoint& sp : points)
+        for (int l = 0; l < L; l += 3) {
+            const float x = serial.pmf(sp.p, l), y = racing.pmf(sp.p, l);
+            EXPECT_EQ(0, std::memcmp(&x, &y, sizeof x)) << "light " << l;
+        }
 }
 
 TEST(LightChoiceParams, UnknownValuesAreErrors) {

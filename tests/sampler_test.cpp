@@ -74,7 +74,8 @@ const std::vector<Golden> kGolden = {
     {"scene8.geom", "lt", {"light_paths=power"}, 0x18f651b9cc06deeaull},
     // Re-hashed after the light tree's two-level kernel (same probabilities, other
     // rounding); equal to the pre-sampler build of that code (CLI --reference: rmse 0).
-    {"scene8.geom", "bdpt", {"light_paths=power", "vmis=false"}, 0xfd9f5dece2e35d99ull},
+    // (light_sampler=tree was bdpt's default then; spatial is now.)
+    {"scene8.geom", "bdpt", {"light_sampler=tree", "light_paths=power", "vmis=false"}, 0xfd9f5dece2e35d99ull},
     // bdpt's default since vmis (pre-sampler build of it: rmse 0 at 64 x 48, 6 spp).
     {"scene3.geom", "bdpt", {}, 0x14d084f88da38b7aull},
     {"scene8.geom", "pt", {"light_sampler=power"}, 0x40be6c9f01b4cae4ull},

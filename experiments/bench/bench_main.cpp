@@ -39,6 +39,7 @@
 
 #include "core/bsdf.h"
 #include "core/camera.h"
+#include "core/light_cache.h"
 #include "core/light_sampler.h"
 #include "core/medium.h"
 #include "core/volume_photon_tracer.h"
@@ -300,6 +301,7 @@ void LightSamplerQuery(benchmark::State& state, const std::string& name, tb::Lig
     tb::Rng rng(7, 0, 0);
     size_t i = 0;
     float acc = 0;
+    for (const auto& [p, n] : pts) acc += sampler.pmf(p, n, 0);  // spatial: build the cells first (timed below)
     for (auto _ : state) {
         const auto& [p, n] = pts[i++ & 4095];
         if (pmf) acc += sampler.pmf(p, n, int(i % uint64_t(s.lightCount())));
@@ -307,6 +309,26 @@ void LightSamplerQuery(benchmark::State& state, const std::string& name, tb::Lig
     }
     benchmark::DoNotOptimize(acc);
     state.counters["queries_per_s"] = benchmark::Counter(double(state.iterations()), benchmark::Counter::kIsRate);
+}
+
+// The spatial cache's lazy cells: a fresh cache per iteration, then one query
+// at each of the 4096 shading points, so that the time is that of building
+// every cell they fall in (counter `cells`) plus 4096 alias lookups.
+void LightCacheCells(benchmark::State& state, const std::string& name) {
+    const tb::Scene& s = scene(name);
+    const auto pts = shadingPoints(s);
+    int cells = 0;
+    uint64_t bytes = 0;
+    for (auto _ : state) {
+        const tb::SpatialLightCache cache(s);
+        float acc = 0;
+        for (const auto& pn : pts) acc += cache.pmf(pn.first, 0);
+        benchmark::DoNotOptimize(acc);
+        cells = cache.cellsBuilt(), bytes = cache.memoryBytes();
+    }
+    state.counters["cells"] = cells;
+    state.counters["bytes"] = double(bytes);
+    state.counters["cells_per_s"] = benchmark::Counter(double(cells) * double(state.iterations()), benchmark::Counter::kIsRate);
 }
 
 // Participating media (issue 7).
@@ -489,7 +511,10 @@ const int registered = [] {
         const std::string s = sc, id = s.substr(0, s.find('.'));
         benchmark::RegisterBenchmark(("LightSampler/Build_" + id).c_str(), [s](benchmark::State& st) { LightSamplerBuild(st, s); })
             ->Unit(benchmark::kMicrosecond);
-        for (auto kind : {tb::LightSamplerKind::Power, tb::LightSamplerKind::Uniform, tb::LightSamplerKind::Tree})
+        benchmark::RegisterBenchmark(("LightSampler/SpatialCells_" + id).c_str(), [s](benchmark::State& st) { LightCacheCells(st, s); })
+            ->Unit(benchmark::kMillisecond);
+        for (auto kind : {tb::LightSamplerKind::Power, tb::LightSamplerKind::Uniform, tb::LightSamplerKind::Tree,
+                          tb::LightSamplerKind::Spatial})
             for (bool pmf : {false, true})
                 benchmark::RegisterBenchmark(
                     ("LightSampler/" + std::string(pmf ? "Pmf_" : "Sample_") + tb::lightSamplerName(kind) + "_" + id).c_str(),
