@@ -132,6 +132,18 @@ uint64_t SpatialLightCache::memoryBytes() const {
            uint64_t(cellsBuilt()) * (sizeof(Cell) + uint64_t(lights_) * sizeof(Entry));
 }
 
+void reportLightSampler(const LightSampler& lights, IntegratorStats& st) {
+    st.text["light_sampler"] = lightSamplerName(lights.kind());
+    st.numbers["light_sampler_build_ms"] = lights.buildSeconds() * 1e3;
+    st.numbers["light_sampler_bytes"] = double(lights.memoryBytes());
+    st.numbers["light_sampler_nodes"] = lights.nodeCount();
+    if (const SpatialLightCache* c = lights.cache()) {
+        st.numbers["light_sampler_cells"] = c->cellsBuilt();
+        st.numbers["light_sampler_cell_build_ms"] = c->cellBuildSeconds() * 1e3;
+        st.numbers["light_sampler_cell_m"] = c->cellSize();
+    }
+}
+
 namespace {
 
 void buildAlias(const std::vector<double>& p, SpatialLightCache::Entry* out, int n) {

@@ -25,6 +25,7 @@
 #include <memory>
 #include <vector>
 
+#include "integrator.h"
 #include "light_sampler.h"
 
 namespace tb {
@@ -35,6 +36,10 @@ public:
     static constexpr float kBeta = 0.05f;   // weight an occluded light keeps of its importance
     static constexpr float kTau = 0.01f;    // lights below this share of sum I at a point get no shadow ray
     static constexpr int kPoints = 8;       // jittered points per cell, one per octant
+    // Cells are dense (12 bytes a light) and their number grows with the light
+    // count (216 N at most), so the worst case is 2.6 kB N^2: 170 MB at this
+    // many lights. Above it LightSampler uses the tree instead.
+    static constexpr int kMaxLights = 256;
 
     explicit SpatialLightCache(const Scene& scene);
     ~SpatialLightCache();
@@ -92,5 +97,9 @@ private:
     mutable std::atomic<int> built_{0};
     mutable std::atomic<int64_t> buildNs_{0};
 };
+
+// The run report's facts on a light sampler: its kind, build time, bytes,
+// tree nodes, and for `spatial` the cells built, their build time and size.
+void reportLightSampler(const LightSampler& lights, IntegratorStats& st);
 
 }  // namespace tb

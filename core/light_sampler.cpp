@@ -287,6 +287,7 @@ float lightImportance(const LightBounds& b, Vec3 p, Vec3 n) {
 LightSampler::LightSampler(const Scene& scene, LightSamplerKind kind)
     : scene_(scene), kind_(scene.lightCount() > 1 ? kind : LightSamplerKind::Power) {
     const auto t0 = std::chrono::steady_clock::now();
+    if (kind_ == LightSamplerKind::Spatial && scene.lightCount() > SpatialLightCache::kMaxLights) kind_ = LightSamplerKind::Tree;
     if (kind_ == LightSamplerKind::Spatial) {
         cache_ = std::make_unique<SpatialLightCache>(scene);
         buildSeconds_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -70,7 +70,8 @@ struct LightChoice {
 
 class LightSampler {
 public:
-    // One-light scenes always get `power` (nothing to choose: bit-identical).
+    // One-light scenes always get `power` (nothing to choose: bit-identical);
+    // `spatial` with more than SpatialLightCache::kMaxLights lights gets `tree`.
     LightSampler(const Scene& scene, LightSamplerKind kind);
     ~LightSampler();
     LightSampler(const LightSampler&) = delete;

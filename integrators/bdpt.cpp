@@ -92,15 +92,7 @@ public:
 
     void reportStats(IntegratorStats& st) const override {
         if (lights_) {
-            st.text["light_sampler"] = lightSamplerName(lights_->kind());
-            st.numbers["light_sampler_build_ms"] = lights_->buildSeconds() * 1e3;
-            st.numbers["light_sampler_bytes"] = double(lights_->memoryBytes());
-            st.numbers["light_sampler_nodes"] = lights_->nodeCount();
-            if (const SpatialLightCache* c = lights_->cache()) {
-                st.numbers["light_sampler_cells"] = c->cellsBuilt();
-                st.numbers["light_sampler_cell_build_ms"] = c->cellBuildSeconds() * 1e3;
-                st.numbers["light_sampler_cell_m"] = c->cellSize();
-            }
+            reportLightSampler(*lights_, st);
             reportLightPaths(*emission_, st);
         }
         st.text["emission"] = emissionModeName(emissionMode_);

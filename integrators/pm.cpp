@@ -5,6 +5,7 @@
 #include <cstdio>
 
 #include "../core/bsdf.h"
+#include "../core/light_cache.h"
 #include "../core/photon_estimate.h"
 #include "../core/specular_bounce.h"
 #include "../core/photon_tracer.h"
@@ -20,10 +21,11 @@ using Clock = std::chrono::steady_clock;
 // cosine sample is the final-gather ray's first hit (misEmission). Light
 // sampling alone has a heavy tail next to a luminaire (G ~ 1 / d^2 at room
 // corners of the scene0 furnace), which per-pass error bars do not see.
-float directLight(const Scene& scene, const SurfaceHit& hit, const Material& m, Vec3 wo, Sampler& sampler, int bounce) {
+float directLight(const Scene& scene, const LightSampler& lights, const SurfaceHit& hit, const Material& m, Vec3 wo,
+                  Sampler& sampler, int bounce) {
     const float uL = sampler.get1D(dims::camera(bounce, dims::kLightChoice));
     const Vec2 u = sampler.get2D(dims::camera(bounce, dims::kLightPoint));
-    const LightPoint lp = scene.sampleLightPoint(uL, u);
+    const LightPoint lp = lights.sampleLightPoint(hit.p, hit.ng, uL, u);
     if (lp.pdfA <= 0) return 0;
     const Vec3 d = lp.p - hit.p;
     const float dist2 = lengthSquared(d);
@@ -38,11 +40,13 @@ float directLight(const Scene& scene, const SurfaceHit& hit, const Material& m, 
 }
 
 // Emission found by the cosine sample from a diffuse vertex, weighted against
-// light sampling. Returns Le * w; the caller multiplies by the sample's weight R.
-float misEmission(const Scene& scene, const SurfaceHit& h, Vec3 w, float cosPdfW) {
+// light sampling from `from` (the diffuse vertex). Returns Le * w; the caller
+// multiplies by the sample's weight R.
+float misEmission(const Scene& scene, const LightSampler& lights, const SurfaceHit& from, const SurfaceHit& h, Vec3 w,
+                  float cosPdfW) {
     const float Le = emittedRadiance(scene.material(h.prim), h.ng, w);
     if (Le <= 0) return 0;
-    const float pdfLightW = scene.lightPdfA(h.prim) * h.t * h.t / dot(h.ng, w);
+    const float pdfLightW = lights.pdfA(from.p, from.ng, h.prim) * h.t * h.t / dot(h.ng, w);
     return Le * powerHeuristic(cosPdfW, pdfLightW);
 }
 
@@ -54,7 +58,8 @@ public:
           k_(p.getInt("k")),
           maxRadiusParam_(p.getFloat("max_radius")),
           gather_(p.getBool("gather")),
-          visualize_(p.getString("visualize") == "photons") {
+          visualize_(p.getString("visualize") == "photons"),
+          lightKind_(parseLightSamplerKind(p.getString("light_sampler"), "light_sampler")) {
         try {
             kernel_ = parsePhotonKernel(p.getString("kernel"));
             indexKind_ = parsePhotonIndexKind(p.getString("index"));
@@ -82,6 +87,7 @@ public:
         // Gathering reads the global map one event later than the first diffuse vertex.
         globalMaxK_ = ctx.maxBounces - (gather_ ? 2 : 1);
         causticMaxK_ = ctx.maxBounces - 1;
+        lights_ = std::make_unique<LightSampler>(ctx.scene, lightKind_);
     }
 
     std::string effects() const override {
@@ -89,6 +95,8 @@ public:
                         (gather_ ? " final-gather" : " global-map-direct") + " nee kernel=" + photonKernelName(kernel_) +
                         " index=" + photonIndexName(indexKind_);
         e += specular_ ? " specular-paths" : " diffuse-only-paths";
+        if (lights_ && lights_->kind() != LightSamplerKind::Power)
+            e += std::string(" light-sampler(") + lightSamplerName(lights_->kind()) + ")";
         return e;
     }
 
@@ -144,7 +152,7 @@ public:
             }
             // First diffuse vertex, after d specular events.
             const Vec3 n = dot(hit->ng, wo) > 0 ? hit->ng : -hit->ng;
-            L += beta * directLight(scene, *hit, m, wo, sampler, d);
+            L += beta * directLight(scene, *lights_, *hit, m, wo, sampler, d);
             if (causticMap_) {
                 ++queries;
                 L += beta * m.R * kInvPi *
@@ -189,6 +197,7 @@ public:
         st.numbers["max_radius_m"] = maxRadius_;
         st.text["kernel"] = photonKernelName(kernel_);
         st.text["index"] = photonIndexName(indexKind_);
+        if (lights_) reportLightSampler(*lights_, st);
     }
 
     uint64_t memoryEstimate(const RenderContext& ctx) const override {
@@ -217,7 +226,7 @@ private:
             if (!h) break;
             const Material& m = scene.material(h->prim);
             const Vec3 w = -ray.d;
-            if (d2 == d + 1) Li += misEmission(scene, *h, w, bs->pdfW);
+            if (d2 == d + 1) Li += misEmission(scene, *lights_, hit, *h, w, bs->pdfW);
             if (!gather_ || d2 >= N) break;
             if (specular_ && m.isDelta()) {
                 if (!followSpecularBounce(m, *h, w, sampler, d2, beta, ray)) break;
@@ -234,6 +243,8 @@ private:
     int photons_, causticPhotons_, k_;
     float maxRadiusParam_, maxRadius_ = 0.3f;
     bool gather_, visualize_;
+    LightSamplerKind lightKind_;
+    std::unique_ptr<LightSampler> lights_;
     PhotonKernel kernel_ = PhotonKernel::Epanechnikov;
     PhotonIndexKind indexKind_ = PhotonIndexKind::Flann;
     bool specular_ = true, causticMap_ = false;
@@ -256,7 +267,8 @@ std::vector<ParamSpec> photonMapperParams() {
             {"kernel", "epanechnikov", "density kernel: box, cone or epanechnikov"},
             {"gather", "true", "final gathering (false: read the global map at the first diffuse hit)"},
             {"visualize", "none", "photons: also write NAME.photons.exr (photon flux density)"},
-            {"index", "flann", "photon map k-d tree: flann or nanoflann"}};
+            {"index", "flann", "photon map k-d tree: flann or nanoflann"},
+            {"light_sampler", "spatial", "light selection for direct light: spatial, tree, power or uniform (as pt)"}};
 }
 
 std::unique_ptr<Integrator> makePhotonMapper(const ParamMap& params) { return std::make_unique<PhotonMapper>(params); }

@@ -32,15 +32,7 @@ public:
 
     void reportStats(IntegratorStats& s) const override {
         if (!lights_) return;
-        s.text["light_sampler"] = lightSamplerName(lights_->kind());
-        s.numbers["light_sampler_build_ms"] = lights_->buildSeconds() * 1e3;
-        s.numbers["light_sampler_bytes"] = double(lights_->memoryBytes());
-        s.numbers["light_sampler_nodes"] = lights_->nodeCount();
-        if (const SpatialLightCache* c = lights_->cache()) {
-            s.numbers["light_sampler_cells"] = c->cellsBuilt();
-            s.numbers["light_sampler_cell_build_ms"] = c->cellBuildSeconds() * 1e3;
-            s.numbers["light_sampler_cell_m"] = c->cellSize();
-        }
+        reportLightSampler(*lights_, s);
     }
 
     bool handlesMedia() const override { return true; }

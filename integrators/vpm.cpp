@@ -4,6 +4,7 @@
 #include <chrono>
 
 #include "../core/bsdf.h"
+#include "../core/light_cache.h"
 #include "../core/phase.h"
 #include "../core/photon_estimate.h"
 #include "../core/specular_bounce.h"
@@ -24,7 +25,8 @@ public:
           volumePhotons_(p.getInt("volume_photons")),
           k_(p.getInt("k")),
           maxRadiusParam_(p.getFloat("max_radius")),
-          step_(p.getFloat("step")) {
+          step_(p.getFloat("step")),
+          lightKind_(parseLightSamplerKind(p.getString("light_sampler"), "light_sampler")) {
         const std::string e = p.getString("estimator");
         if (e == "collision") estimator_ = VolumeEstimator::Collision;
         else if (e == "march") estimator_ = VolumeEstimator::March;
@@ -48,6 +50,7 @@ public:
         specular_ = ctx.scene.features().specular() || ctx.forced.specular;
         maxRadius_ = maxRadiusParam_ > 0 ? maxRadiusParam_ : 0.1f * smallestExtent(ctx.scene);
         maxK_ = ctx.maxBounces - 1;
+        lights_ = std::make_unique<LightSampler>(ctx.scene, lightKind_);
     }
 
     std::string effects() const override {
@@ -58,7 +61,10 @@ public:
             e += std::string(" majorant=") + (majorant_ == MajorantMode::Grid ? "grid" : "global");
         }
         e += " nee+cosine-mis surface-map-direct";
-        return e + (specular_ ? " specular-paths" : " diffuse-only-paths");
+        e += specular_ ? " specular-paths" : " diffuse-only-paths";
+        if (lights_ && lights_->kind() != LightSamplerKind::Power)
+            e += std::string(" light-sampler(") + lightSamplerName(lights_->kind()) + ")";
+        return e;
     }
 
     void beginPass(const RenderContext& ctx, int pass) override {
@@ -152,6 +158,7 @@ public:
         st.numbers["k"] = k_;
         st.numbers["max_radius_m"] = maxRadius_;
         if (estimator_ == VolumeEstimator::March) st.numbers["step_m"] = step_;
+        if (lights_) reportLightSampler(*lights_, st);
     }
 
     uint64_t memoryEstimate(const RenderContext& ctx) const override {
@@ -166,7 +173,7 @@ private:
     // Light sample at a medium point x: p(wo, wi) Le T / pdf (no MIS: the
     // camera path ends at x, the volume map supplies the rest).
     float singleScattering(const Scene& scene, Vec3 x, Vec3 wo, float g, float uL, Vec2 u, Rng& rng) const {
-        const LightPoint lp = scene.sampleLightPoint(uL, u);
+        const LightPoint lp = lights_->sampleLightPoint(x, Vec3{0, 0, 0}, uL, u);
         if (lp.pdfA <= 0) return 0;
         const Vec3 dv = lp.p - x;
         const float dist2 = lengthSquared(dv);
@@ -254,7 +261,7 @@ private:
         float L = 0;
         Rng& rng = sampler.rng();  // transmittance (unbounded)
         const float uL = sampler.get1D(dims::camera(d, dims::kLightChoice));
-        const LightPoint lp = scene.sampleLightPoint(uL, sampler.get2D(dims::camera(d, dims::kLightPoint)));
+        const LightPoint lp = lights_->sampleLightPoint(hit.p, hit.ng, uL, sampler.get2D(dims::camera(d, dims::kLightPoint)));
         if (lp.pdfA > 0) {
             const Vec3 dv = lp.p - hit.p;
             const float dist2 = lengthSquared(dv);
@@ -278,7 +285,7 @@ private:
         const float Le = emittedRadiance(scene.material(h->prim), h->ng, -ray.d);
         if (Le <= 0) return L;
         const float T = media_ ? transmittanceRatio(scene.media(), ray.o, ray.d, h->t, rng, majorant_) : 1;
-        const float pdfLightW = scene.lightPdfA(h->prim) * h->t * h->t / dot(h->ng, -ray.d);
+        const float pdfLightW = lights_->pdfA(hit.p, hit.ng, h->prim) * h->t * h->t / dot(h->ng, -ray.d);
         return L + bs->weight * Le * T * powerHeuristic(bs->pdfW, pdfLightW);
     }
 
@@ -286,6 +293,8 @@ private:
     float maxRadiusParam_, step_, maxRadius_ = 0.3f;
     VolumeEstimator estimator_ = VolumeEstimator::Collision;
     MajorantMode majorant_ = MajorantMode::Grid;
+    LightSamplerKind lightKind_;
+    std::unique_ptr<LightSampler> lights_;
     bool media_ = false, specular_ = true;
     int maxK_ = 0;
     PhotonMap surface_, volume_;
@@ -305,7 +314,8 @@ std::vector<ParamSpec> volumetricPhotonMapperParams() {
             {"max_radius", "0", "search radius cap in m (0: 0.1 x the smallest extent of the scene's bounds)"},
             {"estimator", "collision", "camera rays in media: collision (delta tracking) or march (ray marching)"},
             {"step", "0.05", "ray-marching step in m (estimator=march)"},
-            {"majorant", "grid", "majorant for delta/ratio tracking: grid or global"}};
+            {"majorant", "grid", "majorant for delta/ratio tracking: grid or global"},
+            {"light_sampler", "spatial", "light selection for direct light and single scattering: spatial, tree, power or uniform (as pt)"}};
 }
 
 std::unique_ptr<Integrator> makeVolumetricPhotonMapper(const ParamMap& params) {

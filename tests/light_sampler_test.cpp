@@ -418,24 +418,64 @@ INSTANTIATE_TEST_SUITE_P(
         return s;
     });
 
+// The photon mappers' direct light (pm: light sample and cosine sample with
+// MIS; vpm: the same at surfaces) with each light sampler against the same
+// integrator with `power`. Without photons (photons=0: empty maps) the image
+// is that direct light alone, unbiased for every sampler, and its noise is
+// small enough to see an MIS weight that uses another sampler's pdf (that
+// mutation fails here). se = sqrt(se_a^2 + se_b^2) from per-pass values,
+// Bonferroni over blocks, family-wise 1e-3 per case, seed 7.
+TEST(LightChoiceAgreement, PhotonMappersMatchTheirPowerSelves) {
+    const auto scene = tbtest::loadScene("scene8.geom");
+    for (const std::string integrator : {"pm", "vpm"}) {
+        RenderSpec rs;
+        rs.width = 48, rs.height = 36, rs.block = 12, rs.spp = 256;
+        rs.integrator = integrator;
+        const std::string none = integrator == "pm" ? "caustic_photons=0" : "volume_photons=0";
+        rs.params = {"photons=0", none, "light_sampler=power"};
+        const BlockImage ref = tbtest::renderBlocks(*scene, rs);
+        ASSERT_GT(ref.imageMean, 0) << integrator;
+        for (const std::string kind : {"spatial", "tree"}) {
+            rs.params = {"photons=0", none, "light_sampler=" + kind};
+            const BlockImage b = tbtest::renderBlocks(*scene, rs);
+            int m = 0;
+            for (size_t k = 0; k < b.mean.size(); ++k) m += b.pixels[k] > 0;
+            const double z = tbtest::bonferroniZ(kAlpha, m);
+            int differ = 0;
+            for (size_t k = 0; k < b.mean.size(); ++k) {
+                if (b.pixels[k] == 0) continue;
+                const double se = std::hypot(ref.stderr_[k], b.stderr_[k]);
+                differ += b.mean[k] != ref.mean[k];
+                EXPECT_LE(std::fabs(b.mean[k] - ref.mean[k]), z * se) << integrator << " " << kind << " block " << k;
+            }
+            EXPECT_GT(differ, m / 2) << integrator << " " << kind << ": the light sampler was not used";
+        }
+    }
+}
+
 // One-light scenes skip light selection and emission estimates: every choice
 // gives the same bits as power (today's code path).
 TEST(OneLight, EveryChoiceIsBitIdentical) {
     for (const char* name : {"scene3.geom", "scene5.geom"}) {
         const auto scene = tbtest::loadScene(name);
-        for (const std::string integrator : {"pt", "bdpt", "lt"}) {
+        for (const std::string integrator : {"pt", "bdpt", "lt", "pm", "vpm"}) {
+            const bool photons = integrator == "pm" || integrator == "vpm";
+            const std::vector<std::string> extra = photons ? std::vector<std::string>{"photons=2000"} : std::vector<std::string>{};
+            auto with = [&](std::vector<std::string> p) {
+                p.insert(p.end(), extra.begin(), extra.end());
+                return p;
+            };
             RenderSpec rs;
             rs.integrator = integrator;
             rs.width = 40, rs.height = 30, rs.spp = 4;
-            rs.params = integrator == "lt" ? std::vector<std::string>{"light_paths=power"}
-                        : integrator == "pt" ? std::vector<std::string>{"light_sampler=power"}
-                                             : std::vector<std::string>{"light_sampler=power", "light_paths=power"};
+            rs.params = integrator == "lt"     ? with({"light_paths=power"})
+                        : integrator == "bdpt" ? with({"light_sampler=power", "light_paths=power"})
+                                               : with({"light_sampler=power"});
             const BlockImage base = tbtest::renderBlocks(*scene, rs);
-            std::vector<std::vector<std::string>> others = {{}};  // the defaults
-            if (integrator == "pt") others.push_back({"light_sampler=uniform"}), others.push_back({"light_sampler=spatial"});
-            if (integrator == "bdpt")
-                others.push_back({"light_sampler=uniform", "light_paths=image"}), others.push_back({"light_sampler=spatial"});
-            if (integrator != "pt") others.push_back({"light_paths=image"});
+            std::vector<std::vector<std::string>> others = {with({})};  // the defaults
+            if (integrator != "lt") others.push_back(with({"light_sampler=uniform"})), others.push_back(with({"light_sampler=spatial"}));
+            if (integrator == "bdpt") others.push_back({"light_sampler=uniform", "light_paths=image"});
+            if (integrator == "bdpt" || integrator == "lt") others.push_back({"light_paths=image"});
             for (const auto& params : others) {
                 rs.params = params;
                 const BlockImage b = tbtest::renderBlocks(*scene, rs);
@@ -501,6 +541,23 @@ TEST(SpatialCache, FollowsVisibilityAndKeepsEveryLight) {
             const float x = serial.pmf(sp.p, l), y = racing.pmf(sp.p, l);
             EXPECT_EQ(0, std::memcmp(&x, &y, sizeof x)) << "light " << l;
         }
+}
+
+// Past kMaxLights luminaires the spatial cache's dense cells would cost
+// 2.6 kB N^2 in the worst case: the sampler takes the tree instead and says so.
+TEST(SpatialCache, ManyLightsFallBackToTheTree) {
+    std::string text;
+    const int n = tb::SpatialLightCache::kMaxLights + 1;
+    for (int i = 0; i < n; ++i) {
+        const float x = float(i % 17), z = float(i / 17);
+        text += "q " + std::to_string(x) + " 3 " + std::to_string(z) + "  " + std::to_string(x + 0.5f) + " 3 " +
+                std::to_string(z) + "  " + std::to_string(x + 0.5f) + " 3 " + std::to_string(z + 0.5f) + "  " +
+                std::to_string(x) + " 3 " + std::to_string(z + 0.5f) + "  l 0.5 1\n";
+    }
+    text += "q -1 0 -1  -1 0 20  20 0 20  20 0 -1  d 0.5\n";
+    const auto scene = tbtest::loadScene(text, true);
+    ASSERT_EQ(scene->lightCount(), n);
+    EXPECT_EQ(tb::LightSampler(*scene, tb::LightSamplerKind::Spatial).kind(), tb::LightSamplerKind::Tree);
 }
 
 TEST(LightChoiceParams, UnknownValuesAreErrors) {
