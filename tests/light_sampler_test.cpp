@@ -421,10 +421,11 @@ INSTANTIATE_TEST_SUITE_P(
 // The photon mappers' direct light (pm: light sample and cosine sample with
 // MIS; vpm: the same at surfaces) with each light sampler against the same
 // integrator with `power`. Without photons (photons=0: empty maps) the image
-// is that direct light alone, unbiased for every sampler, and its noise is
-// small enough to see an MIS weight that uses another sampler's pdf (that
-// mutation fails here). se = sqrt(se_a^2 + se_b^2) from per-pass values,
-// Bonferroni over blocks, family-wise 1e-3 per case, seed 7.
+// is that direct light alone, unbiased for every sampler, with little noise:
+// dividing the light sample by the power pdf instead of the sampler's fails
+// here. (An MIS weight with the power pdf, 0.2% off on scene8, is below what
+// these 256 passes can resolve.) se = sqrt(se_a^2 + se_b^2) from per-pass
+// values, Bonferroni over blocks, family-wise 1e-3 per case, seed 7.
 TEST(LightChoiceAgreement, PhotonMappersMatchTheirPowerSelves) {
     const auto scene = tbtest::loadScene("scene8.geom");
     for (const std::string integrator : {"pm", "vpm"}) {

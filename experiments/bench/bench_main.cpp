@@ -2,8 +2,8 @@
 // numbers are per core and comparable within one run (the machines are shared:
 // compare ratios from one run, not absolute values across runs).
 //   Embree/<scene>        raw rtcIntersect1 on the incoherent rays PT traces (rays/s)
-//   PT/<scene>            the path tracer, 64x48 image per iteration (samples/s, rays/s)
-//   BDPT/<scene>, LT/<scene>
+//   PT/<scene>            the path tracer, 64x48 at 64 spp per iteration (samples/s, rays/s)
+//   BDPT/<scene>, LT/<scene>   64x48 at 1 spp; all at the default sampler
 //   *_ForcedSpecular      the same with the specular code forced on: what
 //                         the scene analysis saves on all-diffuse scenes
 //   PhotonTrace/<scene>   photon tracing, photons emitted per second
@@ -107,7 +107,7 @@ void Embree(benchmark::State& state, const std::string& name) {
 }
 
 void Render(benchmark::State& state, const std::string& integrator, const std::string& name, bool forceSpecular,
-            tb::SamplerKind sampler = tb::SamplerKind::Independent) {
+            tb::SamplerKind sampler = tb::kDefaultSampler, int spp = 1) {
     const tb::Scene& s = scene(name);
     const tb::Camera camera(tb::CameraParams{}, 64, 48);
     tb::ForcedEffects forced;
@@ -115,7 +115,7 @@ void Render(benchmark::State& state, const std::string& integrator, const std::s
     const tb::RenderContext ctx{s, camera, 5, forced, 1};
     auto integ = tb::makeIntegrator(integrator, {});
     tb::RenderSettings settings;
-    settings.spp = 1;
+    settings.spp = spp;
     settings.threads = 1;
     settings.sampler = sampler;
     uint64_t rays = 0, shadow = 0, samples = 0;
@@ -444,7 +444,10 @@ const int registered = [] {
     for (const char* sc : {"scene3.geom", "scene7.geom", "scene10.geom"}) {
         const std::string s = sc, id = s.substr(0, s.find('.'));
         benchmark::RegisterBenchmark(("Embree/" + id).c_str(), [s](benchmark::State& st) { Embree(st, s); });
-        benchmark::RegisterBenchmark(("PT/" + id).c_str(), [s](benchmark::State& st) { Render(st, "pt", s, false); })
+        // 64 spp a frame, so that set-up done once per render (the spatial light
+        // cache's cells: about 20 ms on scene10) weighs as in a render of seconds.
+        benchmark::RegisterBenchmark(("PT/" + id).c_str(),
+                                     [s](benchmark::State& st) { Render(st, "pt", s, false, tb::kDefaultSampler, 64); })
             ->Unit(benchmark::kMillisecond);
     }
     for (const char* sc : {"scene4.geom", "scene7.geom"}) {
