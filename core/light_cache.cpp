@@ -34,17 +34,18 @@ SpatialLightCache::SpatialLightCache(const Scene& scene) : scene_(scene), lights
     }
     for (double& w : power_) w = total > 0 ? w / total : 1.0 / lights_;
     // Cells a sixth of the spacing the luminaires would have if spread evenly
-    // through the scene's box (scene10: 0.8 m in rooms of 6 m), at most 2^21.
+    // through the scene's box (scene10: 0.8 m in rooms of 6 m); coarser where
+    // that would need more than 2^21 cells or 1024 along an axis.
     const Vec3 lo = scene.boundsMin(), hi = scene.boundsMax();
     const Vec3 ext = hi - lo;
     const float big = std::max({ext.x, ext.y, ext.z, 1e-3f});
     const float ex = std::max(ext.x, big * 1e-3f), ey = std::max(ext.y, big * 1e-3f), ez = std::max(ext.z, big * 1e-3f);
     h_ = std::cbrt(ex * ey * ez / float(std::max(1, lights_))) / 6;
     for (;; h_ *= 1.25f) {
-        res_[0] = std::clamp(int(std::ceil(ex / h_)), 1, 1024);
-        res_[1] = std::clamp(int(std::ceil(ey / h_)), 1, 1024);
-        res_[2] = std::clamp(int(std::ceil(ez / h_)), 1, 1024);
-        if (int64_t(res_[0]) * res_[1] * res_[2] <= (int64_t(1) << 21)) break;
+        const double rx = std::ceil(double(ex) / h_), ry = std::ceil(double(ey) / h_), rz = std::ceil(double(ez) / h_);
+        if (std::max({rx, ry, rz}) > 1024 || rx * ry * rz > double(1 << 21)) continue;
+        res_[0] = std::max(1, int(rx)), res_[1] = std::max(1, int(ry)), res_[2] = std::max(1, int(rz));
+        break;
     }
     invH_ = 1 / h_;
     // Centre the grid on the box (it overhangs by less than a cell).

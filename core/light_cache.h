@@ -1,8 +1,8 @@
 // Spatial light selection (`light_sampler=spatial`): a uniform grid over the
 // scene whose cells each hold one distribution over the luminaires, built
 // the first time a query falls in the cell (pbrt-v3's
-// SpatialLightDistribution, with visibility added as in the light caches of
-// production renderers). For a cell, at 8 jittered points x (one per octant):
+// SpatialLightDistribution, with visibility added). For a cell, at 8
+// jittered points x (one per octant):
 //
 //   w_l(x) = I_l(x) (beta + (1 - beta) V_l(x)),   q_l = mean_x w_l(x) / sum_k w_k(x)
 //
@@ -20,6 +20,7 @@
 // build it twice and keep the first published (compare-and-swap).
 #pragma once
 
+#include <algorithm>
 #include <atomic>
 #include <cstdint>
 #include <memory>
@@ -37,7 +38,7 @@ public:
     static constexpr float kTau = 0.01f;    // lights below this share of sum I at a point get no shadow ray
     static constexpr int kPoints = 8;       // jittered points per cell, one per octant
     // Cells are dense (12 bytes a light) and their number grows with the light
-    // count (216 N at most), so the worst case is 2.6 kB N^2: 170 MB at this
+    // count (about 216 N), so the worst case is 2.6 kB N^2: 170 MB at this
     // many lights. Above it LightSampler uses the tree instead.
     static constexpr int kMaxLights = 256;
 
@@ -89,7 +90,7 @@ private:
     const Scene& scene_;
     int lights_;
     std::vector<LightSampler::Block> blocks_;  // light l in lane l % 8 of block l / 8 (the tree's SIMD kernel)
-    std::vector<double> power_;                     // per light, normalised
+    std::vector<double> power_;  // per light, normalised
     Vec3 origin_;
     float h_ = 1, invH_ = 1;
     int res_[3] = {1, 1, 1};

@@ -561,6 +561,22 @@ TEST(SpatialCache, ManyLightsFallBackToTheTree) {
     EXPECT_EQ(tb::LightSampler(*scene, tb::LightSamplerKind::Spatial).kind(), tb::LightSamplerKind::Tree);
 }
 
+// The grid covers the whole box even where the even-spacing rule would want
+// more than 1024 cells along one axis: a 2 km corridor with two fixtures.
+TEST(SpatialCache, GridCoversAnElongatedScene) {
+    const std::string text =
+        "q 0 0 0  0 0 1  2000 0 1  2000 0 0  d 0.5\n"
+        "q 0 1 0  1 1 0  1 1 1  0 1 1  l 0.5 1\n"
+        "q 1999 1 0  2000 1 0  2000 1 1  1999 1 1  l 0.5 1\n";
+    const auto scene = tbtest::loadScene(text, true);
+    const tb::SpatialLightCache cache(*scene);
+    EXPECT_GE(cache.cellSize() * 1024, 2000.0f);
+    const int first = cache.cellIndex({0.5f, 0.5f, 0.5f}), last = cache.cellIndex({1999.5f, 0.5f, 0.5f});
+    EXPECT_NE(first, last);
+    EXPECT_GT(cache.pmf({0.5f, 0.5f, 0.5f}, 0), 0.9f);  // the fixture overhead, not the one 2 km away
+    EXPECT_GT(cache.pmf({1999.5f, 0.5f, 0.5f}, 1), 0.9f);
+}
+
 TEST(LightChoiceParams, UnknownValuesAreErrors) {
     EXPECT_THROW(tb::makeIntegrator("pt", tb::ParamMap::fromStrings({"light_sampler=bvh"})), tb::ParamError);
     EXPECT_THROW(tb::makeIntegrator("bdpt", tb::ParamMap::fromStrings({"light_paths=photons"})), tb::ParamError);
