@@ -19,11 +19,7 @@ void buildAlias(const std::vector<double>& p, SpatialLightCache::Entry* out, int
 
 SpatialLightCache::SpatialLightCache(const Scene& scene) : scene_(scene), lights_(scene.lightCount()) {
     constexpr int kLanes = LightSampler::Block::kLanes;
-    blocks_.resize((lights_ + kLanes - 1) / kLanes);
-    LightSampler::NodeBounds none;
-    none.phi = 0, none.d2min = 1;
-    for (auto& b : blocks_)
-        for (int lane = 0; lane < kLanes; ++lane) b.set(lane, none);
+    blocks_.assign((lights_ + kLanes - 1) / kLanes, LightSampler::Block::empty());
     power_.resize(lights_);
     double total = 0;
     for (int l = 0; l < lights_; ++l) {

@@ -178,6 +178,14 @@ void LightSampler::Block::set(int lane, const NodeBounds& nb) {
     cosThetaO[lane] = nb.cosThetaO, sinThetaO[lane] = nb.sinThetaO, cosThetaE[lane] = nb.cosThetaE;
 }
 
+LightSampler::Block LightSampler::Block::empty() {
+    Block b;
+    NodeBounds none;
+    none.phi = 0, none.d2min = 1;
+    for (int lane = 0; lane < kLanes; ++lane) b.set(lane, none);
+    return b;
+}
+
 LightBounds lightBounds(const Primitive& prim) {
     LightBounds b;
     b.phi = prim.material.Le * kPi * prim.area;  // Phi = Le pi A, as Scene's power distribution
@@ -311,6 +319,10 @@ LightSampler::LightSampler(const Scene& scene, LightSamplerKind kind)
 
 LightSampler::~LightSampler() = default;
 
+std::string LightSampler::effect() const {
+    return scene_.lightCount() > 1 ? std::string(" light-sampler(") + lightSamplerName(kind_) + ")" : std::string();
+}
+
 // Median split of the centroids along their longest axis: light counts halve
 // at every level, so depth is ceil(log2 N) + 1.
 int LightSampler::build(std::vector<Node>& nodes, std::vector<int>& lights, int begin, int end,
@@ -354,11 +366,7 @@ int LightSampler::build(std::vector<Node>& nodes, std::vector<int>& lights, int 
 int LightSampler::buildBlock(const std::vector<Node>& nodes, int node) {
     const int self = static_cast<int>(blocks_.size());
     blocks_.emplace_back();
-    Block empty;
-    NodeBounds none;
-    none.phi = 0, none.d2min = 1;
-    for (int lane = 0; lane < Block::kLanes; ++lane) empty.set(lane, none);
-    blocks_[self] = empty;
+    blocks_[self] = Block::empty();
     const int child[2] = {node + 1, nodes[node].index};
     int next[6] = {0, 0, 0, 0, 0, 0};
     for (int k = 0; k < 2; ++k) {

@@ -98,6 +98,8 @@ public:
     uint64_t memoryBytes() const;
     int nodeCount() const { return nodeCount_; }
     int depth() const { return depth_; }
+    // " light-sampler(NAME)" for the run report's effects, "" with one light (nothing chosen).
+    std::string effect() const;
     // spatial only (else null): cells built so far and their build time.
     const SpatialLightCache* cache() const { return cache_.get(); }
 
@@ -126,6 +128,7 @@ public:
         // node, lanes 0, 1: 0 (its children are lanes 2, 3 or 4, 5 of this block).
         int next[6];
         void set(int lane, const NodeBounds& b);
+        static Block empty();  // every lane without a node (phi = 0)
     };
     // Importances (num / d2, as importanceRatio) of a block's eight lanes at (p, n).
     static void importanceBlock(const Block& b, Vec3 p, Vec3 n, float num[Block::kLanes], float d2[Block::kLanes]);

@@ -77,8 +77,7 @@ public:
         if (vmis_) e += " variance-aware-mis";
         if (strategies_) e += " strategy-images";
         if (resample_)
-            e += std::string(" light-sampler(") + lightSamplerName(lights_->kind()) + ") light-paths(" +
-                 emissionName(emissionKind_) + ")";
+            e += lights_->effect() + " light-paths(" + emissionName(emissionKind_) + ")";
         return e;
     }
 

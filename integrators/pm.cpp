@@ -95,8 +95,7 @@ public:
                         (gather_ ? " final-gather" : " global-map-direct") + " nee kernel=" + photonKernelName(kernel_) +
                         " index=" + photonIndexName(indexKind_);
         e += specular_ ? " specular-paths" : " diffuse-only-paths";
-        if (lights_ && lights_->kind() != LightSamplerKind::Power)
-            e += std::string(" light-sampler(") + lightSamplerName(lights_->kind()) + ")";
+        if (lights_) e += lights_->effect();
         return e;
     }
 

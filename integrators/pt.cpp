@@ -27,7 +27,6 @@ public:
         specular_ = ctx.scene.features().specular() || ctx.forced.specular;
         media_ = ctx.scene.features().media || ctx.forced.media;
         lights_ = std::make_unique<LightSampler>(ctx.scene, lightKind_);
-        multipleLights_ = ctx.scene.lightCount() > 1;
     }
 
     void reportStats(IntegratorStats& s) const override {
@@ -41,7 +40,7 @@ public:
         std::string e = nee_ ? "nee+mis(power)" : "bsdf-sampling-only";
         e += specular_ ? " specular-paths" : " diffuse-only-paths";
         if (rr_) e += " russian-roulette";
-        if (multipleLights_ && nee_) e += std::string(" light-sampler(") + lightSamplerName(lights_->kind()) + ")";
+        if (nee_ && lights_) e += lights_->effect();
         if (media_) e += std::string(" media(delta+ratio-tracking, majorant=") + (majorant_ == MajorantMode::Grid ? "grid)" : "global)");
         return e;
     }
@@ -180,7 +179,6 @@ private:
     int rrDepth_;
     LightSamplerKind lightKind_;
     std::unique_ptr<LightSampler> lights_;
-    bool multipleLights_ = false;
     bool specular_ = true;
     bool media_ = false;
     MajorantMode majorant_ = MajorantMode::Grid;

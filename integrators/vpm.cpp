@@ -62,8 +62,7 @@ public:
         }
         e += " nee+cosine-mis surface-map-direct";
         e += specular_ ? " specular-paths" : " diffuse-only-paths";
-        if (lights_ && lights_->kind() != LightSamplerKind::Power)
-            e += std::string(" light-sampler(") + lightSamplerName(lights_->kind()) + ")";
+        if (lights_) e += lights_->effect();
         return e;
     }
 

@@ -492,7 +492,9 @@ TEST(OneLight, EveryChoiceIsBitIdentical) {
 TEST(LightChoiceDeterminism, BitIdenticalAcrossThreadCounts) {
     const auto scene = tbtest::loadScene("scene8.geom");
     for (const Config& c : {Config{"pt", {"light_sampler=tree"}}, Config{"bdpt", {"light_paths=image"}}, Config{"lt", {"light_paths=image"}},
-                            Config{"pt", {"light_sampler=spatial"}}, Config{"bdpt", {"light_sampler=spatial"}}}) {
+                            Config{"pt", {"light_sampler=spatial"}}, Config{"bdpt", {"light_sampler=spatial"}},
+                            Config{"pm", {"light_sampler=spatial", "photons=2000"}},
+                            Config{"vpm", {"light_sampler=spatial", "photons=2000"}}}) {
         std::vector<float> first;
         for (int threads : {1, 2}) {
             RenderSpec rs;
@@ -578,7 +580,15 @@ TEST(SpatialCache, GridCoversAnElongatedScene) {
 }
 
 TEST(LightChoiceParams, UnknownValuesAreErrors) {
-    EXPECT_THROW(tb::makeIntegrator("pt", tb::ParamMap::fromStrings({"light_sampler=bvh"})), tb::ParamError);
+    for (const char* integrator : {"pt", "bdpt", "pm", "vpm"}) {
+        try {
+            tb::makeIntegrator(integrator, tb::ParamMap::fromStrings({"light_sampler=bvh"}));
+            ADD_FAILURE() << integrator << " accepted light_sampler=bvh";
+        } catch (const tb::ParamError& e) {
+            EXPECT_NE(std::string(e.what()).find("expected power, uniform, tree or spatial, got 'bvh'"), std::string::npos)
+                << integrator << ": " << e.what();
+        }
+    }
     EXPECT_THROW(tb::makeIntegrator("bdpt", tb::ParamMap::fromStrings({"light_paths=photons"})), tb::ParamError);
     EXPECT_THROW(tb::makeIntegrator("lt", tb::ParamMap::fromStrings({"light_paths=tree"})), tb::ParamError);
 }
