@@ -26,35 +26,39 @@ find_package(nanoflann CONFIG REQUIRED)
 find_package(GTest CONFIG REQUIRED)
 find_package(benchmark CONFIG REQUIRED)
 
-# core/: the scene core every integrator shares.
+# core/: what every integrator shares, one folder per seam.
 add_library(testbed_core STATIC
-  core/bsdf.cpp core/camera.cpp core/film.cpp core/image_io.cpp core/params.cpp
-  core/parser.cpp core/render.cpp core/sampling.cpp core/scene.cpp core/subpath.cpp
-  core/photon_map.cpp core/photon_map_nanoflann.cpp core/photon_tracer.cpp
-  core/light_sampler.cpp core/light_emission.cpp core/light_cache.cpp)
-# The Sobol block (core/sampler.cpp) vectorises its concentric map only if the
-# compiler may evaluate both arms of a select: no trapping math there. It
-# changes no IEEE result, only which transformations are allowed.
-set_source_files_properties(core/sampler.cpp PROPERTIES COMPILE_OPTIONS -fno-trapping-math)
-# Directly seen emission in bdpt and lt (issue 12).
-target_sources(testbed_core PRIVATE core/emission_mis.cpp)
-target_sources(testbed_core PRIVATE core/variance_mis.cpp)
-target_sources(testbed_core PRIVATE core/sampler.cpp)
-# Participating media (issue 7): density and majorant grids, delta and ratio tracking.
-target_sources(testbed_core PRIVATE core/medium.cpp core/volume_photon_tracer.cpp)
-# Hostile input (issue 10): the input-file gate, the cloud reader, the memory budget.
-target_sources(testbed_core PRIVATE core/input_file.cpp core/cloud.cpp core/memory_budget.cpp)
+  # util/ (math, counters) and sampling/ (rng, sampling routines, samplers by dimension)
+  core/sampling/sampling.cpp core/sampling/sampler.cpp
+  # scene/: the scene and its Embree queries, camera, BSDF, media
+  core/scene/scene.cpp core/scene/camera.cpp core/scene/bsdf.cpp core/scene/medium.cpp
+  # input/: every file that enters, through one gate; images out
+  core/input/parser.cpp core/input/cloud.cpp core/input/input_file.cpp core/input/memory_budget.cpp
+  core/input/image_io.cpp
+  # lights/: light selection for next-event estimation, the emission distribution
+  core/lights/light_sampler.cpp core/lights/light_cache.cpp core/lights/emission.cpp
+  # render/: the integrator interface, its parameters, the driver and the film
+  core/render/render.cpp core/render/film.cpp core/render/params.cpp
+  # photon_map/: range search over photons (FLANN, nanoflann for comparison)
+  core/photon_map/photon_map.cpp core/photon_map/photon_map_nanoflann.cpp)
+# The Sobol block vectorises its concentric map only if the compiler may
+# evaluate both arms of a select: no trapping math there. It changes no IEEE
+# result, only which transformations are allowed.
+set_source_files_properties(core/sampling/sampler.cpp PROPERTIES COMPILE_OPTIONS -fno-trapping-math)
 target_include_directories(testbed_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(testbed_core PUBLIC TESTBED_SCENE_DIR="${CMAKE_CURRENT_SOURCE_DIR}/scenes")
 target_link_libraries(testbed_core PUBLIC embree TBB::tbb OpenEXR::OpenEXR PNG::PNG)
-# FLANN (and lz4, which its index classes reference) stays private to core/photon_map.cpp.
+# FLANN (and lz4, which its index classes reference) stays private to core/photon_map/.
 target_link_libraries(testbed_core PRIVATE flann::flann_cpp PkgConfig::LZ4 nanoflann::nanoflann)
 
-# integrators/: one file pair each, depending on core/ only.
+# integrators/: the algorithms, by family, over core/; registry.cpp is the one table.
 add_library(testbed_integrators STATIC
-  integrators/registry.cpp integrators/pt.cpp integrators/bdpt.cpp integrators/lt.cpp
-  integrators/pm.cpp integrators/ppm.cpp)
-target_sources(testbed_integrators PRIVATE integrators/vpm.cpp)
+  integrators/registry.cpp
+  integrators/path/pt.cpp
+  integrators/bidirectional/subpath.cpp integrators/bidirectional/emission_mis.cpp integrators/bidirectional/light_paths.cpp
+  integrators/bidirectional/variance_mis.cpp integrators/bidirectional/bdpt.cpp integrators/bidirectional/lt.cpp
+  integrators/photon/photon_tracer.cpp integrators/photon/photon_mapper.cpp
+  integrators/photon/pm.cpp integrators/photon/ppm.cpp integrators/photon/vpm.cpp)
 target_link_libraries(testbed_integrators PUBLIC testbed_core)
 
 # experiments/: jobs, the CLI, benchmarks.

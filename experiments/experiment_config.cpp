@@ -1,4 +1,4 @@
-#include "experiment_config.h"
+#include "experiments/experiment_config.h"
 
 #include <toml++/toml.h>
 
@@ -9,8 +9,8 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "../core/sampler.h"
-#include "../integrators/registry.h"
+#include "core/sampling/sampler.h"
+#include "integrators/registry.h"
 
 namespace tb {
 
@@ -142,7 +142,7 @@ public:
         return b;
     }
 
-    // A sampler name (core/sampler.h), checked.
+    // A sampler name (core/sampling/sampler.h), checked.
     std::string sampler(const toml::node* n, const std::string& key) const {
         const std::string name = string(n, key, true);
         try {

@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "../core/camera.h"
+#include "core/scene/camera.h"
 
 namespace tb {
 
@@ -20,7 +20,7 @@ struct LabelSpec {
     std::string label;
     std::string integrator;
     std::vector<std::string> params;  // key=value, as given (validated against the registry)
-    std::string sampler;  // core/sampler.h: independent, stratified or sobol (empty: the config's)
+    std::string sampler;  // core/sampling/sampler.h: independent, stratified or sobol (empty: the config's)
 };
 
 // A budget ladder: increasing seconds, or increasing samples per pixel.

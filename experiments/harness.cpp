@@ -1,4 +1,4 @@
-#include "harness.h"
+#include "experiments/harness.h"
 
 #include <nlohmann/json.hpp>
 
@@ -12,12 +12,12 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "../core/image_io.h"
-#include "../core/input_file.h"
-#include "../core/parser.h"
-#include "../integrators/registry.h"
-#include "experiment_config.h"
-#include "job.h"
+#include "core/input/image_io.h"
+#include "core/input/input_file.h"
+#include "core/input/parser.h"
+#include "integrators/registry.h"
+#include "experiments/experiment_config.h"
+#include "experiments/job.h"
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -28,7 +28,7 @@ namespace {
 
 struct Interrupted {};  // SIGINT seen: unwind, leave a resumable folder
 
-// Through the input-file gate (core/input_file.h): a regular file of bounded size.
+// Through the input-file gate (core/input/input_file.h): a regular file of bounded size.
 std::string readFile(const std::string& path) { return readInputFile(path, "input file"); }
 
 // FNV-1a, 64 bit: identifies a scene file's bytes and a run's inputs.

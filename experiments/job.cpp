@@ -1,4 +1,4 @@
-#include "job.h"
+#include "experiments/job.h"
 
 #include <nlohmann/json.hpp>
 #include <tbb/info.h>
@@ -9,11 +9,11 @@
 #include <filesystem>
 #include <stdexcept>
 
-#include "../core/image_io.h"
-#include "../core/memory_budget.h"
-#include "../core/parser.h"
-#include "../core/scene.h"
-#include "../integrators/registry.h"
+#include "core/input/image_io.h"
+#include "core/input/memory_budget.h"
+#include "core/input/parser.h"
+#include "core/scene/scene.h"
+#include "integrators/registry.h"
 
 namespace tb {
 
@@ -122,6 +122,7 @@ JobResult runJob(const JobSpec& spec) {
     const SceneDesc desc = parseSceneFile(path, spec.maxInputBytes);
     if (desc.luminaireCount() == 0) std::fprintf(stderr, "warning: %s has no luminaires; the image will be black\n", path.c_str());
     const Scene scene(desc);
+    requireSupport(spec.integrator, scene);
     const Camera camera(spec.camera, spec.width, spec.height);
     RenderContext ctx{scene, camera, spec.maxBounces, spec.forced, spec.seed};
     budget.integrator = integrator->memoryEstimate(ctx);

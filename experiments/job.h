@@ -6,9 +6,9 @@
 #include <string>
 #include <vector>
 
-#include "../core/camera.h"
-#include "../core/input_file.h"
-#include "../core/render.h"
+#include "core/scene/camera.h"
+#include "core/input/input_file.h"
+#include "core/render/render.h"
 
 namespace tb {
 

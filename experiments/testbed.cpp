@@ -14,21 +14,11 @@
 
 #include <unistd.h>
 
-#include "../integrators/registry.h"
-#include "harness.h"
-#include "job.h"
+#include "integrators/registry.h"
+#include "experiments/harness.h"
+#include "experiments/job.h"
 
 namespace {
-
-std::string integratorHelp() {
-    std::ostringstream s;
-    s << "Integrators and their --param keys:\n";
-    for (const auto& info : tb::integratorRegistry()) {
-        s << "  " << info.name << ": " << info.summary << "\n";
-        for (const auto& p : info.params) s << "      " << p.name << "=" << p.defaultValue << "  " << p.help << "\n";
-    }
-    return s.str();
-}
 
 tb::Vec3 toVec(const std::vector<float>& v) { return {v[0], v[1], v[2]}; }
 
@@ -92,11 +82,11 @@ int main(int argc, char** argv) {
     CLI::App app{"testbed: light-transport research renderer for the 1994 Eurographics rendering-workshop scenes.\n"
                  "Renders one scene with one integrator and writes FILE.exr (linear radiance), FILE.png\n"
                  "(preview) and FILE.json (everything needed to reproduce and judge the run)."};
-    app.footer(integratorHelp());
+    app.footer(tb::integratorTable(false));
     tb::JobSpec spec;
     std::vector<float> lookfrom, lookat, vup;
     std::vector<std::string> force;
-    bool quiet = false, list = false;
+    bool quiet = false, list = false, markdown = false;
     double timeLimit = 0;
     int spp = 16;
     std::string sampler = tb::samplerName(spec.render.sampler);
@@ -113,7 +103,7 @@ int main(int argc, char** argv) {
     app.add_option("--height", spec.height, "image height in pixels")->capture_default_str()->check(integerIn(1, 65536));
     app.add_option("--max-bounces", spec.maxBounces, "scattering events per path (directly seen emission is bounce 0)")
         ->capture_default_str()
-        ->check(integerIn(0, 64));  // path arrays hold 66 vertices (core/subpath.h)
+        ->check(integerIn(0, 64));  // path arrays hold 66 vertices (integrators/bidirectional/subpath.h)
     app.add_option("--seed", spec.seed, "random seed (same seed, same image, any thread count)")
         ->capture_default_str()
         ->check(integerIn(0, UINT64_MAX));
@@ -146,6 +136,7 @@ int main(int argc, char** argv) {
         ->check(integerIn(1, uint64_t(1) << 30));
     app.add_flag("--quiet,-q", quiet, "no progress bar");
     app.add_flag("--list", list, "list integrators and their parameters, then exit");
+    app.add_flag("--markdown", markdown, "with --list: the README's integrator tables (markdown)");
     // The experiment harness (experiments/harness.h): --out is then a folder.
     std::string experiment, shard;
     std::vector<std::string> mergeDirs;
@@ -173,7 +164,7 @@ int main(int argc, char** argv) {
         return app.exit(e);
     }
     if (list) {
-        std::cout << integratorHelp();
+        std::cout << tb::integratorTable(markdown);
         return 0;
     }
     std::signal(SIGINT, onSigint);

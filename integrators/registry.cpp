@@ -1,22 +1,31 @@
-#include "registry.h"
+#include "integrators/registry.h"
 
-#include "bdpt.h"
-#include "lt.h"
-#include "pm.h"
-#include "ppm.h"
-#include "pt.h"
-#include "vpm.h"
+#include <sstream>
+#include <stdexcept>
+
+#include "integrators/bidirectional/bdpt.h"
+#include "integrators/bidirectional/lt.h"
+#include "integrators/path/pt.h"
+#include "integrators/photon/pm.h"
+#include "integrators/photon/ppm.h"
+#include "integrators/photon/vpm.h"
 
 namespace tb {
 
 const std::vector<IntegratorInfo>& integratorRegistry() {
     static const std::vector<IntegratorInfo> table = {
-        {"bdpt", "bidirectional path tracing, all strategies, MIS", bdptParams(), makeBdpt},
-        {"pt", "path tracing, next-event estimation + MIS", pathTracerParams(), makePathTracer},
-        {"lt", "light tracing (BDPT's t = 1 strategies alone)", lightTracerParams(), makeLightTracer},
-        {"pm", "photon mapping (Jensen): global + caustic FLANN maps, final gathering", photonMapperParams(), makePhotonMapper},
-        {"ppm", "progressive photon mapping (Knaus-Zwicker), shrinking radius", progressivePhotonMapperParams(), makeProgressivePhotonMapper},
-        {"vpm", "volumetric photon mapping (Jensen-Christensen): surface + volume FLANN maps", volumetricPhotonMapperParams(), makeVolumetricPhotonMapper},
+        {"bdpt", "bidirectional path tracing, all strategies, MIS", "Veach and Guibas 1995; Veach 1997, ch. 10",
+         bdptParams(), makeBdpt, {}},
+        {"pt", "path tracing, next-event estimation + MIS", "Kajiya 1986; Veach 1997, sec. 9.2", pathTracerParams(),
+         makePathTracer, {.media = true}},
+        {"lt", "light tracing (BDPT's t = 1 strategies alone)", "Arvo and Kirk 1990; Veach 1997, sec. 10.2",
+         lightTracerParams(), makeLightTracer, {}},
+        {"pm", "photon mapping (Jensen): global + caustic FLANN maps, final gathering", "Jensen 1996; Jensen 2001",
+         photonMapperParams(), makePhotonMapper, {}},
+        {"ppm", "progressive photon mapping (Knaus-Zwicker), shrinking radius", "Knaus and Zwicker 2011",
+         progressivePhotonMapperParams(), makeProgressivePhotonMapper, {}},
+        {"vpm", "volumetric photon mapping (Jensen-Christensen): surface + volume FLANN maps",
+         "Jensen and Christensen 1998", volumetricPhotonMapperParams(), makeVolumetricPhotonMapper, {.media = true}},
     };
     return table;
 }
@@ -27,23 +36,59 @@ std::vector<std::string> integratorNames() {
     return n;
 }
 
-namespace {
-const IntegratorInfo& findIntegrator(const std::string& name) {
+const IntegratorInfo& integratorInfo(const std::string& name) {
     for (const auto& info : integratorRegistry())
         if (info.name == name) return info;
     std::string valid;
     for (const auto& n : integratorNames()) valid += (valid.empty() ? "" : ", ") + n;
     throw ParamError("unknown integrator '" + name + "' (valid: " + valid + ")");
 }
-}  // namespace
 
 ParamMap validatedParams(const std::string& name, ParamMap params) {
-    params.validate(name, findIntegrator(name).params);
+    params.validate(name, integratorInfo(name).params);
     return params;
 }
 
 std::unique_ptr<Integrator> makeIntegrator(const std::string& name, ParamMap params) {
-    return findIntegrator(name).make(validatedParams(name, std::move(params)));
+    return integratorInfo(name).make(validatedParams(name, std::move(params)));
+}
+
+void requireSupport(const std::string& name, const Scene& scene) {
+    if (!scene.features().media || integratorInfo(name).caps.media) return;
+    std::string able;
+    for (const auto& i : integratorRegistry())
+        if (i.caps.media) able += (able.empty() ? "" : ", ") + i.name;
+    throw std::runtime_error("integrator '" + name + "' does not handle participating media (" + scene.path() +
+                             " has 'v' lines); integrators that do: " + able);
+}
+
+namespace {
+// A cell of the markdown table: '|' escaped.
+std::string cell(const std::string& s) {
+    std::string out;
+    for (char c : s) out += c == '|' ? std::string("\\|") : std::string(1, c);
+    return out;
+}
+}  // namespace
+
+std::string integratorTable(bool markdown) {
+    std::ostringstream s;
+    if (!markdown) {
+        s << "Integrators and their --param keys:\n";
+        for (const auto& info : integratorRegistry()) {
+            s << "  " << info.name << ": " << info.summary << (info.caps.media ? " [media]" : "") << "\n";
+            for (const auto& p : info.params) s << "      " << p.name << "=" << p.defaultValue << "  " << p.help << "\n";
+        }
+        return s.str();
+    }
+    s << "| integrator | method | after | media | `--param` keys (defaults) |\n|---|---|---|---|---|\n";
+    for (const auto& info : integratorRegistry()) {
+        std::string keys;
+        for (const auto& p : info.params) keys += (keys.empty() ? "`" : ", `") + p.name + "=" + p.defaultValue + "`";
+        s << "| `" << info.name << "` | " << cell(info.summary) << " | " << cell(info.reference) << " | "
+          << (info.caps.media ? "yes" : "no") << " | " << cell(keys) << " |\n";
+    }
+    return s.str();
 }
 
 }  // namespace tb

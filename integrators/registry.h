@@ -5,16 +5,24 @@
 #include <string>
 #include <vector>
 
-#include "../core/integrator.h"
-#include "../core/params.h"
+#include "core/render/integrator.h"
+#include "core/scene/scene.h"
+#include "core/render/params.h"
 
 namespace tb {
 
+// What an integrator renders beyond opaque surfaces in vacuum.
+struct Capabilities {
+    bool media = false;  // participating media ('v' lines)
+};
+
 struct IntegratorInfo {
     std::string name;
-    std::string summary;
+    std::string summary;  // the method, one line
+    std::string reference;  // the paper it follows
     std::vector<ParamSpec> params;
     std::unique_ptr<Integrator> (*make)(const ParamMap&);
+    Capabilities caps;
 };
 
 const std::vector<IntegratorInfo>& integratorRegistry();
@@ -23,5 +31,12 @@ std::vector<std::string> integratorNames();
 // (unknown integrator or key: ParamError listing the valid ones).
 ParamMap validatedParams(const std::string& name, ParamMap params);
 std::unique_ptr<Integrator> makeIntegrator(const std::string& name, ParamMap params);
+const IntegratorInfo& integratorInfo(const std::string& name);  // ParamError if unknown
+// Refuses (std::runtime_error) a scene that calls for what the integrator's
+// capabilities lack, naming the integrators that have them.
+void requireSupport(const std::string& name, const Scene& scene);
+// The parameter table of every integrator, as `testbed --list` prints it
+// (markdown = false) or as the README's table (markdown = true).
+std::string integratorTable(bool markdown);
 
 }  // namespace tb

@@ -422,7 +422,7 @@ DESCRIPTIONS = {
 
 
 # --------------------------------------------------------------------------
-# The cloud scenes (issue 7): scene3's room and fixture (scene4's 0.1 m fixture
+# The cloud scenes: scene3's room and fixture (scene4's 0.1 m fixture
 # for cloud_small) with the cloud hanging under the light. The cloud's box is
 # 2.2 m a side, x and z in [-1.1, 1.1], y in [0.5, 2.7] (below the fixture at
 # 2.8). SIGMA_T = 18 per metre at density 255: the mean density along the

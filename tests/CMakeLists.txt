@@ -16,7 +16,7 @@ set_tests_properties(harness PROPERTIES TIMEOUT 600)
 add_test(NAME scripts COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts_test.sh ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR})
 set_tests_properties(scripts PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)
 
-# Hostile input (issue 10): input-file gate, cloud reader, EXR header checks, memory budget.
+# Hostile input: input-file gate, cloud reader, EXR header checks, memory budget.
 add_executable(hostile_test hostile_test.cpp)
 target_link_libraries(hostile_test PRIVATE testbed_jobs GTest::gtest_main)
 target_compile_definitions(hostile_test PRIVATE TESTBED_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
@@ -27,3 +27,6 @@ gtest_discover_tests(hostile_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
 # `tests/run_fuzz.sh --runs 1000000 --out results/fuzz` (README).
 add_test(NAME fuzz_smoke COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run_fuzz.sh --runs 3000 --build ${CMAKE_BINARY_DIR}/fuzz)
 set_tests_properties(fuzz_smoke PROPERTIES TIMEOUT 900)
+
+# The README's integrator tables against the ParamSpecs (`testbed --list --markdown`).
+add_test(NAME readme_tables COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/docs_test.sh ${CMAKE_SOURCE_DIR} $<TARGET_FILE:testbed>)

@@ -6,8 +6,8 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "../core/sampler.h"
-#include "../experiments/experiment_config.h"
+#include "core/sampling/sampler.h"
+#include "experiments/experiment_config.h"
 
 namespace {
 
@@ -123,7 +123,7 @@ TEST(ExperimentConfig, CommittedConfigsParse) {
         std::stringstream s;
         s << in.rdbuf();
         const tb::ExperimentConfig c = tb::parseExperimentConfig(s.str(), path);
-        if (std::string(f) == "small_lights.toml") {  // issue 2's requirements
+        if (std::string(f) == "small_lights.toml") {  // the study's own requirements
             EXPECT_GE(c.budget.values.size(), 5u) << "the issue asks for a ladder of at least five budgets";
             EXPECT_GE(c.repeats, 4);
         }

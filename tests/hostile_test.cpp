@@ -1,4 +1,4 @@
-// Hostile input (issue 10): the input-file gate, the cloud reader, the EXR
+// Hostile input: the input-file gate, the cloud reader, the EXR
 // reader's header checks and the memory budget. Each refusal is checked for
 // its message, and each accepting path for the exact content.
 #include <gtest/gtest.h>
@@ -14,12 +14,12 @@
 #include <future>
 #include <string>
 
-#include "core/cloud.h"
-#include "core/image_io.h"
-#include "core/input_file.h"
-#include "core/memory_budget.h"
-#include "core/parser.h"
-#include "core/params.h"
+#include "core/input/cloud.h"
+#include "core/input/image_io.h"
+#include "core/input/input_file.h"
+#include "core/input/memory_budget.h"
+#include "core/input/parser.h"
+#include "core/render/params.h"
 #include "experiments/experiment_config.h"
 #include "experiments/job.h"
 

@@ -14,10 +14,10 @@
 #include <cctype>
 #include <cstring>
 
-#include "core/bsdf.h"
-#include "core/camera.h"
-#include "core/sampling.h"
-#include "test_util.h"
+#include "core/scene/bsdf.h"
+#include "core/scene/camera.h"
+#include "core/sampling/sampling.h"
+#include "tests/test_util.h"
 
 namespace {
 
@@ -54,9 +54,9 @@ double medianRelativeStderr(const BlockImage& b) {
 }
 
 // Registry names, and variants "name:key=value" of an integrator with one
-// parameter set: the choices for directly seen emission (issue 12) get the
+// parameter set: the choices for directly seen emission get the
 // furnaces, stability and determinism tests too. "name@sampler" renders with
-// that sampler (core/sampler.h; without one, RenderSpec's independent, whose
+// that sampler (core/sampling/sampler.h; without one, RenderSpec's independent, whose
 // passes are i.i.d.: the product's default is sobol).
 void setIntegrator(RenderSpec& rs, std::string variant) {
     if (const size_t at = variant.find('@'); at != std::string::npos) {
@@ -106,7 +106,7 @@ class AllIntegrators : public testing::TestWithParam<std::string> {};
 
 // Density-estimation bias of the photon mappers in the furnaces (both are the
 // 6 x 3 x 6 m box, every surface R = 0.5). The photon estimate is unbiased on a
-// locally uniform photon density (core/photon_estimate.h: the k-th neighbour
+// locally uniform photon density (integrators/photon/density.h: the k-th neighbour
 // defines the radius and is left out), and the furnace's density is uniform on
 // each face, so the only bias is the kernel's edge darkening: at distance
 // s < r from an edge the disc loses the segment beyond it, on average 2 / (3 pi)

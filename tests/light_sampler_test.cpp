@@ -1,4 +1,4 @@
-// Light selection (core/light_sampler.h) and emission (core/light_emission.h):
+// Light selection (core/lights/light_sampler.h) and emission (core/lights/emission.h):
 // sampling against the claimed pmf, the selected point's density, MIS with a
 // light sampler in BDPT, and that every integrator still converges to the
 // same image with every light sampler.
@@ -20,13 +20,14 @@
 #include <set>
 #include <thread>
 
-#include "chi2.h"
-#include "core/light_cache.h"
-#include "core/light_emission.h"
-#include "core/light_sampler.h"
-#include "core/params.h"
-#include "core/subpath.h"
-#include "test_util.h"
+#include "tests/chi2.h"
+#include "core/lights/light_cache.h"
+#include "core/lights/emission.h"
+#include "integrators/bidirectional/light_paths.h"
+#include "core/lights/light_sampler.h"
+#include "core/render/params.h"
+#include "integrators/bidirectional/subpath.h"
+#include "tests/test_util.h"
 
 namespace {
 
@@ -600,7 +601,8 @@ TEST(ImageEmission, ConcentratesOnVisibleRoomsAndKeepsEveryLight) {
     const tb::Camera camera(tb::CameraParams{}, 64, 48);
     const tb::RenderContext ctx{*scene, camera, 5, {}, 1};
     const tb::LightSampler tree(*scene, tb::LightSamplerKind::Tree);
-    const tb::EmissionDistribution e(ctx, tree, 4096, 0.1f);
+    const auto emission = tb::imageDrivenEmission(ctx, tree, 4096, 0.1f);
+    const tb::EmissionDistribution& e = *emission;
     ASSERT_EQ(e.kind(), tb::EmissionKind::Image);
     double sum = 0;
     for (int l = 0; l < scene->lightCount(); ++l) {

@@ -1,4 +1,4 @@
-// Participating media (issue 7): the density grid's voxel mapping, the majorant
+// Participating media: the density grid's voxel mapping, the majorant
 // grid's bound, delta and ratio tracking against closed-form and numerically
 // integrated transmittance, the 'v' syntax and the refusal by integrators
 // without media support.
@@ -16,12 +16,12 @@
 #include <string>
 #include <vector>
 
-#include "core/medium.h"
-#include "core/parser.h"
-#include "core/render.h"
-#include "core/scene.h"
+#include "core/scene/medium.h"
+#include "core/input/parser.h"
+#include "core/render/render.h"
+#include "core/scene/scene.h"
 #include "integrators/registry.h"
-#include "test_util.h"
+#include "tests/test_util.h"
 
 using namespace tb;
 
@@ -333,30 +333,27 @@ TEST(MediumSyntax, CloudFileRelativeToTheScene) {
 }
 
 // Integrators without media support refuse a scene with a 'v' line, naming
-// the ones that do; kMediaIntegrators lists exactly those.
+// the ones that do: those whose registry entry has the media capability.
 TEST(MediumSyntax, IntegratorsWithoutMediaRefuse) {
     const auto scene = tbtest::loadScene(std::string(kFloor) + "v -1 0.5 -1 1 2 1 const 1 1 0\n", true);
     std::string supported;
-    for (const std::string& name : integratorNames()) {
-        auto integ = makeIntegrator(name, {});
-        if (integ->handlesMedia()) {
-            supported += (supported.empty() ? "" : ", ") + name;
-            continue;
-        }
-        const Camera cam(CameraParams{}, 8, 6);
-        const RenderContext ctx{*scene, cam, 5, {}, 1};
-        RenderSettings rs;
-        rs.spp = 1;
+    for (const IntegratorInfo& info : integratorRegistry())
+        if (info.caps.media) supported += (supported.empty() ? "" : ", ") + info.name;
+    EXPECT_EQ(supported, "pt, vpm");
+    for (const IntegratorInfo& info : integratorRegistry()) {
         std::string e;
         try {
-            render(ctx, *integ, rs);
+            requireSupport(info.name, *scene);
         } catch (const std::runtime_error& x) {
             e = x.what();
         }
-        EXPECT_NE(e.find("integrator '" + name + "' does not handle participating media"), std::string::npos) << e;
-        EXPECT_NE(e.find(std::string("integrators that do: ") + kMediaIntegrators), std::string::npos) << e;
+        if (info.caps.media) {
+            EXPECT_EQ(e, "") << info.name;
+            continue;
+        }
+        EXPECT_NE(e.find("integrator '" + info.name + "' does not handle participating media"), std::string::npos) << e;
+        EXPECT_NE(e.find("integrators that do: " + supported), std::string::npos) << e;
     }
-    EXPECT_EQ(supported, kMediaIntegrators);
 }
 
 // ---------------------------------------------------------------- integrators

@@ -11,10 +11,10 @@
 // unweighted contribution) are checked. Seeds: RNG streams 0..N-1 of seed 99.
 #include <gtest/gtest.h>
 
-#include "core/emission_mis.h"
-#include "core/subpath.h"
-#include "core/variance_mis.h"
-#include "test_util.h"
+#include "integrators/bidirectional/emission_mis.h"
+#include "integrators/bidirectional/subpath.h"
+#include "integrators/bidirectional/variance_mis.h"
+#include "tests/test_util.h"
 
 namespace {
 
@@ -156,7 +156,7 @@ TEST(MisWeight, DeltaVerticesExcludeTheirConnections) {
     for (int s : {0, 1, 4}) EXPECT_NEAR(tb::misWeight(d, s, 2), p[s] * p[s] / denom, 1e-6) << s;
 }
 
-// Directly seen emission (core/emission_mis.h). For every two-vertex path
+// Directly seen emission (integrators/bidirectional/emission_mis.h). For every two-vertex path
 // bdpt or lt samples, by (0, 2) (a camera ray hits a luminaire) or by (1, 1)
 // (a light point splatted), the two weights sum to one in every mode and for
 // any kappa; veach is misWeight; footprint gives (1, 1) lambda / (lambda + kappa)

@@ -1,4 +1,4 @@
-// Strict .geom/.quad reader (core/parser.h): every malformed input must raise a
+// Strict .geom/.quad reader (core/input/parser.h): every malformed input must raise a
 // ParseError whose message starts "file:line: " and says what was expected, and
 // every well-formed input must come back with exactly the values in the text.
 #include <gtest/gtest.h>
@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "core/parser.h"
+#include "core/input/parser.h"
 
 namespace fs = std::filesystem;
 using namespace tb;

@@ -12,11 +12,11 @@
 #include <map>
 #include <numeric>
 
-#include "core/camera.h"
-#include "core/photon_estimate.h"
-#include "core/photon_map.h"
-#include "core/photon_tracer.h"
-#include "test_util.h"
+#include "core/scene/camera.h"
+#include "integrators/photon/density.h"
+#include "core/photon_map/photon_map.h"
+#include "integrators/photon/photon_tracer.h"
+#include "tests/test_util.h"
 
 namespace {
 
@@ -132,7 +132,7 @@ tb::PhotonTraceResult trace(const tb::Scene& scene, int64_t n, int maxStored, in
     s.count = n;
     s.maxStoredBounces = maxStored;
     s.specular = scene.features().specular();
-    s.causticOnly = causticOnly;
+    if (causticOnly) s.surface = tb::SurfaceStore::Caustic;
     tbb::task_arena arena(threads);
     tb::PhotonTraceResult r;
     arena.execute([&] { r = tb::tracePhotons(ctx, s); });

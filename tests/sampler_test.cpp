@@ -1,4 +1,4 @@
-// Samplers (core/sampler.h): the independent sampler reproduces the images of
+// Samplers (core/sampling/sampler.h): the independent sampler reproduces the images of
 // the code before samplers bit for bit; stratification of the 2-D projections
 // before and after scrambling; scrambles that differ between pixels and seeds;
 // determinism for any thread count; convergence on a pixel integral with a
@@ -12,9 +12,9 @@
 #include <map>
 #include <set>
 
-#include "core/camera.h"
-#include "core/sampler.h"
-#include "test_util.h"
+#include "core/scene/camera.h"
+#include "core/sampling/sampler.h"
+#include "tests/test_util.h"
 
 namespace {
 

@@ -21,14 +21,14 @@
 #include <string>
 #include <vector>
 
-#include "core/bsdf.h"
-#include "core/camera.h"
-#include "core/parser.h"
-#include "core/rng.h"
-#include "core/sampling.h"
-#include "core/phase.h"
-#include "core/scene.h"
-#include "chi2.h"
+#include "core/scene/bsdf.h"
+#include "core/scene/camera.h"
+#include "core/input/parser.h"
+#include "core/sampling/rng.h"
+#include "core/sampling/sampling.h"
+#include "core/scene/phase.h"
+#include "core/scene/scene.h"
+#include "tests/chi2.h"
 
 using namespace tb;
 
@@ -346,7 +346,7 @@ TEST(Sampling, UniformSphere) {
         [](Vec3) { return double(pdfUniformSphere()); }));
 }
 
-// Henyey-Greenstein (core/phase.h): samplePhase binned in (cos theta, phi)
+// Henyey-Greenstein (core/scene/phase.h): samplePhase binned in (cos theta, phi)
 // about the propagation axis -wo, 64 x 16 cells, against expected counts from
 // the exact CDF of cos theta, P(cos <= x) = (1 - g^2) / (2 g) (1 / sqrt(1 + g^2
 // - 2 g x) - 1 / (1 + g)), and a uniform phi (midpoint quadrature cannot

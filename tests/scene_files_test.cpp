@@ -11,8 +11,8 @@
 #include <string>
 #include <vector>
 
-#include "core/parser.h"
-#include "core/scene.h"
+#include "core/input/parser.h"
+#include "core/scene/scene.h"
 
 using namespace tb;
 
@@ -122,7 +122,7 @@ TEST(SceneFiles, EmbreeScenesMatchTheTable) {
         EXPECT_EQ(scene.lightCount(), c.luminaires);  // every file's luminaires have Le > 0
         EXPECT_EQ(scene.features().luminaires, c.luminaires);
         EXPECT_EQ(scene.features().spheres, c.spheres > 0);
-        // One 'v' line in each cloud scene (issue 7), none elsewhere.
+        // One 'v' line in each cloud scene, none elsewhere.
         EXPECT_EQ(scene.features().media, name.rfind("cloud", 0) == 0);
         EXPECT_EQ(scene.media().size(), name.rfind("cloud", 0) == 0 ? 1u : 0u);
         features[name] = scene.features();

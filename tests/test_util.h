@@ -8,9 +8,9 @@
 #include <string>
 #include <vector>
 
-#include "core/parser.h"
-#include "core/render.h"
-#include "core/scene.h"
+#include "core/input/parser.h"
+#include "core/render/render.h"
+#include "core/scene/scene.h"
 #include "integrators/registry.h"
 
 namespace tbtest {

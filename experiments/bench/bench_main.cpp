@@ -37,19 +37,18 @@
 #include <string>
 #include <vector>
 
-#include "core/bsdf.h"
-#include "core/camera.h"
-#include "core/light_cache.h"
-#include "core/light_sampler.h"
-#include "core/medium.h"
-#include "core/volume_photon_tracer.h"
-#include "core/parser.h"
-#include "core/photon_map.h"
-#include "core/photon_tracer.h"
-#include "core/render.h"
-#include "core/sampler.h"
-#include "core/sampling.h"
-#include "core/scene.h"
+#include "core/scene/bsdf.h"
+#include "core/scene/camera.h"
+#include "core/lights/light_cache.h"
+#include "core/lights/light_sampler.h"
+#include "core/scene/medium.h"
+#include "core/input/parser.h"
+#include "core/photon_map/photon_map.h"
+#include "integrators/photon/photon_tracer.h"
+#include "core/render/render.h"
+#include "core/sampling/sampler.h"
+#include "core/sampling/sampling.h"
+#include "core/scene/scene.h"
 #include "integrators/registry.h"
 
 namespace {
@@ -384,10 +383,12 @@ const std::vector<tb::Photon>& cloudVolumePhotons() {
         const tb::Scene& s = scene("cloud.geom");
         const tb::Camera camera(tb::CameraParams{}, 64, 48);
         const tb::RenderContext ctx{s, camera, 5, {}, 1};
-        tb::VolumePhotonTraceSettings vs;
+        tb::PhotonTraceSettings vs;  // as vpm's volume batch
         vs.count = 100000;
-        vs.storeSurface = false;
-        return tb::traceVolumePhotons(ctx, vs).volume;
+        vs.media = true;
+        vs.surface = tb::SurfaceStore::None;
+        vs.storeVolume = true;
+        return tb::tracePhotons(ctx, vs).volume;
     }();
     return photons;
 }

@@ -1,4 +1,4 @@
-# libFuzzer targets (issue 10): a separate, small clang build of just the
+# libFuzzer targets: a separate, small clang build of just the
 # readers they exercise, so the main build and CI time are unaffected.
 #   CXX=clang++ cmake -S tests/fuzz -B build-fuzz && cmake --build build-fuzz
 # tests/run_fuzz.sh does this and runs each target.
@@ -18,7 +18,7 @@ find_package(PNG REQUIRED)
 
 set(sanitize -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
 # Our readers, instrumented for coverage and the sanitizers.
-add_library(fuzz_readers STATIC ${root}/core/parser.cpp ${root}/core/cloud.cpp ${root}/core/input_file.cpp ${root}/core/image_io.cpp)
+add_library(fuzz_readers STATIC ${root}/core/input/parser.cpp ${root}/core/input/cloud.cpp ${root}/core/input/input_file.cpp ${root}/core/input/image_io.cpp)
 target_include_directories(fuzz_readers PUBLIC ${root})
 target_compile_options(fuzz_readers PUBLIC -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
 target_link_libraries(fuzz_readers PUBLIC OpenEXR::OpenEXR PNG::PNG)
@@ -39,7 +39,7 @@ find_package(PkgConfig QUIET)
 if(PkgConfig_FOUND)
   pkg_check_modules(LZ4 QUIET IMPORTED_TARGET liblz4)
 endif()
-file(GLOB engine_sources ${root}/core/*.cpp ${root}/integrators/*.cpp)
+file(GLOB_RECURSE engine_sources ${root}/core/*.cpp ${root}/integrators/*.cpp)
 add_library(fuzz_engine STATIC ${engine_sources} ${root}/experiments/experiment_config.cpp)
 target_include_directories(fuzz_engine PUBLIC ${root})
 target_compile_definitions(fuzz_engine PRIVATE TOML_HEADER_ONLY=1 TOML_EXCEPTIONS=1)

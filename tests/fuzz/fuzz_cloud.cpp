@@ -1,10 +1,10 @@
-// libFuzzer target: the cloud reader (core/cloud.h) on arbitrary bytes: a
+// libFuzzer target: the cloud reader (core/input/cloud.h) on arbitrary bytes: a
 // cloud whose size matches its header, or a CloudError.
 #include <cstddef>
 #include <cstdint>
 #include <string_view>
 
-#include "core/cloud.h"
+#include "core/input/cloud.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     try {

@@ -1,4 +1,4 @@
-// libFuzzer target: the EXR reference reader (core/image_io.h, decodeExr) on
+// libFuzzer target: the EXR reference reader (core/input/image_io.h, decodeExr) on
 // arbitrary bytes, with the pixel limit a run would use: an image, or a
 // std::exception with a message. OpenEXR itself is Debian's uninstrumented
 // library, so coverage guidance reaches only our side of the calls; ASan
@@ -8,7 +8,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "core/image_io.h"
+#include "core/input/image_io.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     const std::string bytes(reinterpret_cast<const char*>(data), size);

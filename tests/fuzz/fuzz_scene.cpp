@@ -1,11 +1,11 @@
-// libFuzzer target: the scene parser (core/parser.h) on arbitrary bytes. A
+// libFuzzer target: the scene parser (core/input/parser.h) on arbitrary bytes. A
 // well-formed scene or a ParseError are the only allowed outcomes; anything
 // else (another exception, a crash, a sanitizer report, a leak) is a finding.
 #include <cstddef>
 #include <cstdint>
 #include <string>
 
-#include "core/parser.h"
+#include "core/input/parser.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     const std::string text(reinterpret_cast<const char*>(data), size);

@@ -1,0 +1,33 @@
+// bdpt: bidirectional path tracing (Veach and Guibas 1995; Veach 1997, ch. 10)
+// with every strategy (s, t): s = 0 (the camera path reaches a luminaire),
+// t = 1 (light vertices seen by the camera, splatted), and the connections in
+// between, combined by multiple importance sampling over all valid
+// strategies of each path (balance or power heuristic). Two refinements of
+// the weights, each measured (results/bdpt_emission/README.md):
+//   - directly seen emission, the two strategies of a two-vertex path, by
+//     their variance given each pixel's luminaire footprint
+//     (integrators/bidirectional/emission_mis.h);
+//   - paths of three or more vertices, the camera strategies' densities
+//     scaled by their measured second moments
+//     (integrators/bidirectional/variance_mis.h).
+// The s = 1 strategy samples a fresh light point at the camera vertex with
+// the light sampler (core/lights/light_sampler.h); light subpaths start from
+// luminaires chosen by power or by their estimated contribution to the image
+// (integrators/bidirectional/light_paths.h). One-light scenes skip both
+// choices. Strategy images (Veach's fig. 10.3) are extra layers
+// NAME.s1_t2_w.exr (weighted) and NAME.s1_t2_u.exr (unweighted).
+// Parameters and defaults: bdptParams() (`testbed --list`).
+// --max-bounces N: paths of at most N scattering events.
+#pragma once
+
+#include <memory>
+
+#include "core/render/integrator.h"
+#include "core/render/params.h"
+
+namespace tb {
+
+std::vector<ParamSpec> bdptParams();
+std::unique_ptr<Integrator> makeBdpt(const ParamMap& params);
+
+}  // namespace tb

@@ -1,0 +1,230 @@
+#include "integrators/bidirectional/subpath.h"
+
+#include <cmath>
+
+#include "core/lights/emission.h"
+
+namespace tb {
+
+namespace {
+
+// Discrete lobe probability of a delta surface scattering wo into wi.
+float deltaLobeProb(const Material& m, Vec3 ng, Vec3 wo, Vec3 wi) {
+    if (m.type == MaterialType::Mirror) return 1;
+    const float F = fresnelDielectric(dot(ng, wo), m.eta);
+    return dot(ng, wo) * dot(ng, wi) > 0 ? F : 1 - F;
+}
+
+template <bool kSpecular>
+void randomWalk(const RenderContext& ctx, Ray ray, Sampler& sampler, float beta, int maxVertices, TransportMode mode,
+                Subpath& path) {
+    // Bounce b (after vertex b + 1) draws at its slot of the camera or light layout (core/sampling/sampler.h).
+    const auto dim = [mode](int bounce, dims::Slot s) {
+        return mode == TransportMode::Radiance ? dims::camera(bounce, s) : dims::light(bounce, s);
+    };
+    // Densities are evaluated from vertex positions (pdfArea), not from the
+    // sampled directions, so the MIS weight of a path is one function of its
+    // vertices whichever strategy produced it.
+    const Scene& scene = ctx.scene;
+    while (path.size < maxVertices) {
+        const auto hit = scene.intersect(ray);
+        if (!hit) break;
+        const int k = path.size++;
+        PathVertex& v = path.v[k];
+        PathVertex& prev = path.v[k - 1];
+        v.type = PathVertex::Type::Surface;
+        v.p = hit->p;
+        v.ng = hit->ng;
+        v.wo = -ray.d;
+        v.beta = beta;
+        v.prim = hit->prim;
+        v.material = &scene.material(hit->prim);
+        v.delta = kSpecular && v.material->isDelta();
+        v.pdfFwd = pdfArea(ctx, prev, k >= 2 ? &path.v[k - 2] : nullptr, v);
+        v.pdfRev = 0;
+        if (k >= 2) path.v[k - 2].pdfRev = pdfArea(ctx, prev, &v, path.v[k - 2]);
+        if (path.size >= maxVertices) break;
+        const float uLobe = sampler.get1D(dim(k - 1, dims::kLobe));
+        const Vec2 u = sampler.get2DPolar(dim(k - 1, dims::kDirection));
+        const auto bs = kSpecular ? bsdfSample(*v.material, v.ng, v.wo, uLobe, u, mode)
+                                  : sampleDiffuse(v.material->R, hit->frame, v.wo, u);
+        if (!bs || bs->weight <= 0) break;
+        beta *= bs->weight;
+        ray = spawnRay(v.p, v.ng, bs->wi);
+    }
+}
+
+}  // namespace
+
+void cameraSubpath(const RenderContext& ctx, float x, float y, Sampler& sampler, int maxVertices, bool specular, Subpath& out) {
+    PathVertex& e = out.v[0];
+    e = PathVertex{};
+    e.type = PathVertex::Type::Camera;
+    e.p = ctx.camera.position();
+    e.ng = ctx.camera.forward();
+    e.beta = 1;  // We cos / pdf = 1: importance and pdf share one normalisation
+    e.pdfFwd = 1;
+    out.size = 1;
+    const Ray ray = ctx.camera.generateRay(x, y);
+    if (specular) randomWalk<true>(ctx, ray, sampler, 1.0f, maxVertices, TransportMode::Radiance, out);
+    else randomWalk<false>(ctx, ray, sampler, 1.0f, maxVertices, TransportMode::Radiance, out);
+}
+
+void lightSubpath(const RenderContext& ctx, Sampler& sampler, int maxVertices, bool specular, Subpath& out,
+                  const EmissionDistribution* emission) {
+    out.size = 0;
+    const float uL = sampler.get1D(dims::kLightEmitChoice);
+    const Vec2 uP = sampler.get2D(dims::kLightEmitPoint);
+    const Vec2 uD = sampler.get2DPolar(dims::kLightEmitDirection);
+    if (maxVertices < 1) return;
+    const LightPoint lp = emission ? emission->sampleLightPoint(uL, uP) : ctx.scene.sampleLightPoint(uL, uP);
+    if (lp.pdfA <= 0) return;
+    PathVertex& l = out.v[0];
+    l = PathVertex{};
+    l.type = PathVertex::Type::Light;
+    l.p = lp.p;
+    l.ng = lp.ng;
+    l.beta = lp.Le / lp.pdfA;
+    l.pdfFwd = lp.pdfA;
+    l.prim = lp.prim;
+    l.material = &ctx.scene.material(lp.prim);
+    out.size = 1;
+    const Vec3 local = sampleCosineHemisphere(uD);
+    if (local.z <= 0) return;
+    const Vec3 dir = Frame(lp.ng).toWorld(local);
+    const float beta = lp.Le * kPi / lp.pdfA;  // Le cos / (pdfA pdfDirW), pdfDirW = cos / pi
+    const Ray ray = spawnRay(lp.p, lp.ng, dir);
+    if (specular) randomWalk<true>(ctx, ray, sampler, beta, maxVertices, TransportMode::Importance, out);
+    else randomWalk<false>(ctx, ray, sampler, beta, maxVertices, TransportMode::Importance, out);
+}
+
+float pdfArea(const RenderContext& ctx, const PathVertex& v, const PathVertex* prev, const PathVertex& next,
+              bool vIsLightEndpoint) {
+    if (next.type == PathVertex::Type::Camera) return 0;  // nothing hits a pinhole
+    const Vec3 d = next.p - v.p;
+    const float dist = length(d);
+    if (!(dist > 0)) return 0;
+    const Vec3 w = d / dist;
+    float pdfW = 0;
+    if (v.type == PathVertex::Type::Camera) {
+        pdfW = ctx.camera.pdfW(w);
+    } else if (v.type == PathVertex::Type::Light || vIsLightEndpoint) {
+        pdfW = std::max(0.0f, dot(v.ng, w)) * kInvPi;  // cosine emission
+    } else {
+        const Vec3 wo = normalize(prev->p - v.p);
+        pdfW = v.material->isDelta() ? deltaLobeProb(*v.material, v.ng, wo, w) : bsdfPdf(*v.material, v.ng, wo, w);
+    }
+    return pdfW * std::fabs(dot(next.ng, w)) / (dist * dist);
+}
+
+void connectionDensities(const RenderContext& ctx, const Subpath& light, int s, const Subpath& camera, int t,
+                         PathDensities& d) {
+    const int n = s + t;
+    d.n = n;
+    d.pL0s1 = -1;
+    for (int i = 0; i < s; ++i) {
+        const PathVertex& q = light.v[i];
+        d.pL[i] = q.pdfFwd, d.pC[i] = q.pdfRev, d.delta[i] = q.delta;
+    }
+    for (int i = s; i < n; ++i) {
+        const PathVertex& p = camera.v[n - 1 - i];
+        d.pC[i] = p.pdfFwd, d.pL[i] = p.pdfRev, d.delta[i] = p.delta;
+    }
+    d.pL[n - 1] = 0;  // the eye
+    const PathVertex& pt = camera.v[t - 1];
+    if (s == 0) {
+        // The camera path's last vertex acts as the light endpoint.
+        d.pL[0] = ctx.scene.lightPdfA(pt.prim);
+        if (t >= 2) d.pL[1] = pdfArea(ctx, pt, nullptr, camera.v[t - 2], true);
+        return;
+    }
+    const PathVertex& qs = light.v[s - 1];
+    d.pL[s] = pdfArea(ctx, qs, s >= 2 ? &light.v[s - 2] : nullptr, pt);
+    d.pC[s - 1] = pdfArea(ctx, pt, t >= 2 ? &camera.v[t - 2] : nullptr, qs);
+    if (t >= 2) d.pL[s + 1] = pdfArea(ctx, pt, &qs, camera.v[t - 2]);
+    if (s >= 2) d.pC[s - 2] = pdfArea(ctx, qs, &pt, light.v[s - 2]);
+}
+
+void recomputeDensities(const RenderContext& ctx, const Subpath& light, int s, const Subpath& camera, int t,
+                        PathDensities& d) {
+    const int n = s + t;
+    d.n = n;
+    d.pL0s1 = -1;
+    std::array<const PathVertex*, kMaxPathVertices> x{};
+    for (int i = 0; i < n; ++i) x[i] = i < s ? &light.v[i] : &camera.v[n - 1 - i];
+    for (int i = 0; i < n; ++i) d.delta[i] = x[i]->type == PathVertex::Type::Surface && x[i]->material->isDelta();
+    d.pL[0] = ctx.scene.lightPdfA(x[0]->prim);
+    for (int i = 1; i < n; ++i) d.pL[i] = pdfArea(ctx, *x[i - 1], i >= 2 ? x[i - 2] : nullptr, *x[i], i == 1);
+    d.pC[n - 1] = 1;
+    for (int i = n - 2; i >= 0; --i) d.pC[i] = pdfArea(ctx, *x[i + 1], i + 2 < n ? x[i + 2] : nullptr, *x[i]);
+}
+
+bool strategyValid(const PathDensities& d, int i) {
+    return (i == 0 || !d.delta[i - 1]) && (i == d.n || !d.delta[i]);
+}
+
+float misWeight(const PathDensities& d, int s, float exponent, const float* scale) {
+    // sum_i (p_i / p_s)^beta over valid strategies i, walking outward from s.
+    auto pw = [exponent](float r) { return exponent == 1 ? r : r * r; };
+    // r is p_i / p_s with pL[0] for every strategy; strategy 1 may sample
+    // vertex 0 with pL0s1 instead, which scales p_1 by c1 = pL0s1 / pL[0].
+    const double c1 = d.pL0s1 >= 0 && d.pL[0] > 0 ? double(d.pL0s1) / d.pL[0] : 1.0;
+    // scale[] covers s = 0..n-1; the t = 0 strategy (never valid for a pinhole) keeps 1.
+    const float scaleS = scale && s < d.n ? scale[s] : 1.0f;  // once per call, not per strategy
+    auto ratio = [&](int i, double r) {
+        const double q = i == 1 ? r * c1 : (s == 1 ? r / c1 : r);
+        return scale ? q * (i < d.n ? scale[i] : 1.0f) / scaleS : q;
+    };
+    double sum = 1, r = 1;
+    for (int i = s + 1; i <= d.n; ++i) {
+        r *= d.pC[i - 1] > 0 ? double(d.pL[i - 1]) / d.pC[i - 1] : 0.0;
+        if (r == 0) break;  // every further strategy has density 0 too
+        if (strategyValid(d, i)) sum += pw(float(ratio(i, r)));
+    }
+    r = 1;
+    for (int i = s - 1; i >= 0; --i) {
+        r *= d.pL[i] > 0 ? double(d.pC[i]) / d.pL[i] : 0.0;
+        if (r == 0) break;
+        if (strategyValid(d, i)) sum += pw(float(ratio(i, r)));
+    }
+    return float(1 / sum);
+}
+
+float connectContribution(const RenderContext& ctx, const Subpath& light, int s, const Subpath& camera, int t) {
+    const PathVertex& pt = camera.v[t - 1];
+    if (s == 0) return pt.beta * emittedRadiance(*pt.material, pt.ng, pt.wo);
+    const PathVertex& qs = light.v[s - 1];
+    if (pt.delta || qs.delta) return 0;
+    const Vec3 d = pt.p - qs.p;
+    const float dist2 = lengthSquared(d);
+    if (!(dist2 > 0)) return 0;
+    const Vec3 w = d / std::sqrt(dist2);  // qs -> pt
+    const float fq = s == 1 ? (dot(qs.ng, w) > 0 ? 1.0f : 0.0f)
+                            : bsdfEval(*qs.material, qs.ng, qs.wo, w, TransportMode::Importance);
+    if (fq <= 0) return 0;
+    const float fp = bsdfEval(*pt.material, pt.ng, pt.wo, -w, TransportMode::Radiance);
+    if (fp <= 0) return 0;
+    const float G = std::fabs(dot(qs.ng, w)) * std::fabs(dot(pt.ng, w)) / dist2;
+    const float value = qs.beta * fq * G * fp * pt.beta;
+    if (value <= 0) return 0;
+    if (ctx.scene.occluded(spawnRayTo(qs.p, qs.ng, pt.p, pt.ng))) return 0;
+    return value;
+}
+
+CameraSplat connectToCamera(const RenderContext& ctx, const Subpath& light, int s) {
+    const PathVertex& qs = light.v[s - 1];
+    if (qs.delta) return {};
+    const auto cc = ctx.camera.connect(qs.p);
+    if (!cc) return {};
+    const Vec3 w = cc->wi;  // toward the eye
+    const float fq = s == 1 ? (dot(qs.ng, w) > 0 ? 1.0f : 0.0f)
+                            : bsdfEval(*qs.material, qs.ng, qs.wo, w, TransportMode::Importance);
+    if (fq <= 0) return {};
+    const float value = qs.beta * fq * std::fabs(dot(qs.ng, w)) / (cc->dist * cc->dist) * cc->We;
+    if (!(value > 0)) return {};
+    const Vec3 o = offsetRayOrigin(qs.p, qs.ng, w);
+    if (ctx.scene.occluded({o, ctx.camera.position() - o, 1.0f - 1e-4f})) return {};
+    return {cc->rasterX, cc->rasterY, value};
+}
+
+}  // namespace tb

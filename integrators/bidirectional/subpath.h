@@ -1,0 +1,92 @@
+// Path vertices, subpath random walks and the bidirectional estimator pieces
+// that BDPT, the light tracer (and later photon mapping) share.
+//
+// Densities (Veach 1997, ch. 10): every vertex stores pdfFwd, the area density
+// with which its own subpath generated it, and pdfRev, the area density with
+// which the other direction would generate it. Both are evaluated from vertex
+// positions (pdfArea), so a path's MIS weights depend on its vertices only. Delta scattering (mirror,
+// glass) stores its discrete lobe probability as a solid-angle "pdf"; the
+// implicit Dirac factors cancel in every ratio between valid strategies, and
+// strategies that would connect at a delta vertex are excluded.
+//
+// A full path of n vertices is indexed 0 (on a luminaire) .. n-1 (the eye).
+// Strategy s takes vertices 0..s-1 from the light subpath and s..n-1 from the
+// camera subpath (t = n - s); p_{s+1} / p_s = pL[s] / pC[s].
+#pragma once
+
+#include <array>
+
+#include "core/scene/bsdf.h"
+#include "core/scene/camera.h"
+#include "core/render/integrator.h"
+#include "core/scene/scene.h"
+
+namespace tb {
+
+inline constexpr int kMaxPathVertices = 66;  // --max-bounces up to 64
+
+struct PathVertex {
+    enum class Type : uint8_t { Camera, Light, Surface } type = Type::Surface;
+    Vec3 p, ng;
+    Vec3 wo;            // unit direction toward the previous vertex (surfaces)
+    float beta = 0;     // throughput of the subpath up to, not including, this vertex's scattering
+    float pdfFwd = 0;   // area density from its own subpath
+    float pdfRev = 0;   // area density from the other direction
+    int prim = -1;
+    bool delta = false;
+    const Material* material = nullptr;
+};
+
+struct Subpath {
+    std::array<PathVertex, kMaxPathVertices> v;
+    int size = 0;
+};
+
+// Camera subpath through raster point (x, y) with at most maxVertices vertices.
+void cameraSubpath(const RenderContext& ctx, float x, float y, Sampler& sampler, int maxVertices, bool specular, Subpath& out);
+// Light subpath: luminaire chosen by power (or by `emission`, see
+// light_emission.h), point by area, cosine direction.
+class EmissionDistribution;
+void lightSubpath(const RenderContext& ctx, Sampler& sampler, int maxVertices, bool specular, Subpath& out,
+                  const EmissionDistribution* emission = nullptr);
+
+// Area density with which vertex `v` (reached from `prev`, which may be null
+// for endpoints) generates `next`. Endpoints: the camera's image pdf, a
+// luminaire's cosine emission. Delta surfaces: the discrete lobe probability.
+float pdfArea(const RenderContext& ctx, const PathVertex& v, const PathVertex* prev, const PathVertex& next,
+              bool vIsLightEndpoint = false);
+
+// Densities of a full path formed by strategy (s, t), from the stored subpath
+// values with the four entries around the connection recomputed.
+struct PathDensities {
+    std::array<float, kMaxPathVertices> pL{}, pC{};
+    std::array<bool, kMaxPathVertices> delta{};
+    int n = 0;
+    // Density of vertex 0 under strategy s = 1 where a light sampler chooses
+    // it from vertex 1 (BDPT with a spatial light sampler); pL[0] stays the
+    // emission density of s >= 2. Negative: strategy 1 uses pL[0] too.
+    float pL0s1 = -1;
+};
+void connectionDensities(const RenderContext& ctx, const Subpath& light, int s, const Subpath& camera, int t,
+                         PathDensities& out);
+// The same densities computed from scratch along the vertex chain (tests, debugging).
+void recomputeDensities(const RenderContext& ctx, const Subpath& light, int s, const Subpath& camera, int t,
+                        PathDensities& out);
+
+// Weight of strategy s among all valid strategies of the path: balance
+// (exponent 1) or power (exponent 2) heuristic, Veach 1997 eq. 10.9 / 9.13.
+// `scale` (variance_mis.h), if given, multiplies strategy i's density by scale[i].
+float misWeight(const PathDensities& d, int s, float exponent, const float* scale = nullptr);
+bool strategyValid(const PathDensities& d, int i);
+
+// Unweighted contribution of strategy (s, t), t >= 2; the caller has checked
+// validity. Includes the visibility test for s >= 1.
+float connectContribution(const RenderContext& ctx, const Subpath& light, int s, const Subpath& camera, int t);
+
+// Strategy (s >= 1, t = 1): light vertex s-1 seen by the camera.
+struct CameraSplat {
+    float x = 0, y = 0, value = 0;
+};
+CameraSplat connectToCamera(const RenderContext& ctx, const Subpath& light, int s);
+
+}  // namespace tb

@@ -1,0 +1,129 @@
+// Density estimation on a photon map (Jensen 2001, ch. 7): the flux arriving
+// per unit area around x, E(x) ~ sum_p K(|x - x_p|) Phi_p, over the photons on
+// the same side of the same surface; for a Lambertian surface the reflected
+// radiance is R / pi times that.
+//
+// Kernels, normalised so that their integral over the disc of radius r is 1:
+//   box           K = 1 / (pi r^2)
+//   cone          K = 3 / (pi r^2) (1 - d / r)          (Jensen's cone filter, k = 1)
+//   epanechnikov  K = 2 / (pi r^2) (1 - d^2 / r^2)
+// k-nearest estimate: r is the distance to the k-th neighbour, which itself is
+// left out; the k - 1 inner photons are then uniform in the disc for a locally
+// uniform density, and E[(k - 1) / (pi r_k^2)] is the density exactly (using
+// all k overestimates by k / (k - 1)). With fewer than k photons inside
+// max_radius, the fixed radius max_radius is used.
+// Normal test: a photon counts when its oriented normal is within ~25 degrees
+// of the query's (cos > 0.9): no light through thin walls, none from the
+// other wall at a corner. What remains is the kernel's edge darkening where
+// the disc reaches past the surface (corners, the edges of quads).
+#pragma once
+
+#include <cmath>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "core/photon_map/photon_map.h"
+#include "core/scene/phase.h"
+
+namespace tb {
+
+enum class PhotonKernel { Box, Cone, Epanechnikov };
+
+inline PhotonKernel parsePhotonKernel(const std::string& s) {
+    if (s == "box") return PhotonKernel::Box;
+    if (s == "cone") return PhotonKernel::Cone;
+    if (s == "epanechnikov") return PhotonKernel::Epanechnikov;
+    throw std::invalid_argument("kernel '" + s + "' (valid: box, cone, epanechnikov)");
+}
+
+inline const char* photonKernelName(PhotonKernel k) {
+    return k == PhotonKernel::Box ? "box" : k == PhotonKernel::Cone ? "cone" : "epanechnikov";
+}
+
+// K(d) * pi r^2 (the 1 / (pi r^2) is applied once per estimate).
+inline float kernelShape(PhotonKernel k, float d2, float r2) {
+    switch (k) {
+        case PhotonKernel::Box: return 1;
+        case PhotonKernel::Cone: return 3 * (1 - std::sqrt(d2 / r2));
+        case PhotonKernel::Epanechnikov: return 2 * (1 - d2 / r2);
+    }
+    return 0;
+}
+
+inline constexpr float kPhotonNormalCos = 0.9f;
+
+struct PhotonQuery {
+    Vec3 p;
+    Vec3 n;               // geometric normal turned toward the viewer (wo's side)
+    int maxBounces = 0;   // photons with at most this many events before them
+    bool skipSpecularPaths = false;  // leave out L S* D photons (direct and caustic: estimated otherwise)
+};
+
+inline bool photonAccepted(const Photon& ph, const PhotonQuery& q) {
+    return ph.bounces <= q.maxBounces && dot(ph.n, q.n) > kPhotonNormalCos &&
+           !(q.skipSpecularPaths && (ph.flags & Photon::kSpecularPath));
+}
+
+// Sum of K Phi over `nb[0..count)`, with radius^2 r2.
+inline float kernelSum(const PhotonMap& map, const PhotonQuery& q, const std::vector<PhotonNeighbor>& nb, size_t count,
+                       float r2, PhotonKernel kernel) {
+    const auto& ph = map.photons();
+    float sum = 0;
+    for (size_t i = 0; i < count; ++i) {
+        const Photon& p = ph[nb[i].index];
+        if (photonAccepted(p, q)) sum += p.power * kernelShape(kernel, nb[i].dist2, r2);
+    }
+    return r2 > 0 ? sum / (kPi * r2) : 0;
+}
+
+// The k-nearest rule (Jensen 2001, sec. 7.2): the k nearest photons within
+// maxRadius; with all k found, r^2 is the k-th's distance and the k - 1 inner
+// ones are used; with fewer, all of them and r = maxRadius.
+struct KnnBall {
+    size_t count;  // photons used, nb[0..count)
+    float r2;
+};
+inline KnnBall knnBall(const PhotonMap& map, Vec3 p, int k, float maxRadius, std::vector<PhotonNeighbor>& nb) {
+    map.knn(p, k, maxRadius * maxRadius, nb);
+    if (int(nb.size()) == k && k > 1) return {size_t(k - 1), nb.back().dist2};
+    return {nb.size(), maxRadius * maxRadius};
+}
+
+// k-nearest estimate of the arriving flux density (W / m^2) at q.
+inline float photonDensityKnn(const PhotonMap& map, const PhotonQuery& q, int k, float maxRadius, PhotonKernel kernel,
+                              std::vector<PhotonNeighbor>& scratch) {
+    if (map.empty() || q.maxBounces < 0) return 0;
+    const KnnBall b = knnBall(map, q.p, k, maxRadius, scratch);
+    return kernelSum(map, q, scratch, b.count, b.r2, kernel);
+}
+
+// In-scattered flux density of a volume map at x toward wo (Jensen and
+// Christensen 1998, eq. 10): sum_p p(wo, -w_p) Phi_p / (4/3 pi r^3) over the
+// k-nearest ball, photons with at most maxBounces events (w_p: the photon's
+// direction of travel, stored in n). Divided by sigma_t(x) it is the
+// radiance a collision estimator needs.
+inline float volumeDensityKnn(const PhotonMap& map, Vec3 x, Vec3 wo, float g, int maxBounces, int k, float maxRadius,
+                              std::vector<PhotonNeighbor>& nb) {
+    if (map.empty() || maxBounces < 1) return 0;
+    const KnnBall b = knnBall(map, x, k, maxRadius, nb);
+    if (!(b.r2 > 0)) return 0;
+    const auto& ph = map.photons();
+    float sum = 0;
+    for (size_t i = 0; i < b.count; ++i) {
+        const Photon& p = ph[nb[i].index];
+        if (p.bounces <= maxBounces) sum += p.power * phaseEval(g, wo, -p.n);
+    }
+    return sum / (4.0f / 3.0f * kPi * b.r2 * std::sqrt(b.r2));
+}
+
+// Fixed-radius estimate (progressive photon mapping).
+inline float photonDensityRadius(const PhotonMap& map, const PhotonQuery& q, float radius, PhotonKernel kernel,
+                                 std::vector<PhotonNeighbor>& scratch) {
+    if (map.empty() || q.maxBounces < 0) return 0;
+    const float r2 = radius * radius;
+    map.withinRadius(q.p, r2, scratch);
+    return kernelSum(map, q, scratch, scratch.size(), r2, kernel);
+}
+
+}  // namespace tb

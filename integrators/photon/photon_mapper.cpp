@@ -1,0 +1,393 @@
+#include "integrators/photon/photon_mapper.h"
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+
+#include "core/lights/direct_light.h"
+#include "core/lights/light_cache.h"
+#include "core/scene/bsdf.h"
+#include "core/scene/phase.h"
+#include "integrators/photon/eye_walk.h"
+
+namespace tb {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double secondsSince(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+// One map of the family: its photons per pass and what they have cost.
+struct MapSlot {
+    std::string name;
+    PhotonMap map;
+    uint64_t stored = 0;  // photons stored, all passes
+};
+
+class PhotonMapper final : public Integrator {
+public:
+    explicit PhotonMapper(PhotonMapperConfig c) : cfg_(std::move(c)) {
+        global_.name = cfg_.globalMapName, caustic_.name = "caustic", volume_.name = "volume";
+        global_.map = PhotonMap(cfg_.index), caustic_.map = PhotonMap(cfg_.index), volume_.map = PhotonMap(cfg_.index);
+    }
+
+    std::string name() const override { return cfg_.name; }
+    std::vector<std::string> extraLayers() const override {
+        return cfg_.visualize ? std::vector<std::string>{"photons"} : std::vector<std::string>{};
+    }
+
+    void prepare(const RenderContext& ctx) override {
+        const int N = ctx.maxBounces;
+        specular_ = ctx.scene.features().specular() || ctx.forced.specular;
+        media_ = cfg_.media && ctx.scene.features().media;
+        causticMap_ = ctx.scene.features().specular() && cfg_.causticPhotons > 0;
+        const float extent = smallestExtent(ctx.scene);
+        maxRadius_ = cfg_.maxRadius > 0 ? cfg_.maxRadius : 0.1f * extent;
+        r1_ = cfg_.initialRadius > 0 ? cfg_.initialRadius : 0.02f * extent;
+        // Gathering reads the global map one event later than the first diffuse vertex.
+        globalMaxK_ = N - (cfg_.gather ? 2 : 1);
+        if (cfg_.nee) lights_ = std::make_unique<LightSampler>(ctx.scene, cfg_.lightSampler);
+    }
+
+    std::string effects() const override {
+        std::string e = "photon-maps=" + cfg_.globalMapName + (causticMap_ ? "+caustic" : "") + (media_ ? "+volume" : "");
+        e += cfg_.radius == PhotonRadius::Knn ? " radius=knn" : " radius=shrinking";
+        e += std::string(" kernel=") + photonKernelName(cfg_.kernel) + " index=" + photonIndexName(cfg_.index);
+        if (cfg_.nee) e += cfg_.media ? " nee+cosine-mis" : " nee";
+        if (cfg_.gather) e += " final-gather";
+        else if (cfg_.readGlobal) e += " " + cfg_.globalMapName + "-map-direct";
+        if (media_) {
+            e += std::string(" volume-estimator=") + (cfg_.estimator == VolumeEstimator::Collision ? "collision" : "march");
+            if (cfg_.estimator == VolumeEstimator::March) e += " step=" + std::to_string(cfg_.step);
+            e += std::string(" majorant=") + (cfg_.majorant == MajorantMode::Grid ? "grid" : "global");
+        }
+        e += specular_ ? " specular-paths" : " diffuse-only-paths";
+        if (lights_) e += lights_->effect();
+        return e;
+    }
+
+    void beginPass(const RenderContext& ctx, int pass) override {
+        const int N = ctx.maxBounces;
+        if (cfg_.radius == PhotonRadius::Shrinking) radius_ = float(std::sqrt(shrunkRadius2(r1_, cfg_.alpha, pass)));
+        const uint64_t stream = kPhotonStreamBase + uint64_t(cfg_.streamsPerPass) * uint64_t(pass);
+        PhotonTraceSettings s;
+        // The media tracer takes the general material path on every scene.
+        s.specular = specular_ || cfg_.media;
+        s.media = cfg_.media;
+        s.majorant = cfg_.majorant;
+        s.mark = cfg_.mark;
+        s.count = globalMaxK_ >= 0 ? cfg_.photons : 0;
+        s.stream = stream;
+        s.maxStoredBounces = globalMaxK_;
+        trace(ctx, s, global_, false);
+        if (causticMap_ && N - 1 >= 1) {
+            s.count = cfg_.causticPhotons;
+            s.stream = stream + 1;
+            s.maxStoredBounces = N - 1;
+            s.surface = SurfaceStore::Caustic;
+            trace(ctx, s, caustic_, false);
+        }
+        if (media_) {
+            s.count = N - 1 >= 1 ? cfg_.volumePhotons : 0;
+            s.stream = stream + 1;
+            s.maxStoredBounces = N - 1;
+            s.surface = SurfaceStore::None;
+            s.storeVolume = true;
+            trace(ctx, s, volume_, true);
+        }
+        ++passes_;
+        bytes_ = std::max(bytes_, global_.map.bytes() + caustic_.map.bytes() + volume_.map.bytes());
+    }
+
+    float sample(const RenderContext& ctx, int px, int py, Sampler& sampler, SampleSink& sink) const override {
+        const Vec2 uf = sampler.get2D(dims::kFilm);
+        const Ray ray = ctx.camera.generateRay(float(px) + uf.x, float(py) + uf.y);
+        thread_local std::vector<PhotonNeighbor> scratch;
+        uint64_t queries = 0;
+        const auto t0 = Clock::now();
+        auto segment = [&](const Ray& r, const std::optional<SurfaceHit>& hit, int d, float& beta, float& L) {
+            return !media_ || mediumSegment(ctx, r, hit ? hit->t : INFINITY, d, sampler, beta, L, scratch, queries);
+        };
+        auto atDiffuse = [&](const SurfaceHit& hit, const Material& m, Vec3 wo, int d, float beta, float& L) {
+            diffuseVertex(ctx, hit, m, wo, d, sampler, sink, beta, L, scratch, queries);
+        };
+        const float L = eyeWalk(ctx, ray, sampler, segment, atDiffuse);
+        if (queries) queries_ += queries;
+        sampleNanos_ += uint64_t(std::chrono::duration<double, std::nano>(Clock::now() - t0).count());
+        return L;
+    }
+
+    void reportStats(IntegratorStats& st) const override {
+        std::string maps = cfg_.globalMapName;
+        if (causticMap_) maps += "+caustic";
+        if (media_) maps += "+volume";
+        if (cfg_.causticPhotons > 0 && !causticMap_) maps += " (no caustic map: no mirrors or glass)";
+        if (cfg_.media && !media_) maps += " (no volume map: no medium)";
+        st.text["maps"] = maps;
+        st.numbers["passes"] = double(passes_);
+        st.numbers["photons_emitted"] = double(emitted_);
+        st.numbers["photon_rays"] = double(photonRays_);
+        size_t held = 0;
+        uint64_t heldBytes = 0;
+        for (const MapSlot* m : {&global_, &caustic_, &volume_}) {
+            if (m != &global_ && !(m == &caustic_ ? causticMap_ : media_)) continue;
+            st.numbers[m->name + "_map_photons_per_pass"] = passes_ ? double(m->stored) / passes_ : 0;
+            held += m->map.size(), heldBytes += m->map.bytes();
+        }
+        st.numbers["photon_trace_s"] = traceSeconds_;
+        st.numbers["photons_per_s"] = traceSeconds_ > 0 ? double(emitted_) / traceSeconds_ : 0;
+        st.numbers["map_build_s"] = buildSeconds_;
+        if (media_) st.numbers["volume_map_build_s"] = volumeBuildSeconds_;
+        st.numbers["map_queries"] = double(queries_.load());
+        st.numbers["camera_sample_s_cpu"] = double(sampleNanos_.load()) * 1e-9;
+        st.numbers["map_bytes"] = double(bytes_);
+        st.numbers["bytes_per_photon"] = held > 0 ? double(heldBytes) / double(held) : 0;
+        if (cfg_.radius == PhotonRadius::Knn) {
+            st.numbers["k"] = cfg_.k;
+            st.numbers["max_radius_m"] = maxRadius_;
+        } else {
+            st.text["radius_schedule"] = "r_{i+1}^2 = r_i^2 (i + alpha) / (i + 1) (Knaus and Zwicker 2011)";
+            st.numbers["alpha"] = cfg_.alpha;
+            st.numbers["initial_radius_m"] = r1_;
+            st.numbers["final_radius_m"] = radius_;
+        }
+        st.text["kernel"] = photonKernelName(cfg_.kernel);
+        st.text["index"] = photonIndexName(cfg_.index);
+        if (media_) {
+            st.text["estimator"] = cfg_.estimator == VolumeEstimator::Collision ? "collision" : "march";
+            st.text["majorant"] = cfg_.majorant == MajorantMode::Grid ? "grid" : "global";
+            if (cfg_.estimator == VolumeEstimator::March) st.numbers["step_m"] = cfg_.step;
+        }
+        if (lights_) reportLightSampler(*lights_, st);
+    }
+
+    uint64_t memoryEstimate(const RenderContext& ctx) const override {
+        const int maxK = std::max(ctx.maxBounces - 1, 0);
+        const double perEmitted = storedPerEmittedBound(ctx.scene, maxK);
+        // A caustic photon is stored once; a volume photon path at most once per event.
+        const double caustic = ctx.scene.features().specular() ? double(cfg_.causticPhotons) : 0;
+        const double volume = cfg_.media && ctx.scene.features().media ? double(cfg_.volumePhotons) * (maxK + 1) : 0;
+        return uint64_t((double(cfg_.photons) * perEmitted + caustic + volume) * kPhotonBytesEstimate);
+    }
+
+private:
+    // Knaus and Zwicker 2011, eq. 16: r_{i+1}^2 = r_i^2 (i + alpha) / (i + 1), i = 1, 2, ...
+    static double shrunkRadius2(double r1, double alpha, int pass) {
+        double r2 = r1 * r1;
+        for (int i = 1; i <= pass; ++i) r2 *= (i + alpha) / (i + 1);
+        return r2;
+    }
+
+    void trace(const RenderContext& ctx, const PhotonTraceSettings& s, MapSlot& slot, bool volume) {
+        const auto t0 = Clock::now();
+        PhotonTraceResult r = tracePhotons(ctx, s);
+        traceSeconds_ += secondsSince(t0);
+        emitted_ += r.emitted, photonRays_ += r.rays;
+        std::vector<Photon>& photons = volume ? r.volume : r.photons;
+        slot.stored += photons.size();
+        slot.map.build(std::move(photons));
+        buildSeconds_ += slot.map.buildSeconds();
+        if (volume) volumeBuildSeconds_ += slot.map.buildSeconds();
+    }
+
+    // The flux density of `map` at a surface query, by the configured radius rule.
+    float density(const PhotonMap& map, const PhotonQuery& q, std::vector<PhotonNeighbor>& nb, uint64_t& queries) const {
+        ++queries;
+        if (cfg_.radius == PhotonRadius::Shrinking) return photonDensityRadius(map, q, radius_, cfg_.kernel, nb);
+        return photonDensityKnn(map, q, cfg_.k, maxRadius_, cfg_.kernel, nb);
+    }
+
+    // The estimate at the first diffuse vertex (event d), in the order of the header.
+    void diffuseVertex(const RenderContext& ctx, const SurfaceHit& hit, const Material& m, Vec3 wo, int d, Sampler& sampler,
+                       SampleSink& sink, float beta, float& L, std::vector<PhotonNeighbor>& nb, uint64_t& queries) const {
+        const int N = ctx.maxBounces;
+        const Vec3 n = dot(hit.ng, wo) > 0 ? hit.ng : -hit.ng;
+        const PhotonQuery all{hit.p, n, N - 1 - d, false}, unmarked{hit.p, n, N - 1 - d, true};
+        if (cfg_.nee) L += beta * (cfg_.media ? directWithCosine(ctx, hit, m, wo, d, sampler) : directLight(ctx, hit, m, wo, d, sampler));
+        if (causticMap_) L += beta * m.R * kInvPi * density(caustic_.map, all, nb, queries);
+        float E = 0;
+        if (cfg_.visualize) sink.addPixel(1, E = density(global_.map, all, nb, queries));
+        if (cfg_.readGlobal && !cfg_.gather) {
+            // Marked photons are light that light sampling (and the caustic map) estimate.
+            if (!cfg_.visualize || cfg_.nee) E = density(global_.map, cfg_.nee ? unmarked : all, nb, queries);
+            L += beta * m.R * kInvPi * E;
+        }
+        if (cfg_.cosineBounce) L += beta * m.R * cosineBounce(ctx, hit, wo, d, sampler, nb, queries);
+    }
+
+    // Light sampling at a Lambertian vertex (its cosine-sample half is the cosine bounce).
+    float directLight(const RenderContext& ctx, const SurfaceHit& hit, const Material& m, Vec3 wo, int d, Sampler& sampler) const {
+        const float uL = sampler.get1D(dims::camera(d, dims::kLightChoice));
+        const Vec2 u = sampler.get2D(dims::camera(d, dims::kLightPoint));
+        return sampleLd<false, false>(ctx.scene, *lights_, hit, m, wo, uL, u);
+    }
+
+    // Direct light where media may lie between: a light sample and a cosine
+    // sample, power heuristic, each with ratio-tracked transmittance (1 without media).
+    float directWithCosine(const RenderContext& ctx, const SurfaceHit& hit, const Material& m, Vec3 wo, int d,
+                           Sampler& sampler) const {
+        const Scene& scene = ctx.scene;
+        Rng& rng = sampler.rng();  // transmittance (unbounded)
+        const float uL = sampler.get1D(dims::camera(d, dims::kLightChoice));
+        const Vec2 u = sampler.get2D(dims::camera(d, dims::kLightPoint));
+        const float L = media_ ? sampleLd<false, true>(scene, *lights_, hit, m, wo, uL, u, &rng, cfg_.majorant)
+                               : sampleLd<false, false>(scene, *lights_, hit, m, wo, uL, u);
+        const auto bs = sampleDiffuse(m.R, hit.frame, wo, sampler.get2DPolar(dims::camera(d, dims::kDirection)));
+        if (!bs) return L;
+        const Ray ray = spawnRay(hit.p, hit.ng, bs->wi);
+        const auto h = scene.intersect(ray);
+        if (!h) return L;
+        const float Le = emittedRadiance(scene.material(h->prim), h->ng, -ray.d);
+        if (Le <= 0) return L;
+        const float T = media_ ? transmittanceRatio(scene.media(), ray.o, ray.d, h->t, rng, cfg_.majorant) : 1;
+        return L + bs->weight * Le * T * powerHeuristic(bs->pdfW, lightPdfW(*lights_, hit.p, hit.ng, *h, -ray.d));
+    }
+
+    // One cosine bounce from the first diffuse vertex (event d): the luminaire it
+    // hits directly (MIS with light sampling) and, with final gathering, the
+    // global map's estimate at the diffuse vertex it reaches through specular
+    // chains. Returns the incident-radiance estimate divided by R (the caller's
+    // f cos / pdf = R).
+    float cosineBounce(const RenderContext& ctx, const SurfaceHit& hit, Vec3 wo, int d, Sampler& sampler,
+                       std::vector<PhotonNeighbor>& nb, uint64_t& queries) const {
+        const Scene& scene = ctx.scene;
+        const int N = ctx.maxBounces;
+        const auto bs = sampleDiffuse(1.0f, hit.frame, wo, sampler.get2DPolar(dims::camera(d, dims::kDirection)));
+        if (!bs) return 0;
+        Ray ray = spawnRay(hit.p, hit.ng, bs->wi);
+        float beta = 1, Li = 0;
+        for (int d2 = d + 1; d2 <= N; ++d2) {
+            const auto h = scene.intersect(ray);
+            if (!h) break;
+            const Material& m = scene.material(h->prim);
+            const Vec3 w = -ray.d;
+            if (d2 == d + 1) {
+                const float Le = emittedRadiance(m, h->ng, w);
+                if (Le > 0) Li += Le * powerHeuristic(bs->pdfW, lightPdfW(*lights_, hit.p, hit.ng, *h, w));
+            }
+            if (!cfg_.gather || d2 >= N) break;
+            if (m.isDelta()) {
+                if (!followSpecularBounce(m, *h, w, sampler, d2, beta, ray)) break;
+                continue;
+            }
+            const Vec3 n = dot(h->ng, w) > 0 ? h->ng : -h->ng;
+            Li += beta * m.R * kInvPi * density(global_.map, {h->p, n, N - 1 - d2, false}, nb, queries);
+            break;
+        }
+        return Li;
+    }
+
+    // A camera segment through media before `tHit` (event d): false where the
+    // path ends in the medium (collision estimator), else the march's
+    // in-scattering added and beta attenuated.
+    bool mediumSegment(const RenderContext& ctx, const Ray& ray, float tHit, int d, Sampler& sampler, float& beta, float& L,
+                       std::vector<PhotonNeighbor>& nb, uint64_t& queries) const {
+        if (cfg_.estimator == VolumeEstimator::Collision) {
+            const auto mi = sampleCollision(ctx.scene.media(), ray, tHit, sampler.rng(), cfg_.majorant);
+            if (!mi) return true;
+            if (d < ctx.maxBounces) L += beta * mi->medium->albedo() * inScattered(ctx, *mi, -ray.d, d, sampler, nb, queries);
+            return false;
+        }
+        float T = 1;
+        L += beta * march(ctx, ray, tHit, d, sampler, nb, queries, &T);
+        beta *= T;
+        return d < ctx.maxBounces;
+    }
+
+    // Collision estimator at x (density T sigma_t): single + multiple scattering
+    // divided by albedo (the caller multiplies).
+    float inScattered(const RenderContext& ctx, const MediumInteraction& mi, Vec3 wo, int d, Sampler& sampler,
+                      std::vector<PhotonNeighbor>& nb, uint64_t& queries) const {
+        const float g = mi.medium->g();
+        const float uL = sampler.get1D(dims::camera(d, dims::kLightChoice));
+        const Vec2 u = sampler.get2D(dims::camera(d, dims::kLightPoint));
+        float L = sampleLdMedium<false>(ctx.scene, *lights_, mi.p, wo, g, uL, u, sampler.rng(), cfg_.majorant);
+        const float sigmaT = mi.medium->sigmaT(mi.p);
+        if (sigmaT > 0) {
+            ++queries;
+            L += volumeDensityKnn(volume_.map, mi.p, wo, g, ctx.maxBounces - 1 - d, cfg_.k, maxRadius_, nb) / sigmaT;
+        }
+        return L;
+    }
+
+    // Ray marching over [0, tHit) of every medium the ray crosses (Jensen 2001,
+    // sec. 10.4): L += T albedo (sigma_t single + volume density) step,
+    // T *= exp(-sigma_t step). The jitter takes bounce d's roulette slot (no
+    // roulette here); the light samples of the unbounded number of steps come
+    // from the sampler's Rng.
+    float march(const RenderContext& ctx, const Ray& ray, float tHit, int d, Sampler& sampler, std::vector<PhotonNeighbor>& nb,
+                uint64_t& queries, float* transmittance) const {
+        const Scene& scene = ctx.scene;
+        const bool scatter = d < ctx.maxBounces;
+        const float jitter = sampler.get1D(dims::camera(d, dims::kRoulette));
+        Rng& rng = sampler.rng();
+        float L = 0, T = 1;
+        for (const Medium& m : scene.media()) {  // boxes do not overlap: their order does not matter for T
+            float t0, t1;
+            if (!m.clip(ray.o, ray.d, tHit, &t0, &t1)) continue;
+            const int n = std::max(1, int(std::ceil((t1 - t0) / cfg_.step)));
+            const float dt = (t1 - t0) / float(n);
+            for (int i = 0; i < n && T > 1e-6f; ++i) {
+                const Vec3 x = ray.o + ray.d * (t0 + (float(i) + jitter) * dt);
+                const float sigmaT = m.sigmaT(x);
+                if (sigmaT <= 0) continue;
+                if (scatter) {
+                    ++queries;
+                    const float uL = rng.uniform(), u0 = rng.uniform(), u1 = rng.uniform();
+                    const float S =
+                        sigmaT * sampleLdMedium<false>(scene, *lights_, x, -ray.d, m.g(), uL, {u0, u1}, rng, cfg_.majorant) +
+                        volumeDensityKnn(volume_.map, x, -ray.d, m.g(), ctx.maxBounces - 1 - d, cfg_.k, maxRadius_, nb);
+                    L += T * m.albedo() * S * dt;
+                }
+                T *= std::exp(-sigmaT * dt);
+            }
+        }
+        *transmittance = T;
+        return L;
+    }
+
+    PhotonMapperConfig cfg_;
+    std::unique_ptr<LightSampler> lights_;
+    bool specular_ = true, media_ = false, causticMap_ = false;
+    float maxRadius_ = 0.3f, r1_ = 0.06f, radius_ = 0.06f;
+    int globalMaxK_ = 0;
+    MapSlot global_, caustic_, volume_;
+    int passes_ = 0;
+    int64_t emitted_ = 0;
+    uint64_t photonRays_ = 0, bytes_ = 0;
+    double traceSeconds_ = 0, buildSeconds_ = 0, volumeBuildSeconds_ = 0;
+    mutable std::atomic<uint64_t> queries_{0}, sampleNanos_{0};
+};
+
+}  // namespace
+
+std::unique_ptr<Integrator> makePhotonMapper(PhotonMapperConfig config) {
+    return std::make_unique<PhotonMapper>(std::move(config));
+}
+
+ParamSpec photonKernelParam() { return {"kernel", "epanechnikov", "density kernel: box, cone or epanechnikov"}; }
+ParamSpec photonIndexParam() { return {"index", "flann", "photon map k-d tree: flann or nanoflann"}; }
+ParamSpec photonVisualizeParam() {
+    return {"visualize", "none", "photons: also write NAME.photons.exr (photon flux density)"};
+}
+ParamSpec photonMaxRadiusParam() {
+    return {"max_radius", "0", "search radius cap in m (0: 0.1 x the smallest extent of the scene's bounds)"};
+}
+
+void readPhotonCommonParams(const ParamMap& p, PhotonMapperConfig& c) {
+    const auto& v = p.values();
+    try {
+        if (v.count("kernel")) c.kernel = parsePhotonKernel(p.getString("kernel"));
+        if (v.count("index")) c.index = parsePhotonIndexKind(p.getString("index"));
+    } catch (const std::invalid_argument& e) {
+        throw ParamError(c.name + ": " + e.what());
+    }
+    if (v.count("visualize")) {
+        const std::string s = p.getString("visualize");
+        if (s != "none" && s != "photons") throw ParamError(c.name + ": visualize '" + s + "' (valid: none, photons)");
+        c.visualize = s == "photons";
+    }
+}
+
+}  // namespace tb

@@ -1,0 +1,89 @@
+// The photon-mapping family as one integrator, in the manner of SmallVCM's
+// VertexCM: one class owns the per-pass photon tracing and map building, the
+// camera's eye walk to its first diffuse vertex, the density estimates there,
+// the counters, the statistics and the memory estimate; a configuration says
+// what differs. pm, ppm and vpm are three configurations (pm.cpp, ppm.cpp,
+// vpm.cpp: their parameters, defaults and checks).
+//
+// Per pass: a global (surface) map of `photons`, and where the configuration
+// and the scene call for them a caustic map (L S+ D, scenes with mirrors or
+// glass) and a volume map (scenes with media); then one camera sample per
+// pixel. At the first diffuse vertex x, in this order:
+//   direct light   light sampling with MIS (core/lights/direct_light.h);
+//                  with media, the cosine sample's emission joins it, both
+//                  with transmittance
+//   caustic map    R / pi E_caustic(x)
+//   global map     R / pi E_global(x), read directly (marked photons left
+//                  out where light sampling or the caustic map has them)
+//   cosine bounce  the emission it finds (MIS with light sampling) and, with
+//                  final gathering, the global map at the diffuse vertex it
+//                  reaches through specular chains
+// E is a k-nearest estimate or, for the shrinking rule, a fixed radius per
+// pass (integrators/photon/density.h). In a medium the camera ray either
+// ends at a delta-tracked collision (single scattering by light sampling, the
+// volume map for the rest) or marches through it.
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include "core/lights/light_sampler.h"
+#include "core/photon_map/photon_map.h"
+#include "core/render/integrator.h"
+#include "core/render/params.h"
+#include "core/scene/medium.h"
+#include "integrators/photon/density.h"
+#include "integrators/photon/photon_tracer.h"
+
+namespace tb {
+
+enum class PhotonRadius : uint8_t {
+    Knn,        // distance to the k-th nearest photon, capped at maxRadius
+    Shrinking,  // Knaus and Zwicker 2011: r_{i+1}^2 = r_i^2 (i + alpha) / (i + 1)
+};
+
+enum class VolumeEstimator : uint8_t { Collision, March };
+
+struct PhotonMapperConfig {
+    std::string name;
+    // Maps traced per pass (photons emitted).
+    int photons = 0;          // the global (surface) map
+    int causticPhotons = 0;   // the caustic map (scenes with mirrors or glass; 0: none)
+    int volumePhotons = 0;    // the volume map (media only)
+    std::string globalMapName = "global";  // its name in statistics ("surface" for vpm)
+    int streamsPerPass = 2;   // photon streams reserved per pass (pass p uses base + streamsPerPass p + map)
+    PhotonMark mark = PhotonMark::SpecularChain;
+    bool media = false;       // handles participating media (volume map, camera estimator)
+    // The density estimate.
+    PhotonRadius radius = PhotonRadius::Knn;
+    int k = 50;
+    float maxRadius = 0;      // Knn cap in m (0: 0.1 x the scene's smallest extent)
+    float initialRadius = 0;  // Shrinking r_1 in m (0: 0.02 x the smallest extent)
+    float alpha = 0.6667f;
+    PhotonKernel kernel = PhotonKernel::Epanechnikov;
+    PhotonIndexKind index = PhotonIndexKind::Flann;
+    // At the first diffuse vertex.
+    bool nee = false;         // direct light by light sampling
+    bool readGlobal = true;   // the global map read at the vertex
+    bool gather = false;      // final gathering through the cosine bounce (pm)
+    bool cosineBounce = false;  // the cosine bounce at all (emission MIS; gathering if `gather`)
+    bool visualize = false;   // layer "photons": the global map's flux density at the vertex
+    LightSamplerKind lightSampler = LightSamplerKind::Spatial;
+    // Media.
+    VolumeEstimator estimator = VolumeEstimator::Collision;
+    float step = 0.05f;       // ray-marching step in m
+    MajorantMode majorant = MajorantMode::Grid;
+};
+
+std::unique_ptr<Integrator> makePhotonMapper(PhotonMapperConfig config);
+
+// Parameter specs the family's members share (same key, same meaning).
+ParamSpec photonKernelParam();
+ParamSpec photonIndexParam();
+ParamSpec photonVisualizeParam();
+ParamSpec photonMaxRadiusParam();
+// Reads kernel, index and visualize (where the spec has them) into `c`;
+// a bad value is a ParamError naming the integrator.
+void readPhotonCommonParams(const ParamMap& p, PhotonMapperConfig& c);
+
+}  // namespace tb

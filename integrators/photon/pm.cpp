@@ -1,0 +1,39 @@
+#include "integrators/photon/pm.h"
+
+#include "integrators/photon/photon_mapper.h"
+
+namespace tb {
+
+std::vector<ParamSpec> photonMapperParams() {
+    return {{"photons", "50000", "photons emitted per pass for the global map"},
+            {"caustic_photons", "50000", "photons emitted per pass for the caustic map (scenes with mirrors or glass)"},
+            {"k", "50", "nearest photons per radiance estimate"},
+            photonMaxRadiusParam(),
+            photonKernelParam(),
+            {"gather", "true", "final gathering (false: read the global map at the first diffuse hit)"},
+            photonVisualizeParam(),
+            photonIndexParam(),
+            lightSamplerParam()};
+}
+
+std::unique_ptr<Integrator> makePhotonMapper(const ParamMap& p) {
+    PhotonMapperConfig c;
+    c.name = "pm";
+    c.photons = p.getInt("photons");
+    c.causticPhotons = p.getInt("caustic_photons");
+    c.k = p.getInt("k");
+    c.maxRadius = p.getFloat("max_radius");
+    c.gather = p.getBool("gather");
+    c.lightSampler = lightSamplerFrom(p);
+    readPhotonCommonParams(p, c);
+    if (c.photons < 0 || c.causticPhotons < 0) throw ParamError("pm: photons and caustic_photons must be >= 0");
+    if (c.k < 1) throw ParamError("pm: k must be >= 1");
+    if (!(c.maxRadius >= 0)) throw ParamError("pm: max_radius must be >= 0");
+    c.radius = PhotonRadius::Knn;
+    c.nee = true;
+    c.readGlobal = !c.gather;
+    c.cosineBounce = true;
+    return makePhotonMapper(std::move(c));
+}
+
+}  // namespace tb

@@ -1,0 +1,49 @@
+#include "integrators/photon/vpm.h"
+
+#include "integrators/photon/photon_mapper.h"
+
+namespace tb {
+
+std::vector<ParamSpec> volumetricPhotonMapperParams() {
+    return {{"photons", "50000", "photons emitted per pass for the surface map"},
+            {"volume_photons", "50000", "photons emitted per pass for the volume map (scenes with media)"},
+            {"k", "50", "nearest photons per radiance estimate (surface and volume)"},
+            photonMaxRadiusParam(),
+            {"estimator", "collision", "camera rays in media: collision (delta tracking) or march (ray marching)"},
+            {"step", "0.05", "ray-marching step in m (estimator=march)"},
+            {"majorant", "grid", "majorant for delta/ratio tracking: grid or global"},
+            lightSamplerParam()};
+}
+
+std::unique_ptr<Integrator> makeVolumetricPhotonMapper(const ParamMap& p) {
+    PhotonMapperConfig c;
+    c.name = "vpm";
+    c.photons = p.getInt("photons");
+    c.volumePhotons = p.getInt("volume_photons");
+    c.k = p.getInt("k");
+    c.maxRadius = p.getFloat("max_radius");
+    c.step = p.getFloat("step");
+    c.lightSampler = lightSamplerFrom(p);
+    const std::string e = p.getString("estimator");
+    if (e == "collision") c.estimator = VolumeEstimator::Collision;
+    else if (e == "march") c.estimator = VolumeEstimator::March;
+    else throw ParamError("vpm: estimator '" + e + "' (valid: collision, march)");
+    try {
+        c.majorant = parseMajorantMode(p.getString("majorant"));
+    } catch (const std::invalid_argument& x) {
+        throw ParamError(std::string("vpm: ") + x.what());
+    }
+    if (c.photons < 0 || c.volumePhotons < 0) throw ParamError("vpm: photons and volume_photons must be >= 0");
+    if (c.k < 1) throw ParamError("vpm: k must be >= 1");
+    if (!(c.maxRadius >= 0)) throw ParamError("vpm: max_radius must be >= 0");
+    if (!(c.step > 0)) throw ParamError("vpm: step must be > 0");
+    c.globalMapName = "surface";
+    c.mark = PhotonMark::Direct;
+    c.media = true;
+    c.radius = PhotonRadius::Knn;
+    c.nee = true;
+    c.readGlobal = true;
+    return makePhotonMapper(std::move(c));
+}
+
+}  // namespace tb
