@@ -2,6 +2,7 @@
 
 #include <toml++/toml.h>
 
+#include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <cstdio>
@@ -259,6 +260,12 @@ ExperimentConfig parseExperimentConfig(const std::string& text, const std::strin
             l.sampler = c.sampler;
             if (auto m = ir.get("sampler")) l.sampler = ir.sampler(m, "sampler");
             if (!labels.insert(l.label).second) ir.fail(ir.get("label"), "label", "expected a unique label, \"" + l.label + "\" is used twice");
+            if (auto m = ir.get("scenes")) {
+                l.scenes = ir.strings(m, "scenes", false);
+                for (const auto& sc : l.scenes)
+                    if (std::find(c.scenes.begin(), c.scenes.end(), sc) == c.scenes.end())
+                        ir.fail(m, "scenes", "expected scenes of the top-level 'scenes', \"" + sc + "\" is not one");
+            }
             ir.finish();
             c.labels.push_back(l);
         }

@@ -21,6 +21,7 @@ struct LabelSpec {
     std::string integrator;
     std::vector<std::string> params;  // key=value, as given (validated against the registry)
     std::string sampler;  // core/sampler.h: independent, stratified or sobol (empty: the config's)
+    std::vector<std::string> scenes;  // a subset of the config's scenes, as written there; empty: all of them
 };
 
 // A budget ladder: increasing seconds, or increasing samples per pixel.

@@ -2,10 +2,13 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <fstream>
 #include <limits>
 #include <map>
@@ -18,6 +21,7 @@
 #include "../integrators/registry.h"
 #include "experiment_config.h"
 #include "job.h"
+#include "pixel_classes.h"
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -61,8 +65,13 @@ json cameraJson(const CameraParams& c) {
 }
 
 struct SceneEntry {
-    std::string stem, path, hash;
+    std::string name, stem, path, hash;  // name: as the config writes it
 };
+
+// A label runs on every scene unless it names its own (LabelSpec::scenes).
+bool runsOn(const LabelSpec& l, const SceneEntry& s) {
+    return l.scenes.empty() || std::find(l.scenes.begin(), l.scenes.end(), s.name) != l.scenes.end();
+}
 
 struct Run {
     std::string id;
@@ -93,6 +102,7 @@ Plan makePlan(const std::string& configText, const std::string& configPath, bool
     const fs::path base = fs::path(configPath).parent_path();
     for (const auto& s : p.cfg.scenes) {
         SceneEntry e;
+        e.name = s;
         const fs::path rel = base / s;
         e.path = (!fs::path(s).is_absolute() && fs::exists(rel)) ? rel.string() : resolveScenePath(s);
         e.stem = fs::path(s).stem().string();
@@ -106,6 +116,7 @@ Plan makePlan(const std::string& configText, const std::string& configPath, bool
     for (int r = 1; r <= c.repeats; ++r)
         for (const auto& s : p.scenes)
             for (const auto& l : c.labels) {
+                if (!runsOn(l, s)) continue;
                 Run run{s.stem + "__" + l.label + "__r" + std::to_string(r), &s, &l, r, c.seed + uint64_t(r), {}, {}, {}};
                 run.params = validatedParams(l.integrator, ParamMap::fromStrings(l.params)).values();
                 run.inputs = {{"scene_hash", s.hash}, {"integrator", l.integrator}, {"params", run.params},
@@ -348,23 +359,31 @@ void writeNpy(const std::string& path, const std::vector<float>& v, int w, int h
     writeTextFile(path, bytes);
 }
 
+// Errors of one image against the reference: over the whole image, over the
+// "indirect" pixels (no luminaire seen, nor in a neighbouring pixel: class
+// rest) and per pixel class (pixel_classes.h).
+// mse = mean (x - ref)^2; rel_mse = mean (x - ref)^2 / (ref^2 + 0.01); NaN over no pixels.
 struct ErrorStats {
     double mse = 0, relMse = 0, mseIndirect = 0, relMseIndirect = 0;
+    std::array<double, kPixelClassCount> mseClass{}, relMseClass{};
 };
 
-// mse = mean (x - ref)^2; rel_mse = mean (x - ref)^2 / (ref^2 + 0.01);
-// "indirect": the same over pixels that see no luminaire (indirectPixelMask).
-ErrorStats errorOf(const std::vector<float>& x, const std::vector<float>& ref, const std::vector<char>& mask) {
+ErrorStats errorOf(const std::vector<float>& x, const std::vector<float>& ref, const PixelClasses& classes) {
     ErrorStats e;
-    int64_t m = 0;
     for (size_t i = 0; i < x.size(); ++i) {
         const double d = double(x[i]) - ref[i], d2 = d * d, rel = d2 / (double(ref[i]) * ref[i] + 0.01);
+        const int c = static_cast<int>(classes.cls[i]);
         e.mse += d2, e.relMse += rel;
-        if (mask[i]) e.mseIndirect += d2, e.relMseIndirect += rel, ++m;
+        e.mseClass[c] += d2, e.relMseClass[c] += rel;
     }
     e.mse /= double(x.size()), e.relMse /= double(x.size());
-    e.mseIndirect = m ? e.mseIndirect / double(m) : std::nan("");
-    e.relMseIndirect = m ? e.relMseIndirect / double(m) : std::nan("");
+    for (int c = 0; c < kPixelClassCount; ++c) {
+        const double m = double(classes.count[c]);
+        e.mseClass[c] = m > 0 ? e.mseClass[c] / m : std::nan("");
+        e.relMseClass[c] = m > 0 ? e.relMseClass[c] / m : std::nan("");
+    }
+    const int rest = static_cast<int>(PixelClass::rest);
+    e.mseIndirect = e.mseClass[rest], e.relMseIndirect = e.relMseClass[rest];
     return e;
 }
 
@@ -380,10 +399,8 @@ void writeManifest(const Plan& p, const std::string& out) {
     writeTextFile(out + "/experiment.json", json{{"name", p.cfg.name}, {"quick", p.quick}, {"config", p.configPath}}.dump(2) + "\n");
 }
 
-// References, errors, per-budget mean and variance over repeats, runs.csv,
-// then the plots and summary.md (experiments/plot_experiment.py).
-void finish(const Plan& p, const std::string& out, const std::atomic<bool>* cancel, bool quiet) {
-    const ExperimentConfig& c = p.cfg;
+// Every run's record; throws unless every run of the plan is finished.
+std::map<std::string, json> readRecords(const Plan& p, const std::string& out) {
     std::map<std::string, json> records;
     std::vector<std::string> missing;
     for (const Run& r : p.runs) {
@@ -393,93 +410,201 @@ void finish(const Plan& p, const std::string& out, const std::atomic<bool>* canc
     if (!missing.empty())
         throw std::runtime_error(out + ": " + std::to_string(missing.size()) + " of " + std::to_string(p.runs.size()) +
                                  " runs are not finished (first: " + missing.front() + ")");
-    std::ostringstream csv;
-    csv << "scene,label,integrator,params,repeat,seed,budget,budget_unit,spp,time_s,mean,mse,rel_mse,variance,bias2,efficiency,"
-           "mse_indirect,rel_mse_indirect,image,reference,variance_repeats,ref_variance,ref_variance_indirect\n";
-    const double R = c.repeats;
-    for (const SceneEntry& s : p.scenes) {
-        const std::string refRel = ensureReference(p, s, out, cancel, quiet);
-        const Image ref = readExr(out + "/" + refRel);
-        const std::vector<char> mask = indirectPixelMask(baseSpec(p, s));
-        const size_t n = ref.pixels.size();
-        // The reference's own noise: E (x - ref)^2 = MSE against the truth + Var(ref),
-        // so its per-pixel variance is the floor under every mse of this scene.
-        double refVar = 0, refVarIndirect = 0;
-        {
-            const Image rv = readExrChannel(out + "/" + refRel, "variance.Y");
-            int64_t m = 0;
-            for (size_t i = 0; i < n; ++i) {
-                refVar += rv.pixels[i];
-                if (mask[i]) refVarIndirect += rv.pixels[i], ++m;
-            }
-            refVar /= double(n);
-            refVarIndirect = m ? refVarIndirect / double(m) : std::nan("");
-        }
-        for (const LabelSpec& l : c.labels) {
-            for (size_t b = 0; b < c.budget.values.size(); ++b) {
-                std::vector<const Run*> runs;
-                for (const Run& r : p.runs)
-                    if (r.scene == &s && r.label == &l) runs.push_back(&r);
-                std::vector<std::vector<float>> imgs;
-                std::vector<json> snaps;
-                for (const Run* r : runs) {
-                    const json& snap = records[r->id]["snapshots"].at(b);
-                    snaps.push_back(snap);
-                    imgs.push_back(readExr(out + "/" + snap["image"].get<std::string>()).pixels);
-                    if (imgs.back().size() != n) throw std::runtime_error(out + "/" + snap["image"].get<std::string>() + ": wrong size");
-                }
-                // Over repeats: mean and unbiased variance per pixel; bias^2 =
-                // squared error of the mean - variance of the mean (var / R).
-                std::vector<float> meanImg(n), varImg(n), relErr(n, 0.0f);
-                double varOfMean = 0;
-                for (size_t i = 0; i < n; ++i) {
-                    double m = 0, q = 0;
-                    for (const auto& im : imgs) m += im[i];
-                    m /= R;
-                    for (const auto& im : imgs) q += (im[i] - m) * (im[i] - m);
-                    const double var = R > 1 ? q / (R - 1) : std::nan("");
-                    meanImg[i] = float(m), varImg[i] = float(var);
-                    varOfMean += var / R;
-                    for (const auto& im : imgs) {
-                        const double d = double(im[i]) - ref.pixels[i];
-                        relErr[i] += float(d * d / (double(ref.pixels[i]) * ref.pixels[i] + 0.01) / R);
-                    }
-                }
-                const double bias2 = errorOf(meanImg, ref.pixels, mask).mse - varOfMean / double(n);
-                // Pixel mean of the variance over repeats: what each run's own `variance` estimates.
-                const double varRepeats = varOfMean * R / double(n);
-                const std::string dir = "images/" + s.stem + "/" + l.label + "/";
-                const std::string tag = budgetTag(c.budget, c.budget.values[b]);
-                Metadata md{{"experiment", c.name}, {"scene", s.stem}, {"label", l.label}, {"budget", tag}, {"repeats", std::to_string(c.repeats)}};
-                md["what"] = "mean over repeats";
-                writeExr(out + "/" + dir + "mean_" + tag + ".exr", {c.width, c.height, meanImg, md});
-                md["what"] = "per-pixel variance over repeats (unbiased, of one run)";
-                writeExr(out + "/" + dir + "var_" + tag + ".exr", {c.width, c.height, varImg, md});
-                if (b + 1 == c.budget.values.size()) {
-                    fs::create_directories(out + "/plots/data");
-                    writeNpy(out + "/plots/data/" + s.stem + "__" + l.label + ".npy", relErr, c.width, c.height);
-                }
-                for (size_t k = 0; k < runs.size(); ++k) {
-                    const Run& r = *runs[k];
-                    const ErrorStats e = errorOf(imgs[k], ref.pixels, mask);
-                    double mean = 0;
-                    for (float v : imgs[k]) mean += v;
-                    mean /= double(n);
-                    const double t = snaps[k]["time_s"].get<double>();
-                    const json& var = snaps[k]["variance"];
-                    csv << s.stem << "," << l.label << "," << l.integrator << "," << joinParams(r.params) << "," << r.repeat << ","
-                        << r.seed << "," << num(c.budget.values[b]) << "," << (c.budget.seconds ? "s" : "spp") << ","
-                        << snaps[k]["spp"].get<int64_t>() << "," << num(t) << "," << num(mean) << "," << num(e.mse) << ","
-                        << num(e.relMse) << "," << num(var.is_number() ? var.get<double>() : std::nan("")) << "," << num(bias2)
-                        << "," << num(1.0 / (e.mse * t)) << "," << num(e.mseIndirect) << "," << num(e.relMseIndirect) << ","
-                        << snaps[k]["image"].get<std::string>() << "," << refRel << "," << num(varRepeats) << ","
-                        << num(refVar) << "," << num(refVarIndirect) << "\n";
-                }
-            }
+    return records;
+}
+
+// What every run of a scene is measured against.
+struct SceneTruth {
+    std::string refRel;    // references/SCENE.exr, relative to the folder
+    Image ref;
+    PixelClasses classes;  // of the scene's image; also written as references/SCENE.classes.exr
+    // The reference's own noise: E (x - ref)^2 = MSE against the truth + Var(ref),
+    // so its per-pixel variance is the floor under every mse of this scene.
+    double refVar = 0, refVarIndirect = 0;
+};
+
+SceneTruth sceneTruth(const Plan& p, const SceneEntry& s, const std::string& out, const std::atomic<bool>* cancel, bool quiet) {
+    SceneTruth t;
+    t.refRel = ensureReference(p, s, out, cancel, quiet);
+    t.ref = readExr(out + "/" + t.refRel);
+    t.classes = pixelClasses(baseSpec(p, s));
+    Metadata md{{"experiment", p.cfg.name}, {"scene", s.stem}, {"what", "pixel classes"}, {"classes", pixelClassLegend()}};
+    for (int c = 0; c < kPixelClassCount; ++c) md[std::string("pixels_") + kPixelClassNames[c]] = std::to_string(t.classes.count[c]);
+    writeExr(out + "/references/" + s.stem + ".classes.exr", {p.cfg.width, p.cfg.height, t.classes.asImage(), md});
+    const Image rv = readExrChannel(out + "/" + t.refRel, "variance.Y");
+    const size_t n = t.ref.pixels.size();
+    int64_t m = 0;
+    for (size_t i = 0; i < n; ++i) {
+        t.refVar += rv.pixels[i];
+        if (t.classes.cls[i] == PixelClass::rest) t.refVarIndirect += rv.pixels[i], ++m;
+    }
+    t.refVar /= double(n);
+    t.refVarIndirect = m ? t.refVarIndirect / double(m) : std::nan("");
+    return t;
+}
+
+// The repeats of one (scene, label) at one budget, and what they give together.
+struct Group {
+    std::vector<const Run*> runs;
+    std::vector<json> snaps;                 // each run's snapshot record at this budget
+    std::vector<std::vector<float>> images;  // each run's snapshot image
+    std::vector<float> meanImg, varImg, relErr;  // per pixel, over the repeats
+    double bias2 = 0, varRepeats = 0;
+};
+
+Group readGroup(const Plan& p, const SceneEntry& s, const LabelSpec& l, size_t b, std::map<std::string, json>& records,
+                const std::string& out, size_t n) {
+    Group g;
+    for (const Run& r : p.runs)
+        if (r.scene == &s && r.label == &l) g.runs.push_back(&r);
+    for (const Run* r : g.runs) {
+        const json& snap = records[r->id]["snapshots"].at(b);
+        g.snaps.push_back(snap);
+        g.images.push_back(readExr(out + "/" + snap["image"].get<std::string>()).pixels);
+        if (g.images.back().size() != n) throw std::runtime_error(out + "/" + snap["image"].get<std::string>() + ": wrong size");
+    }
+    return g;
+}
+
+// Over repeats: mean and unbiased variance per pixel; bias^2 = squared error
+// of the mean - variance of the mean (var / R).
+void overRepeats(Group& g, const SceneTruth& t) {
+    const size_t n = t.ref.pixels.size();
+    const double R = double(g.images.size());
+    g.meanImg.assign(n, 0), g.varImg.assign(n, 0), g.relErr.assign(n, 0.0f);
+    double varOfMean = 0;
+    for (size_t i = 0; i < n; ++i) {
+        double m = 0, q = 0;
+        for (const auto& im : g.images) m += im[i];
+        m /= R;
+        for (const auto& im : g.images) q += (im[i] - m) * (im[i] - m);
+        const double var = R > 1 ? q / (R - 1) : std::nan("");
+        g.meanImg[i] = float(m), g.varImg[i] = float(var);
+        varOfMean += var / R;
+        for (const auto& im : g.images) {
+            const double d = double(im[i]) - t.ref.pixels[i];
+            g.relErr[i] += float(d * d / (double(t.ref.pixels[i]) * t.ref.pixels[i] + 0.01) / R);
         }
     }
-    writeTextFile(out + "/runs.csv", csv.str());
-    if (!quiet) std::fprintf(stderr, "wrote %s/runs.csv (%zu runs x %zu budgets)\n", out.c_str(), p.runs.size(), c.budget.values.size());
+    g.bias2 = errorOf(g.meanImg, t.ref.pixels, t.classes).mse - varOfMean / double(n);
+    // Pixel mean of the variance over repeats: what each run's own `variance` estimates.
+    g.varRepeats = varOfMean * R / double(n);
+}
+
+// mean_BUDGET.exr and var_BUDGET.exr over the repeats; at the largest budget
+// the per-pixel relative MSE for the error maps.
+void writeGroupImages(const Plan& p, const SceneEntry& s, const LabelSpec& l, size_t b, const Group& g, const std::string& out) {
+    const ExperimentConfig& c = p.cfg;
+    const std::string dir = "images/" + s.stem + "/" + l.label + "/";
+    const std::string tag = budgetTag(c.budget, c.budget.values[b]);
+    Metadata md{{"experiment", c.name}, {"scene", s.stem}, {"label", l.label}, {"budget", tag}, {"repeats", std::to_string(c.repeats)}};
+    md["what"] = "mean over repeats";
+    writeExr(out + "/" + dir + "mean_" + tag + ".exr", {c.width, c.height, g.meanImg, md});
+    md["what"] = "per-pixel variance over repeats (unbiased, of one run)";
+    writeExr(out + "/" + dir + "var_" + tag + ".exr", {c.width, c.height, g.varImg, md});
+    if (b + 1 == c.budget.values.size()) {
+        fs::create_directories(out + "/plots/data");
+        writeNpy(out + "/plots/data/" + s.stem + "__" + l.label + ".npy", g.relErr, c.width, c.height);
+    }
+}
+
+// One row of runs.csv: one run's snapshot at one budget, with its errors and
+// what its scene, label and budget give together.
+struct Row {
+    const ExperimentConfig& cfg;
+    const SceneEntry& scene;
+    const Run& run;
+    size_t budget;  // index into the ladder
+    const json& snap;
+    double mean;
+    const ErrorStats& err;
+    const Group& group;
+    const SceneTruth& truth;
+    double time() const { return snap["time_s"].get<double>(); }
+};
+
+struct Column {
+    std::string name;
+    std::function<std::string(const Row&)> value;
+};
+
+// runs.csv's columns, in order: the header is their names, a row their values,
+// so the two cannot drift apart (experiments/README.md describes each).
+const std::vector<Column>& csvColumns() {
+    static const std::vector<Column> cols = [] {
+        std::vector<Column> v = {
+            {"scene", [](const Row& r) { return r.scene.stem; }},
+            {"label", [](const Row& r) { return r.run.label->label; }},
+            {"integrator", [](const Row& r) { return r.run.label->integrator; }},
+            {"params", [](const Row& r) { return joinParams(r.run.params); }},
+            {"repeat", [](const Row& r) { return std::to_string(r.run.repeat); }},
+            {"seed", [](const Row& r) { return std::to_string(r.run.seed); }},
+            {"budget", [](const Row& r) { return num(r.cfg.budget.values[r.budget]); }},
+            {"budget_unit", [](const Row& r) { return std::string(r.cfg.budget.seconds ? "s" : "spp"); }},
+            {"spp", [](const Row& r) { return std::to_string(r.snap["spp"].get<int64_t>()); }},
+            {"time_s", [](const Row& r) { return num(r.time()); }},
+            {"mean", [](const Row& r) { return num(r.mean); }},
+            {"mse", [](const Row& r) { return num(r.err.mse); }},
+            {"rel_mse", [](const Row& r) { return num(r.err.relMse); }},
+            {"variance", [](const Row& r) {
+                 const json& var = r.snap["variance"];
+                 return num(var.is_number() ? var.get<double>() : std::nan(""));
+             }},
+            {"bias2", [](const Row& r) { return num(r.group.bias2); }},
+            {"efficiency", [](const Row& r) { return num(1.0 / (r.err.mse * r.time())); }},
+            {"mse_indirect", [](const Row& r) { return num(r.err.mseIndirect); }},
+            {"rel_mse_indirect", [](const Row& r) { return num(r.err.relMseIndirect); }},
+            {"image", [](const Row& r) { return r.snap["image"].get<std::string>(); }},
+            {"reference", [](const Row& r) { return r.truth.refRel; }},
+            {"variance_repeats", [](const Row& r) { return num(r.group.varRepeats); }},
+            {"ref_variance", [](const Row& r) { return num(r.truth.refVar); }},
+            {"ref_variance_indirect", [](const Row& r) { return num(r.truth.refVarIndirect); }},
+        };
+        // Per pixel class, most luminous first: mse_C, rel_mse_C, pixels_C.
+        for (int c = kPixelClassCount - 1; c >= 0; --c) {
+            const std::string name = kPixelClassNames[c];
+            v.push_back({"mse_" + name, [c](const Row& r) { return num(r.err.mseClass[c]); }});
+            v.push_back({"rel_mse_" + name, [c](const Row& r) { return num(r.err.relMseClass[c]); }});
+            v.push_back({"pixels_" + name, [c](const Row& r) { return std::to_string(r.truth.classes.count[c]); }});
+        }
+        return v;
+    }();
+    return cols;
+}
+
+std::string csvLine(const std::vector<std::string>& cells) {
+    std::string s;
+    for (size_t i = 0; i < cells.size(); ++i) s += (i ? "," : "") + cells[i];
+    return s + "\n";
+}
+
+std::string csvHeader() {
+    std::vector<std::string> names;
+    for (const Column& c : csvColumns()) names.push_back(c.name);
+    return csvLine(names);
+}
+
+std::string csvRow(const Row& row) {
+    std::vector<std::string> cells;
+    for (const Column& c : csvColumns()) cells.push_back(c.value(row));
+    return csvLine(cells);
+}
+
+// The rows of one (scene, label, budget): one per repeat.
+std::string groupRows(const Plan& p, const SceneEntry& s, size_t b, const Group& g, const SceneTruth& t) {
+    std::string rows;
+    for (size_t k = 0; k < g.runs.size(); ++k) {
+        const ErrorStats e = errorOf(g.images[k], t.ref.pixels, t.classes);
+        double mean = 0;
+        for (float v : g.images[k]) mean += v;
+        mean /= double(g.images[k].size());
+        rows += csvRow({p.cfg, s, *g.runs[k], b, g.snaps[k], mean, e, g, t});
+    }
+    return rows;
+}
+
+// experiments/plot_experiment.py on the folder (TESTBED_PLOT_SCRIPT overrides the script).
+void plotAndSummarise(const std::string& out, bool quiet) {
     std::string script = "experiments/plot_experiment.py";
 #ifdef TESTBED_SOURCE_DIR
     script = std::string(TESTBED_SOURCE_DIR) + "/" + script;
@@ -487,6 +612,28 @@ void finish(const Plan& p, const std::string& out, const std::atomic<bool>* canc
     if (const char* e = std::getenv("TESTBED_PLOT_SCRIPT")) script = e;
     const std::string cmd = "/usr/bin/python3 '" + script + "' '" + out + "'" + (quiet ? " >/dev/null" : "");
     if (std::system(cmd.c_str()) != 0) throw std::runtime_error("plots and summary failed: " + cmd);
+}
+
+// References and pixel classes, errors, per-budget mean and variance over
+// repeats, runs.csv, then the plots and summary.md.
+void finish(const Plan& p, const std::string& out, const std::atomic<bool>* cancel, bool quiet) {
+    const ExperimentConfig& c = p.cfg;
+    std::map<std::string, json> records = readRecords(p, out);
+    std::string csv = csvHeader();
+    for (const SceneEntry& s : p.scenes) {
+        const SceneTruth truth = sceneTruth(p, s, out, cancel, quiet);
+        for (const LabelSpec& l : c.labels)
+            for (size_t b = 0; b < c.budget.values.size(); ++b) {
+                Group g = readGroup(p, s, l, b, records, out, truth.ref.pixels.size());
+                if (g.runs.empty()) continue;  // a label limited to other scenes
+                overRepeats(g, truth);
+                writeGroupImages(p, s, l, b, g, out);
+                csv += groupRows(p, s, b, g, truth);
+            }
+    }
+    writeTextFile(out + "/runs.csv", csv);
+    if (!quiet) std::fprintf(stderr, "wrote %s/runs.csv (%zu runs x %zu budgets)\n", out.c_str(), p.runs.size(), c.budget.values.size());
+    plotAndSummarise(out, quiet);
 }
 
 std::string defaultOut(const Plan& p) { return "results/" + p.cfg.name + (p.quick ? "_quick" : ""); }

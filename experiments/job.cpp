@@ -14,6 +14,7 @@
 #include "../core/parser.h"
 #include "../core/scene.h"
 #include "../integrators/registry.h"
+#include "pixel_classes.h"
 
 namespace tb {
 
@@ -42,104 +43,50 @@ std::string gitRevision() {
 namespace {
 nlohmann::json vec(Vec3 v) { return {v.x, v.y, v.z}; }
 
-// Pixels away from any directly seen luminaire: a small bright light
-// dominates an image's RMSE through its antialiased edge, so the error
-// elsewhere is reported apart. A pixel is excluded if any of 8 x 8 probe rays
-// in it, or in a neighbouring pixel, hits a luminaire (the 0.1 m fixture of
-// scene4 is seen nearly edge-on: a sliver thinner than a pixel).
-std::vector<char> indirectMask(const Scene& scene, const Camera& camera) {
-    const int W = camera.width(), H = camera.height();
-    std::vector<char> seesLight(size_t(W) * H, 0), mask(size_t(W) * H, 1);
-    for (int y = 0; y < H; ++y)
-        for (int x = 0; x < W; ++x)
-            for (int k = 0; k < 64 && !seesLight[size_t(y) * W + x]; ++k) {
-                const auto hit = scene.intersect(
-                    camera.generateRay(float(x) + (float(k % 8) + 0.5f) / 8, float(y) + (float(k / 8) + 0.5f) / 8));
-                if (hit && scene.material(hit->prim).isEmissive()) seesLight[size_t(y) * W + x] = 1;
-            }
-    for (int y = 0; y < H; ++y)
-        for (int x = 0; x < W; ++x)
-            for (int dy = -1; dy <= 1; ++dy)
-                for (int dx = -1; dx <= 1; ++dx) {
-                    const int xx = x + dx, yy = y + dy;
-                    if (xx >= 0 && yy >= 0 && xx < W && yy < H && seesLight[size_t(yy) * W + xx]) mask[size_t(y) * W + x] = 0;
-                }
-    return mask;
-}
-
 std::string siblingPath(const std::string& exr, const std::string& suffix) {
     std::filesystem::path p(exr);
     p.replace_extension("");
     return p.string() + suffix;
 }
-}  // namespace
 
-ImageError compareImages(const std::vector<float>& img, const std::vector<float>& ref, const std::vector<char>* mask) {
-    ImageError e;
-    double se = 0, ae = 0, sum = 0, seIndirect = 0;
-    for (size_t i = 0; i < img.size(); ++i) {
-        const double d = double(img[i]) - ref[i];
-        se += d * d, ae += std::fabs(d), sum += ref[i];
-        if (mask && (*mask)[i]) seIndirect += d * d, ++e.indirectPixels;
-    }
-    e.rmseIndirect = e.indirectPixels > 0 ? std::sqrt(seIndirect / e.indirectPixels) : 0;
-    const double n = double(img.size());
-    e.rmse = std::sqrt(se / n);
-    e.mae = ae / n;
-    e.relRmse = sum > 0 ? e.rmse / (sum / n) : 0;
-    return e;
-}
-
-std::vector<char> indirectPixelMask(const JobSpec& spec) {
-    const Scene scene(parseSceneFile(resolveScenePath(spec.scene)));
-    return indirectMask(scene, Camera(spec.camera, spec.width, spec.height));
-}
-
-JobResult runJob(const JobSpec& spec) {
+// The spec's own values, before anything is read.
+void checkSpec(const JobSpec& spec) {
     if (!spec.out.empty() && std::filesystem::path(spec.out).extension() != ".exr")
         throw std::runtime_error("--out " + spec.out + ": expected a file name ending in .exr");
     if (spec.width <= 0 || spec.height <= 0) throw std::runtime_error("--width and --height must be positive");
     if (spec.maxBounces < 0) throw std::runtime_error("--max-bounces must be >= 0");
     if (spec.render.spp <= 0 && spec.render.timeLimit <= 0) throw std::runtime_error("--spp must be positive (or give --time)");
-    const ParamMap params = validatedParams(spec.integrator, ParamMap::fromStrings(spec.params));
-    auto integrator = makeIntegrator(spec.integrator, params);
+}
 
-    // The film's share first, before reading or building anything large.
-    const int layers = 1 + static_cast<int>(integrator->extraLayers().size());
-    const std::string runName = std::to_string(spec.width) + "x" + std::to_string(spec.height) + " with " + spec.integrator;
-    MemoryBudget budget{filmBytes(spec.width, spec.height, layers, !spec.reference.empty()), 0};
-    checkMemory(budget, spec.maxMemoryBytes, runName);
+// The reference image, checked to be the spec's size.
+Image readReference(const JobSpec& spec) {
+    Image reference = readExr(spec.reference, {spec.maxInputBytes, uint64_t(1) << 28, spec.width, spec.height, ""});
+    if (reference.width != spec.width || reference.height != spec.height)
+        throw std::runtime_error("--reference " + spec.reference + ": image is " + std::to_string(reference.width) + "x" +
+                                 std::to_string(reference.height) + ", expected " + std::to_string(spec.width) + "x" +
+                                 std::to_string(spec.height));
+    return reference;
+}
 
-    Image reference;
-    if (!spec.reference.empty()) {
-        reference = readExr(spec.reference, {spec.maxInputBytes, uint64_t(1) << 28, spec.width, spec.height, ""});
-        if (reference.width != spec.width || reference.height != spec.height)
-            throw std::runtime_error("--reference " + spec.reference + ": image is " + std::to_string(reference.width) + "x" +
-                                     std::to_string(reference.height) + ", expected " + std::to_string(spec.width) + "x" +
-                                     std::to_string(spec.height));
-    }
-    const std::string path = resolveScenePath(spec.scene);
-    const SceneDesc desc = parseSceneFile(path, spec.maxInputBytes);
-    if (desc.luminaireCount() == 0) std::fprintf(stderr, "warning: %s has no luminaires; the image will be black\n", path.c_str());
-    const Scene scene(desc);
-    const Camera camera(spec.camera, spec.width, spec.height);
-    RenderContext ctx{scene, camera, spec.maxBounces, spec.forced, spec.seed};
-    budget.integrator = integrator->memoryEstimate(ctx);
-    checkMemory(budget, spec.maxMemoryBytes, runName);
-
-    RenderOutput ro = render(ctx, *integrator, spec.render, spec.onPass);
+// The render's film, layers and facts as a JobResult (no error, no sidecar yet).
+JobResult resultOf(const RenderOutput& ro, const Scene& scene, Integrator& integrator) {
     JobResult res;
     res.stats = ro.stats;
     res.image = ro.film.image(0, ro.stats.spp);
-    res.extraLayerNames = integrator->extraLayers();
+    res.extraLayerNames = integrator.extraLayers();
     for (int l = 1; l < ro.film.layers(); ++l) res.extraLayers.push_back(ro.film.image(l, ro.stats.spp));
     double sum = 0;
     for (float v : res.image) sum += v;
     res.meanRadiance = sum / double(res.image.size());
     res.sceneFeatures = scene.features().describe();
-    res.effects = integrator->effects();
-    integrator->reportStats(res.integratorStats);
+    res.effects = integrator.effects();
+    integrator.reportStats(res.integratorStats);
+    return res;
+}
 
+// The JSON sidecar (also the EXR's header attributes): what was run, how, and what it measured.
+nlohmann::json sidecarOf(const JobSpec& spec, const JobResult& res, const ParamMap& params, const std::string& path,
+                         const SceneDesc& desc) {
     const double secs = std::max(res.stats.seconds, 1e-9);
     const auto& c = res.stats.counters;
     nlohmann::json j;
@@ -179,14 +126,10 @@ JobResult runJob(const JobSpec& spec) {
         for (const auto& [k, v] : res.integratorStats.text) is[k] = v;
         j["integrator_stats"] = is;
     }
-    if (!spec.reference.empty()) {
-        res.hasError = true;
-        const std::vector<char> mask = indirectMask(scene, camera);
-        res.error = compareImages(res.image, reference.pixels, &mask);
+    if (res.hasError)
         j["reference"] = {{"path", spec.reference}, {"rmse", res.error.rmse}, {"rel_rmse", res.error.relRmse},
                           {"mae", res.error.mae}, {"rmse_indirect", res.error.rmseIndirect},
                           {"indirect_pixels", res.error.indirectPixels}};
-    }
     j["git_revision"] = gitRevision();
     j["command_line"] = spec.commandLine;
     {
@@ -200,21 +143,78 @@ JobResult runJob(const JobSpec& spec) {
         for (size_t l = 0; l < res.extraLayers.size(); ++l) files.push_back(siblingPath(spec.out, "." + res.extraLayerNames[l] + ".exr"));
         j["files"] = files;
     }
-    res.sidecarJson = j.dump(2) + "\n";
+    return j;
+}
 
-    if (!spec.out.empty()) {
-        std::filesystem::path dir = std::filesystem::path(spec.out).parent_path();
-        if (!dir.empty()) std::filesystem::create_directories(dir);
-        Image img{spec.width, spec.height, res.image, {}};
-        for (auto& [k, v] : j.items()) img.metadata[k] = v.is_string() ? v.get<std::string>() : v.dump();
-        writeExr(spec.out, img);
-        writePng(siblingPath(spec.out, ".png"), img, spec.white, spec.gamma);
-        for (size_t l = 0; l < res.extraLayers.size(); ++l) {
-            Image layer{spec.width, spec.height, res.extraLayers[l], {{"layer", res.extraLayerNames[l]}}};
-            writeExr(siblingPath(spec.out, "." + res.extraLayerNames[l] + ".exr"), layer);
-        }
-        writeTextFile(siblingPath(spec.out, ".json"), res.sidecarJson);
+// The EXR (sidecar facts in its header), its PNG preview, one EXR per extra layer, the sidecar.
+void writeJobFiles(const JobSpec& spec, const JobResult& res, const nlohmann::json& sidecar) {
+    std::filesystem::path dir = std::filesystem::path(spec.out).parent_path();
+    if (!dir.empty()) std::filesystem::create_directories(dir);
+    Image img{spec.width, spec.height, res.image, {}};
+    for (auto& [k, v] : sidecar.items()) img.metadata[k] = v.is_string() ? v.get<std::string>() : v.dump();
+    writeExr(spec.out, img);
+    writePng(siblingPath(spec.out, ".png"), img, spec.white, spec.gamma);
+    for (size_t l = 0; l < res.extraLayers.size(); ++l) {
+        Image layer{spec.width, spec.height, res.extraLayers[l], {{"layer", res.extraLayerNames[l]}}};
+        writeExr(siblingPath(spec.out, "." + res.extraLayerNames[l] + ".exr"), layer);
     }
+    writeTextFile(siblingPath(spec.out, ".json"), res.sidecarJson);
+}
+}  // namespace
+
+ImageError compareImages(const std::vector<float>& img, const std::vector<float>& ref, const std::vector<char>* mask) {
+    ImageError e;
+    double se = 0, ae = 0, sum = 0, seIndirect = 0;
+    for (size_t i = 0; i < img.size(); ++i) {
+        const double d = double(img[i]) - ref[i];
+        se += d * d, ae += std::fabs(d), sum += ref[i];
+        if (mask && (*mask)[i]) seIndirect += d * d, ++e.indirectPixels;
+    }
+    e.rmseIndirect = e.indirectPixels > 0 ? std::sqrt(seIndirect / e.indirectPixels) : 0;
+    const double n = double(img.size());
+    e.rmse = std::sqrt(se / n);
+    e.mae = ae / n;
+    e.relRmse = sum > 0 ? e.rmse / (sum / n) : 0;
+    return e;
+}
+
+PixelClasses pixelClasses(const JobSpec& spec) {
+    const Scene scene(parseSceneFile(resolveScenePath(spec.scene)));
+    return computePixelClasses(scene, Camera(spec.camera, spec.width, spec.height));
+}
+
+std::vector<char> indirectPixelMask(const JobSpec& spec) { return pixelClasses(spec).restMask(); }
+
+JobResult runJob(const JobSpec& spec) {
+    checkSpec(spec);
+    const ParamMap params = validatedParams(spec.integrator, ParamMap::fromStrings(spec.params));
+    auto integrator = makeIntegrator(spec.integrator, params);
+
+    // The film's share first, before reading or building anything large.
+    const int layers = 1 + static_cast<int>(integrator->extraLayers().size());
+    const std::string runName = std::to_string(spec.width) + "x" + std::to_string(spec.height) + " with " + spec.integrator;
+    MemoryBudget budget{filmBytes(spec.width, spec.height, layers, !spec.reference.empty()), 0};
+    checkMemory(budget, spec.maxMemoryBytes, runName);
+
+    const Image reference = spec.reference.empty() ? Image{} : readReference(spec);
+    const std::string path = resolveScenePath(spec.scene);
+    const SceneDesc desc = parseSceneFile(path, spec.maxInputBytes);
+    if (desc.luminaireCount() == 0) std::fprintf(stderr, "warning: %s has no luminaires; the image will be black\n", path.c_str());
+    const Scene scene(desc);
+    const Camera camera(spec.camera, spec.width, spec.height);
+    RenderContext ctx{scene, camera, spec.maxBounces, spec.forced, spec.seed};
+    budget.integrator = integrator->memoryEstimate(ctx);
+    checkMemory(budget, spec.maxMemoryBytes, runName);
+
+    JobResult res = resultOf(render(ctx, *integrator, spec.render, spec.onPass), scene, *integrator);
+    if (!spec.reference.empty()) {
+        res.hasError = true;
+        const std::vector<char> mask = computePixelClasses(scene, camera).restMask();
+        res.error = compareImages(res.image, reference.pixels, &mask);
+    }
+    const nlohmann::json sidecar = sidecarOf(spec, res, params, path, desc);
+    res.sidecarJson = sidecar.dump(2) + "\n";
+    if (!spec.out.empty()) writeJobFiles(spec, res, sidecar);
     return res;
 }
 

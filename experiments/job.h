@@ -9,6 +9,7 @@
 #include "../core/camera.h"
 #include "../core/input_file.h"
 #include "../core/render.h"
+#include "pixel_classes.h"
 
 namespace tb {
 
@@ -59,8 +60,10 @@ JobResult runJob(const JobSpec& spec);
 
 std::string gitRevision();
 
-// Pixels of spec's image (scene, camera, size) that see no luminaire directly,
-// nor in a neighbouring pixel: the mask of ImageError::rmseIndirect.
+// The pixel classes (pixel_classes.h) of spec's image: its scene, camera and size.
+PixelClasses pixelClasses(const JobSpec& spec);
+// Pixels of spec's image that see no luminaire directly, nor in a neighbouring
+// pixel (class rest): the mask of ImageError::rmseIndirect.
 std::vector<char> indirectPixelMask(const JobSpec& spec);
 
 }  // namespace tb

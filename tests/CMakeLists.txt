@@ -1,6 +1,6 @@
 include(GoogleTest)
 # One executable per area keeps rebuilds small; all share testbed_jobs.
-foreach(t parser_test scene_files_test sampling_test integrator_test mis_test photon_test light_sampler_test experiment_config_test medium_test sampler_test)
+foreach(t parser_test scene_files_test sampling_test integrator_test mis_test photon_test light_sampler_test experiment_config_test medium_test sampler_test pixel_classes_test)
   add_executable(${t} ${t}.cpp)
   target_link_libraries(${t} PRIVATE testbed_jobs GTest::gtest_main)
   target_compile_definitions(${t} PRIVATE TESTBED_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
@@ -16,7 +16,7 @@ set_tests_properties(harness PROPERTIES TIMEOUT 600)
 add_test(NAME scripts COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts_test.sh ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR})
 set_tests_properties(scripts PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)
 
-# Hostile input (issue 10): input-file gate, cloud reader, EXR header checks, memory budget.
+# Hostile input: input-file gate, cloud reader, EXR header checks, memory budget.
 add_executable(hostile_test hostile_test.cpp)
 target_link_libraries(hostile_test PRIVATE testbed_jobs GTest::gtest_main)
 target_compile_definitions(hostile_test PRIVATE TESTBED_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

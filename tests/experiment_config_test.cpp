@@ -41,6 +41,7 @@ label = "pt_nonee"
 integrator = "pt"
 params = { nee = false, rr_depth = 4 }
 sampler = "sobol"
+scenes = ["scene7.geom"]
 
 [quick]
 width = 8
@@ -95,6 +96,8 @@ TEST(ExperimentConfig, ParsesEveryKey) {
     EXPECT_EQ(c.labels[0].sampler, "sobol");                    // inherited
     EXPECT_EQ(c.labels[1].sampler, "sobol");
     EXPECT_EQ(c.reference.sampler, "sobol");
+    EXPECT_TRUE(c.labels[0].scenes.empty());  // every scene
+    EXPECT_EQ(c.labels[1].scenes, std::vector<std::string>{"scene7.geom"});
     // A top-level sampler is every label's and the reference's unless they name their own.
     std::string text = kGood;
     text.replace(text.find("threads"), 0, "sampler = \"independent\"\n");
@@ -116,15 +119,16 @@ TEST(ExperimentConfig, ParsesEveryKey) {
 }
 
 TEST(ExperimentConfig, CommittedConfigsParse) {
-    for (const char* f : {"small_lights.toml", "samplers.toml"}) {
+    for (const char* f : {"small_lights.toml", "samplers.toml", "bdpt_emission.toml", "bdpt_emission_paired.toml",
+                          "many_lights.toml", "photon_bias.toml", "samplers_scene10.toml"}) {
         const std::string path = std::string(TESTBED_SOURCE_DIR) + "/experiments/configs/" + f;
         std::ifstream in(path);
         ASSERT_TRUE(in) << path;
         std::stringstream s;
         s << in.rdbuf();
         const tb::ExperimentConfig c = tb::parseExperimentConfig(s.str(), path);
-        if (std::string(f) == "small_lights.toml") {  // issue 2's requirements
-            EXPECT_GE(c.budget.values.size(), 5u) << "the issue asks for a ladder of at least five budgets";
+        if (std::string(f) == "small_lights.toml") {  // enough points for a curve and a fitted slope
+            EXPECT_GE(c.budget.values.size(), 5u) << "the error-against-time study needs a ladder of at least five budgets";
             EXPECT_GE(c.repeats, 4);
         }
         EXPECT_TRUE(c.quick.has_value());
@@ -191,6 +195,8 @@ INSTANTIATE_TEST_SUITE_P(
         Case{"reference sampler", edit("seconds = 2.5", "seconds = 2.5\nsampler = \"zsobol\""),
              {"reference.sampler: unknown sampler 'zsobol'"}},
         Case{"top-level sampler", edit("threads", "sampler = 3\nthreads"), {"sampler: expected a string, got 3"}},
+        Case{"label scenes", edit("scenes = [\"scene7.geom\"]\n", "scenes = [\"scene9.geom\"]\n"),
+             {"cfg.toml:31:", "integrators[1].scenes: expected scenes of the top-level 'scenes', \"scene9.geom\" is not one"}},
         Case{"label duplicate", edit("label = \"pt_nonee\"", "label = \"pt\""), {"integrators[1].label: expected a unique label"}},
         Case{"label missing", edit("label = \"pt\"\n", ""), {"integrators[0].label: missing"}},
         Case{"integrators not tables", "integrators = 1\n" + std::string(kGood).substr(0, std::string(kGood).find("[[integrators]]")),

@@ -1,0 +1,112 @@
+// Pixel classes (experiments/pixel_classes.h) on scene4, whose one luminaire
+// is the 0.1 m square x, z in [-0.05, 0.05] at y = 2.8, facing down, with
+// nothing between it and a camera below it.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "../core/camera.h"
+#include "../core/scene.h"
+#include "../experiments/pixel_classes.h"
+#include "test_util.h"
+
+namespace {
+
+using tb::PixelClass;
+
+int64_t count(const tb::PixelClasses& pc, PixelClass c) { return pc.count[static_cast<int>(c)]; }
+
+void expectPartition(const tb::PixelClasses& pc) {
+    std::array<int64_t, tb::kPixelClassCount> n{};
+    for (PixelClass c : pc.cls) ++n[static_cast<int>(c)];
+    EXPECT_EQ(n, pc.count);  // the counts are those of the per-pixel classes
+    int64_t total = 0;
+    for (int64_t k : pc.count) total += k;
+    EXPECT_EQ(total, int64_t(pc.width) * pc.height);  // every pixel in exactly one class
+    EXPECT_EQ(pc.cls.size(), size_t(pc.width) * pc.height);
+}
+
+// Looking straight up at the fixture from 2 m below it (camera at y = 0.8),
+// 16 x 16 pixels, tan(vfov / 2) = 0.08: the raster distance is
+// 8 / 0.08 = 100 pixels, so the 0.1 m square spans 0.1 / 2 * 100 = 5 pixels
+// centred on the image centre (8, 8), raster [5.5, 10.5] on both axes. Probes
+// sit at 1/16, 3/16, ... of a pixel, never on the edge at x.5. Hence
+//   luminaire:      pixels 6..9 on both axes, wholly inside: 4 x 4 = 16
+//   luminaire_edge: pixels 5..10 on both axes less those: 6 x 6 - 16 = 20
+//                   (pixel 5 covers [5, 6]: half of its probes hit)
+//   beside:         pixels 4..11 on both axes less 5..10: 8 x 8 - 36 = 28
+//   rest:           16 x 16 - 64 = 192
+TEST(PixelClasses, Scene4HeadOnCountsFromTheGeometry) {
+    const auto scene = tbtest::loadScene("scene4.geom");
+    tb::CameraParams cp;
+    cp.lookfrom = {0, 0.8f, 0};
+    cp.lookat = {0, 2.8f, 0};
+    cp.vup = {0, 0, 1};
+    cp.vfovDeg = float(2 * std::atan(0.08) * 180 / M_PI);
+    const tb::PixelClasses pc = tb::computePixelClasses(*scene, tb::Camera(cp, 16, 16));
+    expectPartition(pc);
+    EXPECT_EQ(count(pc, PixelClass::luminaire), 16);
+    EXPECT_EQ(count(pc, PixelClass::luminaireEdge), 20);
+    EXPECT_EQ(count(pc, PixelClass::beside), 28);
+    EXPECT_EQ(count(pc, PixelClass::rest), 192);
+    for (int y = 0; y < 16; ++y)
+        for (int x = 0; x < 16; ++x) {
+            const auto in = [&](int lo, int hi) { return x >= lo && x <= hi && y >= lo && y <= hi; };
+            const PixelClass want = in(6, 9) ? PixelClass::luminaire : in(5, 10) ? PixelClass::luminaireEdge
+                                  : in(4, 11) ? PixelClass::beside : PixelClass::rest;
+            EXPECT_EQ(pc.at(x, y), want) << "pixel " << x << ", " << y;
+        }
+}
+
+// The default camera sees the fixture nearly edge-on. Counts derived without
+// tracing rays: the square's corners projected to the raster (Camera::connect),
+// then each probe tested against the projected convex quadrilateral (the
+// fixture is unoccluded from the camera).
+TEST(PixelClasses, Scene4DefaultCameraMatchesTheProjectedSquare) {
+    const auto scene = tbtest::loadScene("scene4.geom");
+    const int W = 32, H = 24, P = tb::kProbesPerAxis;
+    const tb::Camera camera(tb::CameraParams{}, W, H);
+    const tb::PixelClasses pc = tb::computePixelClasses(*scene, camera);
+    expectPartition(pc);
+    float qx[4], qy[4];
+    const float cx[4] = {-0.05f, 0.05f, 0.05f, -0.05f}, cz[4] = {-0.05f, -0.05f, 0.05f, 0.05f};
+    for (int i = 0; i < 4; ++i) {
+        const auto c = camera.connect({cx[i], 2.8f, cz[i]});
+        ASSERT_TRUE(c) << "corner " << i << " outside the image";
+        qx[i] = c->rasterX, qy[i] = c->rasterY;
+    }
+    const auto inside = [&](float x, float y) {  // same side of all four edges
+        int pos = 0, neg = 0;
+        for (int i = 0; i < 4; ++i) {
+            const int j = (i + 1) % 4;
+            const float e = (qx[j] - qx[i]) * (y - qy[i]) - (qy[j] - qy[i]) * (x - qx[i]);
+            pos += e > 0, neg += e < 0;
+        }
+        return pos == 0 || neg == 0;
+    };
+    std::vector<int> hits(size_t(W) * H, 0);
+    for (int y = 0; y < H; ++y)
+        for (int x = 0; x < W; ++x)
+            for (int k = 0; k < P * P; ++k)
+                hits[size_t(y) * W + x] += inside(float(x) + (float(k % P) + 0.5f) / P, float(y) + (float(k / P) + 0.5f) / P);
+    int64_t full = 0, some = 0;
+    for (int h : hits) full += h == P * P, some += h > 0 && h < P * P;
+    EXPECT_EQ(count(pc, PixelClass::luminaire), full);
+    EXPECT_EQ(count(pc, PixelClass::luminaireEdge), some);
+    EXPECT_GT(some, 0);
+    std::printf("scene4 at %dx%d: %lld luminaire, %lld luminaire_edge, %lld beside, %lld rest\n", W, H,
+                (long long)count(pc, PixelClass::luminaire), (long long)count(pc, PixelClass::luminaireEdge),
+                (long long)count(pc, PixelClass::beside), (long long)count(pc, PixelClass::rest));
+    // rest is the complement of the luminaire pixels and their 8 neighbours.
+    const std::vector<char> rest = pc.restMask();
+    for (int y = 0; y < H; ++y)
+        for (int x = 0; x < W; ++x) {
+            bool near = false;
+            for (int dy = -1; dy <= 1; ++dy)
+                for (int dx = -1; dx <= 1; ++dx)
+                    if (x + dx >= 0 && y + dy >= 0 && x + dx < W && y + dy < H) near |= hits[size_t(y + dy) * W + x + dx] > 0;
+            EXPECT_EQ(bool(rest[size_t(y) * W + x]), !near) << "pixel " << x << ", " << y;
+        }
+}
+
+}  // namespace
