@@ -1,13 +1,12 @@
 #!/usr/bin/python3
-"""Issue 12's tables from the experiment experiments/configs/bdpt_emission.toml.
+"""The directly-seen-emission tables from experiments/configs/bdpt_emission.toml.
 
 Reads DIR/runs.csv (testbed --experiment) and writes DIR/report.md and
 DIR/report.csv: per scene and label, at the largest time budget, the medians
 over repeats of spp, RMSE and efficiency 1 / (MSE * time) over the whole image,
-away from the luminaires (the harness's mask: pixels not seeing one, nor next
-to one) and on the luminaire pixels (the rest: MSE_lum = (N MSE - N_ind
-MSE_ind) / (N - N_ind), with N_ind from the mask, read with one 1-spp render
-of the CLI's --reference). Then the issue's targets: the default's efficiency
+away from the luminaires (pixel class rest: no luminaire seen in the pixel
+nor a neighbour) and on the luminaire pixels (the other classes, pooled from
+runs.csv's per-class columns). Then the targets: the default's efficiency
 against the best bdpt choice on each scene, the directly seen ceiling of
 scene1 and scene2 against emission=camera, and bdpt against pt at equal time
 compared with their per-sample cost ratio.
@@ -15,34 +14,23 @@ compared with their per-sample cost ratio.
 Usage: experiments/bdpt_emission_report.py [DIR] [--default LABEL]
 """
 import argparse
-import csv
-import json
 import math
 import os
-import statistics
-import subprocess
-import tempfile
 from collections import defaultdict
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+import tbreport as tb
+
+ROOT = tb.ROOT
+LUM = ["luminaire", "luminaire_edge", "beside"]  # every class but rest
 BDPT_CHOICES = ["bdpt_veach_power", "bdpt_veach_balance", "bdpt_camera_power", "bdpt_footprint_power",
                 "bdpt_footprint_balance", "bdpt_footprint_power_vmis", "bdpt_footprint_balance_vmis"]
 
 
-def indirect_pixels(tb, scene, ref, w, h):
-    with tempfile.TemporaryDirectory() as tmp:
-        out = os.path.join(tmp, "x.exr")
-        subprocess.run([tb, "-q", "--integrator", "pt", "--scene", scene, "--spp", "1", "--width", str(w), "--height",
-                        str(h), "--reference", ref, "--out", out], check=True, stdout=subprocess.DEVNULL)
-        return json.load(open(out[:-4] + ".json"))["reference"]["indirect_pixels"]
-
-
-def paired_table(d, tb, default):
+def paired_table(d, default):
     """Equal spp, same seeds: the MSE ratio of two labels per repeat (same paths,
     other weights), median over repeats, at the largest spp budget."""
-    rows = list(csv.DictReader(open(os.path.join(d, "runs.csv"), newline="")))
-    top = max(float(r["budget"]) for r in rows)
-    rows = [r for r in rows if float(r["budget"]) == top]
+    rows = tb.at_budget(tb.read_runs(d))
+    top = rows[0]["budget"]
     pairs = [("bdpt_footprint_power", "bdpt_veach_power", "footprint / veach (power)"),
              ("bdpt_footprint_balance", "bdpt_veach_balance", "footprint / veach (balance)"),
              ("bdpt_footprint_balance", "bdpt_footprint_power", "balance / power (footprint)"),
@@ -51,11 +39,7 @@ def paired_table(d, tb, default):
              ("bdpt_footprint_power_vmis", "bdpt_footprint_power", "vmis / plain (footprint, power)")]
     present = {r["label"] for r in rows}
     pairs = [p for p in pairs if p[0] in present and p[1] in present]
-    scenes = []
-    for r in rows:
-        if r["scene"] not in scenes:
-            scenes.append(r["scene"])
-    W, H = 160, 120
+    scenes = tb.ordered(r["scene"] for r in rows)
     out = [f"\n## Paired, equal spp ({os.path.relpath(d, ROOT)}: {top:g} spp, same seeds, so the two labels of a "
            "pair trace the same paths)\n",
            "MSE ratio A / B, median over repeats of the per-repeat ratio (< 1: A better); whole image / away from "
@@ -63,24 +47,21 @@ def paired_table(d, tb, default):
            "| scene | " + " | ".join(p[2] for p in pairs) + f" | {default} / best bdpt choice (whole) |",
            "|---|" + "---|" * (len(pairs) + 1)]
     for s in scenes:
-        ref = os.path.join(d, next(r["reference"] for r in rows if r["scene"] == s))
-        ni = indirect_pixels(tb, s + ".geom", ref, W, H)
-        N = W * H
         cells = []
         for A, B, _ in pairs:
             ra = {r["repeat"]: r for r in rows if r["scene"] == s and r["label"] == A}
             rb = {r["repeat"]: r for r in rows if r["scene"] == s and r["label"] == B}
             def lum(r):
-                return (N * float(r["mse"]) - ni * float(r["mse_indirect"])) / (N - ni)
+                return tb.class_mse(r, LUM)
             ks = sorted(set(ra) & set(rb))
-            w = statistics.median(float(ra[k]["mse"]) / float(rb[k]["mse"]) for k in ks)
-            i = statistics.median(float(ra[k]["mse_indirect"]) / float(rb[k]["mse_indirect"]) for k in ks)
-            l = statistics.median(lum(ra[k]) / lum(rb[k]) for k in ks if lum(rb[k]) > 0)
+            w = tb.median(ra[k]["mse"] / rb[k]["mse"] for k in ks)
+            i = tb.median(ra[k]["mse_indirect"] / rb[k]["mse_indirect"] for k in ks)
+            l = tb.median(lum(ra[k]) / lum(rb[k]) for k in ks if lum(rb[k]) > 0)
             cells.append(f"{w:.3f} / {i:.3f} / {l:.3f}")
         labs = [l for l in BDPT_CHOICES if l in present]
-        by = {l: {r["repeat"]: float(r["mse"]) for r in rows if r["scene"] == s and r["label"] == l} for l in labs}
+        by = {l: {r["repeat"]: r["mse"] for r in rows if r["scene"] == s and r["label"] == l} for l in labs}
         ks = sorted(set.intersection(*(set(v) for v in by.values())))
-        best = statistics.median(by[default][k] / min(by[l][k] for l in labs) for k in ks)
+        best = tb.median(by[default][k] / min(by[l][k] for l in labs) for k in ks)
         out.append(f"| {s} | " + " | ".join(cells) + f" | {best:.3f} |")
     return out
 
@@ -91,28 +72,13 @@ def main():
     ap.add_argument("--default", default="bdpt_footprint_balance_vmis", help="the label of bdpt's default")
     ap.add_argument("--paired", default=os.path.join(ROOT, "results", "bdpt_emission_paired"),
                     help="folder of experiments/configs/bdpt_emission_paired.toml (equal spp, same seeds)")
-    ap.add_argument("--build", default=os.environ.get("TESTBED_BUILD", os.path.join(ROOT, "build")))
     a = ap.parse_args()
-    tb = os.path.join(a.build, "testbed")
-    rows = list(csv.DictReader(open(os.path.join(a.dir, "runs.csv"), newline="")))
-    budget = max(float(r["budget"]) for r in rows)
-    rows = [r for r in rows if float(r["budget"]) == budget]
-    import tomllib  # noqa: F401  (Python 3.11, Debian 12)
-    cfg = tomllib.load(open(os.path.join(a.dir, "experiment.toml"), "rb"))
-    if json.load(open(os.path.join(a.dir, "experiment.json"))).get("quick"):
-        cfg.update({k: v for k, v in cfg.get("quick", {}).items() if k in ("width", "height", "repeats")})
+    rows = tb.at_budget(tb.read_runs(a.dir))
+    budget = rows[0]["budget"]
+    cfg = tb.read_config(a.dir)
     W, H = cfg["width"], cfg["height"]
     N = W * H
-    scenes, labels = [], []
-    for r in rows:
-        if r["scene"] not in scenes:
-            scenes.append(r["scene"])
-        if r["label"] not in labels:
-            labels.append(r["label"])
-    nind = {}
-    for s in scenes:
-        ref = os.path.join(a.dir, next(r["reference"] for r in rows if r["scene"] == s))
-        nind[s] = indirect_pixels(tb, s + ".geom", ref, W, H)
+    scenes, labels = tb.ordered(r["scene"] for r in rows), tb.ordered(r["label"] for r in rows)
 
     med = defaultdict(dict)  # med[scene][label] = {...}
     for s in scenes:
@@ -121,14 +87,14 @@ def main():
             if not rs:
                 continue
             def m(f):
-                return statistics.median(f(r) for r in rs)
-            t = lambda r: float(r["time_s"])  # noqa: E731
-            mse = lambda r: float(r["mse"])  # noqa: E731
-            mind = lambda r: float(r["mse_indirect"])  # noqa: E731
-            nl = N - nind[s]
-            mlum = lambda r: max(0.0, (N * mse(r) - nind[s] * mind(r)) / nl) if nl > 0 else math.nan  # noqa: E731
+                return tb.median(f(r) for r in rs)
+            t = lambda r: r["time_s"]  # noqa: E731
+            mse = lambda r: r["mse"]  # noqa: E731
+            mind = lambda r: r["mse_indirect"]  # noqa: E731
+            nl = int(sum(rs[0]["pixels_" + c] for c in LUM))
+            mlum = lambda r: tb.class_mse(r, LUM)  # noqa: E731
             med[s][l] = {
-                "repeats": len(rs), "spp": m(lambda r: float(r["spp"])), "time_s": m(t),
+                "repeats": len(rs), "spp": m(lambda r: r["spp"]), "time_s": m(t),
                 "rmse": math.sqrt(m(mse)), "rmse_indirect": math.sqrt(m(mind)),
                 "rmse_lum": math.sqrt(m(mlum)) if nl > 0 else math.nan,
                 "eff": m(lambda r: 1 / (mse(r) * t(r))), "eff_indirect": m(lambda r: 1 / (mind(r) * t(r))),
@@ -138,7 +104,7 @@ def main():
             }
 
     out = []
-    out.append(f"# bdpt: directly seen emission, by measurement (issue 12)\n")
+    out.append("# bdpt: directly seen emission, by measurement\n")
     out.append(f"From `{os.path.relpath(a.dir, ROOT)}/runs.csv` "
                f"(`build/testbed --experiment experiments/configs/bdpt_emission.toml`), summarised by "
                f"`experiments/bdpt_emission_report.py`. {W}x{H}, {cfg['max_bounces']} levels, "
@@ -148,7 +114,7 @@ def main():
                f"{cfg['reference'].get('params', {})}, {cfg['reference'].get('seconds', '')} s, independent seed "
                f"(its own noise adds to every MSE alike). Efficiency = 1 / (MSE x time); 'eff / best' divides by "
                f"the best bdpt choice on that scene. 'lum.' = the pixels that see a luminaire or touch one "
-               f"(the harness's mask), 'away' = the rest. The snapshot images (images/) and the .npy error maps are "
+               f"(the pixel classes other than rest), 'away' = class rest. The snapshot images (images/) and the .npy error maps are "
                f"not committed (300 MB); the config regenerates them.\n")
     for s in scenes:
         out.append(f"\n## {s} ({med[s][labels[0]]['luminaire_pixels']} luminaire pixels of {N})\n")
@@ -186,20 +152,11 @@ def main():
                        f"(camera alone); efficiency there {d['eff_lum'] / c['eff_lum']:.3g}x camera's; "
                        f"veach power: RMSE {med[s]['bdpt_veach_power']['rmse_lum']:.4g}.")
     if a.paired and os.path.exists(os.path.join(a.paired, "runs.csv")):
-        out += paired_table(a.paired, tb, a.default)
-    text = "\n".join(out) + "\n"
-    with open(os.path.join(a.dir, "report.md.tmp"), "w") as f:
-        f.write(text)
-    os.replace(os.path.join(a.dir, "report.md.tmp"), os.path.join(a.dir, "report.md"))
-    with open(os.path.join(a.dir, "report.csv.tmp"), "w", newline="") as f:
-        keys = ["scene", "label"] + list(next(iter(med[scenes[0]].values())).keys())
-        w = csv.DictWriter(f, fieldnames=keys)
-        w.writeheader()
-        for s in scenes:
-            for l, d in med[s].items():
-                w.writerow({"scene": s, "label": l, **d})
-    os.replace(os.path.join(a.dir, "report.csv.tmp"), os.path.join(a.dir, "report.csv"))
-    print(text)
+        out += paired_table(a.paired, a.default)
+    tb.write_report(os.path.join(a.dir, "report.md"), out)
+    keys = ["scene", "label"] + list(next(iter(med[scenes[0]].values())).keys())
+    lines = [",".join(keys)] + [",".join(str(v) for v in [s, l, *d.values()]) for s in scenes for l, d in med[s].items()]
+    tb.write_text(os.path.join(a.dir, "report.csv"), "\n".join(lines) + "\n")
 
 
 if __name__ == "__main__":

@@ -1,16 +1,13 @@
 #!/usr/bin/python3
 """Runs testbed_bench (medians of 5 randomly interleaved repetitions) and writes
 results/bench/: bench.json (Google Benchmark's own JSON, plus a "machine"
-object: CPU model, cores, compiler, the Embree ISA in use) and summary.md, with
-the ratios the README quotes: PT rays/s over raw Embree rays/s per scene, and
-what forcing the specular code onto an all-diffuse scene costs. The README's
-benchmark tables (between the `<!-- bench:... -->` markers) are generated from
-that JSON with --readme.
+object: CPU model, cores, compiler, the Embree ISA in use) and README.md, the
+study's tables: PT rays/s over raw Embree rays/s per scene, bdpt and lt
+throughput, and what forcing the specular code onto an all-diffuse scene costs.
 
-Usage: experiments/bench_report.py [--quick] [--out DIR] [--from-json FILE] [--readme README.md]
+Usage: experiments/bench_report.py [--quick] [--out DIR] [--from-json FILE]
   --quick       one short repetition: a smoke test, not a measurement
   --from-json   render nothing: the tables from an existing bench.json
-  --readme      rewrite the tables between the markers in that README
 """
 import argparse
 import json
@@ -19,7 +16,9 @@ import re
 import subprocess
 import sys
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+import tbreport as tb
+
+ROOT = tb.ROOT
 QUADS = {"scene3": "7 quads", "scene7": "277 quads", "scene10": "27880 quads"}  # scenes/README.md
 
 
@@ -86,27 +85,13 @@ def tables(data, quick):
     return head, {"embree": embree, "integrators": integ, "specular": spec}
 
 
-def update_readme(path, head, blocks):
-    text = open(path).read()
-    for name, lines in blocks.items():
-        pat = re.compile(rf"(<!-- bench:{name} -->\n).*?(<!-- /bench:{name} -->)", re.S)
-        if not pat.search(text):
-            sys.exit(f"{path}: no <!-- bench:{name} --> ... <!-- /bench:{name} --> markers")
-        body = "\n".join(lines) + "\n" + (f"\nThis run: {head}\n" if name == "embree" else "")
-        text = pat.sub(lambda mm: mm.group(1) + body + mm.group(2), text)
-    with open(path + ".tmp", "w") as f:
-        f.write(text)
-    os.replace(path + ".tmp", path)
-
-
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--out", default=os.path.join(ROOT, "results", "bench"))
     ap.add_argument("--from-json")
-    ap.add_argument("--readme")
     a = ap.parse_args()
-    build = os.environ.get("TESTBED_BUILD", os.path.join(ROOT, "build"))
+    build = tb.build_dir()
     os.makedirs(a.out, exist_ok=True)
     raw = os.path.join(a.out, "bench.json")
     if a.from_json:
@@ -114,27 +99,20 @@ def main():
         quick = data.get("machine", {}).get("quick", False)
     else:
         reps = ["--benchmark_repetitions=2", "--benchmark_min_time=0.01"] if a.quick else ["--benchmark_repetitions=5"]
-        subprocess.run([os.path.join(build, "testbed_bench"), *reps,
+        subprocess.run([tb.executable("testbed_bench"), *reps,
                         "--benchmark_report_aggregates_only=true",
                         "--benchmark_enable_random_interleaving=true", "--benchmark_format=json",
                         "--benchmark_out=" + raw + ".tmp", "--benchmark_out_format=json"],
                        check=True, stdout=subprocess.DEVNULL)
         data = json.load(open(raw + ".tmp"))
         data["machine"] = {**machine(build), "quick": a.quick}
-        with open(raw + ".tmp", "w") as f:
-            json.dump(data, f, indent=2)
-        os.replace(raw + ".tmp", raw)
+        tb.write_text(raw, json.dumps(data, indent=2))
         quick = a.quick
     head, blocks = tables(data, quick)
-    lines = [head, "", *blocks["embree"], "", *blocks["integrators"], "",
+    lines = ["# Throughput", "", head, "", "Rays per second, PT against raw Embree:", "", *blocks["embree"], "",
+             "BDPT and LT:", "", *blocks["integrators"], "",
              "What skipping the specular code saves on all-diffuse scene3 (same image, bit for bit):", "", *blocks["specular"]]
-    md = os.path.join(a.out, "summary.md")
-    with open(md + ".tmp", "w") as f:
-        f.write("\n".join(lines) + "\n")
-    os.replace(md + ".tmp", md)
-    if a.readme:
-        update_readme(a.readme, head, blocks)
-    print("\n".join(lines))
+    tb.write_report(os.path.join(a.out, "README.md"), lines)
 
 
 if __name__ == "__main__":

@@ -19,7 +19,7 @@ for i in $(seq 0 10); do
     --max-bounces $bounces --out "$out/scene$i.exr" | sed -n 's/^time */scene'"$i"': /p'
   rm -f "$out/scene$i.exr"  # the PNG and JSON are the gallery; EXRs are regenerated on demand
 done
-# The cloud scenes (issue 7): pt, since bdpt does not handle participating media.
+# The cloud scenes (participating media): pt, since bdpt does not handle participating media.
 for c in cloud cloud64 cloud_small; do
   "$tb" -q --integrator pt --scene $c.geom --spp "$spp" --width "$width" --height "$height" \
     --out "$out/$c.exr" | sed -n 's/^time */'"$c"': /p'

@@ -14,7 +14,6 @@ their variance of the mean (noise around 0 for an unbiased method).
 
 Usage: experiments/plot_experiment.py DIR
 """
-import csv
 import math
 import os
 import statistics
@@ -27,32 +26,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+import tbreport as tb  # noqa: E402
+
 THRESHOLDS = [1e-1, 1e-2, 1e-3]
-
-
-def fnum(s):
-    try:
-        return float(s)
-    except ValueError:
-        return math.nan
-
-
-def load(path):
-    with open(path, newline="") as f:
-        rows = list(csv.DictReader(f))
-    for r in rows:
-        for k in ["budget", "spp", "time_s", "mean", "mse", "rel_mse", "variance", "bias2", "efficiency",
-                  "mse_indirect", "rel_mse_indirect", "variance_repeats", "ref_variance", "ref_variance_indirect"]:
-            r[k] = fnum(r[k])
-    return rows
-
-
-def ordered(seq):
-    seen = []
-    for s in seq:
-        if s not in seen:
-            seen.append(s)
-    return seen
 
 
 def curve(rows, key):
@@ -149,15 +125,25 @@ def plot_maps(d, scene, labels, budget, out):
     save(fig, os.path.join(out, f"{scene}_error_maps.png"))
 
 
-def fmt(v):
-    return "n/a" if v is None or (isinstance(v, float) and math.isnan(v)) else f"{v:.3g}"
+def class_table(srows, labels, last, unit):
+    """Per label at the largest budget: the median MSE per pixel class (runs.csv's class columns)."""
+    names = [c for c in reversed(tb.CLASSES) if srows[0].get("pixels_" + c, 0) > 0]
+    if not names:
+        return []
+    head = ["label", "MSE"] + [f"MSE {c} ({srows[0]['pixels_' + c]:.0f} px)" for c in names]
+    rows = []
+    for label in labels:
+        lr = [r for r in srows if r["label"] == label and r["budget"] == last]
+        rows.append([label, tb.fmt(tb.median(r["mse"] for r in lr))] + [tb.fmt(tb.median(r["mse_" + c] for r in lr)) for c in names])
+    return ["", f"Per pixel class at {last:g} {unit} (medians over repeats; experiments/README.md, \"Pixel classes\"):", "",
+            *tb.md_table(head, rows)]
 
 
 def main():
     if len(sys.argv) != 2:
         sys.exit(__doc__)
     d = sys.argv[1]
-    rows = load(os.path.join(d, "runs.csv"))
+    rows = tb.read_runs(d)
     if not rows:
         sys.exit(f"{d}/runs.csv: no rows")
     out = os.path.join(d, "plots")
@@ -172,9 +158,9 @@ def main():
              "Time to a relMSE is interpolated log-log on the median curve; the slope is the least-squares fit "
              "of log relMSE against log time; efficiency = 1 / (MSE time), its ratio to `pt` at the largest budget. "
              "Written by experiments/plot_experiment.py from runs.csv.", ""]
-    for scene in ordered(r["scene"] for r in rows):
+    for scene in tb.ordered(r["scene"] for r in rows):
         srows = [r for r in rows if r["scene"] == scene]
-        labels = ordered(r["label"] for r in srows)
+        labels = tb.ordered(r["label"] for r in srows)
         plot_curves(scene, labels, srows, out)
         plot_maps(d, scene, labels, f"{last:g} {unit}", out)
         ptl = "pt" if "pt" in labels else next((l for l in labels if any(r["integrator"] == "pt" for r in srows if r["label"] == l)), None)
@@ -195,21 +181,18 @@ def main():
             b2 = lr[0]["bias2"] / med("mse") if med("mse") > 0 else math.nan
             ratio = eff(label, "mse") / eff(ptl, "mse") if ptl else math.nan
             ratio_a = eff(label, "mse_indirect") / eff(ptl, "mse_indirect") if ptl else math.nan
-            lines.append(f"| {label} | {med('spp'):.0f} | {med('time_s'):.3g} s | {fmt(med('rel_mse'))} | {fmt(med('rel_mse_indirect'))} | "
-                         f"{fmt(b2)} | " + " | ".join(time_to(pts, t) for t in THRESHOLDS)
-                         + f" | {fmt(slope(pts))} | {fmt(slope(ptsa))} | {fmt(ratio)} | {fmt(ratio_a)} |")
+            lines.append(f"| {label} | {med('spp'):.0f} | {med('time_s'):.3g} s | {tb.fmt(med('rel_mse'))} | {tb.fmt(med('rel_mse_indirect'))} | "
+                         f"{tb.fmt(b2)} | " + " | ".join(time_to(pts, t) for t in THRESHOLDS)
+                         + f" | {tb.fmt(slope(pts))} | {tb.fmt(slope(ptsa))} | {tb.fmt(ratio)} | {tb.fmt(ratio_a)} |")
         r0 = srows[0]
         floor = [min(r[k] for r in srows if r["label"] == label and r["budget"] == last) for label in labels for k in ["mse"]]
-        lines += ["", f"The reference's own variance, the floor under every MSE of {scene}: {fmt(r0['ref_variance'])} over the image, "
-                  f"{fmt(r0['ref_variance_indirect'])} away from the luminaires (smallest MSE at {last:g} {unit}: "
-                  f"{fmt(min(floor))} over the image, "
-                  f"{fmt(min(r['mse_indirect'] for r in srows if r['budget'] == last))} away)."]
+        lines += ["", f"The reference's own variance, the floor under every MSE of {scene}: {tb.fmt(r0['ref_variance'])} over the image, "
+                  f"{tb.fmt(r0['ref_variance_indirect'])} away from the luminaires (smallest MSE at {last:g} {unit}: "
+                  f"{tb.fmt(min(floor))} over the image, "
+                  f"{tb.fmt(min(r['mse_indirect'] for r in srows if r['budget'] == last))} away)."]
+        lines += class_table(srows, labels, last, unit)
         lines.append("")
-    md = os.path.join(d, "summary.md")
-    with open(md + ".tmp", "w") as f:
-        f.write("\n".join(lines) + "\n")
-    os.replace(md + ".tmp", md)
-    print("\n".join(lines))
+    tb.write_report(os.path.join(d, "summary.md"), lines)
 
 
 if __name__ == "__main__":

@@ -1,128 +1,40 @@
 #!/usr/bin/env python3
-"""Issue 9's table from a samplers study (experiments/configs/samplers.toml).
+"""The samplers table from a samplers study (experiments/configs/samplers.toml,
+or experiments/configs/samplers_scene10.toml: pt alone, on scene10).
 
-Reads OUT/runs.csv and the per-label variance images over the repeats
-(images/SCENE/LABEL/var_BUDGET.exr, read here by a small EXR reader) and writes
-OUT/samplers_report.md: per scene, integrator and sampler, at the largest
-budget, the variance (= MSE: the three integrators are unbiased) over the
-whole image, away from the luminaires and on the hard pixels, the efficiency
-1 / (variance time) and its ratio to the same integrator with `independent`,
-the MSE against the reference, and samples/s. The hard-pixel mask is rebuilt
-like the harness's (a luminaire seen in the pixel or a neighbour) from a
-max-bounces-0 render; its size is checked against the harness's count
-(`testbed --reference` prints it).
-Usage: experiments/samplers_report.py results/samplers [build/testbed]
+Reads OUT/runs.csv, the per-label variance images over the repeats
+(images/SCENE/LABEL/var_BUDGET.exr) and the harness's pixel classes
+(references/SCENE.classes.exr), and writes OUT/samplers_report.md: per scene,
+integrator and sampler, at the largest budget, the variance (= MSE: the three
+integrators are unbiased) over the whole image, away from the luminaires
+(class rest: no luminaire seen in the pixel nor a neighbour) and on the hard
+pixels (the other classes), the efficiency 1 / (variance time) and its ratio
+to the same integrator with `independent`, the MSE against the reference and
+samples/s; then the MSE against the reference per pixel class (runs.csv).
+Usage: experiments/samplers_report.py results/samplers
 """
-import csv
-import re
 import statistics
-import struct
-import subprocess
 import sys
-import zlib
 from collections import defaultdict
 from pathlib import Path
 
+import tbreport as tb
 
-def read_exr_y(path):
-    """The 'Y' channel of a scanline FLOAT EXR (NONE or ZIP compression) as a list, row-major."""
-    b = open(path, "rb").read()
-    assert struct.unpack_from("<I", b, 0)[0] == 20000630, "not an EXR"
-    p = 8
-    attrs = {}
-    while b[p] != 0:
-        e = b.index(b"\0", p); name = b[p:e].decode(); p = e + 1
-        e = b.index(b"\0", p); typ = b[p:e].decode(); p = e + 1
-        size = struct.unpack_from("<i", b, p)[0]; p += 4
-        attrs[name] = (typ, b[p:p + size]); p += size
-    p += 1
-    xmin, ymin, xmax, ymax = struct.unpack("<iiii", attrs["dataWindow"][1])
-    comp = attrs["compression"][1][0]
-    assert comp in (0, 3), f"compression {comp}"
-    chl = attrs["channels"][1]
-    chans, q = [], 0
-    while chl[q] != 0:
-        e = chl.index(b"\0", q); nm = chl[q:e].decode(); q = e + 1
-        ptype = struct.unpack_from("<i", chl, q)[0]; q += 16
-        assert ptype == 2, "FLOAT channels only"
-        chans.append(nm)
-    w, h = xmax - xmin + 1, ymax - ymin + 1
-    lines = 16 if comp == 3 else 1
-    nchunks = (h + lines - 1) // lines
-    offsets = struct.unpack_from(f"<{nchunks}Q", b, p)
-    yi = chans.index("Y")
-    out = [0.0] * (w * h)
-    for off in offsets:
-        y0, size = struct.unpack_from("<ii", b, off)
-        data = b[off + 8: off + 8 + size]
-        n = min(lines, ymax + 1 - y0)
-        raw_size = n * w * 4 * len(chans)
-        if comp == 3 and size < raw_size:
-            t = bytearray(zlib.decompress(data))
-            for i in range(1, len(t)):
-                t[i] = (t[i - 1] + t[i] - 128) & 0xff
-            half = (len(t) + 1) // 2
-            r = bytearray(len(t))
-            r[0::2] = t[:half]
-            r[1::2] = t[half:]
-            data = bytes(r)
-        for l in range(n):
-            row = struct.unpack_from(f"<{w}f", data, (l * len(chans) + yi) * w * 4)
-            y = y0 - ymin + l
-            out[y * w:(y + 1) * w] = row
-    return out, w, h
-
-
-def hard_mask(testbed, out, scene, w, h):
-    """1 where the harness's mask is 0: a luminaire seen directly (max bounces 0, 64 stratified
-    samples per pixel) in the pixel or a neighbour."""
-    tmp = out / "references" / f".{scene}_direct.exr"
-    subprocess.run([testbed, "--scene", f"{scene}.geom", "--width", str(w), "--height", str(h), "--max-bounces", "0",
-                    "--spp", "64", "--sampler", "stratified", "-i", "pt", "-q", "-o", str(tmp)],
-                   capture_output=True, text=True, check=True)
-    y, _, _ = read_exr_y(str(tmp))
-    for suffix in (".exr", ".png", ".json"):
-        tmp.with_suffix(suffix).unlink(missing_ok=True)
-    mask = [0] * (w * h)
-    for j in range(h):
-        for i in range(w):
-            if y[j * w + i] > 0:
-                for dj in (-1, 0, 1):
-                    for di in (-1, 0, 1):
-                        if 0 <= i + di < w and 0 <= j + dj < h:
-                            mask[(j + dj) * w + i + di] = 1
-    return mask
-
-
-def away_count(testbed, out, scene, w, h, bounces):
-    ref = out / "references" / f"{scene}.exr"
-    tmp = out / "references" / f".{scene}_count.exr"
-    r = subprocess.run([testbed, "--scene", f"{scene}.geom", "--width", str(w), "--height", str(h), "--max-bounces",
-                        str(bounces), "--spp", "1", "-i", "pt", "-q", "--reference", str(ref), "-o", str(tmp)],
-                       capture_output=True, text=True, check=True)
-    for suffix in (".exr", ".png", ".json"):
-        tmp.with_suffix(suffix).unlink(missing_ok=True)
-    m = re.search(r"over the (\d+) pixels not seeing a luminaire", r.stdout)
-    return int(m.group(1))
-
-
-def mean_over(v, mask, want):
-    sel = [x for x, m in zip(v, mask) if m == want]
-    return sum(sel) / len(sel) if sel else float("nan")
+REST = tb.CLASSES.index("rest")
+HARD = {i for i, c in enumerate(tb.CLASSES) if c != "rest"}
 
 
 def main():
+    if len(sys.argv) != 2:
+        sys.exit(__doc__)
     out = Path(sys.argv[1])
-    testbed = sys.argv[2] if len(sys.argv) > 2 else str(Path(__file__).resolve().parent.parent / "build" / "testbed")
-    rows = list(csv.DictReader(open(out / "runs.csv")))
-    cfg = open(out / "experiment.toml").read()
-    w = int(re.search(r"^width = (\d+)", cfg, re.M).group(1))
-    h = int(re.search(r"^height = (\d+)", cfg, re.M).group(1))
-    bounces = int(re.search(r"^max_bounces = (\d+)", cfg, re.M).group(1))
-    top = max(float(r["budget"]) for r in rows)
+    rows = tb.read_runs(out)
+    cfg = tb.read_config(out)
+    w, h = cfg["width"], cfg["height"]
+    top = max(r["budget"] for r in rows)
     by = defaultdict(list)
     for r in rows:
-        if float(r["budget"]) == top:
+        if r["budget"] == top:
             integ, sampler = r["label"].rsplit("_", 1)
             by[(r["scene"], integ, sampler)].append(r)
     scenes = sorted({k[0] for k in by})
@@ -130,7 +42,7 @@ def main():
     n = w * h
     lines = ["# samplers: efficiency per integrator, scene and sampler\n",
              f"{w} x {h}, {int(top)} spp, {repeats} repeats (independent seeds, so independent scrambles), one run of "
-             "`experiments/configs/samplers.toml`. pt, bdpt and lt are unbiased, so a run's MSE is its variance: "
+             f"`experiments/configs/{cfg['name']}.toml`. pt, bdpt and lt are unbiased, so a run's MSE is its variance: "
              "`var` is the per-pixel variance over the repeats (the harness's var_BUDGET.exr, no reference in it), "
              "averaged over the whole image, away from the luminaires (the harness's mask) and over the hard pixels "
              "(the rest: a luminaire seen directly in the pixel or a neighbour). Efficiency = 1 / (var x time), time "
@@ -141,10 +53,9 @@ def main():
     speed = defaultdict(list)
     gains = {}
     for s in scenes:
-        hard = hard_mask(testbed, out, s, w, h)
-        n_hard = sum(hard)
-        n_away_cli = away_count(testbed, out, s, w, h, bounces)
-        lines.append(f"\n## {s} ({n_hard} hard pixels of {n}; the harness's mask leaves {n - n_away_cli})\n")
+        classes, _, _ = tb.read_classes(str(out), s)
+        n_hard = sum(c in HARD for c in classes)
+        lines.append(f"\n## {s} ({n_hard} hard pixels of {n})\n")
         lines.append("| integrator | sampler | time | samples/s | var | var away | var hard | gain | gain away | gain hard | MSE vs ref | MSE-vs-ref gain |")
         lines.append("|---|---|---|---|---|---|---|---|---|---|---|---|")
         for integ in ("pt", "bdpt", "lt"):
@@ -156,11 +67,11 @@ def main():
                 t = statistics.median(float(r["time_s"]) for r in rs)
                 sps = statistics.median(n * float(r["spp"]) / float(r["time_s"]) for r in rs)
                 speed[(integ, sampler)].append(sps)
-                var, _, _ = read_exr_y(str(out / "images" / s / f"{integ}_{sampler}" / f"var_{int(top)}spp.exr"))
-                v = (sum(var) / n, mean_over(var, hard, 0), mean_over(var, hard, 1))
+                var, _, _ = tb.read_exr(str(out / "images" / s / f"{integ}_{sampler}" / f"var_{int(top)}spp.exr"))
+                v = (sum(var) / n, tb.mean_over(var, classes, {REST}), tb.mean_over(var, classes, HARD))
                 mse = statistics.median(float(r["mse"]) for r in rs)
                 eff = [1 / (x * t) for x in v] + [1 / (mse * t)]
-                if sampler == "independent":
+                if sampler == "independent" or base is None:
                     base = eff
                 g = [e / b for e, b in zip(eff, base)]
                 gains[(s, integ, sampler)] = g
@@ -170,6 +81,8 @@ def main():
     lines.append("| integrator | " + " | ".join(scenes) + " |")
     lines.append("|---|" + "---|" * len(scenes))
     for integ in ("pt", "bdpt", "lt"):
+        if not all((s, integ, "sobol") in gains for s in scenes):
+            continue
         cells = []
         for s in scenes:
             g = gains[(s, integ, "sobol")]
@@ -179,13 +92,21 @@ def main():
     lines.append("| integrator | stratified | sobol |")
     lines.append("|---|---|---|")
     for integ in ("pt", "bdpt", "lt"):
+        if not all(len(speed[(integ, k)]) == len(scenes) for k in ("independent", "stratified", "sobol")):
+            continue
         cells = []
         for sampler in ("stratified", "sobol"):
             r = [speed[(integ, sampler)][k] / speed[(integ, "independent")][k] for k in range(len(scenes))]
             cells.append(" / ".join(f"{x:.3f}" for x in r) + f" (median {statistics.median(r):.3f})")
         lines.append(f"| {integ} | " + " | ".join(cells) + " |")
-    (out / "samplers_report.md").write_text("\n".join(lines) + "\n")
-    print("\n".join(lines))
+    lines.append("\n## MSE against the reference per pixel class (runs.csv; medians over repeats)\n")
+    names = list(reversed(tb.CLASSES))
+    body = []
+    for (s, integ, sampler), rs in sorted(by.items()):
+        body.append([s, integ, sampler, tb.fmt(tb.median(r["mse"] for r in rs))]
+                    + [tb.fmt(tb.median(r["mse_" + c] for r in rs)) for c in names])
+    lines += tb.md_table(["scene", "integrator", "sampler", "MSE"] + [f"MSE {c}" for c in names], body)
+    tb.write_report(str(out / "samplers_report.md"), lines)
 
 
 if __name__ == "__main__":

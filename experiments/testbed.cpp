@@ -136,7 +136,7 @@ int main(int argc, char** argv) {
         ->check(CLI::IsMember({"specular"}));
     app.add_option("--reference", spec.reference, "EXR of the same size to compare with: RMSE goes to stdout and the sidecar")
         ->check(CLI::ExistingFile);
-    // Hostile input (issue 10): bounds checked before work starts.
+    // Hostile input: bounds checked before work starts.
     uint64_t maxInputMb = tb::kDefaultMaxInputBytes >> 20, maxMemoryMb = 0;
     // 2047: the parser counts lines in an int.
     app.add_option("--max-input-mb", maxInputMb, "largest input file (scene, reference) read, in MiB")

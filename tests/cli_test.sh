@@ -28,7 +28,7 @@ expect_error unknown-integrator 'foo not in \{bdpt,pt,lt(,[a-z]+)*\}' --integrat
 expect_error unknown-flag 'Valid flags:.*--integrator' --scene scene3.geom --bogus -o out/x.exr
 expect_error missing-scene 'nope.geom:0: no such scene file' --scene nope.geom -o out/x.exr
 expect_error parse-error 'bad.geom:3: reflectance must be in \[0, 1\]' --scene bad.geom -o out/x.exr
-# Participating media (issue 7): refused by integrators without media support; a truncated cloud file.
+# Participating media: refused by integrators without media support; a truncated cloud file.
 expect_error media-refused "integrator 'bdpt' does not handle participating media.*integrators that do: pt, vpm" --integrator bdpt --scene cloud.geom -o out/x.exr
 mkdir -p vol && printf '\x40\0\0\0\x40\0\0\0\x40\0\0\0' > vol/c.64 && head -c 988 /dev/zero >> vol/c.64
 printf 'q -3 0 -3  -3 0 3  3 0 3  3 0 -3  d 0.5\nv -1 0 -1 1 1 1 vol/c.64 1 1 0\n' > cloudbad.geom
@@ -40,7 +40,7 @@ expect_error out-not-exr 'expected a file name ending in .exr' --scene scene3.ge
 expect_error no-scene '--scene is required' -o out/x.exr
 expect_error bad-spp '--spp must be an integer from 1 to 2147483647, got 0' --scene scene3.geom --spp 0 -o out/x.exr
 
-# Hostile input (issue 10): each case exits non-zero under a timeout, names the
+# Hostile input: each case exits non-zero under a timeout, names the
 # problem and writes nothing (expect_error runs every command under `timeout`).
 expect_error width-zero '^--width must be an integer from 1 to 65536, got 0$' --scene scene3.geom --width 0 -o out/x.exr
 expect_error width-huge '--width must be an integer from 1 to 65536, got 100000' --scene scene3.geom --width 100000 --height 100000 -o out/x.exr

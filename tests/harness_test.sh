@@ -23,7 +23,7 @@ rows_ok() { awk -F, 'NR == 1 { n = NF } NF != n { bad = 1 } END { exit bad }' "$
 # 1. The quick study, unsharded: every output, one row per run and budget.
 "$TB" --experiment "$cfg" --quick --out full -q > full.log 2>&1
 check test $? -eq 0
-check test "$(head -1 full/runs.csv)" = "scene,label,integrator,params,repeat,seed,budget,budget_unit,spp,time_s,mean,mse,rel_mse,variance,bias2,efficiency,mse_indirect,rel_mse_indirect,image,reference,variance_repeats,ref_variance,ref_variance_indirect"
+check test "$(head -1 full/runs.csv)" = "scene,label,integrator,params,repeat,seed,budget,budget_unit,spp,time_s,mean,mse,rel_mse,variance,bias2,efficiency,mse_indirect,rel_mse_indirect,image,reference,variance_repeats,ref_variance,ref_variance_indirect,mse_luminaire,rel_mse_luminaire,pixels_luminaire,mse_luminaire_edge,rel_mse_luminaire_edge,pixels_luminaire_edge,mse_beside,rel_mse_beside,pixels_beside,mse_rest,rel_mse_rest,pixels_rest"
 labels=$(grep -c '^\[\[integrators\]\]' "$cfg")  # the study's labels (all of them run in --quick)
 check test "$labels" -ge 5
 check test "$(($(wc -l < full/runs.csv) - 1))" -eq $((2 * labels * 2 * 4))  # scenes x labels x repeats x budgets
@@ -32,6 +32,18 @@ check test -s full/summary.md -a -s full/plots/scene4_curves.png -a -s full/plot
 check test -s full/images/scene4/bdpt_power/mean_16spp.exr -a -s full/images/scene7/lt/var_16spp.exr -a -s full/references/scene4.exr
 check grep -q '"variance_channel"' full/images/scene4/pt/r1_8spp.json
 check grep -q '| pt_nonee |' full/summary.md
+# Pixel classes: a mask next to each reference; per row the class counts partition the image
+# (32 x 24 in --quick), class rest is the indirect set, and the class errors pool to the whole.
+check test -s full/references/scene4.classes.exr -a -s full/references/scene7.classes.exr
+check awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) c[$i] = i; next }
+  { n = $c["pixels_luminaire"] + $c["pixels_luminaire_edge"] + $c["pixels_beside"] + $c["pixels_rest"]
+    if (n != 768 || $c["mse_rest"] != $c["mse_indirect"]) bad = 1
+    s = 0
+    split("luminaire luminaire_edge beside rest", cl, " ")
+    for (j = 1; j <= 4; j++) if ($c["pixels_" cl[j]] > 0) s += $c["pixels_" cl[j]] * $c["mse_" cl[j]]
+    if ((s / n - $c["mse"]) ^ 2 > (1e-6 * $c["mse"]) ^ 2) bad = 1 }
+  END { exit bad }' full/runs.csv
+check grep -q '^| label | MSE | MSE luminaire_edge' full/summary.md
 # A snapshot at 8 passes is the render of --spp 8 (same seed, the default sampler): same mean, bit for bit.
 "$TB" -q --integrator pt --scene scene4.geom --width 32 --height 24 --spp 8 --seed 2 --out single.exr > /dev/null
 check test "$(grep -o '"mean_radiance": [^,]*' single.json)" = "$(grep -o '"mean_radiance": [^,]*' full/images/scene4/pt/r1_8spp.json)"

@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Every command the README shows, run as shown or at a small size: the
 # testbed examples verbatim (from the README itself), the demo, the gallery,
-# the benchmark report in quick form (the README's benchmark tables regenerated from its JSON), and the scene
-# generator's byte-for-byte check. Usage: scripts_test.sh SOURCE_DIR BUILD_DIR
+# the benchmark report in quick form (results/bench/README.md's tables), the
+# study reports on --quick experiment folders, and the scene generator's
+# byte-for-byte check. Usage: scripts_test.sh SOURCE_DIR BUILD_DIR
 set -u
 src=$1 build=$2
 work=$(mktemp -d)
@@ -28,11 +29,25 @@ check demo env DEMO_SPP=1 DEMO_OUT="$work/demo/d.exr" bash "$src/experiments/run
 [[ -s $work/demo/d.exr && -s $work/demo/d.png && -s $work/demo/d.json ]] && pass=$((pass + 1)) || { fail=$((fail + 1)); echo "FAIL: demo files"; }
 check gallery bash "$src/experiments/gallery.sh" 1 16 12 "$work/gallery"
 [[ $(ls "$work/gallery"/*.png 2>/dev/null | wc -l) -eq 14 ]] && pass=$((pass + 1)) || { fail=$((fail + 1)); echo "FAIL: gallery has $(ls "$work/gallery" | wc -l) files"; }
-cp "$src/README.md" "$work/README.md"
-check bench-report "$src/experiments/bench_report.py" --quick --out "$work/bench" --readme "$work/README.md"
-grep -q 'PT / Embree' "$work/bench/summary.md" 2>/dev/null && pass=$((pass + 1)) || { fail=$((fail + 1)); echo "FAIL: bench summary"; }
+check bench-report "$src/experiments/bench_report.py" --quick --out "$work/bench"
+grep -q 'PT / Embree' "$work/bench/README.md" 2>/dev/null && pass=$((pass + 1)) || { fail=$((fail + 1)); echo "FAIL: bench README"; }
 grep -q '"embree_isa"' "$work/bench/bench.json" 2>/dev/null && grep -q '"cpu_model"' "$work/bench/bench.json" && pass=$((pass + 1)) || { fail=$((fail + 1)); echo "FAIL: bench.json lacks machine information"; }
-grep -q '^This run: testbed_bench, one thread, medians of 2 quick' "$work/README.md" && pass=$((pass + 1)) || { fail=$((fail + 1)); echo "FAIL: README bench tables not regenerated"; }
+grep -q '^testbed_bench, one thread, medians of 2 quick' "$work/bench/README.md" && pass=$((pass + 1)) || { fail=$((fail + 1)); echo "FAIL: bench README lacks its run line"; }
+check media-summary /usr/bin/python3 "$src/experiments/bench/media_summary.py" "$src/results/media/bench.json"
+
+# Each study config in its --quick form, then its report on runs.csv (file: the report's output).
+report() {  # report CONFIG FILE SCRIPT [ARGS...]
+  local cfg=$1 file=$2 script=$3; shift 3
+  check "experiment $cfg" "$build/testbed" --experiment "$src/experiments/configs/$cfg.toml" --quick --out "$work/$cfg" -q
+  check "report $script on $cfg" /usr/bin/python3 "$src/experiments/$script" "$work/$cfg" "$@"
+  [[ -s $work/$cfg/$file ]] && pass=$((pass + 1)) || { fail=$((fail + 1)); echo "FAIL: $script wrote no $file"; }
+}
+report many_lights table.md many_lights_report.py
+report photon_bias report.md photon_bias_report.py
+report samplers_scene10 samplers_report.md samplers_report.py
+report samplers samplers_report.md samplers_report.py
+report bdpt_emission report.md bdpt_emission_report.py --paired ""
+grep -q 'gain (lum.)' "$work/many_lights/table.md" && pass=$((pass + 1)) || { fail=$((fail + 1)); echo "FAIL: many_lights table"; }
 check scene-generator python3 "$src/scenes/generate.py" --check
 
 echo "$pass passed, $fail failed"

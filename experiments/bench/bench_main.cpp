@@ -331,7 +331,7 @@ void LightCacheCells(benchmark::State& state, const std::string& name) {
     state.counters["cells_per_s"] = benchmark::Counter(double(cells) * double(state.iterations()), benchmark::Counter::kIsRate);
 }
 
-// Participating media (issue 7).
+// Participating media.
 void MediumRender(benchmark::State& state, const std::string& integrator, const std::string& name,
                   const std::vector<std::string>& params, bool forceMedia) {
     const tb::Scene& s = scene(name);
@@ -472,7 +472,7 @@ const int registered = [] {
             benchmark::RegisterBenchmark("BDPT/scene3", [](benchmark::State& st) { Render(st, "bdpt", "scene3.geom", false); })
                 ->Unit(benchmark::kMillisecond);
     }
-    // Photon mapping (issue 6).
+    // Photon mapping.
     for (const char* sc : {"scene4.geom", "scene7.geom"}) {
         const std::string s = sc, id = s.substr(0, s.find('.'));
         benchmark::RegisterBenchmark(("PhotonTrace/" + id).c_str(), [s](benchmark::State& st) { PhotonTrace(st, s); })
@@ -495,7 +495,7 @@ const int registered = [] {
         benchmark::RegisterBenchmark(("PPM/" + id).c_str(), [s](benchmark::State& st) { PhotonRender(st, "ppm", s); })
             ->Unit(benchmark::kMillisecond);
     }
-    // Samplers (issue 9): the draws alone, and renders with each sampler.
+    // Samplers: the draws alone, and renders with each sampler.
     for (auto kind : {tb::SamplerKind::Independent, tb::SamplerKind::Stratified, tb::SamplerKind::Sobol})
         benchmark::RegisterBenchmark(("Sampler/PtPath_" + std::string(tb::samplerName(kind))).c_str(),
                                      [kind](benchmark::State& st) { SamplerPath(st, kind); });
@@ -509,7 +509,7 @@ const int registered = [] {
                                              [s, in, kind](benchmark::State& st) { Render(st, in, s, false, kind); })
                     ->Unit(benchmark::kMillisecond);
             }
-    // Light selection (issue 11).
+    // Light selection.
     for (const char* sc : {"scene8.geom", "scene10.geom"}) {
         const std::string s = sc, id = s.substr(0, s.find('.'));
         benchmark::RegisterBenchmark(("LightSampler/Build_" + id).c_str(), [s](benchmark::State& st) { LightSamplerBuild(st, s); })

@@ -3,8 +3,11 @@
 randomly interleaved repetitions) as the medians of each counter, in markdown.
 Usage: experiments/bench/media_summary.py results/media/bench.json > results/media/summary.md"""
 import json
-import statistics
+import os
 import sys
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+import tbreport as tb  # noqa: E402
 
 
 def main(path):
@@ -14,7 +17,7 @@ def main(path):
         if b.get("run_type") != "iteration":
             continue
         runs.setdefault(b["run_name"], []).append(b)
-    med = {name: {k: statistics.median(r[k] for r in rs) for k in rs[0] if isinstance(rs[0][k], (int, float))}
+    med = {name: {k: tb.median(r[k] for r in rs) for k in rs[0] if isinstance(rs[0][k], (int, float))}
            for name, rs in runs.items()}
     ctx = data["context"]
     print("testbed_bench media benchmarks, one thread, medians of %d randomly interleaved repetitions (%s, %d CPUs, "
@@ -24,18 +27,16 @@ def main(path):
 
     def g(name, key):
         return med.get(name, {}).get(key, float("nan"))
-    print("| integrator | scene | samples/s (64x48, one pass per iteration) |")
-    print("|---|---|---|")
-    for integ in ("PT", "VPM"):
-        for sc in ("cloud", "cloud64"):
-            print("| %s | %s | %.1f k |" % (integ.lower(), sc, g("%s/%s" % (integ, sc), "samples_per_s") / 1e3))
-    print("\n| scene | ratio-tracking queries/s, majorant grid | one global majorant | grid / global | mean T |")
-    print("|---|---|---|---|---|")
+    print("\n".join(tb.md_table(["integrator", "scene", "samples/s (64x48, one pass per iteration)"],
+                                [[integ.lower(), sc, "%.1f k" % (g("%s/%s" % (integ, sc), "samples_per_s") / 1e3)]
+                                 for integ in ("PT", "VPM") for sc in ("cloud", "cloud64")])))
+    rows = []
     for sc in ("cloud", "cloud64"):
         a = g("Medium/Transmittance_Grid/" + sc, "queries_per_s")
         b = g("Medium/Transmittance_Global/" + sc, "queries_per_s")
-        print("| %s | %.0f k | %.0f k | %.2f | %.4f |" % (sc, a / 1e3, b / 1e3, a / b,
-                                                          g("Medium/Transmittance_Grid/" + sc, "mean_T")))
+        rows.append([sc, "%.0f k" % (a / 1e3), "%.0f k" % (b / 1e3), "%.2f" % (a / b), "%.4f" % g("Medium/Transmittance_Grid/" + sc, "mean_T")])
+    print()
+    print("\n".join(tb.md_table(["scene", "ratio-tracking queries/s, majorant grid", "one global majorant", "grid / global", "mean T"], rows)))
     print("\nVolume photon map (cloud.geom, 100000 photons emitted): %d photons stored; build %.2f M photons/s; "
           "k = 50 queries %.0f k/s." % (g("VPM/VolumeMapBuild", "photons"), g("VPM/VolumeMapBuild", "photons_per_s") / 1e6,
                                          g("VPM/VolumeMapKnn", "queries_per_s") / 1e3))

@@ -1,0 +1,238 @@
+"""What the report scripts in experiments/ share: finding the build, running
+the `testbed` CLI, reading sidecars, an experiment folder's runs.csv, its
+config and its pixel classes, EXR images, seeded interleaving, medians and
+markdown tables, and writing files whole (a temporary name, then renamed).
+
+The pixel classes are the harness's (experiments/pixel_classes.h), read from
+runs.csv's columns or from references/SCENE.classes.exr; nothing here
+recomputes them. Standard library only (numpy is not needed).
+
+    import tbreport as tb      # from a script in experiments/ (or experiments/bench/: see below)
+"""
+import csv
+import json
+import math
+import os
+import random
+import statistics
+import struct
+import subprocess
+import sys
+import tomllib
+import zlib
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+# The classes, by their value in the mask EXR (pixel_classes.h), and their names in runs.csv.
+CLASSES = ["rest", "beside", "luminaire_edge", "luminaire"]
+# runs.csv columns that are text; every other column is a number ("nan" where undefined).
+TEXT_COLUMNS = {"scene", "label", "integrator", "params", "budget_unit", "image", "reference"}
+
+
+# --- the build and the CLI -------------------------------------------------------------
+
+def build_dir():
+    """TESTBED_BUILD if set, else ROOT/build."""
+    return os.environ.get("TESTBED_BUILD", os.path.join(ROOT, "build"))
+
+
+def executable(name="testbed"):
+    return os.path.join(build_dir(), name)
+
+
+def run_cli(args, exe=None, quiet=True):
+    """Runs `testbed ARGS...` (exe: another binary), raising on failure; returns the CompletedProcess."""
+    cmd = [exe or executable()] + [str(a) for a in args]
+    return subprocess.run(cmd, check=True, capture_output=quiet, text=True)
+
+
+def sidecar_path(exr):
+    return os.path.splitext(exr)[0] + ".json"
+
+
+def read_sidecar(exr):
+    """The JSON sidecar of an image the CLI or the harness wrote."""
+    with open(sidecar_path(exr)) as f:
+        return json.load(f)
+
+
+def render(out, scene, integrator, params=(), exe=None, **flags):
+    """One CLI render to OUT (.exr); flags as keywords (time=4 -> --time 4); returns its sidecar."""
+    args = ["-q", "--integrator", integrator, "--scene", scene, "--out", out]
+    for k, v in flags.items():
+        args += ["--" + k.replace("_", "-"), v]
+    for p in params:
+        args += ["--param", p]
+    run_cli(args, exe=exe)
+    return read_sidecar(out)
+
+
+# --- experiment folders ----------------------------------------------------------------
+
+def fnum(s):
+    try:
+        return float(s)
+    except (TypeError, ValueError):
+        return math.nan
+
+
+def read_runs(d):
+    """DIR/runs.csv as a list of dicts, the numeric columns as floats."""
+    with open(os.path.join(d, "runs.csv"), newline="") as f:
+        rows = list(csv.DictReader(f))
+    for r in rows:
+        for k in r:
+            if k not in TEXT_COLUMNS:
+                r[k] = fnum(r[k])
+    return rows
+
+
+def read_config(d):
+    """DIR/experiment.toml as a dict, with its [quick] table applied if the folder is a --quick run."""
+    with open(os.path.join(d, "experiment.toml"), "rb") as f:
+        cfg = tomllib.load(f)
+    with open(os.path.join(d, "experiment.json")) as f:
+        quick = json.load(f).get("quick", False)
+    q = cfg.pop("quick", {})
+    if quick:
+        for k in ("width", "height", "max_bounces", "repeats", "scenes", "budget"):
+            if k in q:
+                cfg[k] = q[k]
+    return cfg
+
+
+def at_budget(rows, budget=None):
+    """The rows at one budget (default: the largest)."""
+    b = max(r["budget"] for r in rows) if budget is None else budget
+    return [r for r in rows if r["budget"] == b]
+
+
+def class_mse(row, classes, key="mse"):
+    """The error over a union of pixel classes from one row's per-class columns:
+    sum n_c mse_c / sum n_c (key="rel_mse" for the relative one); NaN over no pixels."""
+    n = sum(row["pixels_" + c] for c in classes)
+    if n <= 0:
+        return math.nan
+    return sum(row["pixels_" + c] * row[f"{key}_{c}"] for c in classes if row["pixels_" + c] > 0) / n
+
+
+def class_share(row, c):
+    """The share of the image's squared error in class c."""
+    n = sum(row["pixels_" + k] for k in CLASSES)
+    return row["pixels_" + c] * row["mse_" + c] / (n * row["mse"]) if row["pixels_" + c] > 0 and row["mse"] > 0 else 0.0
+
+
+def read_classes(d, scene):
+    """The harness's class mask of SCENE: a flat row-major list of class indices (CLASSES), width, height."""
+    v, w, h = read_exr(os.path.join(d, "references", scene + ".classes.exr"))
+    return [int(x) for x in v], w, h
+
+
+# --- EXR --------------------------------------------------------------------------------
+
+def read_exr(path, channel="Y"):
+    """One channel of a scanline FLOAT EXR (NONE or ZIP compression: what the testbed
+    writes) as a flat row-major list, and its width and height."""
+    with open(path, "rb") as f:
+        b = f.read()
+    if struct.unpack_from("<I", b, 0)[0] != 20000630:
+        raise ValueError(f"{path}: not an EXR")
+    p = 8
+    attrs = {}
+    while b[p] != 0:
+        e = b.index(b"\0", p); name = b[p:e].decode(); p = e + 1
+        e = b.index(b"\0", p); p = e + 1
+        size = struct.unpack_from("<i", b, p)[0]; p += 4
+        attrs[name] = b[p:p + size]; p += size
+    p += 1
+    xmin, ymin, xmax, ymax = struct.unpack("<iiii", attrs["dataWindow"])
+    comp = attrs["compression"][0]
+    if comp not in (0, 3):
+        raise ValueError(f"{path}: compression {comp} (only NONE and ZIP are read)")
+    chl, chans, q = attrs["channels"], [], 0
+    while chl[q] != 0:
+        e = chl.index(b"\0", q); nm = chl[q:e].decode(); q = e + 1
+        if struct.unpack_from("<i", chl, q)[0] != 2:
+            raise ValueError(f"{path}: channel {nm} is not FLOAT")
+        q += 16
+        chans.append(nm)
+    if channel not in chans:
+        raise ValueError(f"{path}: no channel {channel} (has {', '.join(chans)})")
+    w, h = xmax - xmin + 1, ymax - ymin + 1
+    lines = 16 if comp == 3 else 1
+    offsets = struct.unpack_from(f"<{(h + lines - 1) // lines}Q", b, p)
+    ci = chans.index(channel)  # the data follow the header's channel order
+    out = [0.0] * (w * h)
+    for off in offsets:
+        y0, size = struct.unpack_from("<ii", b, off)
+        data = b[off + 8: off + 8 + size]
+        n = min(lines, ymax + 1 - y0)
+        if comp == 3 and size < n * w * 4 * len(chans):
+            t = bytearray(zlib.decompress(data))
+            for i in range(1, len(t)):
+                t[i] = (t[i - 1] + t[i] - 128) & 0xff
+            half = (len(t) + 1) // 2
+            r = bytearray(len(t))
+            r[0::2] = t[:half]
+            r[1::2] = t[half:]
+            data = bytes(r)
+        for k in range(n):
+            y = y0 - ymin + k
+            out[y * w:(y + 1) * w] = struct.unpack_from(f"<{w}f", data, (k * len(chans) + ci) * w * 4)
+    return out, w, h
+
+
+def mean_over(values, mask, keep):
+    """Mean of values[i] over the i with mask[i] in keep; NaN over none."""
+    sel = [v for v, m in zip(values, mask) if m in keep]
+    return sum(sel) / len(sel) if sel else math.nan
+
+
+# --- tables and files -------------------------------------------------------------------
+
+def interleaved(jobs, seed):
+    """JOBS in one seeded random order, so that background load on a shared machine hits every method alike."""
+    jobs = list(jobs)
+    random.Random(seed).shuffle(jobs)
+    return jobs
+
+
+def median(values):
+    v = [x for x in values if not (isinstance(x, float) and math.isnan(x))]
+    return statistics.median(v) if v else math.nan
+
+
+def ordered(seq):
+    """The distinct items of seq in first-seen order."""
+    return list(dict.fromkeys(seq))
+
+
+def fmt(v, spec=".3g"):
+    return "n/a" if v is None or (isinstance(v, float) and not math.isfinite(v)) else format(v, spec)
+
+
+def md_table(header, rows):
+    """Markdown table lines: a header row, the rule, one line per row (cells as given, str()'d)."""
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(str(c) for c in r) + " |" for r in rows]
+    return lines
+
+
+def write_text(path, text):
+    """Writes PATH whole: a temporary name, then renamed over it."""
+    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+    with open(path + ".tmp", "w") as f:
+        f.write(text)
+    os.replace(path + ".tmp", path)
+
+
+def write_json(path, data):
+    write_text(path, json.dumps(data, indent=1) + "\n")
+
+
+def write_report(path, lines, echo=True):
+    """The lines as a markdown file (and on stdout)."""
+    text = "\n".join(lines) + "\n"
+    write_text(path, text)
+    if echo:
+        sys.stdout.write(text)
