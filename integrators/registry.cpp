@@ -14,7 +14,7 @@ namespace tb {
 
 const std::vector<IntegratorInfo>& integratorRegistry() {
     static const std::vector<IntegratorInfo> table = {
-        {"bdpt", "bidirectional path tracing, all strategies, MIS", "Veach and Guibas 1995; Veach 1997, ch. 10",
+        {"bdpt", "bidirectional path tracing, all strategies, MIS", "Veach and Guibas 1995; Veach 1997, ch. 10; Grittmann et al. 2019 (vmis)",
          bdptParams(), makeBdpt, {}},
         {"pt", "path tracing, next-event estimation + MIS", "Kajiya 1986; Veach 1997, sec. 9.2", pathTracerParams(),
          makePathTracer, {.media = true}},

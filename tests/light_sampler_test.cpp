@@ -332,12 +332,7 @@ TEST(LightChoiceFurnace, Scene0MatchesClosedFormWithEveryLightChoice) {
 // limit, truncation bias at 20 levels below 6.2e-5 (integrator_test.cpp).
 TEST(LightChoiceFurnace, GlassAndMirrorFurnaceWithLightSamplers) {
     const std::string text =
-        "q -3 0 -3  -3 0 3  3 0 3  3 0 -3  l 0.5 0.25\n"
-        "q -3 3 -3  3 3 -3  3 3 3  -3 3 3  l 0.5 0.25\n"
-        "q -3 0 -3  3 0 -3  3 3 -3  -3 3 -3  l 0.5 0.25\n"
-        "q -3 0 3  -3 3 3  3 3 3  3 0 3  l 0.5 0.25\n"
-        "q -3 0 -3  -3 3 -3  -3 3 3  -3 0 3  l 0.5 0.25\n"
-        "q 3 0 -3  3 0 3  3 3 3  3 3 -3  l 0.5 0.25\n"
+        std::string(tbtest::kFurnaceRoom) +
         "s 0.6 0.8 0.2 0.6 t 1.5\n"
         "s -1.0 1.0 0.9 0.6 s 1\n";
     const auto scene = tbtest::loadScene(text, true);

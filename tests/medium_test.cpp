@@ -362,14 +362,7 @@ namespace {
 // scene0's closed furnace (every surface l 0.5 0.25) with a box of purely
 // scattering medium (albedo 1, forward-scattering g = 0.5, optical depth 2.4
 // across): the medium neither absorbs nor emits, so radiance stays 0.5 everywhere.
-const char* kMediumFurnace =
-    "q -3 0 -3  -3 0 3  3 0 3  3 0 -3  l 0.5 0.25\n"
-    "q -3 3 -3  3 3 -3  3 3 3  -3 3 3  l 0.5 0.25\n"
-    "q -3 0 -3  3 0 -3  3 3 -3  -3 3 -3  l 0.5 0.25\n"
-    "q -3 0 3  -3 3 3  3 3 3  3 0 3  l 0.5 0.25\n"
-    "q -3 0 -3  -3 3 -3  -3 3 3  -3 0 3  l 0.5 0.25\n"
-    "q 3 0 -3  3 0 3  3 3 3  3 3 -3  l 0.5 0.25\n"
-    "v -2 0.4 -2  2 2.6 2  const 0.6 1 0.5\n";
+const std::string kMediumFurnace = std::string(tbtest::kFurnaceRoom) + "v -2 0.4 -2  2 2.6 2  const 0.6 1 0.5\n";
 }  // namespace
 
 // pt: unbiased, so every 6 x 6 block within the Bonferroni z (family-wise 1e-3)

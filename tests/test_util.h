@@ -15,6 +15,16 @@
 
 namespace tbtest {
 
+// scene0's closed room: six walls of reflectance 0.5 emitting 0.25, whose
+// radiance is 0.5 everywhere in the limit; tests add spheres or media to it.
+inline constexpr const char* kFurnaceRoom =
+    "q -3 0 -3  -3 0 3  3 0 3  3 0 -3  l 0.5 0.25\n"
+    "q -3 3 -3  3 3 -3  3 3 3  -3 3 3  l 0.5 0.25\n"
+    "q -3 0 -3  3 0 -3  3 3 -3  -3 3 -3  l 0.5 0.25\n"
+    "q -3 0 3  -3 3 3  3 3 3  3 0 3  l 0.5 0.25\n"
+    "q -3 0 -3  -3 3 -3  -3 3 3  -3 0 3  l 0.5 0.25\n"
+    "q 3 0 -3  3 0 3  3 3 3  3 3 -3  l 0.5 0.25\n";
+
 inline std::unique_ptr<tb::Scene> loadScene(const std::string& nameOrText, bool isText = false) {
     const tb::SceneDesc d = isText ? tb::parseSceneText(nameOrText, "inline.geom")
                                    : tb::parseSceneFile(tb::resolveScenePath(nameOrText));

@@ -47,7 +47,7 @@ enum class LightSamplerKind : uint8_t { Power, Uniform, Tree, Spatial };
 // "power", "uniform", "tree" or "spatial"; anything else throws ParamError naming `param`.
 LightSamplerKind parseLightSamplerKind(const std::string& value, const std::string& param);
 // The `light_sampler` parameter of every integrator that samples lights: one
-// spec (default spatial), and its value read from validated parameters.
+// spec and one help text, and its value read from validated parameters.
 ParamSpec lightSamplerParam();
 LightSamplerKind lightSamplerFrom(const ParamMap& params);
 const char* lightSamplerName(LightSamplerKind kind);

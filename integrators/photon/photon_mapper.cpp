@@ -377,6 +377,15 @@ ParamSpec photonMaxRadiusParam() {
 
 void readPhotonCommonParams(const ParamMap& p, PhotonMapperConfig& c) {
     const auto& v = p.values();
+    if (v.count("k")) {
+        c.k = p.getInt("k");
+        if (c.k < 1) throw ParamError(c.name + ": k must be >= 1");
+    }
+    if (v.count("max_radius")) {
+        c.maxRadius = p.getFloat("max_radius");
+        if (!(c.maxRadius >= 0)) throw ParamError(c.name + ": max_radius must be >= 0");
+    }
+    if (v.count("light_sampler")) c.lightSampler = lightSamplerFrom(p);
     try {
         if (v.count("kernel")) c.kernel = parsePhotonKernel(p.getString("kernel"));
         if (v.count("index")) c.index = parsePhotonIndexKind(p.getString("index"));

@@ -82,8 +82,9 @@ ParamSpec photonKernelParam();
 ParamSpec photonIndexParam();
 ParamSpec photonVisualizeParam();
 ParamSpec photonMaxRadiusParam();
-// Reads kernel, index and visualize (where the spec has them) into `c`;
-// a bad value is a ParamError naming the integrator.
+// Reads the shared keys the integrator's spec has (k, max_radius, kernel,
+// index, visualize, light_sampler) into `c`; a bad value is a ParamError
+// naming the integrator (c.name).
 void readPhotonCommonParams(const ParamMap& p, PhotonMapperConfig& c);
 
 }  // namespace tb

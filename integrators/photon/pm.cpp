@@ -21,14 +21,9 @@ std::unique_ptr<Integrator> makePhotonMapper(const ParamMap& p) {
     c.name = "pm";
     c.photons = p.getInt("photons");
     c.causticPhotons = p.getInt("caustic_photons");
-    c.k = p.getInt("k");
-    c.maxRadius = p.getFloat("max_radius");
     c.gather = p.getBool("gather");
-    c.lightSampler = lightSamplerFrom(p);
     readPhotonCommonParams(p, c);
     if (c.photons < 0 || c.causticPhotons < 0) throw ParamError("pm: photons and caustic_photons must be >= 0");
-    if (c.k < 1) throw ParamError("pm: k must be >= 1");
-    if (!(c.maxRadius >= 0)) throw ParamError("pm: max_radius must be >= 0");
     c.radius = PhotonRadius::Knn;
     c.nee = true;
     c.readGlobal = !c.gather;

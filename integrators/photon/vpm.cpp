@@ -20,10 +20,8 @@ std::unique_ptr<Integrator> makeVolumetricPhotonMapper(const ParamMap& p) {
     c.name = "vpm";
     c.photons = p.getInt("photons");
     c.volumePhotons = p.getInt("volume_photons");
-    c.k = p.getInt("k");
-    c.maxRadius = p.getFloat("max_radius");
     c.step = p.getFloat("step");
-    c.lightSampler = lightSamplerFrom(p);
+    readPhotonCommonParams(p, c);
     const std::string e = p.getString("estimator");
     if (e == "collision") c.estimator = VolumeEstimator::Collision;
     else if (e == "march") c.estimator = VolumeEstimator::March;
@@ -34,8 +32,6 @@ std::unique_ptr<Integrator> makeVolumetricPhotonMapper(const ParamMap& p) {
         throw ParamError(std::string("vpm: ") + x.what());
     }
     if (c.photons < 0 || c.volumePhotons < 0) throw ParamError("vpm: photons and volume_photons must be >= 0");
-    if (c.k < 1) throw ParamError("vpm: k must be >= 1");
-    if (!(c.maxRadius >= 0)) throw ParamError("vpm: max_radius must be >= 0");
     if (!(c.step > 0)) throw ParamError("vpm: step must be > 0");
     c.globalMapName = "surface";
     c.mark = PhotonMark::Direct;
