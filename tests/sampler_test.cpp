@@ -49,48 +49,72 @@ tb::RenderOutput renderSmall(const tb::Scene& scene, const std::string& integrat
 // by the code before samplers (commit fc183cf, Rng& in Integrator::sample): the
 // conversion of every integrator to Sampler must draw the same numbers in the
 // same order. (Same compiler and flags: a different toolchain may round differently.)
+// Embree picks its kernels by the CPU, and they round differently (its SSE and
+// AVX kernels give other bits again), so each image has a hash per kernel set:
+// avx512 as recorded on an AVX-512 machine; avx2 rendered by commit 60d25e4
+// (which matched every avx512 hash there) on an AVX2 machine without AVX-512.
+enum class EmbreeIsa { Avx512, Avx2, Other };
+// Embree 3's choice: AVX-512 for F+CD+DQ+BW+VL, AVX2 for AVX2+FMA+BMI1+BMI2.
+EmbreeIsa embreeIsa() {
+    __builtin_cpu_init();
+    if (__builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512cd") && __builtin_cpu_supports("avx512dq") &&
+        __builtin_cpu_supports("avx512bw") && __builtin_cpu_supports("avx512vl"))
+        return EmbreeIsa::Avx512;
+    if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") && __builtin_cpu_supports("bmi") &&
+        __builtin_cpu_supports("bmi2"))
+        return EmbreeIsa::Avx2;
+    return EmbreeIsa::Other;
+}
 struct Golden {
     const char* scene;
     const char* integrator;
     std::vector<std::string> params;
-    uint64_t hash;
+    uint64_t avx512, avx2;  // the hash where Embree runs its AVX-512 or its AVX2 kernels
 };
 const std::vector<Golden> kGolden = {
-    {"scene3.geom", "pt", {}, 0x743e72c2e05afb90ull},
-    {"scene3.geom", "pt", {"rr=true", "rr_depth=1"}, 0x7f5965f90b133755ull},
-    {"scene3.geom", "bdpt", {"vmis=false"}, 0x4c2b65d02c0026ccull},
-    {"scene3.geom", "lt", {}, 0x7f83ddf273747480ull},
-    {"scene3.geom", "pm", {"photons=2000", "caustic_photons=2000"}, 0xb2c6a66a48e693b9ull},
-    {"scene3.geom", "ppm", {"photons_per_pass=2000"}, 0xf89d99759713c5abull},
-    {"scene5.geom", "pt", {}, 0x68a47aa07970ab4bull},
-    {"scene5.geom", "bdpt", {"vmis=false"}, 0xad7598ac28c6681eull},
-    {"scene5.geom", "lt", {}, 0x0a0ebb2a52a45449ull},
-    {"scene5.geom", "pm", {"photons=2000", "caustic_photons=2000"}, 0x7c572073044f77f6ull},
-    {"scene5.geom", "ppm", {"photons_per_pass=2000"}, 0xa9a8d3eca254f8aeull},
-    {"cloud_small.geom", "pt", {"rr=true"}, 0x7821acf4a5abc9c9ull},
-    {"cloud_small.geom", "pt", {"majorant=global"}, 0x0c7da161a4a7cab1ull},
-    {"scene5.geom", "bdpt", {"emission=veach", "vmis=false"}, 0xfb800f0aa09a38efull},
-    {"scene5.geom", "lt", {"emission=camera"}, 0x6c2bba26ba349e4cull},
-    {"scene8.geom", "lt", {"light_paths=power"}, 0x18f651b9cc06deeaull},
+    {"scene3.geom", "pt", {}, 0x743e72c2e05afb90ull, 0xab3712a6c3b7bbd2ull},
+    {"scene3.geom", "pt", {"rr=true", "rr_depth=1"}, 0x7f5965f90b133755ull, 0xa25de2fc323ac655ull},
+    {"scene3.geom", "bdpt", {"vmis=false"}, 0x4c2b65d02c0026ccull, 0x5241fbee4d7d4599ull},
+    {"scene3.geom", "lt", {}, 0x7f83ddf273747480ull, 0x6695ad24b452d8e5ull},
+    {"scene3.geom", "pm", {"photons=2000", "caustic_photons=2000"}, 0xb2c6a66a48e693b9ull, 0x079f41e85f710b76ull},
+    {"scene3.geom", "ppm", {"photons_per_pass=2000"}, 0xf89d99759713c5abull, 0x3d3042363a2137c2ull},
+    {"scene5.geom", "pt", {}, 0x68a47aa07970ab4bull, 0xdca43628224dda5bull},
+    {"scene5.geom", "bdpt", {"vmis=false"}, 0xad7598ac28c6681eull, 0xbb84f30b2a19facdull},
+    {"scene5.geom", "lt", {}, 0x0a0ebb2a52a45449ull, 0x42708f40f684b5e8ull},
+    {"scene5.geom", "pm", {"photons=2000", "caustic_photons=2000"}, 0x7c572073044f77f6ull, 0xb1341d07cf031b3bull},
+    {"scene5.geom", "ppm", {"photons_per_pass=2000"}, 0xa9a8d3eca254f8aeull, 0xc53305cad0751898ull},
+    {"cloud_small.geom", "pt", {"rr=true"}, 0x7821acf4a5abc9c9ull, 0x8d9121ade57fccd3ull},
+    {"cloud_small.geom", "pt", {"majorant=global"}, 0x0c7da161a4a7cab1ull, 0x9807f1b6632ac052ull},
+    {"scene5.geom", "bdpt", {"emission=veach", "vmis=false"}, 0xfb800f0aa09a38efull, 0xe840d433606c59f9ull},
+    {"scene5.geom", "lt", {"emission=camera"}, 0x6c2bba26ba349e4cull, 0x28a88739361499a5ull},
+    {"scene8.geom", "lt", {"light_paths=power"}, 0x18f651b9cc06deeaull, 0xd5963c090e06f3a7ull},
     // Re-hashed after the light tree's two-level kernel (same probabilities, other
     // rounding); equal to the pre-sampler build of that code (CLI --reference: rmse 0).
     // (light_sampler=tree was bdpt's default then; spatial is now.)
-    {"scene8.geom", "bdpt", {"light_sampler=tree", "light_paths=power", "vmis=false"}, 0xfd9f5dece2e35d99ull},
+    {"scene8.geom", "bdpt", {"light_sampler=tree", "light_paths=power", "vmis=false"}, 0xfd9f5dece2e35d99ull, 0x4c5ee66c5342736cull},
     // bdpt's default since vmis (pre-sampler build of it: rmse 0 at 64 x 48, 6 spp).
-    {"scene3.geom", "bdpt", {}, 0x14d084f88da38b7aull},
-    {"scene8.geom", "pt", {"light_sampler=power"}, 0x40be6c9f01b4cae4ull},
-    {"cloud_small.geom", "vpm", {"photons=2000", "volume_photons=2000"}, 0x6a82f8169bf83401ull},
+    {"scene3.geom", "bdpt", {}, 0x14d084f88da38b7aull, 0x30d085805e2cd3e9ull},
+    {"scene8.geom", "pt", {"light_sampler=power"}, 0x40be6c9f01b4cae4ull, 0xa4db5ecd265b2f27ull},
+    {"cloud_small.geom", "vpm", {"photons=2000", "volume_photons=2000"}, 0x6a82f8169bf83401ull, 0x21e378f32b7ce5a2ull},
 };
 
 TEST(IndependentSampler, ReproducesThePreSamplerImagesBitForBit) {
+    const EmbreeIsa isa = embreeIsa();
+    if (isa == EmbreeIsa::Other) GTEST_SKIP() << "no golden hashes for Embree's kernels on this CPU (neither AVX-512 nor AVX2)";
     std::set<std::string> covered;
     for (const Golden& g : kGolden) {
         const auto scene = tbtest::loadScene(g.scene);
         const auto out = renderSmall(*scene, g.integrator, g.params, SamplerKind::Independent, 2);
         std::string what = std::string(g.scene) + " " + g.integrator;
         for (const auto& p : g.params) what += " " + p;
-        EXPECT_EQ(filmHash(out.film), g.hash) << what;
         covered.insert(g.integrator);
+        const uint64_t expected = isa == EmbreeIsa::Avx512 ? g.avx512 : g.avx2;
+        if (expected == 0) {  // 0: not yet recorded for these kernels (no such machine at hand)
+            std::printf("%s: no golden hash for these kernels; this one is 0x%016llxull\n", what.c_str(),
+                        static_cast<unsigned long long>(filmHash(out.film)));
+            continue;
+        }
+        EXPECT_EQ(filmHash(out.film), expected) << what;
     }
     for (const std::string& name : tb::integratorNames()) EXPECT_TRUE(covered.count(name)) << name << " has no golden image";
 }
