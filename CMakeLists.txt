@@ -54,12 +54,33 @@ target_link_libraries(testbed_core PRIVATE flann::flann_cpp PkgConfig::LZ4 nanof
 # integrators/: the algorithms, by family, over core/; registry.cpp is the one table.
 add_library(testbed_integrators STATIC
   integrators/registry.cpp
-  integrators/path/pt.cpp
+  integrators/path/pt.cpp integrators/path/ptmis.cpp
   integrators/bidirectional/subpath.cpp integrators/bidirectional/emission_mis.cpp integrators/bidirectional/light_paths.cpp
   integrators/bidirectional/variance_mis.cpp integrators/bidirectional/bdpt.cpp integrators/bidirectional/lt.cpp
   integrators/photon/photon_tracer.cpp integrators/photon/photon_mapper.cpp
   integrators/photon/pm.cpp integrators/photon/ppm.cpp integrators/photon/vpm.cpp)
 target_link_libraries(testbed_integrators PUBLIC testbed_core)
+
+# Integrators compiled in from folders outside the tree (integrators/README.md):
+# every .cpp there joins each program that links the integrators (the CLI,
+# the tests, the benchmarks) as an object file, so that its
+# RegisterIntegrator object runs before main and the registry lists it.
+set(TESTBED_EXTRA_INTEGRATORS "" CACHE STRING "folders of extra integrators (;-separated) to compile in and register")
+set(extra_integrator_sources "")
+foreach(dir IN LISTS TESTBED_EXTRA_INTEGRATORS)
+  file(GLOB found CONFIGURE_DEPENDS "${dir}/*.cpp")
+  if(NOT found)
+    message(FATAL_ERROR "TESTBED_EXTRA_INTEGRATORS: no .cpp file in '${dir}'")
+  endif()
+  list(APPEND extra_integrator_sources ${found})
+endforeach()
+if(extra_integrator_sources)
+  add_library(testbed_extra_integrators OBJECT ${extra_integrator_sources})
+  target_link_libraries(testbed_extra_integrators PUBLIC testbed_core)
+  target_include_directories(testbed_extra_integrators PRIVATE ${TESTBED_EXTRA_INTEGRATORS})
+  target_sources(testbed_integrators INTERFACE $<TARGET_OBJECTS:testbed_extra_integrators>)
+  message(STATUS "extra integrators: ${extra_integrator_sources}")
+endif()
 
 # experiments/: jobs, the CLI, benchmarks.
 add_library(testbed_jobs STATIC experiments/job.cpp experiments/pixel_classes.cpp experiments/experiment_config.cpp experiments/harness.cpp)

@@ -1,23 +1,31 @@
 #include "integrators/registry.h"
 
+#include <cstdio>
+#include <cstdlib>
 #include <sstream>
 #include <stdexcept>
 
 #include "integrators/bidirectional/bdpt.h"
 #include "integrators/bidirectional/lt.h"
 #include "integrators/path/pt.h"
+#include "integrators/path/ptmis.h"
 #include "integrators/photon/pm.h"
 #include "integrators/photon/ppm.h"
 #include "integrators/photon/vpm.h"
 
 namespace tb {
 
-const std::vector<IntegratorInfo>& integratorRegistry() {
-    static const std::vector<IntegratorInfo> table = {
+namespace {
+// The built-in integrators, then those registered from outside the tree
+// (RegisterIntegrator), in registration order.
+std::vector<IntegratorInfo>& table() {
+    static std::vector<IntegratorInfo> t = {
         {"bdpt", "bidirectional path tracing, all strategies, MIS", "Veach and Guibas 1995; Veach 1997, ch. 10; Grittmann et al. 2019 (vmis)",
          bdptParams(), makeBdpt, {}},
         {"pt", "path tracing, next-event estimation + MIS", "Kajiya 1986; Veach 1997, sec. 9.2", pathTracerParams(),
          makePathTracer, {.media = true}},
+        {"ptmis", "path tracing with light, BSDF or MIS sampling of direct light (the guide's example)",
+         "Veach 1997, ch. 9", ptmisParams(), makePtmis, {}},
         {"lt", "light tracing (BDPT's t = 1 strategies alone)", "Arvo and Kirk 1990; Veach 1997, sec. 10.2",
          lightTracerParams(), makeLightTracer, {}},
         {"pm", "photon mapping (Jensen): global + caustic FLANN maps, final gathering", "Jensen 1996; Jensen 2001",
@@ -27,7 +35,20 @@ const std::vector<IntegratorInfo>& integratorRegistry() {
         {"vpm", "volumetric photon mapping (Jensen-Christensen): surface + volume FLANN maps",
          "Jensen and Christensen 1998", volumetricPhotonMapperParams(), makeVolumetricPhotonMapper, {.media = true}},
     };
-    return table;
+    return t;
+}
+}  // namespace
+
+const std::vector<IntegratorInfo>& integratorRegistry() { return table(); }
+
+RegisterIntegrator::RegisterIntegrator(IntegratorInfo info) {
+    for (const auto& i : table())
+        if (i.name == info.name) {
+            std::fprintf(stderr, "testbed: two integrators are named '%s'; rename one\n", info.name.c_str());
+            std::abort();
+        }
+    info.outOfTree = true;
+    table().push_back(std::move(info));
 }
 
 std::vector<std::string> integratorNames() {

@@ -23,9 +23,20 @@ struct IntegratorInfo {
     std::vector<ParamSpec> params;
     std::unique_ptr<Integrator> (*make)(const ParamMap&);
     Capabilities caps;
+    bool outOfTree = false;  // registered by RegisterIntegrator (set there)
 };
 
 const std::vector<IntegratorInfo>& integratorRegistry();
+
+// Registration without editing the table, for integrators compiled in from a
+// folder outside the tree (CMake option TESTBED_EXTRA_INTEGRATORS; see
+// integrators/README.md): one namespace-scope object in the integrator's
+// .cpp, constructed before main,
+//   static const tb::RegisterIntegrator kRegistration({"name", "summary", "paper", params(), make, {}});
+// A name already taken ends the program with a message.
+struct RegisterIntegrator {
+    explicit RegisterIntegrator(IntegratorInfo info);
+};
 std::vector<std::string> integratorNames();
 // The integrator's parameters checked against its spec, defaults filled in
 // (unknown integrator or key: ParamError listing the valid ones).

@@ -30,3 +30,9 @@ set_tests_properties(fuzz_smoke PROPERTIES TIMEOUT 900)
 
 # The README's integrator tables against the ParamSpecs (`testbed --list --markdown`).
 add_test(NAME readme_tables COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/docs_test.sh ${CMAKE_SOURCE_DIR} $<TARGET_FILE:testbed>)
+
+# An integrator from a folder outside the tree (TESTBED_EXTRA_INTEGRATORS, the
+# route integrators/README.md documents) joins the registry tests; a copy
+# without its cosine fails the furnace. Builds its own tree (about a minute).
+add_test(NAME extra_integrator COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/extra_integrator_test.sh ${CMAKE_SOURCE_DIR})
+set_tests_properties(extra_integrator PROPERTIES TIMEOUT 900)

@@ -260,6 +260,12 @@ TEST_P(Agreement, ConvergesToPathTracer) {
 
 INSTANTIATE_TEST_SUITE_P(Scenes, Agreement,
                          testing::Values(AgreementCase{"scene3.geom", "bdpt"}, AgreementCase{"scene3.geom", "lt"},
+                                         // ptmis's three estimators of direct light: light sampling on the
+                                         // 0.1 m fixture, BSDF sampling under scene2's emitting ceiling,
+                                         // MIS through scene5's glass sphere.
+                                         AgreementCase{"scene4.geom", "ptmis:strategy=light"},
+                                         AgreementCase{"scene2.geom", "ptmis:strategy=bsdf"},
+                                         AgreementCase{"scene5.geom", "ptmis"},
                                          AgreementCase{"scene4.geom", "bdpt"}, AgreementCase{"scene4.geom", "lt"},
                                          AgreementCase{"scene2.geom", "bdpt"}, AgreementCase{"scene2.geom", "lt"},
                                          AgreementCase{"scene5.geom", "bdpt"}, AgreementCase{"scene5.geom", "lt"},
@@ -268,7 +274,7 @@ INSTANTIATE_TEST_SUITE_P(Scenes, Agreement,
                          [](const auto& info) {
                              std::string s = info.param.scene.substr(0, info.param.scene.find('.'));
                              if (s == "glass-lamp") s = "glassLamp";
-                             return s + "_" + info.param.integrator;
+                             return s + "_" + testName(info.param.integrator);
                          });
 // The samplers against pt with the independent sampler: pt, bdpt and lt on
 // scene3 (diffuse) and scene5 (glass sphere on the floor); lt with stratified is

@@ -96,6 +96,8 @@ const std::vector<Golden> kGolden = {
     {"scene3.geom", "bdpt", {}, 0x14d084f88da38b7aull, 0x30d085805e2cd3e9ull},
     {"scene8.geom", "pt", {"light_sampler=power"}, 0x40be6c9f01b4cae4ull, 0xa4db5ecd265b2f27ull},
     {"cloud_small.geom", "vpm", {"photons=2000", "volume_photons=2000"}, 0x6a82f8169bf83401ull, 0x21e378f32b7ce5a2ull},
+    // The guide's example (integrators/README.md), recorded when it was added.
+    {"scene5.geom", "ptmis", {}, 0, 0x3be3514dff216df0ull},
 };
 
 TEST(IndependentSampler, ReproducesThePreSamplerImagesBitForBit) {
@@ -116,7 +118,11 @@ TEST(IndependentSampler, ReproducesThePreSamplerImagesBitForBit) {
         }
         EXPECT_EQ(filmHash(out.film), expected) << what;
     }
-    for (const std::string& name : tb::integratorNames()) EXPECT_TRUE(covered.count(name)) << name << " has no golden image";
+    // Integrators compiled in from outside the tree keep their own goldens.
+    for (const std::string& name : tb::integratorNames()) {
+        if (tb::integratorInfo(name).outOfTree) continue;
+        EXPECT_TRUE(covered.count(name)) << name << " has no golden image";
+    }
 }
 
 

@@ -2,7 +2,7 @@
 // Veach 1997, sec. 9.2): one point on a luminaire chosen by the light sampler
 // from the vertex, its visibility and, through media, its ratio-tracked
 // transmittance T, weighted against the vertex's own scattering sample of
-// the same direction by the power heuristic (Veach eq. 9.13):
+// the same direction (by default the power heuristic, Veach eq. 9.13):
 //   surface  Ld = f |cos theta_i| Le T w / pdfLightW,  w = pdfLightW^2 / (pdfLightW^2 + pdfBsdfW^2)
 //   medium   Ld = p Le T w / pdfLightW,                w against phase sampling (pdf = p)
 // with pdfLightW = pdfA d^2 / cos theta_L (area to solid angle). The other
@@ -21,13 +21,30 @@
 
 namespace tb {
 
+// The weight of the light strategy against the scattering one.
+enum class LdWeight : uint8_t {
+    Power,    // power heuristic, beta = 2 (Veach eq. 9.13)
+    Balance,  // balance heuristic (eq. 9.10)
+    One,      // no MIS: the scattering strategy does not count emission here
+};
+
+inline float ldWeight(LdWeight w, float pdfLightW, float pdfScatterW) {
+    switch (w) {
+        case LdWeight::Power: return powerHeuristic(pdfLightW, pdfScatterW);
+        case LdWeight::Balance: return balanceHeuristic(pdfLightW, pdfScatterW);
+        case LdWeight::One: return 1;
+    }
+    return 0;
+}
+
 // Surface vertex `hit` seen from wo. kGeneral: any material (bsdfEval,
 // bsdfPdf); false: a Lambertian vertex (f = R / pi on wo's side), for scenes
 // or vertices known to be diffuse. kMedia: the shadow ray's transmittance by
 // ratio tracking, drawn from `rng`.
 template <bool kGeneral, bool kMedia>
 float sampleLd(const Scene& scene, const LightSampler& lights, const SurfaceHit& hit, const Material& m, Vec3 wo,
-               float uLight, Vec2 u, Rng* rng = nullptr, MajorantMode majorant = MajorantMode::Grid) {
+               float uLight, Vec2 u, Rng* rng = nullptr, MajorantMode majorant = MajorantMode::Grid,
+               LdWeight weight = LdWeight::Power) {
     const LightPoint lp = lights.sampleLightPoint(hit.p, hit.ng, uLight, u);
     if (lp.pdfA <= 0) return 0;
     const Vec3 d = lp.p - hit.p;
@@ -45,7 +62,7 @@ float sampleLd(const Scene& scene, const LightSampler& lights, const SurfaceHit&
     if constexpr (kMedia) T = transmittanceRatio(scene.media(), shadow.o, shadow.d, shadow.tMax, *rng, majorant);
     const float pdfLightW = lp.pdfA * dist2 / cosL;
     const float pdfBsdfW = kGeneral ? bsdfPdf(m, hit.ng, wo, wi) : std::fabs(cosWi) * kInvPi;
-    const float w = powerHeuristic(pdfLightW, pdfBsdfW);
+    const float w = ldWeight(weight, pdfLightW, pdfBsdfW);
     return f * std::fabs(dot(hit.ng, wi)) * lp.Le * T * w / pdfLightW;
 }
 

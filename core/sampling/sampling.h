@@ -95,6 +95,9 @@ private:
     double total_ = 0;
 };
 
+// Balance heuristic (Veach 1997, eq. 9.10), for two strategies of one sample each.
+inline float balanceHeuristic(float pdfA, float pdfB) { return pdfA + pdfB > 0 ? pdfA / (pdfA + pdfB) : 0; }
+
 // Power heuristic with beta = 2 (Veach 1997, eq. 9.13), for two strategies.
 inline float powerHeuristic(float pdfA, float pdfB) {
     const float a = pdfA * pdfA, b = pdfB * pdfB;

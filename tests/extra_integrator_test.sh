@@ -1,0 +1,64 @@
+#!/usr/bin/env bash
+# An integrator kept outside the source tree, compiled in by the documented
+# route (integrators/README.md: CMake's TESTBED_EXTRA_INTEGRATORS) and run
+# through the registry tests: a copy of the guide's example renamed `ptext`
+# must pass the scene0 furnace, and a copy with the classic mistake, the path
+# throughput f / pdf without |cos theta_i| (`ptnocos`), must fail it.
+# Usage: extra_integrator_test.sh SOURCE_DIR
+set -euo pipefail
+src=$1
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+
+# copy NAME CLASS [SED]: integrators/path/ptmis.{h,cpp} as $tmp/NAME/NAME.{h,cpp},
+# registered by a RegisterIntegrator object, with SED applied to the .cpp.
+copy() {
+    local name=$1 class=$2 mistake=${3:-}
+    local dir=$tmp/$name
+    mkdir -p "$dir"
+    local rename="s/ptmis/$name/g; s/Ptmis/$class/g; s|integrators/path/$name.h|$name.h|"
+    sed "$rename" "$src/integrators/path/ptmis.h" > "$dir/$name.h"
+    sed "$rename" "$src/integrators/path/ptmis.cpp" > "$dir/$name.cpp"
+    if [[ -n $mistake ]]; then
+        cp "$dir/$name.cpp" "$dir/before.txt"
+        sed -i "$mistake" "$dir/$name.cpp"
+        if cmp -s "$dir/$name.cpp" "$dir/before.txt"; then
+            echo "FAIL: the mistake ($mistake) matches nothing in ptmis.cpp" >&2
+            exit 1
+        fi
+        rm "$dir/before.txt"
+    fi
+    sed -i '1a #include "integrators/registry.h"' "$dir/$name.cpp"
+    cat >> "$dir/$name.cpp" <<REG
+static const tb::RegisterIntegrator kRegistration({"$name", "a copy of ptmis built from outside the tree", "Veach 1997, ch. 9",
+                                                   tb::${name}Params(), tb::make$class, {}});
+REG
+}
+copy ptext Ptext
+copy ptnocos Ptnocos 's|beta \*= bs->weight;|beta *= bs->weight / std::fabs(dot(hit->ng, bs->wi));|'
+
+# Unoptimised (build type None): a third faster to compile, and one furnace is small.
+cmake -S "$src" -B "$tmp/build" -DCMAKE_BUILD_TYPE=None "-DTESTBED_EXTRA_INTEGRATORS=$tmp/ptext;$tmp/ptnocos" > "$tmp/configure.log" ||
+    { cat "$tmp/configure.log"; exit 1; }
+cmake --build "$tmp/build" --target integrator_test -j2 > "$tmp/build.log" 2>&1 || { tail -40 "$tmp/build.log"; exit 1; }
+bin=$tmp/build/tests/integrator_test
+
+# Both joined the registry-parameterised tests.
+for name in ptext ptnocos; do
+    n=$("$bin" --gtest_list_tests | grep -c "/$name\b" || true)
+    echo "$name: in $n registry test cases"
+    [[ $n -ge 6 ]] || { echo "FAIL: $name is not in the registry tests"; exit 1; }
+done
+
+furnace=Registry/AllIntegrators.Scene0FurnaceMatchesClosedForm
+"$bin" --gtest_filter="$furnace/ptext" > "$tmp/ptext.log" 2>&1 || { cat "$tmp/ptext.log"; echo "FAIL: ptext fails the furnace"; exit 1; }
+grep -q "\[  PASSED  \] 1 test" "$tmp/ptext.log" || { cat "$tmp/ptext.log"; echo "FAIL: the ptext furnace did not run"; exit 1; }
+echo "ptext passes the scene0 furnace"
+if "$bin" --gtest_filter="$furnace/ptnocos" > "$tmp/ptnocos.log" 2>&1; then
+    cat "$tmp/ptnocos.log"
+    echo "FAIL: the furnace does not catch the missing cosine"
+    exit 1
+fi
+grep -q "\[  FAILED  \] $furnace/ptnocos" "$tmp/ptnocos.log" || { cat "$tmp/ptnocos.log"; exit 1; }
+grep -m2 "image mean" "$tmp/ptnocos.log" || true
+echo "ptnocos (no cosine) fails the scene0 furnace, as it must"
