@@ -42,6 +42,8 @@ report() {  # report CONFIG FILE SCRIPT [ARGS...]
   check "report $script on $cfg" /usr/bin/python3 "$src/experiments/$script" "$work/$cfg" "$@"
   [[ -s $work/$cfg/$file ]] && pass=$((pass + 1)) || { fail=$((fail + 1)); echo "FAIL: $script wrote no $file"; }
 }
+check "experiment direct_light" "$build/testbed" --experiment "$src/experiments/configs/direct_light.toml" --quick --out "$work/direct_light" -q
+[[ -s $work/direct_light/summary.md ]] && pass=$((pass + 1)) || { fail=$((fail + 1)); echo "FAIL: direct_light wrote no summary.md"; }
 report many_lights table.md many_lights_report.py
 report photon_bias report.md photon_bias_report.py
 report samplers_scene10 samplers_report.md samplers_report.py
