@@ -36,3 +36,7 @@ add_test(NAME readme_tables COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/docs_test.s
 # without its cosine fails the furnace. Builds its own tree (about a minute).
 add_test(NAME extra_integrator COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/extra_integrator_test.sh ${CMAKE_SOURCE_DIR})
 set_tests_properties(extra_integrator PROPERTIES TIMEOUT 900)
+
+# The longest tests first (ctest starts the highest COST first), so that on
+# two cores they overlap the many short ones instead of ending the run alone.
+set_tests_properties(fuzz_smoke extra_integrator harness PROPERTIES COST 1000)
