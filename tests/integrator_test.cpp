@@ -102,6 +102,9 @@ const std::vector<std::string> kEmissionVariants = {"bdpt:emission=camera", "bdp
                                                     "lt:emission=camera",   "lt:emission=veach",
                                                     "lt:emission=footprint"};
 
+// Photon-mapper variants beside their registry defaults.
+const std::vector<std::string> kPhotonVariants = {"ppm:nee=true"};
+
 class AllIntegrators : public testing::TestWithParam<std::string> {};
 
 // Density-estimation bias of the photon mappers in the furnaces (both are the
@@ -147,10 +150,10 @@ void scene0Furnace(const std::string& variant) {
         const BlockImage b = tbtest::renderBlocks(*scene, rs);
         const double expected = 0.5 * (1 - std::pow(0.5, N + 1));
         ASSERT_LT(b.imageStderr, 0.01 * expected) << "test too noisy to detect a 1% bias";
-        // Photon mappers: pm and vpm estimate emission and one direct bounce (0.375)
-        // without photons; ppm only the emission (0.25).
+        // Photon mappers: pm, vpm and ppm with nee estimate emission and one direct
+        // bounce (0.375) without photons; ppm alone only the emission (0.25).
         const std::string base = baseName(variant);
-        const bool directByLightSampling = base == "pm" || base == "vpm";
+        const bool directByLightSampling = base == "pm" || base == "vpm" || variant == "ppm:nee=true";
         const PhotonBias pb = photonBiasBound(base, expected - (directByLightSampling ? std::min(expected, 0.375) : 0.25));
         expectBlocksNear(b, expected, pb.block, variant + " N=" + std::to_string(N), pb.image, samplerSeFactor(variant));
         EXPECT_EQ(b.stats.counters.invalidSamples, 0u);
@@ -191,6 +194,8 @@ TEST_P(AllIntegrators, GlassAndMirrorFurnaceStaysUniform) {
 INSTANTIATE_TEST_SUITE_P(Registry, AllIntegrators, testing::ValuesIn(tb::integratorNames()),
                          [](const auto& info) { return info.param; });
 INSTANTIATE_TEST_SUITE_P(Emission, AllIntegrators, testing::ValuesIn(kEmissionVariants),
+                         [](const auto& info) { return testName(info.param); });
+INSTANTIATE_TEST_SUITE_P(Photon, AllIntegrators, testing::ValuesIn(kPhotonVariants),
                          [](const auto& info) { return testName(info.param); });
 INSTANTIATE_TEST_SUITE_P(Samplers, AllIntegrators, testing::ValuesIn(samplerVariants(false)),
                          [](const auto& info) { return testName(info.param); });
@@ -398,6 +403,8 @@ INSTANTIATE_TEST_SUITE_P(Registry, Stability, testing::ValuesIn(tb::integratorNa
                          [](const auto& info) { return info.param; });
 INSTANTIATE_TEST_SUITE_P(Emission, Stability, testing::ValuesIn(kEmissionVariants),
                          [](const auto& info) { return testName(info.param); });
+INSTANTIATE_TEST_SUITE_P(Photon, Stability, testing::ValuesIn(kPhotonVariants),
+                         [](const auto& info) { return testName(info.param); });
 
 // Same seed, same bits, for any thread count (splats included).
 class Determinism : public testing::TestWithParam<std::string> {};
@@ -436,6 +443,8 @@ TEST_P(Determinism, ForcedSpecularGivesTheSameImageOnDiffuseScenes) {
 INSTANTIATE_TEST_SUITE_P(Registry, Determinism, testing::ValuesIn(tb::integratorNames()),
                          [](const auto& info) { return info.param; });
 INSTANTIATE_TEST_SUITE_P(Emission, Determinism, testing::ValuesIn(kEmissionVariants),
+                         [](const auto& info) { return testName(info.param); });
+INSTANTIATE_TEST_SUITE_P(Photon, Determinism, testing::ValuesIn(kPhotonVariants),
                          [](const auto& info) { return testName(info.param); });
 // (Thread-count determinism of every integrator with every sampler: tests/sampler_test.cpp.)
 

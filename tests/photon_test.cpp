@@ -369,4 +369,38 @@ TEST(Agreement, LongPpmAgreesWithBdpt) {
     }
 }
 
+// ppm with next-event estimation (nee=true) against pt: scene3 (diffuse),
+// scene4 (the 0.1 m fixture, where direct light is nearly all of it) and scene5
+// (glass sphere: its caustic reaches the floor only through photons). 8 x 8
+// blocks of 32 x 24, pt 1024 spp (seed 1000), ppm 256 passes (seed 3,
+// photons_per_pass=10000); tolerance as above, the edge bound scaled by the
+// block's value (the photon term is only part of it, so this is loose where
+// direct light dominates). Mutations it catches (checked by hand): photons
+// at their first hit read as well (direct light counted twice: scene3's image
+// 28% and scene5's 23% too bright), and caustic photons left out with the
+// direct ones (3 blocks under scene5's sphere too dark).
+TEST(Agreement, PpmWithNeeAgreesWithPt) {
+    for (const char* name : {"scene3.geom", "scene4.geom", "scene5.geom"}) {
+        const auto scene = tbtest::loadScene(name);
+        tbtest::RenderSpec rs;
+        rs.width = kW, rs.height = kH, rs.block = 8;
+        rs.integrator = "pt", rs.spp = 1024, rs.seed = 1000;
+        const auto ref = tbtest::renderBlocks(*scene, rs);
+        rs.integrator = "ppm", rs.spp = 256, rs.seed = 3, rs.params = {"photons_per_pass=10000", "nee=true"};
+        const auto b = tbtest::renderBlocks(*scene, rs);
+        const double z = tbtest::bonferroniZ(1e-3, int(b.mean.size()) + 1);
+        const double edge = 2 / (3 * 3.14159265358979) * (120.0 / 144.0) * 0.06;
+        int blocks = 0;
+        for (size_t k = 0; k < b.mean.size(); ++k) {
+            const double se = std::hypot(ref.stderr_[k], b.stderr_[k]);
+            if (ref.mean[k] > 0 && se / ref.mean[k] < 0.05) ++blocks;
+            EXPECT_LE(std::fabs(b.mean[k] - ref.mean[k]), z * se + edge * ref.mean[k])
+                << name << " block " << k << ": ppm nee " << b.mean[k] << " pt " << ref.mean[k] << " se " << se;
+        }
+        EXPECT_GE(blocks, int(b.mean.size()) / 2) << name << ": too few blocks known to 5%";
+        EXPECT_LE(std::fabs(b.imageMean - ref.imageMean), z * std::hypot(ref.imageStderr, b.imageStderr) + edge * ref.imageMean)
+            << name << " image mean ppm nee " << b.imageMean << " pt " << ref.imageMean;
+    }
+}
+
 }  // namespace

@@ -8,9 +8,13 @@ std::vector<ParamSpec> progressivePhotonMapperParams() {
     return {{"photons_per_pass", "50000", "photons traced (and a new FLANN tree built) per pass"},
             {"alpha", "0.6667", "radius reduction, r_{i+1}^2 = r_i^2 (i + alpha) / (i + 1); in (0, 1)"},
             {"initial_radius", "0", "r_1 in m (0: 0.02 x the smallest extent of the scene's bounds)"},
+            {"nee", "false",
+             "direct light at the visible point by light sampling and a cosine sample under MIS (stochastic PPM as in "
+             "pbrt); the photons then carry only the light that NEE does not estimate (false: photons alone)"},
             photonKernelParam(),
             photonVisualizeParam(),
-            photonIndexParam()};
+            photonIndexParam(),
+            lightSamplerParam()};
 }
 
 std::unique_ptr<Integrator> makeProgressivePhotonMapper(const ParamMap& p) {
@@ -26,6 +30,15 @@ std::unique_ptr<Integrator> makeProgressivePhotonMapper(const ParamMap& p) {
     c.streamsPerPass = 1;
     c.radius = PhotonRadius::Shrinking;
     c.readGlobal = true;
+    // With NEE the visible point's direct light is light sampling plus the
+    // cosine sample's emission (MIS), so the photons stored at their first
+    // surface hit from the luminaire (L D) are left out of the estimate; a
+    // photon that reached its surface through a specular chain (L S+ D)
+    // stays in: neither NEE nor the cosine sample, which counts only the
+    // emission it hits directly, finds that light.
+    c.nee = p.getBool("nee");
+    c.cosineBounce = c.nee;
+    if (c.nee) c.mark = PhotonMark::Direct;
     return makePhotonMapper(std::move(c));
 }
 

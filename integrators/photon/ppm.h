@@ -7,6 +7,9 @@
 // (their eq. 16). The image is the average of the passes: variance falls as
 // N^-alpha and bias as N^(alpha - 1), so the error goes to zero (for
 // alpha = 2/3 both give RMSE ~ N^-1/3) and --time runs keep improving.
+// nee=true is stochastic PPM as pbrt implements it (Hachisuka and Jensen
+// 2009): the visible point's direct light by light sampling and a cosine
+// sample under MIS, the photons only for the rest (the rule: ppm.cpp).
 // Parameters and defaults: progressivePhotonMapperParams() (`testbed --list`).
 // --max-bounces as in pm: photon events + camera events <= N.
 #pragma once
