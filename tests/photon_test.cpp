@@ -335,6 +335,36 @@ TEST(Convergence, PpmErrorSlopeMatchesTheory) {
     }
 }
 
+// Every block of `b` within the Bonferroni z (alpha 1e-3) of `ref` plus the
+// edge-darkening bound (below) as a fraction of the block's value, and at
+// least half the blocks known to 5% (so that the test has power).
+// ppm (256 passes, seed 3, photons_per_pass=10000, plus `params`) against
+// `reference` (1024 spp, seed 1000), 8 x 8 blocks of 32 x 24, with the
+// tolerance the comment below derives.
+void expectPpmAgrees(const char* name, const char* reference, const std::string& params) {
+    const auto scene = tbtest::loadScene(name);
+    tbtest::RenderSpec rs;
+    rs.width = kW, rs.height = kH, rs.block = 8;
+    rs.integrator = reference, rs.spp = 1024, rs.seed = 1000;
+    const auto ref = tbtest::renderBlocks(*scene, rs);
+    rs.integrator = "ppm", rs.spp = 256, rs.seed = 3, rs.params = {"photons_per_pass=10000"};
+    if (!params.empty()) rs.params.push_back(params);
+    const auto b = tbtest::renderBlocks(*scene, rs);
+    const std::string what = std::string(name) + " ppm " + params + " vs " + reference;
+    const double z = tbtest::bonferroniZ(1e-3, int(b.mean.size()) + 1);
+    const double edge = 2 / (3 * 3.14159265358979) * (120.0 / 144.0) * 0.06;
+    int blocks = 0;
+    for (size_t k = 0; k < b.mean.size(); ++k) {
+        const double se = std::hypot(ref.stderr_[k], b.stderr_[k]);
+        if (ref.mean[k] > 0 && se / ref.mean[k] < 0.05) ++blocks;
+        EXPECT_LE(std::fabs(b.mean[k] - ref.mean[k]), z * se + edge * ref.mean[k])
+            << what << " block " << k << ": " << b.mean[k] << " vs " << ref.mean[k] << " se " << se;
+    }
+    EXPECT_GE(blocks, int(b.mean.size()) / 2) << what << ": too few blocks known to 5%";
+    EXPECT_LE(std::fabs(b.imageMean - ref.imageMean), z * std::hypot(ref.imageStderr, b.imageStderr) + edge * ref.imageMean)
+        << what << " image mean " << b.imageMean << " vs " << ref.imageMean;
+}
+
 // A long ppm run agrees with bdpt on scene2 (mirror floor: caustics and the
 // mirrored room) and scene5 (glass sphere): 8 x 8-pixel blocks of a 32 x 24
 // image, ppm 256 passes (seed 3, photons_per_pass=10000) against bdpt 1024 spp
@@ -346,27 +376,7 @@ TEST(Convergence, PpmErrorSlopeMatchesTheory) {
 // 0.833 r1 = 5% at r1 = 0.06 m, the largest radius used... applied per block
 // (the blocks here are large: 64 pixels spread over several surfaces).
 TEST(Agreement, LongPpmAgreesWithBdpt) {
-    for (const char* name : {"scene2.geom", "scene5.geom"}) {
-        const auto scene = tbtest::loadScene(name);
-        tbtest::RenderSpec rs;
-        rs.width = kW, rs.height = kH, rs.block = 8;
-        rs.integrator = "bdpt", rs.spp = 1024, rs.seed = 1000;
-        const auto ref = tbtest::renderBlocks(*scene, rs);
-        rs.integrator = "ppm", rs.spp = 256, rs.seed = 3, rs.params = {"photons_per_pass=10000"};
-        const auto b = tbtest::renderBlocks(*scene, rs);
-        const double z = tbtest::bonferroniZ(1e-3, int(b.mean.size()) + 1);
-        const double edge = 2 / (3 * 3.14159265358979) * (120.0 / 144.0) * 0.06;
-        int blocks = 0;
-        for (size_t k = 0; k < b.mean.size(); ++k) {
-            const double se = std::hypot(ref.stderr_[k], b.stderr_[k]);
-            if (ref.mean[k] > 0 && se / ref.mean[k] < 0.05) ++blocks;
-            EXPECT_LE(std::fabs(b.mean[k] - ref.mean[k]), z * se + edge * ref.mean[k])
-                << name << " block " << k << ": ppm " << b.mean[k] << " bdpt " << ref.mean[k] << " se " << se;
-        }
-        EXPECT_GE(blocks, int(b.mean.size()) / 2) << name << ": too few blocks known to 5%";
-        EXPECT_LE(std::fabs(b.imageMean - ref.imageMean), z * std::hypot(ref.imageStderr, b.imageStderr) + edge * ref.imageMean)
-            << name << " image mean ppm " << b.imageMean << " bdpt " << ref.imageMean;
-    }
+    for (const char* name : {"scene2.geom", "scene5.geom"}) expectPpmAgrees(name, "bdpt", "");
 }
 
 // ppm with next-event estimation (nee=true) against pt: scene3 (diffuse),
@@ -380,27 +390,7 @@ TEST(Agreement, LongPpmAgreesWithBdpt) {
 // 28% and scene5's 23% too bright), and caustic photons left out with the
 // direct ones (3 blocks under scene5's sphere too dark).
 TEST(Agreement, PpmWithNeeAgreesWithPt) {
-    for (const char* name : {"scene3.geom", "scene4.geom", "scene5.geom"}) {
-        const auto scene = tbtest::loadScene(name);
-        tbtest::RenderSpec rs;
-        rs.width = kW, rs.height = kH, rs.block = 8;
-        rs.integrator = "pt", rs.spp = 1024, rs.seed = 1000;
-        const auto ref = tbtest::renderBlocks(*scene, rs);
-        rs.integrator = "ppm", rs.spp = 256, rs.seed = 3, rs.params = {"photons_per_pass=10000", "nee=true"};
-        const auto b = tbtest::renderBlocks(*scene, rs);
-        const double z = tbtest::bonferroniZ(1e-3, int(b.mean.size()) + 1);
-        const double edge = 2 / (3 * 3.14159265358979) * (120.0 / 144.0) * 0.06;
-        int blocks = 0;
-        for (size_t k = 0; k < b.mean.size(); ++k) {
-            const double se = std::hypot(ref.stderr_[k], b.stderr_[k]);
-            if (ref.mean[k] > 0 && se / ref.mean[k] < 0.05) ++blocks;
-            EXPECT_LE(std::fabs(b.mean[k] - ref.mean[k]), z * se + edge * ref.mean[k])
-                << name << " block " << k << ": ppm nee " << b.mean[k] << " pt " << ref.mean[k] << " se " << se;
-        }
-        EXPECT_GE(blocks, int(b.mean.size()) / 2) << name << ": too few blocks known to 5%";
-        EXPECT_LE(std::fabs(b.imageMean - ref.imageMean), z * std::hypot(ref.imageStderr, b.imageStderr) + edge * ref.imageMean)
-            << name << " image mean ppm nee " << b.imageMean << " pt " << ref.imageMean;
-    }
+    for (const char* name : {"scene3.geom", "scene4.geom", "scene5.geom"}) expectPpmAgrees(name, "pt", "nee=true");
 }
 
 }  // namespace
