@@ -341,16 +341,17 @@ TEST(Convergence, PpmErrorSlopeMatchesTheory) {
 // ppm (256 passes, seed 3, photons_per_pass=10000, plus `params`) against
 // `reference` (1024 spp, seed 1000), 8 x 8 blocks of 32 x 24, with the
 // tolerance the comment below derives.
-void expectPpmAgrees(const char* name, const char* reference, const std::string& params) {
+void expectPpmAgrees(const char* name, const char* reference, const std::vector<std::string>& params) {
     const auto scene = tbtest::loadScene(name);
     tbtest::RenderSpec rs;
     rs.width = kW, rs.height = kH, rs.block = 8;
     rs.integrator = reference, rs.spp = 1024, rs.seed = 1000;
     const auto ref = tbtest::renderBlocks(*scene, rs);
     rs.integrator = "ppm", rs.spp = 256, rs.seed = 3, rs.params = {"photons_per_pass=10000"};
-    if (!params.empty()) rs.params.push_back(params);
+    std::string what = std::string(name) + " ppm";
+    for (const std::string& kv : params) rs.params.push_back(kv), what += " " + kv;
+    what += std::string(" vs ") + reference;
     const auto b = tbtest::renderBlocks(*scene, rs);
-    const std::string what = std::string(name) + " ppm " + params + " vs " + reference;
     const double z = tbtest::bonferroniZ(1e-3, int(b.mean.size()) + 1);
     const double edge = 2 / (3 * 3.14159265358979) * (120.0 / 144.0) * 0.06;
     int blocks = 0;
@@ -376,7 +377,7 @@ void expectPpmAgrees(const char* name, const char* reference, const std::string&
 // 0.833 r1 = 5% at r1 = 0.06 m, the largest radius used... applied per block
 // (the blocks here are large: 64 pixels spread over several surfaces).
 TEST(Agreement, LongPpmAgreesWithBdpt) {
-    for (const char* name : {"scene2.geom", "scene5.geom"}) expectPpmAgrees(name, "bdpt", "");
+    for (const char* name : {"scene2.geom", "scene5.geom"}) expectPpmAgrees(name, "bdpt", {});
 }
 
 // ppm with next-event estimation (nee=true) against pt: scene3 (diffuse),
@@ -390,7 +391,13 @@ TEST(Agreement, LongPpmAgreesWithBdpt) {
 // 28% and scene5's 23% too bright), and caustic photons left out with the
 // direct ones (3 blocks under scene5's sphere too dark).
 TEST(Agreement, PpmWithNeeAgreesWithPt) {
-    for (const char* name : {"scene3.geom", "scene4.geom", "scene5.geom"}) expectPpmAgrees(name, "pt", "nee=true");
+    for (const char* name : {"scene3.geom", "scene4.geom", "scene5.geom"}) expectPpmAgrees(name, "pt", {"nee=true"});
+}
+
+// The same with each pixel's radius by Hachisuka and Jensen's statistics
+// (radius=pixel): no pixel's radius exceeds r1, so the same bound holds.
+TEST(Agreement, PpmWithPixelRadiiAgreesWithPt) {
+    for (const char* name : {"scene3.geom", "scene5.geom"}) expectPpmAgrees(name, "pt", {"nee=true", "radius=pixel"});
 }
 
 }  // namespace

@@ -117,6 +117,13 @@ inline float volumeDensityKnn(const PhotonMap& map, Vec3 x, Vec3 wo, float g, in
     return sum / (4.0f / 3.0f * kPi * b.r2 * std::sqrt(b.r2));
 }
 
+// Photons of nb that q accepts (the count M of Hachisuka and Jensen's radius update).
+inline size_t photonsAccepted(const PhotonMap& map, const PhotonQuery& q, const std::vector<PhotonNeighbor>& nb) {
+    size_t n = 0;
+    for (const PhotonNeighbor& x : nb) n += photonAccepted(map.photons()[x.index], q);
+    return n;
+}
+
 // Fixed-radius estimate (progressive photon mapping).
 inline float photonDensityRadius(const PhotonMap& map, const PhotonQuery& q, float radius, PhotonKernel kernel,
                                  std::vector<PhotonNeighbor>& scratch) {

@@ -1,5 +1,6 @@
 #include "integrators/photon/photon_mapper.h"
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -48,11 +49,31 @@ public:
         // Gathering reads the global map one event later than the first diffuse vertex.
         globalMaxK_ = N - (cfg_.gather ? 2 : 1);
         if (cfg_.nee) lights_ = std::make_unique<LightSampler>(ctx.scene, cfg_.lightSampler);
+        if (cfg_.radius == PhotonRadius::Pixel) {
+            const size_t n = size_t(ctx.camera.width()) * size_t(ctx.camera.height());
+            pixelR2_.assign(n, r1_ * r1_);
+            pixelN_.assign(n, 0.0);
+            pixelFound_.assign(n, 0.0);
+        }
+    }
+
+    // radius=pixel: one slot per pixel, the photons its visible point found.
+    size_t statSlots(const RenderContext&) const override { return pixelR2_.size(); }
+
+    void endPass(const RenderContext&, const std::vector<double>& found, int64_t) override {
+        for (size_t i = 0; i < pixelR2_.size(); ++i) {
+            const double M = found[i] - pixelFound_[i];  // this pass's (the sums run over all passes)
+            pixelFound_[i] = found[i];
+            if (M <= 0) continue;
+            const double N = pixelN_[i], Nn = N + cfg_.alpha * M;
+            pixelR2_[i] = float(double(pixelR2_[i]) * Nn / (N + M));
+            pixelN_[i] = Nn;
+        }
     }
 
     std::string effects() const override {
         std::string e = "photon-maps=" + cfg_.globalMapName + (causticMap_ ? "+caustic" : "") + (media_ ? "+volume" : "");
-        e += cfg_.radius == PhotonRadius::Knn ? " radius=knn" : " radius=shrinking";
+        e += cfg_.radius == PhotonRadius::Knn ? " radius=knn" : cfg_.radius == PhotonRadius::Pixel ? " radius=pixel" : " radius=shrinking";
         e += std::string(" kernel=") + photonKernelName(cfg_.kernel) + " index=" + photonIndexName(cfg_.index);
         if (cfg_.nee) e += cfg_.media ? " nee+cosine-mis" : " nee";
         if (cfg_.gather) e += " final-gather";
@@ -109,8 +130,9 @@ public:
         auto segment = [&](const Ray& r, const std::optional<SurfaceHit>& hit, int d, float& beta, float& L) {
             return !media_ || mediumSegment(ctx, r, hit ? hit->t : INFINITY, d, sampler, beta, L, scratch, queries);
         };
+        const int pixel = py * ctx.camera.width() + px;
         auto atDiffuse = [&](const SurfaceHit& hit, const Material& m, Vec3 wo, int d, float beta, float& L) {
-            diffuseVertex(ctx, hit, m, wo, d, sampler, sink, beta, L, scratch, queries);
+            diffuseVertex(ctx, hit, m, wo, d, sampler, sink, beta, L, scratch, queries, pixel);
         };
         const float L = eyeWalk(ctx, ray, sampler, segment, atDiffuse);
         if (queries) queries_ += queries;
@@ -146,6 +168,18 @@ public:
         if (cfg_.radius == PhotonRadius::Knn) {
             st.numbers["k"] = cfg_.k;
             st.numbers["max_radius_m"] = maxRadius_;
+        } else if (cfg_.radius == PhotonRadius::Pixel) {
+            st.text["radius_schedule"] =
+                "per pixel, N += alpha M, r^2 *= (N + alpha M) / (N + M) (Hachisuka and Jensen 2009), passes averaged";
+            st.numbers["alpha"] = cfg_.alpha;
+            st.numbers["initial_radius_m"] = r1_;
+            std::vector<float> r2 = pixelR2_;
+            if (!r2.empty()) {
+                std::sort(r2.begin(), r2.end());
+                st.numbers["final_radius_m_min"] = std::sqrt(r2.front());
+                st.numbers["final_radius_m_median"] = std::sqrt(r2[r2.size() / 2]);
+                st.numbers["final_radius_m_max"] = std::sqrt(r2.back());
+            }
         } else {
             st.text["radius_schedule"] = "r_{i+1}^2 = r_i^2 (i + alpha) / (i + 1) (Knaus and Zwicker 2011)";
             st.numbers["alpha"] = cfg_.alpha;
@@ -168,7 +202,8 @@ public:
         // A caustic photon is stored once; a volume photon path at most once per event.
         const double caustic = ctx.scene.features().specular() ? double(cfg_.causticPhotons) : 0;
         const double volume = cfg_.media && ctx.scene.features().media ? double(cfg_.volumePhotons) * (maxK + 1) : 0;
-        return uint64_t((double(cfg_.photons) * perEmitted + caustic + volume) * kPhotonBytesEstimate);
+        const double pixels = cfg_.radius == PhotonRadius::Pixel ? double(ctx.camera.width()) * ctx.camera.height() : 0;
+        return uint64_t((double(cfg_.photons) * perEmitted + caustic + volume) * kPhotonBytesEstimate + pixels * 20);
     }
 
 private:
@@ -191,26 +226,32 @@ private:
         if (volume) volumeBuildSeconds_ += slot.map.buildSeconds();
     }
 
-    // The flux density of `map` at a surface query, by the configured radius rule.
-    float density(const PhotonMap& map, const PhotonQuery& q, std::vector<PhotonNeighbor>& nb, uint64_t& queries) const {
+    // The flux density of `map` at a surface query, by the configured radius
+    // rule (radius=pixel: the radius of `pixel`; nb holds the photons within it).
+    float density(const PhotonMap& map, const PhotonQuery& q, std::vector<PhotonNeighbor>& nb, uint64_t& queries,
+                  int pixel) const {
         ++queries;
+        if (cfg_.radius == PhotonRadius::Pixel) return photonDensityRadius(map, q, std::sqrt(pixelR2_[size_t(pixel)]), cfg_.kernel, nb);
         if (cfg_.radius == PhotonRadius::Shrinking) return photonDensityRadius(map, q, radius_, cfg_.kernel, nb);
         return photonDensityKnn(map, q, cfg_.k, maxRadius_, cfg_.kernel, nb);
     }
 
     // The estimate at the first diffuse vertex (event d), in the order of the header.
     void diffuseVertex(const RenderContext& ctx, const SurfaceHit& hit, const Material& m, Vec3 wo, int d, Sampler& sampler,
-                       SampleSink& sink, float beta, float& L, std::vector<PhotonNeighbor>& nb, uint64_t& queries) const {
+                       SampleSink& sink, float beta, float& L, std::vector<PhotonNeighbor>& nb, uint64_t& queries,
+                       int pixel) const {
         const int N = ctx.maxBounces;
         const Vec3 n = dot(hit.ng, wo) > 0 ? hit.ng : -hit.ng;
         const PhotonQuery all{hit.p, n, N - 1 - d, false}, unmarked{hit.p, n, N - 1 - d, true};
         if (cfg_.nee) L += beta * (cfg_.media ? directWithCosine(ctx, hit, m, wo, d, sampler) : directLight(ctx, hit, m, wo, d, sampler));
-        if (causticMap_) L += beta * m.R * kInvPi * density(caustic_.map, all, nb, queries);
+        if (causticMap_) L += beta * m.R * kInvPi * density(caustic_.map, all, nb, queries, pixel);
         float E = 0;
-        if (cfg_.visualize) sink.addPixel(1, E = density(global_.map, all, nb, queries));
+        if (cfg_.visualize) sink.addPixel(1, E = density(global_.map, all, nb, queries, pixel));
         if (cfg_.readGlobal && !cfg_.gather) {
             // Marked photons are light that light sampling (and the caustic map) estimate.
-            if (!cfg_.visualize || cfg_.nee) E = density(global_.map, cfg_.nee ? unmarked : all, nb, queries);
+            const PhotonQuery& q = cfg_.nee ? unmarked : all;
+            if (!cfg_.visualize || cfg_.nee) E = density(global_.map, q, nb, queries, pixel);  // else E and nb are the visualized `all`
+            if (!pixelR2_.empty()) sink.stat(uint32_t(pixel), float(photonsAccepted(global_.map, q, nb)));
             L += beta * m.R * kInvPi * E;
         }
         if (cfg_.cosineBounce) L += beta * m.R * cosineBounce(ctx, hit, wo, d, sampler, nb, queries);
@@ -272,7 +313,8 @@ private:
                 continue;
             }
             const Vec3 n = dot(h->ng, w) > 0 ? h->ng : -h->ng;
-            Li += beta * m.R * kInvPi * density(global_.map, {h->p, n, N - 1 - d2, false}, nb, queries);
+            // (Gathering is pm's, whose radius rule is kNN: no pixel radius here.)
+            Li += beta * m.R * kInvPi * density(global_.map, {h->p, n, N - 1 - d2, false}, nb, queries, -1);
             break;
         }
         return Li;
@@ -352,6 +394,9 @@ private:
     bool specular_ = true, media_ = false, causticMap_ = false;
     float maxRadius_ = 0.3f, r1_ = 0.06f, radius_ = 0.06f;
     int globalMaxK_ = 0;
+    // radius=pixel: r^2, N and the running sum of photons found, per pixel.
+    std::vector<float> pixelR2_;
+    std::vector<double> pixelN_, pixelFound_;
     MapSlot global_, caustic_, volume_;
     int passes_ = 0;
     int64_t emitted_ = 0;

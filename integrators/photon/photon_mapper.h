@@ -40,6 +40,13 @@ namespace tb {
 enum class PhotonRadius : uint8_t {
     Knn,        // distance to the k-th nearest photon, capped at maxRadius
     Shrinking,  // Knaus and Zwicker 2011: r_{i+1}^2 = r_i^2 (i + alpha) / (i + 1)
+    // Per pixel, Hachisuka and Jensen 2009's statistics: M photons found at the
+    // pixel's visible point in a pass, N_{i+1} = N_i + alpha M,
+    // r_{i+1}^2 = r_i^2 (N_i + alpha M) / (N_i + M). Each pass's estimate uses
+    // that pass's photons at the pixel's radius and the image averages the
+    // passes (Knaus and Zwicker's form), where Hachisuka and Jensen carry the
+    // flux tau from pass to pass.
+    Pixel,
 };
 
 enum class VolumeEstimator : uint8_t { Collision, March };
