@@ -10,6 +10,9 @@
 // nee=true is stochastic PPM as pbrt implements it (Hachisuka and Jensen
 // 2009): the visible point's direct light by light sampling and a cosine
 // sample under MIS, the photons only for the rest (the rule: ppm.cpp).
+// radius=pixel replaces the one schedule by each pixel's radius from the
+// photons its visible points found (Hachisuka and Jensen's N, r update;
+// integrators/photon/photon_mapper.h).
 // Parameters and defaults: progressivePhotonMapperParams() (`testbed --list`).
 // --max-bounces as in pm: photon events + camera events <= N.
 #pragma once
