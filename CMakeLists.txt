@@ -39,8 +39,8 @@ add_library(testbed_core STATIC
   core/lights/light_sampler.cpp core/lights/light_cache.cpp core/lights/emission.cpp
   # render/: the integrator interface, its parameters, the driver and the film
   core/render/render.cpp core/render/film.cpp core/render/params.cpp
-  # photon_map/: range search over photons (FLANN, nanoflann for comparison)
-  core/photon_map/photon_map.cpp core/photon_map/photon_map_nanoflann.cpp)
+  # photon_map/: range search over photons (FLANN; nanoflann and a hashed grid for comparison)
+  core/photon_map/photon_map.cpp core/photon_map/photon_map_nanoflann.cpp core/photon_map/photon_map_grid.cpp)
 # The Sobol block vectorises its concentric map only if the compiler may
 # evaluate both arms of a select: no trapping math there. It changes no IEEE
 # result, only which transformations are allowed.

@@ -49,6 +49,18 @@ std::vector<std::pair<std::string, std::vector<Vec3>>> pointSets() {
     return sets;
 }
 
+// The same photons within sqrt(r2) of x as brute force (in any order).
+void expectRadiusEqualsBruteForce(const tb::PhotonMap& map, Vec3 x, float r2, const std::string& what) {
+    std::vector<PhotonNeighbor> a, b;
+    map.withinRadius(x, r2, a);
+    tb::withinRadiusBruteForce(map.photons(), x, r2, b);
+    auto byIndex = [](const PhotonNeighbor& u, const PhotonNeighbor& v) { return u.index < v.index; };
+    std::sort(a.begin(), a.end(), byIndex);
+    std::sort(b.begin(), b.end(), byIndex);
+    ASSERT_EQ(a.size(), b.size()) << tb::photonIndexName(map.kind()) << " " << what << " r2 " << r2;
+    for (size_t i = 0; i < a.size(); ++i) ASSERT_EQ(a[i].index, b[i].index) << tb::photonIndexName(map.kind()) << " " << what;
+}
+
 // The trees are exact: the same distances as brute force, in the same order;
 // every returned index has the distance reported. (With ties at the k-th
 // distance, which index is returned may differ; the distances may not.)
@@ -76,18 +88,49 @@ TEST(PhotonMap, KnnAndRadiusEqualBruteForce) {
                         }
                     }
                 }
-                for (float r2 : {0.0025f, 0.09f}) {
-                    map.withinRadius(x, r2, a);
-                    tb::withinRadiusBruteForce(ph, x, r2, b);
-                    auto byIndex = [](const PhotonNeighbor& u, const PhotonNeighbor& v) { return u.index < v.index; };
-                    std::sort(a.begin(), a.end(), byIndex);
-                    std::sort(b.begin(), b.end(), byIndex);
-                    ASSERT_EQ(a.size(), b.size()) << tb::photonIndexName(kind) << " " << name << " radius";
-                    for (size_t i = 0; i < a.size(); ++i) ASSERT_EQ(a[i].index, b[i].index);
-                }
+                for (float r2 : {0.0025f, 0.09f}) expectRadiusEqualsBruteForce(map, x, r2, name);
             }
         }
     }
+}
+
+// The hashed grid (radius queries only, up to the radius it was built for:
+// 0.3 m here) returns the photons brute force does, at data points and
+// anywhere in the box, on every point set; k-nearest queries are refused.
+TEST(PhotonMap, GridRadiusEqualsBruteForce) {
+    for (const auto& [name, pts] : pointSets()) {
+        tb::PhotonMap map(PhotonIndexKind::Grid);
+        map.build(pointsToPhotons(pts), 0.3f);
+        tb::Rng rng(24, 0, 0);
+        for (int q = 0; q < 1000; ++q) {
+            const Vec3 x = q % 3 == 0 ? pts[size_t(rng.uniform() * pts.size())]
+                                      : Vec3{rng.uniform() * 6 - 3, rng.uniform() * 3, rng.uniform() * 6 - 3};
+            for (float r2 : {0.0001f, 0.0025f, 0.09f}) expectRadiusEqualsBruteForce(map, x, r2, name);
+        }
+        std::vector<PhotonNeighbor> nb;
+        EXPECT_THROW(map.knn(pts[0], 5, INFINITY, nb), std::logic_error);
+    }
+    tb::PhotonMap map(PhotonIndexKind::Grid);
+    EXPECT_THROW(map.build(pointsToPhotons({{0, 0, 0}}), 0.0f), std::invalid_argument) << "a grid needs its radius";
+}
+
+// ppm sums the photons of its fixed-radius estimate in photon order, so every
+// range search gives the same image bits (scene5: glass, caustics; both
+// radius rules); pm's k-nearest estimate refuses the grid.
+TEST(PhotonMap, PpmImageIsTheSameForEveryRangeSearch) {
+    const auto scene = tbtest::loadScene("scene5.geom");
+    for (const char* radius : {"radius=global", "radius=pixel"}) {
+        std::vector<float> first;
+        for (const char* index : {"index=grid", "index=flann", "index=nanoflann"}) {
+            tbtest::RenderSpec rs;
+            rs.integrator = "ppm", rs.width = 32, rs.height = 24, rs.spp = 4;
+            rs.params = {"photons_per_pass=5000", radius, index};
+            const auto b = tbtest::renderBlocks(*scene, rs);
+            if (first.empty()) first = b.image;
+            else EXPECT_EQ(0, std::memcmp(first.data(), b.image.data(), first.size() * sizeof(float))) << radius << " " << index;
+        }
+    }
+    EXPECT_THROW(tb::makeIntegrator("pm", tb::ParamMap::fromStrings({"index=grid"})), tb::ParamError);
 }
 
 // The density estimate is unbiased on a uniform density (the k-th neighbour

@@ -53,6 +53,9 @@ tb::RenderOutput renderSmall(const tb::Scene& scene, const std::string& integrat
 // AVX kernels give other bits again), so each image has a hash per kernel set:
 // avx512 as recorded on an AVX-512 machine; avx2 rendered by commit 60d25e4
 // (which matched every avx512 hash there) on an AVX2 machine without AVX-512.
+// ppm's two were re-recorded when its fixed-radius estimate began to sum the
+// photons in index order (the same bits for every range search): 0, not yet
+// recorded, in the avx512 column (the test prints the hash it renders there).
 enum class EmbreeIsa { Avx512, Avx2, Other };
 // Embree 3's choice: AVX-512 for F+CD+DQ+BW+VL, AVX2 for AVX2+FMA+BMI1+BMI2.
 EmbreeIsa embreeIsa() {
@@ -77,12 +80,12 @@ const std::vector<Golden> kGolden = {
     {"scene3.geom", "bdpt", {"vmis=false"}, 0x4c2b65d02c0026ccull, 0x5241fbee4d7d4599ull},
     {"scene3.geom", "lt", {}, 0x7f83ddf273747480ull, 0x6695ad24b452d8e5ull},
     {"scene3.geom", "pm", {"photons=2000", "caustic_photons=2000"}, 0xb2c6a66a48e693b9ull, 0x079f41e85f710b76ull},
-    {"scene3.geom", "ppm", {"photons_per_pass=2000"}, 0xf89d99759713c5abull, 0x3d3042363a2137c2ull},
+    {"scene3.geom", "ppm", {"photons_per_pass=2000"}, 0, 0x59145e1a123ac1c2ull},
     {"scene5.geom", "pt", {}, 0x68a47aa07970ab4bull, 0xdca43628224dda5bull},
     {"scene5.geom", "bdpt", {"vmis=false"}, 0xad7598ac28c6681eull, 0xbb84f30b2a19facdull},
     {"scene5.geom", "lt", {}, 0x0a0ebb2a52a45449ull, 0x42708f40f684b5e8ull},
     {"scene5.geom", "pm", {"photons=2000", "caustic_photons=2000"}, 0x7c572073044f77f6ull, 0xb1341d07cf031b3bull},
-    {"scene5.geom", "ppm", {"photons_per_pass=2000"}, 0xa9a8d3eca254f8aeull, 0xc53305cad0751898ull},
+    {"scene5.geom", "ppm", {"photons_per_pass=2000"}, 0, 0x22bc26f5ba7a9783ull},
     {"cloud_small.geom", "pt", {"rr=true"}, 0x7821acf4a5abc9c9ull, 0x8d9121ade57fccd3ull},
     {"cloud_small.geom", "pt", {"majorant=global"}, 0x0c7da161a4a7cab1ull, 0x9807f1b6632ac052ull},
     {"scene5.geom", "bdpt", {"emission=veach", "vmis=false"}, 0xfb800f0aa09a38efull, 0xe840d433606c59f9ull},

@@ -15,10 +15,13 @@ namespace tb {
 PhotonIndexKind parsePhotonIndexKind(const std::string& s) {
     if (s == "flann") return PhotonIndexKind::Flann;
     if (s == "nanoflann") return PhotonIndexKind::Nanoflann;
-    throw std::invalid_argument("photon index '" + s + "' (valid: flann, nanoflann)");
+    if (s == "grid") return PhotonIndexKind::Grid;
+    throw std::invalid_argument("photon index '" + s + "' (valid: flann, nanoflann, grid)");
 }
 
-const char* photonIndexName(PhotonIndexKind k) { return k == PhotonIndexKind::Flann ? "flann" : "nanoflann"; }
+const char* photonIndexName(PhotonIndexKind k) {
+    return k == PhotonIndexKind::Flann ? "flann" : k == PhotonIndexKind::Nanoflann ? "nanoflann" : "grid";
+}
 
 namespace {
 
@@ -83,12 +86,17 @@ PhotonMap::~PhotonMap() = default;
 PhotonMap::PhotonMap(PhotonMap&&) noexcept = default;
 PhotonMap& PhotonMap::operator=(PhotonMap&&) noexcept = default;
 
-void PhotonMap::build(std::vector<Photon> photons) {
+void PhotonMap::build(std::vector<Photon> photons, float maxQueryRadius) {
     const auto t0 = std::chrono::steady_clock::now();
     photons_ = std::move(photons);
     index_.reset();
-    if (!photons_.empty())
-        index_ = kind_ == PhotonIndexKind::Flann ? makeFlannIndex(photons_) : makeNanoflannIndex(photons_);
+    if (!photons_.empty()) {
+        switch (kind_) {
+            case PhotonIndexKind::Flann: index_ = makeFlannIndex(photons_); break;
+            case PhotonIndexKind::Nanoflann: index_ = makeNanoflannIndex(photons_); break;
+            case PhotonIndexKind::Grid: index_ = makeGridIndex(photons_, maxQueryRadius); break;
+        }
+    }
     buildSeconds_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 

@@ -2,7 +2,8 @@
 // over their positions answering k-nearest and fixed-radius queries.
 // FLANN's KDTreeSingleIndex (exact search) is the structure the design names;
 // nanoflann (Debian's libnanoflann-dev) sits behind the same interface for
-// comparison. Neither library's headers leave photon_map*.cpp.
+// comparison, and a hashed grid (photon_map_grid.cpp) for fixed-radius
+// queries only. Neither library's headers leave photon_map*.cpp.
 #pragma once
 
 #include <cstdint>
@@ -31,8 +32,8 @@ struct PhotonNeighbor {
     float dist2;  // squared distance to the query
 };
 
-enum class PhotonIndexKind { Flann, Nanoflann };
-PhotonIndexKind parsePhotonIndexKind(const std::string& s);  // "flann" | "nanoflann"; throws otherwise
+enum class PhotonIndexKind { Flann, Nanoflann, Grid };
+PhotonIndexKind parsePhotonIndexKind(const std::string& s);  // "flann" | "nanoflann" | "grid"; throws otherwise
 const char* photonIndexName(PhotonIndexKind k);
 
 class PhotonMap {
@@ -42,12 +43,14 @@ public:
     PhotonMap(PhotonMap&&) noexcept;
     PhotonMap& operator=(PhotonMap&&) noexcept;
 
-    // Replaces the photons and builds the tree over their positions.
-    void build(std::vector<Photon> photons);
+    // Replaces the photons and builds the tree over their positions. The grid
+    // needs the largest radius it will be asked for (the others ignore it).
+    void build(std::vector<Photon> photons, float maxQueryRadius = 0);
     // The k nearest photons with dist2 < maxDist2, sorted by distance (ties by
     // index), into `out` (resized); exact.
     void knn(Vec3 q, int k, float maxDist2, std::vector<PhotonNeighbor>& out) const;
-    // Every photon with dist2 < r2, in no particular order.
+    // Every photon with dist2 < r2, in no particular order (the grid: r2 at
+    // most the build's maxQueryRadius^2).
     void withinRadius(Vec3 q, float r2, std::vector<PhotonNeighbor>& out) const;
 
     const std::vector<Photon>& photons() const { return photons_; }
@@ -76,6 +79,7 @@ struct PhotonMap::Index {
 };
 std::unique_ptr<PhotonMap::Index> makeFlannIndex(const std::vector<Photon>& photons);
 std::unique_ptr<PhotonMap::Index> makeNanoflannIndex(const std::vector<Photon>& photons);
+std::unique_ptr<PhotonMap::Index> makeGridIndex(const std::vector<Photon>& photons, float maxRadius);
 
 // Exact reference search by brute force (tests, benchmarks), same conventions.
 void knnBruteForce(const std::vector<Photon>& photons, Vec3 q, int k, float maxDist2, std::vector<PhotonNeighbor>& out);

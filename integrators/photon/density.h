@@ -18,6 +18,8 @@
 // the disc reaches past the surface (corners, the edges of quads).
 #pragma once
 
+#include <algorithm>
+
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -130,6 +132,8 @@ inline float photonDensityRadius(const PhotonMap& map, const PhotonQuery& q, flo
     if (map.empty() || q.maxBounces < 0) return 0;
     const float r2 = radius * radius;
     map.withinRadius(q.p, r2, scratch);
+    // In photon order, so that every range search gives the same sum, bit for bit.
+    std::sort(scratch.begin(), scratch.end(), [](const PhotonNeighbor& a, const PhotonNeighbor& b) { return a.index < b.index; });
     return kernelSum(map, q, scratch, scratch.size(), r2, kernel);
 }
 

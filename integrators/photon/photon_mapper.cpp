@@ -29,6 +29,8 @@ struct MapSlot {
 class PhotonMapper final : public Integrator {
 public:
     explicit PhotonMapper(PhotonMapperConfig c) : cfg_(std::move(c)) {
+        if (cfg_.index == PhotonIndexKind::Grid && (cfg_.radius == PhotonRadius::Knn || cfg_.gather))
+            throw ParamError(cfg_.name + ": index=grid answers fixed-radius queries only; k-nearest estimates need flann or nanoflann");
         global_.name = cfg_.globalMapName, caustic_.name = "caustic", volume_.name = "volume";
         global_.map = PhotonMap(cfg_.index), caustic_.map = PhotonMap(cfg_.index), volume_.map = PhotonMap(cfg_.index);
     }
@@ -91,6 +93,8 @@ public:
     void beginPass(const RenderContext& ctx, int pass) override {
         const int N = ctx.maxBounces;
         if (cfg_.radius == PhotonRadius::Shrinking) radius_ = float(std::sqrt(shrunkRadius2(r1_, cfg_.alpha, pass)));
+        if (cfg_.radius == PhotonRadius::Pixel)  // the largest query of this pass (the grid's cell)
+            radius_ = std::sqrt(*std::max_element(pixelR2_.begin(), pixelR2_.end()));
         const uint64_t stream = kPhotonStreamBase + uint64_t(cfg_.streamsPerPass) * uint64_t(pass);
         PhotonTraceSettings s;
         // The media tracer takes the general material path on every scene.
@@ -221,7 +225,7 @@ private:
         emitted_ += r.emitted, photonRays_ += r.rays;
         std::vector<Photon>& photons = volume ? r.volume : r.photons;
         slot.stored += photons.size();
-        slot.map.build(std::move(photons));
+        slot.map.build(std::move(photons), radius_);
         buildSeconds_ += slot.map.buildSeconds();
         if (volume) volumeBuildSeconds_ += slot.map.buildSeconds();
     }
@@ -412,7 +416,9 @@ std::unique_ptr<Integrator> makePhotonMapper(PhotonMapperConfig config) {
 }
 
 ParamSpec photonKernelParam() { return {"kernel", "epanechnikov", "density kernel: box, cone or epanechnikov"}; }
-ParamSpec photonIndexParam() { return {"index", "flann", "photon map k-d tree: flann or nanoflann"}; }
+ParamSpec photonIndexParam(const char* defaultValue) {
+    return {"index", defaultValue, "range search: flann or nanoflann (k-d trees), or grid (hashed grid, fixed radius: ppm)"};
+}
 ParamSpec photonVisualizeParam() {
     return {"visualize", "none", "photons: also write NAME.photons.exr (photon flux density)"};
 }

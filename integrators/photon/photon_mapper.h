@@ -86,7 +86,7 @@ std::unique_ptr<Integrator> makePhotonMapper(PhotonMapperConfig config);
 
 // Parameter specs the family's members share (same key, same meaning).
 ParamSpec photonKernelParam();
-ParamSpec photonIndexParam();
+ParamSpec photonIndexParam(const char* defaultValue = "flann");
 ParamSpec photonVisualizeParam();
 ParamSpec photonMaxRadiusParam();
 // Reads the shared keys the integrator's spec has (k, max_radius, kernel,

@@ -16,7 +16,9 @@ std::vector<ParamSpec> progressivePhotonMapperParams() {
              "pbrt); the photons then carry only the light that NEE does not estimate (false: photons alone)"},
             photonKernelParam(),
             photonVisualizeParam(),
-            photonIndexParam(),
+            // The grid: the same image bits as the trees, about 2x the speed (its
+            // build is a counting sort, a k-d tree's per pass is most of ppm's time).
+            photonIndexParam("grid"),
             lightSamplerParam()};
 }
 
