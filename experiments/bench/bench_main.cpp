@@ -11,6 +11,7 @@
 //   FlannKnn/<k>, NanoflannKnn/<k>       k-nearest queries/s (max radius 0.3 m) on 1e6 photons,
 //                                        at surface points; threads:2 = two threads querying
 //   FlannRadius, NanoflannRadius         radius-0.05 m queries/s on 1e6 photons
+//   GridBuild/<n>, GridRadius            the hashed grid (cells for a 0.05 m radius): build, radius queries
 //   PM/<scene>, PPM/<scene>              one pass of 160x120 per iteration at the defaults
 //   Sampler/PtPath_<kind>  the draws of one 5-bounce pt sample, no rays (samples/s)
 //   Sampler/<PT|BDPT|LT>_<kind>/<scene>  renders as above with that sampler
@@ -202,7 +203,7 @@ void PhotonMapBuild(benchmark::State& state, tb::PhotonIndexKind kind) {
     double bytes = 0;
     for (auto _ : state) {
         tb::PhotonMap map(kind);
-        map.build(ph);
+        map.build(ph, 0.05f);  // the grid's cell is set by the radius; the trees ignore it
         bytes = double(map.bytes()) / double(map.size());
         benchmark::DoNotOptimize(map);
     }
@@ -212,11 +213,11 @@ void PhotonMapBuild(benchmark::State& state, tb::PhotonIndexKind kind) {
 }
 
 const tb::PhotonMap& benchMap(tb::PhotonIndexKind kind) {
-    static const std::array<std::unique_ptr<tb::PhotonMap>, 2> maps = [] {
-        std::array<std::unique_ptr<tb::PhotonMap>, 2> m;
-        for (auto k : {tb::PhotonIndexKind::Flann, tb::PhotonIndexKind::Nanoflann}) {
+    static const std::array<std::unique_ptr<tb::PhotonMap>, 3> maps = [] {
+        std::array<std::unique_ptr<tb::PhotonMap>, 3> m;
+        for (auto k : {tb::PhotonIndexKind::Flann, tb::PhotonIndexKind::Nanoflann, tb::PhotonIndexKind::Grid}) {
             m[int(k)] = std::make_unique<tb::PhotonMap>(k);
-            m[int(k)]->build(benchPhotons(false));
+            m[int(k)]->build(benchPhotons(false), 0.05f);
         }
         return m;
     }();
@@ -489,6 +490,10 @@ const int registered = [] {
         benchmark::RegisterBenchmark((n + "Radius").c_str(), [kd](benchmark::State& st) { PhotonMapQuery(st, kd, false); })
             ->Arg(0)->Threads(1)->Threads(2)->UseRealTime();
     }
+    benchmark::RegisterBenchmark("GridBuild", [](benchmark::State& st) { PhotonMapBuild(st, tb::PhotonIndexKind::Grid); })
+        ->Arg(100000)->Arg(1000000)->Unit(benchmark::kMillisecond);
+    benchmark::RegisterBenchmark("GridRadius", [](benchmark::State& st) { PhotonMapQuery(st, tb::PhotonIndexKind::Grid, false); })
+        ->Arg(0)->Threads(1)->Threads(2)->UseRealTime();
     for (const char* sc : {"scene4.geom", "scene7.geom"}) {
         const std::string s = sc, id = s.substr(0, s.find('.'));
         benchmark::RegisterBenchmark(("PM/" + id).c_str(), [s](benchmark::State& st) { PhotonRender(st, "pm", s); })
