@@ -103,7 +103,7 @@ const std::vector<std::string> kEmissionVariants = {"bdpt:emission=camera", "bdp
                                                     "lt:emission=footprint"};
 
 // Photon-mapper variants beside their registry defaults.
-const std::vector<std::string> kPhotonVariants = {"ppm:nee=true", "ppm:radius=pixel"};
+const std::vector<std::string> kPhotonVariants = {"ppm:nee=true", "ppm:radius=pixel", "vpm:radius=shrinking"};
 
 class AllIntegrators : public testing::TestWithParam<std::string> {};
 

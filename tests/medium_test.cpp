@@ -452,12 +452,15 @@ TEST(MediumIntegrators, CloudScenesValidAndThreadIndependent) {
 // most 0.25 x 3/16 = 0.047 for a block whose points all lie in a band, and
 // for the image mean at most 0.25 x (3/16) x (fraction of the box's volume
 // within r of its faces, 2 r x 67.2 m^2 / 35.2 m^3 = 0.57 at r = 0.15) = 0.027.
+// The consistent variant (radius=shrinking, r_1 = 0.15 m, so every radius is
+// within the bound's) is held to the same bound, with the grid's range search.
 TEST(MediumIntegrators, VpmFurnaceWithinItsBiasBound) {
     const auto scene = tbtest::loadScene(kMediumFurnace, true);
-    for (const char* est : {"estimator=collision", "estimator=march"}) {
+    for (const char* est : {"estimator=collision", "estimator=march", "radius=shrinking"}) {
         tbtest::RenderSpec rs;
         rs.integrator = "vpm";
         rs.params = {"photons=20000", "volume_photons=20000", "max_radius=0.15", est, "step=0.1"};
+        if (std::string(est) == "radius=shrinking") rs.params.insert(rs.params.end(), {"initial_radius=0.15", "index=grid"});
         rs.maxBounces = 1000;
         rs.spp = 32;
         const tbtest::BlockImage b = tbtest::renderBlocks(*scene, rs);

@@ -119,6 +119,23 @@ inline float volumeDensityKnn(const PhotonMap& map, Vec3 x, Vec3 wo, float g, in
     return sum / (4.0f / 3.0f * kPi * b.r2 * std::sqrt(b.r2));
 }
 
+// The same over a ball of fixed radius r (consistent volumetric photon
+// mapping: Knaus and Zwicker 2011, sec. 4.3, shrink r per pass), the
+// photons summed in index order so that every range search gives the same bits.
+inline float volumeDensityRadius(const PhotonMap& map, Vec3 x, Vec3 wo, float g, int maxBounces, float r,
+                                 std::vector<PhotonNeighbor>& nb) {
+    if (map.empty() || maxBounces < 1 || !(r > 0)) return 0;
+    map.withinRadius(x, r * r, nb);
+    std::sort(nb.begin(), nb.end(), [](const PhotonNeighbor& a, const PhotonNeighbor& b) { return a.index < b.index; });
+    const auto& ph = map.photons();
+    float sum = 0;
+    for (const PhotonNeighbor& n : nb) {
+        const Photon& p = ph[n.index];
+        if (p.bounces <= maxBounces) sum += p.power * phaseEval(g, wo, -p.n);
+    }
+    return sum / (4.0f / 3.0f * kPi * r * r * r);
+}
+
 // Photons of nb that q accepts (the count M of Hachisuka and Jensen's radius update).
 inline size_t photonsAccepted(const PhotonMap& map, const PhotonQuery& q, const std::vector<PhotonNeighbor>& nb) {
     size_t n = 0;

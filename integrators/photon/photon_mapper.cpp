@@ -92,7 +92,11 @@ public:
 
     void beginPass(const RenderContext& ctx, int pass) override {
         const int N = ctx.maxBounces;
-        if (cfg_.radius == PhotonRadius::Shrinking) radius_ = float(std::sqrt(shrunkRadius2(r1_, cfg_.alpha, pass)));
+        if (cfg_.radius == PhotonRadius::Shrinking) {
+            radius_ = float(std::sqrt(shrunkRadius2(r1_, cfg_.alpha, pass)));
+            // A 3-D kernel: r^3 shrinks by the factor prod (i + alpha) / (i + 1).
+            volumeRadius_ = float(r1_ * std::cbrt(shrunkRadius2(1, cfg_.alpha, pass)));
+        }
         if (cfg_.radius == PhotonRadius::Pixel)  // the largest query of this pass (the grid's cell)
             radius_ = std::sqrt(*std::max_element(pixelR2_.begin(), pixelR2_.end()));
         const uint64_t stream = kPhotonStreamBase + uint64_t(cfg_.streamsPerPass) * uint64_t(pass);
@@ -189,6 +193,10 @@ public:
             st.numbers["alpha"] = cfg_.alpha;
             st.numbers["initial_radius_m"] = r1_;
             st.numbers["final_radius_m"] = radius_;
+            if (media_) {
+                st.text["volume_radius_schedule"] = "r_{i+1}^3 = r_i^3 (i + alpha) / (i + 1)";
+                st.numbers["final_volume_radius_m"] = volumeRadius_;
+            }
         }
         st.text["kernel"] = photonKernelName(cfg_.kernel);
         st.text["index"] = photonIndexName(cfg_.index);
@@ -225,7 +233,7 @@ private:
         emitted_ += r.emitted, photonRays_ += r.rays;
         std::vector<Photon>& photons = volume ? r.volume : r.photons;
         slot.stored += photons.size();
-        slot.map.build(std::move(photons), radius_);
+        slot.map.build(std::move(photons), volume ? volumeRadius_ : radius_);  // the grid's largest query
         buildSeconds_ += slot.map.buildSeconds();
         if (volume) volumeBuildSeconds_ += slot.map.buildSeconds();
     }
@@ -238,6 +246,12 @@ private:
         if (cfg_.radius == PhotonRadius::Pixel) return photonDensityRadius(map, q, std::sqrt(pixelR2_[size_t(pixel)]), cfg_.kernel, nb);
         if (cfg_.radius == PhotonRadius::Shrinking) return photonDensityRadius(map, q, radius_, cfg_.kernel, nb);
         return photonDensityKnn(map, q, cfg_.k, maxRadius_, cfg_.kernel, nb);
+    }
+
+    // The volume map's in-scattered flux density at x toward wo, by the radius rule.
+    float volumeDensity(Vec3 x, Vec3 wo, float g, int maxBounces, std::vector<PhotonNeighbor>& nb) const {
+        if (cfg_.radius == PhotonRadius::Shrinking) return volumeDensityRadius(volume_.map, x, wo, g, maxBounces, volumeRadius_, nb);
+        return volumeDensityKnn(volume_.map, x, wo, g, maxBounces, cfg_.k, maxRadius_, nb);
     }
 
     // The estimate at the first diffuse vertex (event d), in the order of the header.
@@ -352,7 +366,7 @@ private:
         const float sigmaT = mi.medium->sigmaT(mi.p);
         if (sigmaT > 0) {
             ++queries;
-            L += volumeDensityKnn(volume_.map, mi.p, wo, g, ctx.maxBounces - 1 - d, cfg_.k, maxRadius_, nb) / sigmaT;
+            L += volumeDensity(mi.p, wo, g, ctx.maxBounces - 1 - d, nb) / sigmaT;
         }
         return L;
     }
@@ -383,7 +397,7 @@ private:
                     const float uL = rng.uniform(), u0 = rng.uniform(), u1 = rng.uniform();
                     const float S =
                         sigmaT * sampleLdMedium<false>(scene, *lights_, x, -ray.d, m.g(), uL, {u0, u1}, rng, cfg_.majorant) +
-                        volumeDensityKnn(volume_.map, x, -ray.d, m.g(), ctx.maxBounces - 1 - d, cfg_.k, maxRadius_, nb);
+                        volumeDensity(x, -ray.d, m.g(), ctx.maxBounces - 1 - d, nb);
                     L += T * m.albedo() * S * dt;
                 }
                 T *= std::exp(-sigmaT * dt);
@@ -396,7 +410,7 @@ private:
     PhotonMapperConfig cfg_;
     std::unique_ptr<LightSampler> lights_;
     bool specular_ = true, media_ = false, causticMap_ = false;
-    float maxRadius_ = 0.3f, r1_ = 0.06f, radius_ = 0.06f;
+    float maxRadius_ = 0.3f, r1_ = 0.06f, radius_ = 0.06f, volumeRadius_ = 0.06f;
     int globalMaxK_ = 0;
     // radius=pixel: r^2, N and the running sum of photons found, per pixel.
     std::vector<float> pixelR2_;
@@ -422,6 +436,12 @@ ParamSpec photonIndexParam(const char* defaultValue) {
 ParamSpec photonVisualizeParam() {
     return {"visualize", "none", "photons: also write NAME.photons.exr (photon flux density)"};
 }
+ParamSpec photonAlphaParam() {
+    return {"alpha", "0.6667", "shrinking radius: per pass r^2 (surfaces) and r^3 (volumes) scale by (i + alpha) / (i + 1); in (0, 1)"};
+}
+ParamSpec photonInitialRadiusParam() {
+    return {"initial_radius", "0", "shrinking radius: r_1 in m (0: 0.02 x the smallest extent of the scene's bounds)"};
+}
 ParamSpec photonMaxRadiusParam() {
     return {"max_radius", "0", "search radius cap in m (0: 0.1 x the smallest extent of the scene's bounds)"};
 }
@@ -435,6 +455,14 @@ void readPhotonCommonParams(const ParamMap& p, PhotonMapperConfig& c) {
     if (v.count("max_radius")) {
         c.maxRadius = p.getFloat("max_radius");
         if (!(c.maxRadius >= 0)) throw ParamError(c.name + ": max_radius must be >= 0");
+    }
+    if (v.count("alpha")) {
+        c.alpha = p.getFloat("alpha");
+        if (!(c.alpha > 0 && c.alpha < 1)) throw ParamError(c.name + ": alpha must be in (0, 1)");
+    }
+    if (v.count("initial_radius")) {
+        c.initialRadius = p.getFloat("initial_radius");
+        if (!(c.initialRadius >= 0)) throw ParamError(c.name + ": initial_radius must be >= 0");
     }
     if (v.count("light_sampler")) c.lightSampler = lightSamplerFrom(p);
     try {

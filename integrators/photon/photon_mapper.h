@@ -89,8 +89,10 @@ ParamSpec photonKernelParam();
 ParamSpec photonIndexParam(const char* defaultValue = "flann");
 ParamSpec photonVisualizeParam();
 ParamSpec photonMaxRadiusParam();
-// Reads the shared keys the integrator's spec has (k, max_radius, kernel,
-// index, visualize, light_sampler) into `c`; a bad value is a ParamError
+ParamSpec photonAlphaParam();          // the shrinking radius rule's alpha
+ParamSpec photonInitialRadiusParam();  // and its r_1
+// Reads the shared keys the integrator's spec has (k, max_radius, alpha,
+// initial_radius, kernel, index, visualize, light_sampler) into `c`; a bad value is a ParamError
 // naming the integrator (c.name).
 void readPhotonCommonParams(const ParamMap& p, PhotonMapperConfig& c);
 

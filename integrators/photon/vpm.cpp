@@ -7,11 +7,17 @@ namespace tb {
 std::vector<ParamSpec> volumetricPhotonMapperParams() {
     return {{"photons", "50000", "photons emitted per pass for the surface map"},
             {"volume_photons", "50000", "photons emitted per pass for the volume map (scenes with media)"},
-            {"k", "50", "nearest photons per radiance estimate (surface and volume)"},
+            {"radius", "knn",
+             "radius rule: knn (k nearest within max_radius) or shrinking (consistent, Knaus and Zwicker: per pass the "
+             "surface r^2 and the volume r^3 shrink by (i + alpha) / (i + 1))"},
+            {"k", "50", "nearest photons per radiance estimate (surface and volume; radius=knn)"},
             photonMaxRadiusParam(),
+            photonAlphaParam(),
+            photonInitialRadiusParam(),
             {"estimator", "collision", "camera rays in media: collision (delta tracking) or march (ray marching)"},
             {"step", "0.05", "ray-marching step in m (estimator=march)"},
             {"majorant", "grid", "majorant for delta/ratio tracking: grid or global"},
+            photonIndexParam(),
             lightSamplerParam()};
 }
 
@@ -36,7 +42,10 @@ std::unique_ptr<Integrator> makeVolumetricPhotonMapper(const ParamMap& p) {
     c.globalMapName = "surface";
     c.mark = PhotonMark::Direct;
     c.media = true;
-    c.radius = PhotonRadius::Knn;
+    const std::string radius = p.getString("radius");
+    if (radius != "knn" && radius != "shrinking") throw ParamError("vpm: radius '" + radius + "' (valid: knn, shrinking)");
+    c.radius = radius == "knn" ? PhotonRadius::Knn : PhotonRadius::Shrinking;
+
     c.nee = true;
     c.readGlobal = true;
     return makePhotonMapper(std::move(c));
