@@ -5,7 +5,7 @@
 namespace tb {
 
 std::vector<ParamSpec> progressivePhotonMapperParams() {
-    return {{"photons_per_pass", "50000", "photons traced (and a new FLANN tree built) per pass"},
+    return {{"photons_per_pass", "50000", "photons traced (and their range-search structure built) per pass"},
             photonAlphaParam(),
             photonInitialRadiusParam(),
             {"radius", "global",

@@ -1,7 +1,7 @@
 // ppm: probabilistic progressive photon mapping (Knaus and Zwicker 2011), a
 // configuration of the family's one photon mapper
-// (integrators/photon/photon_mapper.h). Pass i traces new photons, rebuilds
-// the tree and estimates, at the first diffuse vertex of each camera path
+// (integrators/photon/photon_mapper.h). Pass i traces new photons, builds
+// their range search (a hashed grid or a k-d tree) and estimates, at the first diffuse vertex of each camera path
 // (specular chains from the eye followed exactly), the reflected radiance
 // with the fixed radius r_i, where r_{i+1}^2 = r_i^2 (i + alpha) / (i + 1)
 // (their eq. 16). The image is the average of the passes: variance falls as
