@@ -1,8 +1,9 @@
 // ppm: probabilistic progressive photon mapping (Knaus and Zwicker 2011), a
 // configuration of the family's one photon mapper
 // (integrators/photon/photon_mapper.h). Pass i traces new photons, builds
-// their range search (a hashed grid or a k-d tree) and estimates, at the first diffuse vertex of each camera path
-// (specular chains from the eye followed exactly), the reflected radiance
+// their range search (a hashed grid or a k-d tree) and estimates, at the
+// first diffuse vertex of each camera path (specular chains from the eye
+// followed exactly), the reflected radiance
 // with the fixed radius r_i, where r_{i+1}^2 = r_i^2 (i + alpha) / (i + 1)
 // (their eq. 16). The image is the average of the passes: variance falls as
 // N^-alpha and bias as N^(alpha - 1), so the error goes to zero (for
