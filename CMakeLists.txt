@@ -74,3 +74,17 @@ target_link_libraries(testbed_bench PRIVATE testbed_integrators benchmark::bench
 
 enable_testing()
 add_subdirectory(tests)
+
+# The Python module `testbed` (experiments/python/): thin bindings over runJob,
+# the registry, the harness and the EXR reader, built for Debian's python3 (the
+# one with numpy; another python3 may come first on PATH). Its libraries are
+# the CLI's, compiled position-independent so a shared module can hold them;
+# -fno-semantic-interposition keeps the inlining that PIE code gets.
+set(Python3_EXECUTABLE /usr/bin/python3)
+find_package(Python3 COMPONENTS Interpreter Development.Module REQUIRED)
+find_package(pybind11 CONFIG REQUIRED)
+set_target_properties(testbed_core testbed_integrators testbed_jobs PROPERTIES POSITION_INDEPENDENT_CODE ON)
+target_compile_options(testbed_core PUBLIC -fno-semantic-interposition)
+pybind11_add_module(testbed_python experiments/python/module.cpp)
+target_link_libraries(testbed_python PRIVATE testbed_jobs)
+set_target_properties(testbed_python PROPERTIES OUTPUT_NAME testbed LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python)

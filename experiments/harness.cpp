@@ -639,14 +639,15 @@ void finish(const Plan& p, const std::string& out, const std::atomic<bool>* canc
 std::string defaultOut(const Plan& p) { return "results/" + p.cfg.name + (p.quick ? "_quick" : ""); }
 
 template <class F>
-int guarded(F&& f) {
+int guarded(const HarnessOptions& opt, F&& f) {
     try {
         return f();
     } catch (const Interrupted&) {
         std::fprintf(stderr, "interrupted: the finished runs are kept; run the same command again to resume\n");
         return 130;
     } catch (const std::exception& e) {
-        std::fprintf(stderr, "error: %s\n", e.what());
+        if (opt.error) *opt.error = e.what();
+        else std::fprintf(stderr, "error: %s\n", e.what());
         return 1;
     }
 }
@@ -661,8 +662,12 @@ std::pair<int, int> parseShard(const std::string& s) {
     return {i, n};
 }
 
+std::string experimentOutDir(const HarnessOptions& opt) {
+    return opt.outDir.empty() ? defaultOut(makePlan(readFile(opt.configPath), opt.configPath, opt.quick)) : opt.outDir;
+}
+
 int runExperiment(const HarnessOptions& opt) {
-    return guarded([&] {
+    return guarded(opt, [&] {
         const Plan p = makePlan(readFile(opt.configPath), opt.configPath, opt.quick);
         const std::string out = opt.outDir.empty() ? defaultOut(p) : opt.outDir;
         writeManifest(p, out);
@@ -701,7 +706,7 @@ int runExperiment(const HarnessOptions& opt) {
 }
 
 int mergeResults(const std::vector<std::string>& dirs, const std::string& outDir, const HarnessOptions& opt) {
-    return guarded([&] {
+    return guarded(opt, [&] {
         if (dirs.empty()) throw std::runtime_error("--merge-results: expected one or more result folders");
         if (outDir.empty()) throw std::runtime_error("--merge-results: --out DIR is required");
         std::string text;

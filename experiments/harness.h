@@ -18,12 +18,17 @@ struct HarnessOptions {
     bool quick = false;
     bool quiet = false;
     const std::atomic<bool>* cancel = nullptr;  // SIGINT: stop at the end of the pass under way
+    std::string* error = nullptr;  // if set, a failure's message goes here instead of stderr
 };
 
 // Exit status: 0 done, 1 error (message on stderr), 130 interrupted (resumable).
 int runExperiment(const HarnessOptions& opt);
 // Merges shard folders into outDir (which may be one of them) and finishes it.
 int mergeResults(const std::vector<std::string>& dirs, const std::string& outDir, const HarnessOptions& opt);
+
+// The folder runExperiment writes: opt.outDir, else results/<name>/ (or
+// results/<name>_quick/). Throws on a bad config, with the config's message.
+std::string experimentOutDir(const HarnessOptions& opt);
 
 // "I/N" -> (I, N); throws std::runtime_error unless 1 <= I <= N.
 std::pair<int, int> parseShard(const std::string& s);

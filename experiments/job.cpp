@@ -60,6 +60,12 @@ void checkSpec(const JobSpec& spec) {
 
 // The reference image, checked to be the spec's size.
 Image readReference(const JobSpec& spec) {
+    if (!spec.referencePixels.empty()) {
+        if (spec.referencePixels.size() != size_t(spec.width) * size_t(spec.height))
+            throw std::runtime_error("reference: " + std::to_string(spec.referencePixels.size()) + " pixels, expected " +
+                                     std::to_string(spec.width) + "x" + std::to_string(spec.height));
+        return {spec.width, spec.height, {spec.referencePixels.begin(), spec.referencePixels.end()}, {}};
+    }
     Image reference = readExr(spec.reference, {spec.maxInputBytes, uint64_t(1) << 28, spec.width, spec.height, ""});
     if (reference.width != spec.width || reference.height != spec.height)
         throw std::runtime_error("--reference " + spec.reference + ": image is " + std::to_string(reference.width) + "x" +
@@ -127,7 +133,7 @@ nlohmann::json sidecarOf(const JobSpec& spec, const JobResult& res, const ParamM
         j["integrator_stats"] = is;
     }
     if (res.hasError)
-        j["reference"] = {{"path", spec.reference}, {"rmse", res.error.rmse}, {"rel_rmse", res.error.relRmse},
+        j["reference"] = {{"path", spec.referencePixels.empty() ? spec.reference : "(in memory)"}, {"rmse", res.error.rmse}, {"rel_rmse", res.error.relRmse},
                           {"mae", res.error.mae}, {"rmse_indirect", res.error.rmseIndirect},
                           {"indirect_pixels", res.error.indirectPixels}};
     j["git_revision"] = gitRevision();
@@ -185,6 +191,51 @@ PixelClasses pixelClasses(const JobSpec& spec) {
 
 std::vector<char> indirectPixelMask(const JobSpec& spec) { return pixelClasses(spec).restMask(); }
 
+std::shared_ptr<const LoadedScene> loadScene(const std::string& nameOrPath, uint64_t maxInputBytes) {
+    auto s = std::make_shared<LoadedScene>();
+    s->path = resolveScenePath(nameOrPath);
+    s->desc = parseSceneFile(s->path, maxInputBytes);
+    if (s->desc.luminaireCount() == 0) std::fprintf(stderr, "warning: %s has no luminaires; the image will be black\n", s->path.c_str());
+    s->scene = std::make_unique<const Scene>(s->desc);
+    return s;
+}
+
+std::string integerRange(int64_t lo, uint64_t hi) { return "an integer from " + std::to_string(lo) + " to " + std::to_string(hi); }
+
+std::string numberRange(double lo, double hi, bool loOpen, const std::string& what) {
+    char buf[96];
+    if (loOpen) std::snprintf(buf, sizeof buf, " greater than %g and at most %g", lo, hi);
+    else std::snprintf(buf, sizeof buf, " from %g to %g", lo, hi);
+    return what + buf;
+}
+
+void checkCliRanges(const JobSpec& spec) {
+    auto integer = [](const char* flag, int64_t v, int64_t lo, uint64_t hi) {
+        if (v < lo || (v >= 0 && uint64_t(v) > hi))
+            throw std::runtime_error(std::string(flag) + " must be " + integerRange(lo, hi) + ", got " + std::to_string(v));
+    };
+    auto number = [](const char* flag, double v, double lo, double hi, bool loOpen, const char* what = "a number") {
+        if (!(std::isfinite(v) && (loOpen ? v > lo : v >= lo) && v <= hi)) {
+            char got[32];
+            std::snprintf(got, sizeof got, "%g", v);
+            throw std::runtime_error(std::string(flag) + " must be " + numberRange(lo, hi, loOpen, what) + ", got " + got);
+        }
+    };
+    integer("--width", spec.width, 1, kMaxImageSide);
+    integer("--height", spec.height, 1, kMaxImageSide);
+    integer("--max-bounces", spec.maxBounces, 0, kMaxCliBounces);
+    integer("--threads", spec.render.threads, 0, kMaxThreads);
+    // --spp may be 0 only under a time budget (time alone decides).
+    if (spec.render.timeLimit == 0 || spec.render.spp != 0) integer("--spp", spec.render.spp, 1, INT32_MAX);
+    if (spec.render.timeLimit != 0) number("--time", spec.render.timeLimit, 0, kMaxSeconds, true, "a number of seconds");
+    number("--vfov", spec.camera.vfovDeg, kMinVfov, kMaxVfov, false, "a number of degrees");
+    const std::pair<const char*, Vec3> vectors[] = {{"--lookfrom", spec.camera.lookfrom}, {"--lookat", spec.camera.lookat}, {"--vup", spec.camera.vup}};
+    for (const auto& [flag, v] : vectors)
+        for (float c : {v.x, v.y, v.z}) number(flag, c, -kMaxCoordinate, kMaxCoordinate, false);
+    number("--gamma", spec.gamma, 0, kMaxGamma, true);
+    number("--white", spec.white, 0, kMaxCoordinate, true);
+}
+
 JobResult runJob(const JobSpec& spec) {
     checkSpec(spec);
     const ParamMap params = validatedParams(spec.integrator, ParamMap::fromStrings(spec.params));
@@ -193,14 +244,15 @@ JobResult runJob(const JobSpec& spec) {
     // The film's share first, before reading or building anything large.
     const int layers = 1 + static_cast<int>(integrator->extraLayers().size());
     const std::string runName = std::to_string(spec.width) + "x" + std::to_string(spec.height) + " with " + spec.integrator;
-    MemoryBudget budget{filmBytes(spec.width, spec.height, layers, !spec.reference.empty()), 0};
+    const bool compare = !spec.reference.empty() || !spec.referencePixels.empty();
+    MemoryBudget budget{filmBytes(spec.width, spec.height, layers, compare), 0};
     checkMemory(budget, spec.maxMemoryBytes, runName);
 
-    const Image reference = spec.reference.empty() ? Image{} : readReference(spec);
-    const std::string path = resolveScenePath(spec.scene);
-    const SceneDesc desc = parseSceneFile(path, spec.maxInputBytes);
-    if (desc.luminaireCount() == 0) std::fprintf(stderr, "warning: %s has no luminaires; the image will be black\n", path.c_str());
-    const Scene scene(desc);
+    const Image reference = compare ? readReference(spec) : Image{};
+    const std::shared_ptr<const LoadedScene> loaded = spec.loaded ? spec.loaded : loadScene(spec.scene, spec.maxInputBytes);
+    const std::string& path = loaded->path;
+    const SceneDesc& desc = loaded->desc;
+    const Scene& scene = *loaded->scene;
     requireSupport(spec.integrator, scene);
     const Camera camera(spec.camera, spec.width, spec.height);
     RenderContext ctx{scene, camera, spec.maxBounces, spec.forced, spec.seed};
@@ -208,7 +260,7 @@ JobResult runJob(const JobSpec& spec) {
     checkMemory(budget, spec.maxMemoryBytes, runName);
 
     JobResult res = resultOf(render(ctx, *integrator, spec.render, spec.onPass), scene, *integrator);
-    if (!spec.reference.empty()) {
+    if (compare) {
         res.hasError = true;
         const std::vector<char> mask = computePixelClasses(scene, camera).restMask();
         res.error = compareImages(res.image, reference.pixels, &mask);

@@ -3,15 +3,28 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
+#include <span>
 #include <string>
 #include <vector>
 
 #include "core/scene/camera.h"
 #include "core/input/input_file.h"
+#include "core/input/scene_desc.h"
 #include "core/render/render.h"
+#include "core/scene/scene.h"
 #include "experiments/pixel_classes.h"
 
 namespace tb {
+
+// A scene read and built once, to be rendered many times (the Python module).
+struct LoadedScene {
+    std::string path;  // as resolved (resolveScenePath)
+    SceneDesc desc;
+    std::unique_ptr<const Scene> scene;
+};
+// Throws ParseError ("file:line: why"); warns on stderr when there is no luminaire.
+std::shared_ptr<const LoadedScene> loadScene(const std::string& nameOrPath, uint64_t maxInputBytes = kDefaultMaxInputBytes);
 
 struct JobSpec {
     std::string scene;                // path or name in scenes/
@@ -27,6 +40,8 @@ struct JobSpec {
     float gamma = 1, white = 1;       // PNG preview mapping
     std::string commandLine;
     std::string reference;            // EXR to compare against (RMSE in the sidecar)
+    std::span<const float> referencePixels;  // instead: width x height in memory (outlives the job)
+    std::shared_ptr<const LoadedScene> loaded;  // if set, rendered instead of reading `scene`
     uint64_t maxInputBytes = kDefaultMaxInputBytes;  // bound on each input file
     uint64_t maxMemoryBytes = 0;      // refuse a run estimated above this; 0 = MemAvailable
     PassCallback onPass;              // after every pass (experiments snapshot budgets here)
@@ -57,6 +72,17 @@ struct JobResult {
 // Throws std::runtime_error (ParseError, ParamError) with a clear message on
 // bad input; writes nothing in that case.
 JobResult runJob(const JobSpec& spec);
+
+// The CLI's ranges, for a spec built elsewhere (the Python module): throws
+// std::runtime_error with the words of the CLI's validators ("--width must be
+// an integer from 1 to 65536, got 0"). runJob itself checks less (its callers
+// may go beyond the CLI, e.g. pt past 64 bounces).
+inline constexpr int kMaxImageSide = 65536, kMaxCliBounces = 64, kMaxThreads = 1024;
+inline constexpr double kMaxSeconds = 1e9, kMaxCoordinate = 1e30, kMinVfov = 0.01, kMaxVfov = 179, kMaxGamma = 1e6;
+void checkCliRanges(const JobSpec& spec);
+// "an integer from 1 to 65536"; "a number of seconds greater than 0 and at most 1e+09".
+std::string integerRange(int64_t lo, uint64_t hi);
+std::string numberRange(double lo, double hi, bool loOpen, const std::string& what = "a number");
 
 std::string gitRevision();
 

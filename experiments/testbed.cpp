@@ -28,7 +28,7 @@ tb::Vec3 toVec(const std::vector<float>& v) { return {v[0], v[1], v[2]}; }
 // wrap to 2^64 - 1 for an unsigned seed) are caught here too. The failure
 // message joins "NAME: must be" into "NAME must be".
 CLI::Validator integerIn(int64_t lo, uint64_t hi) {
-    const std::string range = "an integer from " + std::to_string(lo) + " to " + std::to_string(hi);
+    const std::string range = tb::integerRange(lo, hi);
     return CLI::Validator(
         [=](std::string& text) -> std::string {
             const std::string bad = "must be " + range + ", got " + (text.empty() ? "nothing" : text);
@@ -51,10 +51,7 @@ CLI::Validator integerIn(int64_t lo, uint64_t hi) {
 
 // A finite number in [lo, hi], or in (lo, hi] when loOpen.
 CLI::Validator numberIn(double lo, double hi, bool loOpen, const std::string& what = "a number") {
-    char buf[96];
-    if (loOpen) std::snprintf(buf, sizeof buf, " greater than %g and at most %g", lo, hi);
-    else std::snprintf(buf, sizeof buf, " from %g to %g", lo, hi);
-    const std::string range = what + buf;
+    const std::string range = tb::numberRange(lo, hi, loOpen, what);
     return CLI::Validator(
         [=](std::string& text) -> std::string {
             const char* b = text.data() + (!text.empty() && text[0] == '+');
@@ -96,14 +93,14 @@ int main(int argc, char** argv) {
         ->check(CLI::IsMember(names))
         ->capture_default_str();
     app.add_option("--scene,-s", spec.scene, "scene file, as given or in the project's scenes/ folder");
-    app.add_option("--spp", spp, "samples per pixel (with --time: an upper bound)")->capture_default_str()->check(integerIn(1, 2147483647));
+    app.add_option("--spp", spp, "samples per pixel (with --time: an upper bound)")->capture_default_str()->check(integerIn(1, INT32_MAX));
     app.add_option("--time", timeLimit, "time budget in seconds (whole passes; the run reports the spp reached)")
-        ->check(numberIn(0, 1e9, true, "a number of seconds"));
-    app.add_option("--width", spec.width, "image width in pixels")->capture_default_str()->check(integerIn(1, 65536));
-    app.add_option("--height", spec.height, "image height in pixels")->capture_default_str()->check(integerIn(1, 65536));
+        ->check(numberIn(0, tb::kMaxSeconds, true, "a number of seconds"));
+    app.add_option("--width", spec.width, "image width in pixels")->capture_default_str()->check(integerIn(1, tb::kMaxImageSide));
+    app.add_option("--height", spec.height, "image height in pixels")->capture_default_str()->check(integerIn(1, tb::kMaxImageSide));
     app.add_option("--max-bounces", spec.maxBounces, "scattering events per path (directly seen emission is bounce 0)")
         ->capture_default_str()
-        ->check(integerIn(0, 64));  // path arrays hold 66 vertices (integrators/bidirectional/subpath.h)
+        ->check(integerIn(0, tb::kMaxCliBounces));  // path arrays hold 66 vertices (integrators/bidirectional/subpath.h)
     app.add_option("--seed", spec.seed, "random seed (same seed, same image, any thread count)")
         ->capture_default_str()
         ->check(integerIn(0, UINT64_MAX));
@@ -112,16 +109,16 @@ int main(int argc, char** argv) {
                    "alone, independent) or sobol (Owen-scrambled, hash-shuffled per pixel)")
         ->check(CLI::IsMember({"independent", "stratified", "sobol"}))
         ->capture_default_str();
-    app.add_option("--threads", spec.render.threads, "worker threads (0 = all cores)")->capture_default_str()->check(integerIn(0, 1024));
-    app.add_option("--lookfrom", lookfrom, "eye position X Y Z (default 2.6 2.04 -2.8)")->expected(3)->check(numberIn(-1e30, 1e30, false));
-    app.add_option("--lookat", lookat, "point looked at X Y Z (default 0 0.8 0)")->expected(3)->check(numberIn(-1e30, 1e30, false));
-    app.add_option("--vup", vup, "view-up vector X Y Z (default 0 1 0)")->expected(3)->check(numberIn(-1e30, 1e30, false));
-    app.add_option("--vfov", spec.camera.vfovDeg, "vertical field of view in degrees")->capture_default_str()->check(numberIn(0.01, 179, false, "a number of degrees"));
+    app.add_option("--threads", spec.render.threads, "worker threads (0 = all cores)")->capture_default_str()->check(integerIn(0, tb::kMaxThreads));
+    app.add_option("--lookfrom", lookfrom, "eye position X Y Z (default 2.6 2.04 -2.8)")->expected(3)->check(numberIn(-tb::kMaxCoordinate, tb::kMaxCoordinate, false));
+    app.add_option("--lookat", lookat, "point looked at X Y Z (default 0 0.8 0)")->expected(3)->check(numberIn(-tb::kMaxCoordinate, tb::kMaxCoordinate, false));
+    app.add_option("--vup", vup, "view-up vector X Y Z (default 0 1 0)")->expected(3)->check(numberIn(-tb::kMaxCoordinate, tb::kMaxCoordinate, false));
+    app.add_option("--vfov", spec.camera.vfovDeg, "vertical field of view in degrees")->capture_default_str()->check(numberIn(tb::kMinVfov, tb::kMaxVfov, false, "a number of degrees"));
     app.add_option("--out,-o", spec.out, "output EXR (PNG preview and JSON sidecar are written beside it); "
                                           "default SCENE_INTEGRATOR.exr");
     app.add_option("--param,-p", spec.params, "integrator parameter key=value (repeatable; see below)");
-    app.add_option("--gamma", spec.gamma, "PNG preview gamma (EXR is always linear)")->capture_default_str()->check(numberIn(0, 1e6, true));
-    app.add_option("--white", spec.white, "radiance mapped to white in the PNG preview")->capture_default_str()->check(numberIn(0, 1e30, true));
+    app.add_option("--gamma", spec.gamma, "PNG preview gamma (EXR is always linear)")->capture_default_str()->check(numberIn(0, tb::kMaxGamma, true));
+    app.add_option("--white", spec.white, "radiance mapped to white in the PNG preview")->capture_default_str()->check(numberIn(0, tb::kMaxCoordinate, true));
     app.add_option("--force-effects", force, "simulate effects the scene analysis would skip (for measurements): specular")
         ->check(CLI::IsMember({"specular"}));
     app.add_option("--reference", spec.reference, "EXR of the same size to compare with: RMSE goes to stdout and the sidecar")

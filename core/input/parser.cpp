@@ -263,9 +263,13 @@ std::string resolveScenePath(const std::string& name) {
     namespace fs = std::filesystem;
     std::error_code ec;
     if (fs::exists(name, ec)) return name;
+    // A bare name ("scene4") means the .geom file.
+    const bool bare = !name.empty() && !fs::path(name).has_extension();
+    if (bare && fs::exists(name + ".geom", ec)) return name + ".geom";
 #ifdef TESTBED_SCENE_DIR
     const fs::path p = fs::path(TESTBED_SCENE_DIR) / name;
     if (fs::exists(p, ec)) return p.string();
+    if (bare && fs::exists(p.string() + ".geom", ec)) return p.string() + ".geom";
     throw ParseError(name + ":0: no such scene file (looked here and in " TESTBED_SCENE_DIR ")");
 #else
     throw ParseError(name + ":0: no such scene file");

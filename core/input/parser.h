@@ -24,7 +24,8 @@ SceneDesc parseSceneText(const std::string& text, const std::string& fileName);
 SceneDesc parseSceneFile(const std::string& path, uint64_t maxBytes = kDefaultMaxInputBytes);
 
 // `name` as given if it exists, else in the project's scenes/ folder
-// (TESTBED_SCENE_DIR, compiled in). Throws ParseError if neither exists.
+// (TESTBED_SCENE_DIR, compiled in); a name without extension may omit .geom.
+// Throws ParseError if none exists.
 std::string resolveScenePath(const std::string& name);
 
 }  // namespace tb
