@@ -216,7 +216,8 @@ py::list integrators() {
         py::list params;
         for (const auto& p : info.params) params.append(py::dict("name"_a = p.name, "default"_a = p.defaultValue, "help"_a = p.help));
         out.append(py::dict("name"_a = info.name, "summary"_a = info.summary, "reference"_a = info.reference,
-                            "capabilities"_a = py::dict("media"_a = info.caps.media), "params"_a = params));
+                            "capabilities"_a = py::dict("media"_a = info.caps.media), "params"_a = params,
+                            "out_of_tree"_a = info.outOfTree));
     }
     return out;
 }
