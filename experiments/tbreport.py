@@ -5,7 +5,10 @@ markdown tables, and writing files whole (a temporary name, then renamed).
 
 The pixel classes are the harness's (experiments/pixel_classes.h), read from
 runs.csv's columns or from references/SCENE.classes.exr; nothing here
-recomputes them. Standard library only (numpy is not needed).
+recomputes them. Standard library only (numpy is not needed); when the
+Python module `testbed` imports (BUILD/python, built for /usr/bin/python3),
+render() and read_exr() go through it instead of a subprocess and the pure
+Python reader (TESTBED_NO_MODULE=1: never).
 
     import tbreport as tb      # from a script in experiments/ (or experiments/bench/: see below)
 """
@@ -40,6 +43,30 @@ def executable(name="testbed"):
     return os.path.join(build_dir(), name)
 
 
+def module():
+    """The `testbed` module from the build (None if it does not import: another
+    Python, no build, or TESTBED_NO_MODULE=1)."""
+    global _module
+    if _module is False:
+        _module = None
+        if not os.environ.get("TESTBED_NO_MODULE"):
+            d = os.path.join(build_dir(), "python")
+            if d not in sys.path:
+                sys.path.insert(0, d)
+            try:
+                import testbed
+                _module = testbed
+            except ImportError:
+                pass
+    return _module
+
+
+_module = False
+# render()'s keywords the module takes, with their types; others go to the CLI.
+MODULE_FLAGS = {"spp": int, "time": float, "width": int, "height": int, "max_bounces": int, "seed": int,
+                "sampler": str, "threads": int, "reference": str}
+
+
 def run_cli(args, exe=None, quiet=True):
     """Runs `testbed ARGS...` (exe: another binary), raising on failure; returns the CompletedProcess."""
     cmd = [exe or executable()] + [str(a) for a in args]
@@ -57,7 +84,14 @@ def read_sidecar(exr):
 
 
 def render(out, scene, integrator, params=(), exe=None, **flags):
-    """One CLI render to OUT (.exr); flags as keywords (time=4 -> --time 4); returns its sidecar."""
+    """One render to OUT (.exr, .png, .json as the CLI writes them); flags as the CLI's
+    keywords (time=4 -> --time 4); returns its sidecar. Through the module when it
+    imports and takes every flag (the same bits), else the CLI (exe: another binary)."""
+    tbm = module() if exe is None else None
+    if tbm is not None and set(flags) <= set(MODULE_FLAGS):
+        kw = {k: MODULE_FLAGS[k](v) for k, v in flags.items()}
+        kw.setdefault("spp", None)
+        return tbm.render(scene, integrator=integrator, params=list(params), out=str(out), **kw).stats
     args = ["-q", "--integrator", integrator, "--scene", scene, "--out", out]
     for k, v in flags.items():
         args += ["--" + k.replace("_", "-"), v]
@@ -133,6 +167,10 @@ def read_classes(d, scene):
 def read_exr(path, channel="Y"):
     """One channel of a scanline FLOAT EXR (NONE or ZIP compression: what the testbed
     writes) as a flat row-major list, and its width and height."""
+    tbm = module()
+    if tbm is not None:
+        a, _ = tbm.read_exr(str(path), channel)
+        return a.ravel().tolist(), a.shape[1], a.shape[0]
     with open(path, "rb") as f:
         b = f.read()
     if struct.unpack_from("<I", b, 0)[0] != 20000630:

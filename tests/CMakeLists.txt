@@ -36,3 +36,10 @@ add_test(NAME readme_tables COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/docs_test.s
 # without its cosine fails the furnace. Builds its own tree (about a minute).
 add_test(NAME extra_integrator COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/extra_integrator_test.sh ${CMAKE_SOURCE_DIR})
 set_tests_properties(extra_integrator PROPERTIES TIMEOUT 900)
+
+# The Python module (experiments/python/) with Debian's pytest, against the CLI:
+# load, render, errors, same bits, Ctrl-C, progress, run_experiment, EXR, leaks;
+# then the worked example experiments/examples/compare.py at its --quick size.
+add_test(NAME python_module COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
+set_tests_properties(python_module PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE
+  ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;TESTBED_CLI=$<TARGET_FILE:testbed>;TESTBED_SOURCE=${CMAKE_SOURCE_DIR};TESTBED_BUILD=${CMAKE_BINARY_DIR}")

@@ -16,6 +16,7 @@
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
+#include <pybind11/stl/filesystem.h>
 
 #include <atomic>
 #include <chrono>
@@ -311,14 +312,19 @@ py::object mergeResults(const std::vector<std::string>& dirs, const std::string&
     return readRuns(out + "/runs.csv");
 }
 
-py::tuple readExr(const std::string& path, const std::string& channel) {
-    tb::Image img = channel == "Y" ? tb::readExr(path) : tb::readExrChannel(path, channel);
+py::tuple readExr(const std::filesystem::path& file, const std::string& channel) {
+    const std::string path = file.string();
+    tb::Image img;
+    {
+        py::gil_scoped_release nogil;
+        img = channel == "Y" ? tb::readExr(path) : tb::readExrChannel(path, channel);
+    }
     py::dict meta;
     for (const auto& [k, v] : img.metadata) meta[py::str(k)] = py::str(v);
     return py::make_tuple(toArray(std::move(img.pixels), img.width, img.height), meta);
 }
 
-void writeExr(const std::string& path, const py::object& array, const py::object& metadata, const py::object& channels) {
+void writeExr(const std::filesystem::path& path, const py::object& array, const py::object& metadata, const py::object& channels) {
     FloatImage a = asImage(array, "write_exr");
     tb::Image img{int(a.shape(1)), int(a.shape(0)), {a.data(), a.data() + a.size()}, {}};
     if (!metadata.is_none())
@@ -338,7 +344,7 @@ void writeExr(const std::string& path, const py::object& array, const py::object
         }
     }
     py::gil_scoped_release nogil;
-    tb::writeExr(path, img, named);
+    tb::writeExr(path.string(), img, named);
 }
 
 }  // namespace
