@@ -43,3 +43,5 @@ set_tests_properties(extra_integrator PROPERTIES TIMEOUT 900)
 add_test(NAME python_module COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
 set_tests_properties(python_module PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE
   ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;TESTBED_CLI=$<TARGET_FILE:testbed>;TESTBED_SOURCE=${CMAKE_SOURCE_DIR};TESTBED_BUILD=${CMAKE_BINARY_DIR}")
+add_test(NAME python_example COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/experiments/examples/compare.py --quick --out ${CMAKE_CURRENT_BINARY_DIR}/python_example/compare.png)
+set_tests_properties(python_example PROPERTIES TIMEOUT 120 ENVIRONMENT "TESTBED_BUILD=${CMAKE_BINARY_DIR}")

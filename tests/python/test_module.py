@@ -315,3 +315,24 @@ def test_no_leak_over_1000_renders():
     grown = rss_bytes() - before
     # A leak of one 8x8 float image (256 B) plus its sidecar dict (~3 KB) per render would add >= 3 MB.
     assert grown < 1 << 20, f"RSS grew {grown} bytes over 1000 renders"
+
+
+# -- experiments/tbreport.py: the module where it replaces a subprocess -------
+
+def test_tbreport_module_and_fallback_agree(tmp_path, monkeypatch):
+    sys.path.insert(0, os.path.join(SOURCE, "experiments"))
+    import tbreport
+    monkeypatch.setenv("TESTBED_BUILD", os.path.dirname(CLI))
+    monkeypatch.setattr(tbreport, "_module", False)
+    assert tbreport.module() is testbed
+    a = tbreport.render(str(tmp_path / "m.exr"), "scene4.geom", "pt", params=["nee=false"], spp=2, width=24, height=16)
+    via_module = tbreport.read_exr(str(tmp_path / "m.exr"))
+    monkeypatch.setenv("TESTBED_NO_MODULE", "1")
+    monkeypatch.setattr(tbreport, "_module", False)
+    assert tbreport.module() is None
+    b = tbreport.render(str(tmp_path / "c.exr"), "scene4.geom", "pt", params=["nee=false"], spp=2, width=24, height=16)
+    via_cli = tbreport.read_exr(str(tmp_path / "c.exr"))
+    assert via_module == via_cli and via_module[1:] == (24, 16)
+    assert tbreport.read_exr(str(tmp_path / "m.exr")) == via_module  # the pure-Python reader, same values
+    assert a["mean_radiance"] == b["mean_radiance"] and a["params"] == b["params"]
+    assert sorted(os.listdir(tmp_path)) == ["c.exr", "c.json", "c.png", "m.exr", "m.json", "m.png"]
