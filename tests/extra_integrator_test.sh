@@ -3,7 +3,8 @@
 # route (integrators/README.md: CMake's TESTBED_EXTRA_INTEGRATORS) and run
 # through the registry tests: a copy of the guide's example renamed `ptext`
 # must pass the scene0 furnace, and a copy with the classic mistake, the path
-# throughput f / pdf without |cos theta_i| (`ptnocos`), must fail it.
+# throughput f / pdf without |cos theta_i| (`ptnocos`), must fail it. The
+# Python module built from the same tree lists both as out of tree.
 # Usage: extra_integrator_test.sh SOURCE_DIR
 set -euo pipefail
 src=$1
@@ -40,7 +41,7 @@ copy ptnocos Ptnocos 's|beta \*= bs->weight;|beta *= bs->weight / std::fabs(dot(
 # Unoptimised (build type None): a third faster to compile, and one furnace is small.
 cmake -S "$src" -B "$tmp/build" -DCMAKE_BUILD_TYPE=None "-DTESTBED_EXTRA_INTEGRATORS=$tmp/ptext;$tmp/ptnocos" > "$tmp/configure.log" ||
     { cat "$tmp/configure.log"; exit 1; }
-cmake --build "$tmp/build" --target integrator_test -j2 > "$tmp/build.log" 2>&1 || { tail -40 "$tmp/build.log"; exit 1; }
+cmake --build "$tmp/build" --target integrator_test testbed_python -j2 > "$tmp/build.log" 2>&1 || { tail -40 "$tmp/build.log"; exit 1; }
 bin=$tmp/build/tests/integrator_test
 
 # Both joined the registry-parameterised tests.
@@ -62,3 +63,14 @@ fi
 grep -q "\[  FAILED  \] $furnace/ptnocos" "$tmp/ptnocos.log" || { cat "$tmp/ptnocos.log"; exit 1; }
 grep -m2 "image mean" "$tmp/ptnocos.log" || true
 echo "ptnocos (no cosine) fails the scene0 furnace, as it must"
+
+# The Python module holds them too, marked as out of tree, and renders one.
+PYTHONPATH=$tmp/build/python /usr/bin/python3 - <<'PY' || { echo "FAIL: the Python module lacks the extra integrators"; exit 1; }
+import testbed
+info = {i["name"]: i for i in testbed.integrators()}
+assert info["ptext"]["out_of_tree"] and info["ptnocos"]["out_of_tree"] and not info["ptmis"]["out_of_tree"], info.keys()
+assert [p["name"] for p in info["ptext"]["params"]] == [p["name"] for p in info["ptmis"]["params"]]
+r = testbed.render("scene4", integrator="ptext", spp=2, width=16, height=12)
+assert r.image.mean() > 0 and r.stats["integrator"] == "ptext"
+print("the Python module lists ptext and ptnocos as out of tree and renders ptext")
+PY

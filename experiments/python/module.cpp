@@ -404,8 +404,11 @@ PYBIND11_MODULE(testbed, m) {
                    py::str(r.stats["spp"]).cast<std::string>() + " spp, " + py::str(r.stats["wall_time_s"]).cast<std::string>() + " s>";
         });
 
-    m.def("render", &render, "scene"_a, "integrator"_a = "bdpt", "spp"_a = py::none(), "time"_a = py::none(), "width"_a = 640,
-          "height"_a = 480, "max_bounces"_a = 5, "seed"_a = 1, "sampler"_a = "sobol", "threads"_a = 0, "camera"_a = py::none(),
+    // Defaults are the CLI's (JobSpec's).
+    m.def("render", &render, "scene"_a, "integrator"_a = tb::JobSpec{}.integrator, "spp"_a = py::none(), "time"_a = py::none(),
+          "width"_a = tb::JobSpec{}.width,
+          "height"_a = tb::JobSpec{}.height, "max_bounces"_a = tb::JobSpec{}.maxBounces, "seed"_a = tb::JobSpec{}.seed,
+          "sampler"_a = std::string(tb::samplerName(tb::kDefaultSampler)), "threads"_a = 0, "camera"_a = py::none(),
           "params"_a = py::none(), "reference"_a = py::none(), "progress"_a = py::none(), "out"_a = py::none(),
           "Renders as `testbed` does (same inputs, same bits, any thread count). scene: a Scene, or a path or name. "
           "spp: passes (default 16; with time, an upper bound, none if not given). time: seconds, in whole passes. "

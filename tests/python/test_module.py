@@ -336,3 +336,27 @@ def test_tbreport_module_and_fallback_agree(tmp_path, monkeypatch):
     assert tbreport.read_exr(str(tmp_path / "m.exr")) == via_module  # the pure-Python reader, same values
     assert a["mean_radiance"] == b["mean_radiance"] and a["params"] == b["params"]
     assert sorted(os.listdir(tmp_path)) == ["c.exr", "c.json", "c.png", "m.exr", "m.json", "m.png"]
+
+
+def test_defaults_are_the_cli_defaults(tmp_path):
+    expected, _ = testbed.read_exr(cli(tmp_path, "--scene", "scene4.geom", "--spp", "2", "--width", "32", "--height", "24"))
+    r = testbed.render("scene4", spp=2, **TINY)
+    assert np.array_equal(r.image, expected)
+    sidecar = json.loads((tmp_path / "cli.json").read_text())
+    for k in ("integrator", "sampler", "seed", "max_bounces", "camera", "params"):
+        assert r.stats[k] == sidecar[k], k
+
+
+def test_ctrl_c_stops_an_experiment(tmp_path, monkeypatch):
+    cfg = tmp_path / "tiny.toml"
+    cfg.write_text(TINY_CONFIG)
+    monkeypatch.chdir(tmp_path)
+    main = threading.get_ident()
+    timer = threading.Timer(1.0, lambda: signal.pthread_kill(main, signal.SIGINT))
+    start = time.monotonic()
+    timer.start()
+    with pytest.raises(KeyboardInterrupt):
+        testbed.run_experiment(cfg, quiet=True)  # the full size: minutes
+    timer.join()
+    assert time.monotonic() - start < 10
+    assert not (tmp_path / "results/tiny/runs.csv").exists()
