@@ -24,7 +24,7 @@ expect_error() {
 }
 
 printf 'q 0 0 0 1 0 0 1 1 0 0 1 0 d 0.5\n# two\nq 0 0 0 1 0 0 1 1 0 0 1 0 d 1.5\n' > bad.geom
-expect_error unknown-integrator 'foo not in \{bdpt,pt,lt(,[a-z]+)*\}' --integrator foo --scene scene3.geom -o out/x.exr
+expect_error unknown-integrator 'foo not in \{bdpt,pt(,[a-z]+)*\}' --integrator foo --scene scene3.geom -o out/x.exr
 expect_error unknown-flag 'Valid flags:.*--integrator' --scene scene3.geom --bogus -o out/x.exr
 expect_error missing-scene 'nope.geom:0: no such scene file' --scene nope.geom -o out/x.exr
 expect_error parse-error 'bad.geom:3: reflectance must be in \[0, 1\]' --scene bad.geom -o out/x.exr
