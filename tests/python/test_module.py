@@ -277,7 +277,8 @@ def test_exr_round_trip(tmp_path):
     v = rng.random((7, 11), dtype=np.float32)
     path = tmp_path / "x.exr"
     testbed.write_exr(str(path), a, metadata={"note": "hello", "spp": 16}, channels={"variance.Y": v})
-    b, meta = testbed.read_exr(str(path))
+    b, meta = testbed.read_exr(path)
+    assert sys.getrefcount(b) == 2
     assert b.dtype == np.float32 and np.array_equal(a, b)
     assert meta["note"] == "hello" and meta["spp"] == "16"
     c, _ = testbed.read_exr(str(path), "variance.Y")
@@ -306,6 +307,11 @@ def test_no_leak_over_1000_renders():
     assert sys.getrefcount(img) == 3  # the result's, img, getrefcount's argument
     del r
     assert sys.getrefcount(img) == 2 and img.sum() > 0  # the pixels outlive their result
+    layer = testbed.render(scene, spp=1, width=8, height=8, params={"strategies": True, "strategies_max": 2}).layers
+    one = next(iter(layer.values()))
+    assert sys.getrefcount(one) == 3  # the dict's, one, the argument
+    del layer
+    assert sys.getrefcount(one) == 2
     for _ in range(100):  # warm-up: allocator pools, TBB arenas
         testbed.render(scene, integrator="pt", spp=1, width=8, height=8)
     before = rss_bytes()
