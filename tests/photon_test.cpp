@@ -49,6 +49,18 @@ std::vector<std::pair<std::string, std::vector<Vec3>>> pointSets() {
     return sets;
 }
 
+// The same photons within sqrt(r2) of x as brute force (in any order).
+void expectRadiusEqualsBruteForce(const tb::PhotonMap& map, Vec3 x, float r2, const std::string& what) {
+    std::vector<PhotonNeighbor> a, b;
+    map.withinRadius(x, r2, a);
+    tb::withinRadiusBruteForce(map.photons(), x, r2, b);
+    auto byIndex = [](const PhotonNeighbor& u, const PhotonNeighbor& v) { return u.index < v.index; };
+    std::sort(a.begin(), a.end(), byIndex);
+    std::sort(b.begin(), b.end(), byIndex);
+    ASSERT_EQ(a.size(), b.size()) << tb::photonIndexName(map.kind()) << " " << what << " r2 " << r2;
+    for (size_t i = 0; i < a.size(); ++i) ASSERT_EQ(a[i].index, b[i].index) << tb::photonIndexName(map.kind()) << " " << what;
+}
+
 // The trees are exact: the same distances as brute force, in the same order;
 // every returned index has the distance reported. (With ties at the k-th
 // distance, which index is returned may differ; the distances may not.)
@@ -76,18 +88,49 @@ TEST(PhotonMap, KnnAndRadiusEqualBruteForce) {
                         }
                     }
                 }
-                for (float r2 : {0.0025f, 0.09f}) {
-                    map.withinRadius(x, r2, a);
-                    tb::withinRadiusBruteForce(ph, x, r2, b);
-                    auto byIndex = [](const PhotonNeighbor& u, const PhotonNeighbor& v) { return u.index < v.index; };
-                    std::sort(a.begin(), a.end(), byIndex);
-                    std::sort(b.begin(), b.end(), byIndex);
-                    ASSERT_EQ(a.size(), b.size()) << tb::photonIndexName(kind) << " " << name << " radius";
-                    for (size_t i = 0; i < a.size(); ++i) ASSERT_EQ(a[i].index, b[i].index);
-                }
+                for (float r2 : {0.0025f, 0.09f}) expectRadiusEqualsBruteForce(map, x, r2, name);
             }
         }
     }
+}
+
+// The hashed grid (radius queries only, up to the radius it was built for:
+// 0.3 m here) returns the photons brute force does, at data points and
+// anywhere in the box, on every point set; k-nearest queries are refused.
+TEST(PhotonMap, GridRadiusEqualsBruteForce) {
+    for (const auto& [name, pts] : pointSets()) {
+        tb::PhotonMap map(PhotonIndexKind::Grid);
+        map.build(pointsToPhotons(pts), 0.3f);
+        tb::Rng rng(24, 0, 0);
+        for (int q = 0; q < 1000; ++q) {
+            const Vec3 x = q % 3 == 0 ? pts[size_t(rng.uniform() * pts.size())]
+                                      : Vec3{rng.uniform() * 6 - 3, rng.uniform() * 3, rng.uniform() * 6 - 3};
+            for (float r2 : {0.0001f, 0.0025f, 0.09f}) expectRadiusEqualsBruteForce(map, x, r2, name);
+        }
+        std::vector<PhotonNeighbor> nb;
+        EXPECT_THROW(map.knn(pts[0], 5, INFINITY, nb), std::logic_error);
+    }
+    tb::PhotonMap map(PhotonIndexKind::Grid);
+    EXPECT_THROW(map.build(pointsToPhotons({{0, 0, 0}}), 0.0f), std::invalid_argument) << "a grid needs its radius";
+}
+
+// ppm sums the photons of its fixed-radius estimate in photon order, so every
+// range search gives the same image bits (scene5: glass, caustics; both
+// radius rules); pm's k-nearest estimate refuses the grid.
+TEST(PhotonMap, PpmImageIsTheSameForEveryRangeSearch) {
+    const auto scene = tbtest::loadScene("scene5.geom");
+    for (const char* radius : {"radius=global", "radius=pixel"}) {
+        std::vector<float> first;
+        for (const char* index : {"index=grid", "index=flann", "index=nanoflann"}) {
+            tbtest::RenderSpec rs;
+            rs.integrator = "ppm", rs.width = 32, rs.height = 24, rs.spp = 4;
+            rs.params = {"photons_per_pass=5000", radius, index};
+            const auto b = tbtest::renderBlocks(*scene, rs);
+            if (first.empty()) first = b.image;
+            else EXPECT_EQ(0, std::memcmp(first.data(), b.image.data(), first.size() * sizeof(float))) << radius << " " << index;
+        }
+    }
+    EXPECT_THROW(tb::makeIntegrator("pm", tb::ParamMap::fromStrings({"index=grid"})), tb::ParamError);
 }
 
 // The density estimate is unbiased on a uniform density (the k-th neighbour
@@ -335,6 +378,37 @@ TEST(Convergence, PpmErrorSlopeMatchesTheory) {
     }
 }
 
+// Every block of `b` within the Bonferroni z (alpha 1e-3) of `ref` plus the
+// edge-darkening bound (below) as a fraction of the block's value, and at
+// least half the blocks known to 5% (so that the test has power).
+// ppm (256 passes, seed 3, photons_per_pass=10000, plus `params`) against
+// `reference` (1024 spp, seed 1000), 8 x 8 blocks of 32 x 24, with the
+// tolerance the comment below derives.
+void expectPpmAgrees(const char* name, const char* reference, const std::vector<std::string>& params) {
+    const auto scene = tbtest::loadScene(name);
+    tbtest::RenderSpec rs;
+    rs.width = kW, rs.height = kH, rs.block = 8;
+    rs.integrator = reference, rs.spp = 1024, rs.seed = 1000;
+    const auto ref = tbtest::renderBlocks(*scene, rs);
+    rs.integrator = "ppm", rs.spp = 256, rs.seed = 3, rs.params = {"photons_per_pass=10000"};
+    std::string what = std::string(name) + " ppm";
+    for (const std::string& kv : params) rs.params.push_back(kv), what += " " + kv;
+    what += std::string(" vs ") + reference;
+    const auto b = tbtest::renderBlocks(*scene, rs);
+    const double z = tbtest::bonferroniZ(1e-3, int(b.mean.size()) + 1);
+    const double edge = 2 / (3 * 3.14159265358979) * (120.0 / 144.0) * 0.06;
+    int blocks = 0;
+    for (size_t k = 0; k < b.mean.size(); ++k) {
+        const double se = std::hypot(ref.stderr_[k], b.stderr_[k]);
+        if (ref.mean[k] > 0 && se / ref.mean[k] < 0.05) ++blocks;
+        EXPECT_LE(std::fabs(b.mean[k] - ref.mean[k]), z * se + edge * ref.mean[k])
+            << what << " block " << k << ": " << b.mean[k] << " vs " << ref.mean[k] << " se " << se;
+    }
+    EXPECT_GE(blocks, int(b.mean.size()) / 2) << what << ": too few blocks known to 5%";
+    EXPECT_LE(std::fabs(b.imageMean - ref.imageMean), z * std::hypot(ref.imageStderr, b.imageStderr) + edge * ref.imageMean)
+        << what << " image mean " << b.imageMean << " vs " << ref.imageMean;
+}
+
 // A long ppm run agrees with bdpt on scene2 (mirror floor: caustics and the
 // mirrored room) and scene5 (glass sphere): 8 x 8-pixel blocks of a 32 x 24
 // image, ppm 256 passes (seed 3, photons_per_pass=10000) against bdpt 1024 spp
@@ -346,27 +420,27 @@ TEST(Convergence, PpmErrorSlopeMatchesTheory) {
 // 0.833 r1 = 5% at r1 = 0.06 m, the largest radius used... applied per block
 // (the blocks here are large: 64 pixels spread over several surfaces).
 TEST(Agreement, LongPpmAgreesWithBdpt) {
-    for (const char* name : {"scene2.geom", "scene5.geom"}) {
-        const auto scene = tbtest::loadScene(name);
-        tbtest::RenderSpec rs;
-        rs.width = kW, rs.height = kH, rs.block = 8;
-        rs.integrator = "bdpt", rs.spp = 1024, rs.seed = 1000;
-        const auto ref = tbtest::renderBlocks(*scene, rs);
-        rs.integrator = "ppm", rs.spp = 256, rs.seed = 3, rs.params = {"photons_per_pass=10000"};
-        const auto b = tbtest::renderBlocks(*scene, rs);
-        const double z = tbtest::bonferroniZ(1e-3, int(b.mean.size()) + 1);
-        const double edge = 2 / (3 * 3.14159265358979) * (120.0 / 144.0) * 0.06;
-        int blocks = 0;
-        for (size_t k = 0; k < b.mean.size(); ++k) {
-            const double se = std::hypot(ref.stderr_[k], b.stderr_[k]);
-            if (ref.mean[k] > 0 && se / ref.mean[k] < 0.05) ++blocks;
-            EXPECT_LE(std::fabs(b.mean[k] - ref.mean[k]), z * se + edge * ref.mean[k])
-                << name << " block " << k << ": ppm " << b.mean[k] << " bdpt " << ref.mean[k] << " se " << se;
-        }
-        EXPECT_GE(blocks, int(b.mean.size()) / 2) << name << ": too few blocks known to 5%";
-        EXPECT_LE(std::fabs(b.imageMean - ref.imageMean), z * std::hypot(ref.imageStderr, b.imageStderr) + edge * ref.imageMean)
-            << name << " image mean ppm " << b.imageMean << " bdpt " << ref.imageMean;
-    }
+    for (const char* name : {"scene2.geom", "scene5.geom"}) expectPpmAgrees(name, "bdpt", {});
+}
+
+// ppm with next-event estimation (nee=true) against pt: scene3 (diffuse),
+// scene4 (the 0.1 m fixture, where direct light is nearly all of it) and scene5
+// (glass sphere: its caustic reaches the floor only through photons). 8 x 8
+// blocks of 32 x 24, pt 1024 spp (seed 1000), ppm 256 passes (seed 3,
+// photons_per_pass=10000); tolerance as above, the edge bound scaled by the
+// block's value (the photon term is only part of it, so this is loose where
+// direct light dominates). Mutations it catches (checked by hand): photons
+// at their first hit read as well (direct light counted twice: scene3's image
+// 28% and scene5's 23% too bright), and caustic photons left out with the
+// direct ones (3 blocks under scene5's sphere too dark).
+TEST(Agreement, PpmWithNeeAgreesWithPt) {
+    for (const char* name : {"scene3.geom", "scene4.geom", "scene5.geom"}) expectPpmAgrees(name, "pt", {"nee=true"});
+}
+
+// The same with each pixel's radius by Hachisuka and Jensen's statistics
+// (radius=pixel): no pixel's radius exceeds r1, so the same bound holds.
+TEST(Agreement, PpmWithPixelRadiiAgreesWithPt) {
+    for (const char* name : {"scene3.geom", "scene5.geom"}) expectPpmAgrees(name, "pt", {"nee=true", "radius=pixel"});
 }
 
 }  // namespace

@@ -18,6 +18,8 @@
 // the disc reaches past the surface (corners, the edges of quads).
 #pragma once
 
+#include <algorithm>
+
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -117,12 +119,21 @@ inline float volumeDensityKnn(const PhotonMap& map, Vec3 x, Vec3 wo, float g, in
     return sum / (4.0f / 3.0f * kPi * b.r2 * std::sqrt(b.r2));
 }
 
+// Photons of nb that q accepts (the count M of Hachisuka and Jensen's radius update).
+inline size_t photonsAccepted(const PhotonMap& map, const PhotonQuery& q, const std::vector<PhotonNeighbor>& nb) {
+    size_t n = 0;
+    for (const PhotonNeighbor& x : nb) n += photonAccepted(map.photons()[x.index], q);
+    return n;
+}
+
 // Fixed-radius estimate (progressive photon mapping).
 inline float photonDensityRadius(const PhotonMap& map, const PhotonQuery& q, float radius, PhotonKernel kernel,
                                  std::vector<PhotonNeighbor>& scratch) {
     if (map.empty() || q.maxBounces < 0) return 0;
     const float r2 = radius * radius;
     map.withinRadius(q.p, r2, scratch);
+    // In photon order, so that every range search gives the same sum, bit for bit.
+    std::sort(scratch.begin(), scratch.end(), [](const PhotonNeighbor& a, const PhotonNeighbor& b) { return a.index < b.index; });
     return kernelSum(map, q, scratch, scratch.size(), r2, kernel);
 }
 
