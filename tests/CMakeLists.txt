@@ -37,6 +37,15 @@ add_test(NAME readme_tables COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/docs_test.s
 add_test(NAME extra_integrator COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/extra_integrator_test.sh ${CMAKE_SOURCE_DIR})
 set_tests_properties(extra_integrator PROPERTIES TIMEOUT 900)
 
+# The Python module (experiments/python/) with Debian's pytest, against the CLI:
+# load, render, errors, same bits, Ctrl-C, progress, run_experiment, EXR, leaks;
+# then the worked example experiments/examples/compare.py at its --quick size.
+add_test(NAME python_module COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
+set_tests_properties(python_module PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE
+  ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;TESTBED_CLI=$<TARGET_FILE:testbed>;TESTBED_SOURCE=${CMAKE_SOURCE_DIR};TESTBED_BUILD=${CMAKE_BINARY_DIR}")
+add_test(NAME python_example COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/experiments/examples/compare.py --quick --out ${CMAKE_CURRENT_BINARY_DIR}/python_example/compare.png)
+set_tests_properties(python_example PROPERTIES TIMEOUT 120 ENVIRONMENT "TESTBED_BUILD=${CMAKE_BINARY_DIR}")
+
 # The longest tests first (ctest starts the highest COST first), so that on
 # two cores they overlap the many short ones instead of ending the run alone.
 set_tests_properties(fuzz_smoke extra_integrator harness PROPERTIES COST 1000)
