@@ -26,8 +26,8 @@ import testbed  # noqa: E402
 
 CASES = [  # scene, integrator, spp, width, height
     ("scene4", "pt", 1, 8, 8),
-    ("scene4", "pt", 16, 160, 120),
-    ("scene4", "bdpt", 16, 160, 120),
+    ("scene4", "pt", 1, 64, 48),
+    ("scene4", "pt", 64, 640, 480),
     ("scene7", "bdpt", 4, 320, 240),
 ]
 BEGIN, END = "<!-- overhead table: begin -->", "<!-- overhead table: end -->"
