@@ -14,16 +14,19 @@ std::vector<ParamSpec> volumetricPhotonMapperParams() {
             photonMaxRadiusParam(),
             photonAlphaParam(),
             photonInitialRadiusParam(),
+            photonIndexParam(),
             {"estimator", "collision", "camera rays in media: collision (delta tracking) or march (ray marching)"},
             {"step", "0.05", "ray-marching step in m (estimator=march)"},
             {"majorant", "grid", "majorant for delta/ratio tracking: grid or global"},
-            photonIndexParam(),
             lightSamplerParam()};
 }
 
 std::unique_ptr<Integrator> makeVolumetricPhotonMapper(const ParamMap& p) {
     PhotonMapperConfig c;
     c.name = "vpm";
+    c.globalMapName = "surface";
+    c.mark = PhotonMark::Direct;
+    c.media = true;
     c.photons = p.getInt("photons");
     c.volumePhotons = p.getInt("volume_photons");
     c.step = p.getFloat("step");
@@ -39,13 +42,9 @@ std::unique_ptr<Integrator> makeVolumetricPhotonMapper(const ParamMap& p) {
     }
     if (c.photons < 0 || c.volumePhotons < 0) throw ParamError("vpm: photons and volume_photons must be >= 0");
     if (!(c.step > 0)) throw ParamError("vpm: step must be > 0");
-    c.globalMapName = "surface";
-    c.mark = PhotonMark::Direct;
-    c.media = true;
     const std::string radius = p.getString("radius");
     if (radius != "knn" && radius != "shrinking") throw ParamError("vpm: radius '" + radius + "' (valid: knn, shrinking)");
     c.radius = radius == "knn" ? PhotonRadius::Knn : PhotonRadius::Shrinking;
-
     c.nee = true;
     c.readGlobal = true;
     return makePhotonMapper(std::move(c));
