@@ -109,6 +109,8 @@ if(TARGET testbed_extra_integrators)
   set_target_properties(testbed_extra_integrators PROPERTIES POSITION_INDEPENDENT_CODE ON)
 endif()
 target_compile_options(testbed_core PUBLIC -fno-semantic-interposition)
-pybind11_add_module(testbed_python experiments/python/module.cpp)
+# NO_EXTRAS: no link-time optimisation of the one binding file (it gains nothing
+# there and GCC warns that it runs its LTO jobs serially).
+pybind11_add_module(testbed_python NO_EXTRAS experiments/python/module.cpp)
 target_link_libraries(testbed_python PRIVATE testbed_jobs)
 set_target_properties(testbed_python PROPERTIES OUTPUT_NAME testbed LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python)
