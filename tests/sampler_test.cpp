@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <numeric>
 #include <map>
@@ -56,6 +57,10 @@ tb::RenderOutput renderSmall(const tb::Scene& scene, const std::string& integrat
 // ppm's two were re-recorded when its fixed-radius estimate began to sum the
 // photons in index order (the same bits for every range search): 0, not yet
 // recorded, in the avx512 column (the test prints the hash it renders there).
+// The sse42 column holds everywhere: every image rendered again with Embree
+// held to its SSE4.2 kernels (ptmis and scene3 ppm by this code; the
+// other 19 equal what 60d25e4 renders so), so a CPU whose own
+// kernels have no column, or a row without its avx512 hash, is still checked.
 enum class EmbreeIsa { Avx512, Avx2, Other };
 // Embree 3's choice: AVX-512 for F+CD+DQ+BW+VL, AVX2 for AVX2+FMA+BMI1+BMI2.
 EmbreeIsa embreeIsa() {
@@ -73,54 +78,84 @@ struct Golden {
     const char* integrator;
     std::vector<std::string> params;
     uint64_t avx512, avx2;  // the hash where Embree runs its AVX-512 or its AVX2 kernels
+    uint64_t sse42;         // with Embree held to its SSE4.2 kernels (TESTBED_EMBREE_CONFIG), on any CPU
 };
 const std::vector<Golden> kGolden = {
-    {"scene3.geom", "pt", {}, 0x743e72c2e05afb90ull, 0xab3712a6c3b7bbd2ull},
-    {"scene3.geom", "pt", {"rr=true", "rr_depth=1"}, 0x7f5965f90b133755ull, 0xa25de2fc323ac655ull},
-    {"scene3.geom", "bdpt", {"vmis=false"}, 0x4c2b65d02c0026ccull, 0x5241fbee4d7d4599ull},
-    {"scene3.geom", "lt", {}, 0x7f83ddf273747480ull, 0x6695ad24b452d8e5ull},
-    {"scene3.geom", "pm", {"photons=2000", "caustic_photons=2000"}, 0xb2c6a66a48e693b9ull, 0x079f41e85f710b76ull},
-    {"scene3.geom", "ppm", {"photons_per_pass=2000"}, 0, 0x59145e1a123ac1c2ull},
-    {"scene5.geom", "pt", {}, 0x68a47aa07970ab4bull, 0xdca43628224dda5bull},
-    {"scene5.geom", "bdpt", {"vmis=false"}, 0xad7598ac28c6681eull, 0xbb84f30b2a19facdull},
-    {"scene5.geom", "lt", {}, 0x0a0ebb2a52a45449ull, 0x42708f40f684b5e8ull},
-    {"scene5.geom", "pm", {"photons=2000", "caustic_photons=2000"}, 0x7c572073044f77f6ull, 0xb1341d07cf031b3bull},
-    {"scene5.geom", "ppm", {"photons_per_pass=2000"}, 0, 0x22bc26f5ba7a9783ull},
-    {"cloud_small.geom", "pt", {"rr=true"}, 0x7821acf4a5abc9c9ull, 0x8d9121ade57fccd3ull},
-    {"cloud_small.geom", "pt", {"majorant=global"}, 0x0c7da161a4a7cab1ull, 0x9807f1b6632ac052ull},
-    {"scene5.geom", "bdpt", {"emission=veach", "vmis=false"}, 0xfb800f0aa09a38efull, 0xe840d433606c59f9ull},
-    {"scene5.geom", "lt", {"emission=camera"}, 0x6c2bba26ba349e4cull, 0x28a88739361499a5ull},
-    {"scene8.geom", "lt", {"light_paths=power"}, 0x18f651b9cc06deeaull, 0xd5963c090e06f3a7ull},
+    {"scene3.geom", "pt", {}, 0x743e72c2e05afb90ull, 0xab3712a6c3b7bbd2ull, 0x39c6891b0aa4ad52ull},
+    {"scene3.geom", "pt", {"rr=true", "rr_depth=1"}, 0x7f5965f90b133755ull, 0xa25de2fc323ac655ull, 0x60209a4a5754f02bull},
+    {"scene3.geom", "bdpt", {"vmis=false"}, 0x4c2b65d02c0026ccull, 0x5241fbee4d7d4599ull, 0xb080b1d021e169a4ull},
+    {"scene3.geom", "lt", {}, 0x7f83ddf273747480ull, 0x6695ad24b452d8e5ull, 0x3a5d7a2e72cd271eull},
+    {"scene3.geom", "pm", {"photons=2000", "caustic_photons=2000"}, 0xb2c6a66a48e693b9ull, 0x079f41e85f710b76ull, 0x72983b2b3c68089dull},
+    {"scene3.geom", "ppm", {"photons_per_pass=2000"}, 0, 0x59145e1a123ac1c2ull, 0x64637ca0766ede1full},
+    {"scene5.geom", "pt", {}, 0x68a47aa07970ab4bull, 0xdca43628224dda5bull, 0x6ad6c8360281c984ull},
+    {"scene5.geom", "bdpt", {"vmis=false"}, 0xad7598ac28c6681eull, 0xbb84f30b2a19facdull, 0xe24d5446d834c6e2ull},
+    {"scene5.geom", "lt", {}, 0x0a0ebb2a52a45449ull, 0x42708f40f684b5e8ull, 0x36f2fbc2c0fea5d0ull},
+    {"scene5.geom", "pm", {"photons=2000", "caustic_photons=2000"}, 0x7c572073044f77f6ull, 0xb1341d07cf031b3bull, 0xe8dfd80aa21c69c0ull},
+    {"scene5.geom", "ppm", {"photons_per_pass=2000"}, 0, 0x22bc26f5ba7a9783ull, 0xbd5479dcc2c40bf6ull},
+    {"cloud_small.geom", "pt", {"rr=true"}, 0x7821acf4a5abc9c9ull, 0x8d9121ade57fccd3ull, 0x4de80d2a0f829571ull},
+    {"cloud_small.geom", "pt", {"majorant=global"}, 0x0c7da161a4a7cab1ull, 0x9807f1b6632ac052ull, 0xda77fc487f7fdb98ull},
+    {"scene5.geom", "bdpt", {"emission=veach", "vmis=false"}, 0xfb800f0aa09a38efull, 0xe840d433606c59f9ull, 0x9926ac18cb2a832cull},
+    {"scene5.geom", "lt", {"emission=camera"}, 0x6c2bba26ba349e4cull, 0x28a88739361499a5ull, 0x811f0c0a880cb250ull},
+    {"scene8.geom", "lt", {"light_paths=power"}, 0x18f651b9cc06deeaull, 0xd5963c090e06f3a7ull, 0xfca4b0c0d805ee87ull},
     // Re-hashed after the light tree's two-level kernel (same probabilities, other
     // rounding); equal to the pre-sampler build of that code (CLI --reference: rmse 0).
     // (light_sampler=tree was bdpt's default then; spatial is now.)
-    {"scene8.geom", "bdpt", {"light_sampler=tree", "light_paths=power", "vmis=false"}, 0xfd9f5dece2e35d99ull, 0x4c5ee66c5342736cull},
+    {"scene8.geom", "bdpt", {"light_sampler=tree", "light_paths=power", "vmis=false"}, 0xfd9f5dece2e35d99ull, 0x4c5ee66c5342736cull, 0xa97dd7f09e5d745eull},
     // bdpt's default since vmis (pre-sampler build of it: rmse 0 at 64 x 48, 6 spp).
-    {"scene3.geom", "bdpt", {}, 0x14d084f88da38b7aull, 0x30d085805e2cd3e9ull},
-    {"scene8.geom", "pt", {"light_sampler=power"}, 0x40be6c9f01b4cae4ull, 0xa4db5ecd265b2f27ull},
-    {"cloud_small.geom", "vpm", {"photons=2000", "volume_photons=2000"}, 0x6a82f8169bf83401ull, 0x21e378f32b7ce5a2ull},
+    {"scene3.geom", "bdpt", {}, 0x14d084f88da38b7aull, 0x30d085805e2cd3e9ull, 0xcd93d3c5afc91880ull},
+    {"scene8.geom", "pt", {"light_sampler=power"}, 0x40be6c9f01b4cae4ull, 0xa4db5ecd265b2f27ull, 0x5b4894199c5f29fdull},
+    {"cloud_small.geom", "vpm", {"photons=2000", "volume_photons=2000"}, 0x6a82f8169bf83401ull, 0x21e378f32b7ce5a2ull, 0xdbe8053ec40cb513ull},
     // The guide's example (integrators/README.md), recorded when it was added.
-    {"scene5.geom", "ptmis", {}, 0, 0x3be3514dff216df0ull},
+    {"scene5.geom", "ptmis", {}, 0, 0x3be3514dff216df0ull, 0x124e322044ad5015ull},
 };
 
-TEST(IndependentSampler, ReproducesThePreSamplerImagesBitForBit) {
-    const EmbreeIsa isa = embreeIsa();
-    if (isa == EmbreeIsa::Other) GTEST_SKIP() << "no golden hashes for Embree's kernels on this CPU (neither AVX-512 nor AVX2)";
-    std::set<std::string> covered;
+// Sets an environment variable for its lifetime (restores the old value).
+class ScopedEnv {
+public:
+    ScopedEnv(const char* name, const char* value) : name_(name) {
+        if (const char* v = std::getenv(name)) old_ = v, had_ = true;
+        setenv(name, value, 1);
+    }
+    ~ScopedEnv() {
+        if (had_) setenv(name_, old_.c_str(), 1);
+        else unsetenv(name_);
+    }
+
+private:
+    const char* name_;
+    std::string old_;
+    bool had_ = false;
+};
+
+// Every golden image against `column` (0 there: not recorded, the hash printed).
+void expectGoldens(uint64_t Golden::*column, const char* kernels) {
     for (const Golden& g : kGolden) {
         const auto scene = tbtest::loadScene(g.scene);
         const auto out = renderSmall(*scene, g.integrator, g.params, SamplerKind::Independent, 2);
         std::string what = std::string(g.scene) + " " + g.integrator;
         for (const auto& p : g.params) what += " " + p;
-        covered.insert(g.integrator);
-        const uint64_t expected = isa == EmbreeIsa::Avx512 ? g.avx512 : g.avx2;
-        if (expected == 0) {  // 0: not yet recorded for these kernels (no such machine at hand)
-            std::printf("%s: no golden hash for these kernels; this one is 0x%016llxull\n", what.c_str(),
+        if (g.*column == 0) {
+            std::printf("%s: no golden hash for Embree's %s kernels; this one is 0x%016llxull\n", what.c_str(), kernels,
                         static_cast<unsigned long long>(filmHash(out.film)));
             continue;
         }
-        EXPECT_EQ(filmHash(out.film), expected) << what;
+        EXPECT_EQ(filmHash(out.film), g.*column) << what << " (Embree's " << kernels << " kernels)";
     }
+}
+
+TEST(IndependentSampler, ReproducesThePreSamplerImagesBitForBit) {
+    {
+        const ScopedEnv sse("TESTBED_EMBREE_CONFIG", "isa=sse4.2");
+        expectGoldens(&Golden::sse42, "SSE4.2");
+    }
+    // And with the kernels Embree picks for this CPU, where a column has them.
+    switch (embreeIsa()) {
+        case EmbreeIsa::Avx512: expectGoldens(&Golden::avx512, "AVX-512"); break;
+        case EmbreeIsa::Avx2: expectGoldens(&Golden::avx2, "AVX2"); break;
+        case EmbreeIsa::Other: std::printf("no column for Embree's own kernels on this CPU: the SSE4.2 column only\n"); break;
+    }
+    std::set<std::string> covered;
+    for (const Golden& g : kGolden) covered.insert(g.integrator);
     // Integrators compiled in from outside the tree keep their own goldens.
     for (const std::string& name : tb::integratorNames()) {
         if (tb::integratorInfo(name).outOfTree) continue;

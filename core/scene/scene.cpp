@@ -1,5 +1,7 @@
 #include "core/scene/scene.h"
 
+#include <cstdlib>
+
 #include <embree3/rtcore.h>
 
 #include <cmath>
@@ -174,8 +176,14 @@ Scene::Scene(const SceneDesc& desc) : path_(desc.path), embree_(std::make_unique
     lightPower_ = lightDistribution_.total();
 
     EmbreeState& e = *embree_;
-    e.device = rtcNewDevice(nullptr);
-    if (!e.device) throw std::runtime_error("cannot create the Embree device");
+    // TESTBED_EMBREE_CONFIG, if set, is Embree's device configuration. Embree
+    // picks its kernels by CPU and they round differently, so e.g.
+    // "isa=sse4.2" gives the same image bits on every CPU that has SSE4.2.
+    const char* config = std::getenv("TESTBED_EMBREE_CONFIG");
+    e.device = rtcNewDevice(config);
+    if (!e.device)
+        throw std::runtime_error(std::string("cannot create the Embree device") +
+                                 (config ? std::string(" with TESTBED_EMBREE_CONFIG='") + config + "'" : ""));
     rtcSetDeviceErrorFunction(e.device, embreeError, nullptr);
     e.scene = rtcNewScene(e.device);
     // Robust mode: watertight edges between the room's quads, so no light leaks at corners.
