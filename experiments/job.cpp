@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <ctime>
 #include <filesystem>
 #include <stdexcept>
@@ -137,6 +138,8 @@ nlohmann::json sidecarOf(const JobSpec& spec, const JobResult& res, const ParamM
                           {"mae", res.error.mae}, {"rmse_indirect", res.error.rmseIndirect},
                           {"indirect_pixels", res.error.indirectPixels}};
     j["git_revision"] = gitRevision();
+    // Embree's kernels decide the bits across CPUs (core/scene/scene.cpp).
+    if (const char* embree = std::getenv("TESTBED_EMBREE_CONFIG")) j["embree_config"] = embree;
     j["command_line"] = spec.commandLine;
     {
         std::time_t t = std::time(nullptr);
