@@ -65,7 +65,12 @@ void setIntegrator(RenderSpec& rs, std::string variant) {
     }
     const size_t colon = variant.find(':');
     rs.integrator = variant.substr(0, colon);
-    if (colon != std::string::npos) rs.params.push_back(variant.substr(colon + 1));
+    // "name:k1=v1,k2=v2": the parameters after the colon, comma-separated.
+    for (size_t at = colon; at != std::string::npos;) {
+        const size_t next = variant.find(',', at + 1);
+        rs.params.push_back(variant.substr(at + 1, next == std::string::npos ? std::string::npos : next - at - 1));
+        at = next;
+    }
 }
 std::string baseName(const std::string& variant) { return variant.substr(0, variant.find_first_of(":@")); }
 // Standard errors come from per-pass values, i.i.d. for the independent
@@ -103,7 +108,10 @@ const std::vector<std::string> kEmissionVariants = {"bdpt:emission=camera", "bdp
                                                     "lt:emission=footprint"};
 
 // Photon-mapper variants beside their registry defaults.
-const std::vector<std::string> kPhotonVariants = {"ppm:nee=true", "ppm:radius=pixel", "vpm:radius=shrinking"};
+// (ppm's default is estimate=gather; vpm's estimator=collision radius=knn.)
+const std::vector<std::string> kPhotonVariants = {"ppm:estimate=nee",   "ppm:estimate=photons",
+                                                  "ppm:radius=pixel,estimate=nee", "vpm:radius=shrinking",
+                                                  "vpm:radius=shrinking,estimator=beam"};
 
 class AllIntegrators : public testing::TestWithParam<std::string> {};
 
@@ -120,13 +128,16 @@ class AllIntegrators : public testing::TestWithParam<std::string> {};
 //   image mean: gather points spread over the surfaces by area: 0.833 r x 0.212;
 //   a block:    all of its gather points in the band: 0.212.
 // r is the largest radius used: pm's max_radius (0.3 m at the defaults: 5.3%
-// for the image), ppm's initial radius (0.06 m: 1.06%).
+// for the image), ppm's initial radius (0.06 m: 1.06%), twice that where ppm
+// gathers (its global map's radius, integrators/photon/photon_mapper.cpp).
 struct PhotonBias {
     double block = 0, image = 0;
 };
-PhotonBias photonBiasBound(const std::string& integrator, double photonTerm) {
+PhotonBias photonBiasBound(const std::string& variant, double photonTerm) {
+    const std::string integrator = baseName(variant);
+    const bool gather = integrator == "ppm" && variant.find("estimate=") == std::string::npos;
     // vpm reads its surface map at the first diffuse hit with pm's default radius cap.
-    const double r = integrator == "pm" || integrator == "vpm" ? 0.3 : integrator == "ppm" ? 0.06 : 0.0;
+    const double r = integrator == "pm" || integrator == "vpm" ? 0.3 : integrator == "ppm" ? (gather ? 0.12 : 0.06) : 0.0;
     if (r == 0) return {};
     const double meanLoss = 2 / (3 * 3.14159265358979);
     return {meanLoss * photonTerm, 120.0 / 144.0 * r * meanLoss * photonTerm};
@@ -150,11 +161,11 @@ void scene0Furnace(const std::string& variant) {
         const BlockImage b = tbtest::renderBlocks(*scene, rs);
         const double expected = 0.5 * (1 - std::pow(0.5, N + 1));
         ASSERT_LT(b.imageStderr, 0.01 * expected) << "test too noisy to detect a 1% bias";
-        // Photon mappers: pm, vpm and ppm with nee estimate emission and one direct
-        // bounce (0.375) without photons; ppm alone only the emission (0.25).
+        // Photon mappers: pm, vpm and ppm (but estimate=photons) estimate emission and
+        // one direct bounce (0.375) without photons; ppm estimate=photons only the emission (0.25).
         const std::string base = baseName(variant);
-        const bool directByLightSampling = base == "pm" || base == "vpm" || variant == "ppm:nee=true";
-        const PhotonBias pb = photonBiasBound(base, expected - (directByLightSampling ? std::min(expected, 0.375) : 0.25));
+        const bool directByLightSampling = base != "ppm" || variant.find("estimate=photons") == std::string::npos;
+        const PhotonBias pb = photonBiasBound(variant, expected - (directByLightSampling ? std::min(expected, 0.375) : 0.25));
         expectBlocksNear(b, expected, pb.block, variant + " N=" + std::to_string(N), pb.image, samplerSeFactor(variant));
         EXPECT_EQ(b.stats.counters.invalidSamples, 0u);
     }
@@ -185,7 +196,7 @@ TEST_P(AllIntegrators, GlassAndMirrorFurnaceStaysUniform) {
     const BlockImage b = tbtest::renderBlocks(*scene, rs);
     ASSERT_LT(b.imageStderr, 0.005);
     // Photon mappers: everything but directly seen emission (0.25) may come from photons.
-    const PhotonBias pb = photonBiasBound(baseName(GetParam()), 0.25);
+    const PhotonBias pb = photonBiasBound(GetParam(), 0.25);
     expectBlocksNear(b, 0.5, 6.2e-5 + pb.block, GetParam() + " glass+mirror furnace", 6.2e-5 + pb.image,
                      samplerSeFactor(GetParam()));
     EXPECT_EQ(b.stats.counters.invalidSamples, 0u);

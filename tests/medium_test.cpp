@@ -456,11 +456,12 @@ TEST(MediumIntegrators, CloudScenesValidAndThreadIndependent) {
 // within the bound's) is held to the same bound, with the grid's range search.
 TEST(MediumIntegrators, VpmFurnaceWithinItsBiasBound) {
     const auto scene = tbtest::loadScene(kMediumFurnace, true);
-    for (const char* est : {"estimator=collision", "estimator=march", "radius=shrinking"}) {
+    for (const char* est : {"estimator=collision", "estimator=march", "radius=shrinking", "estimator=beam"}) {
         tbtest::RenderSpec rs;
         rs.integrator = "vpm";
         rs.params = {"photons=20000", "volume_photons=20000", "max_radius=0.15", est, "step=0.1"};
         if (std::string(est) == "radius=shrinking") rs.params.insert(rs.params.end(), {"initial_radius=0.15", "index=grid"});
+        if (std::string(est) == "estimator=beam") rs.params.insert(rs.params.end(), {"radius=shrinking", "initial_radius=0.15"});
         rs.maxBounces = 1000;
         rs.spp = 32;
         const tbtest::BlockImage b = tbtest::renderBlocks(*scene, rs);

@@ -114,20 +114,97 @@ TEST(PhotonMap, GridRadiusEqualsBruteForce) {
     EXPECT_THROW(map.build(pointsToPhotons({{0, 0, 0}}), 0.0f), std::invalid_argument) << "a grid needs its radius";
 }
 
+// The shrinking radius after n passes, against the closed form of Knaus and
+// Zwicker's product: r_n^2 = r_1^2 prod_{i=1}^{n-1} (i + alpha) / (i + 1)
+// = r_1^2 Gamma(n + alpha) / (Gamma(1 + alpha) Gamma(n + 1)); the volume
+// radius r_n^3 by the same factor (vpm). n = 1, 7, 40 passes, alpha = 0.6667
+// and 0.3, r_1 = 0.05 m; float against double: 1e-5 relative.
+TEST(PhotonRadius, ShrinkingScheduleMatchesTheClosedForm) {
+    const auto scene = tbtest::loadScene("scene3.geom");
+    const auto cloud = tbtest::loadScene("cloud_small.geom");
+    const tb::Camera camera(tb::CameraParams{}, 8, 6);
+    for (const char* alpha : {"0.6667", "0.3"})
+        for (int n : {1, 7, 40}) {
+            const double a = std::stod(alpha);
+            const double f = std::exp(std::lgamma(n + a) - std::lgamma(1 + a) - std::lgamma(n + 1.0));
+            tb::RenderSettings settings;
+            settings.spp = n;
+            auto ppm = tb::makeIntegrator("ppm", tb::ParamMap::fromStrings({"photons_per_pass=200", "estimate=photons",
+                                                                           "initial_radius=0.05", std::string("alpha=") + alpha}));
+            tb::RenderContext ctx{*scene, camera, 5, {}, 5};
+            tb::render(ctx, *ppm, settings);
+            tb::IntegratorStats st;
+            ppm->reportStats(st);
+            EXPECT_NEAR(st.numbers.at("final_radius_m"), 0.05 * std::sqrt(f), 1e-5 * 0.05) << "ppm alpha " << alpha << " n " << n;
+            auto vpm = tb::makeIntegrator("vpm", tb::ParamMap::fromStrings({"photons=200", "volume_photons=200", "radius=shrinking",
+                                                                           "initial_radius=0.05", std::string("alpha=") + alpha}));
+            tb::RenderContext cctx{*cloud, camera, 5, {}, 5};
+            tb::render(cctx, *vpm, settings);
+            tb::IntegratorStats vs;
+            vpm->reportStats(vs);
+            EXPECT_NEAR(vs.numbers.at("final_radius_m"), 0.05 * std::sqrt(f), 1e-5 * 0.05) << "vpm alpha " << alpha << " n " << n;
+            EXPECT_NEAR(vs.numbers.at("final_volume_radius_m"), 0.05 * std::cbrt(f), 1e-5 * 0.05) << "vpm alpha " << alpha << " n " << n;
+        }
+}
+
+// The beam query (integrators/photon/density.h) finds exactly the photons
+// within r of the segment whose projection lies on it, each once, sorted by t,
+// with every index (the grid built for the balls it asks for): brute force
+// over the four point sets, 300 random segments each (seed Rng(25, 0, 0)),
+// r = 0.02, 0.1 and 0.3 m, segments of up to 6 m and of length 0.
+TEST(PhotonMap, BeamQueryEqualsBruteForce) {
+    for (const auto& [name, pts] : pointSets())
+        for (PhotonIndexKind kind : {PhotonIndexKind::Grid, PhotonIndexKind::Flann, PhotonIndexKind::Nanoflann}) {
+            tb::PhotonMap map(kind);
+            map.build(pointsToPhotons(pts), tb::kBeamQueryRadiusFactor * 0.3f);
+            tb::Rng rng(25, 0, 0);
+            std::vector<PhotonNeighbor> nb;
+            std::vector<tb::BeamPhoton> got;
+            for (int q = 0; q < 300; ++q) {
+                const Vec3 o = q % 3 == 0 ? pts[size_t(rng.uniform() * pts.size())]
+                                          : Vec3{rng.uniform() * 6 - 3, rng.uniform() * 3, rng.uniform() * 6 - 3};
+                const Vec3 d = tb::normalize(Vec3{rng.uniform() - 0.5f, rng.uniform() - 0.5f, rng.uniform() - 0.5f});
+                const float t0 = rng.uniform() - 0.5f, t1 = q % 10 == 0 ? t0 : t0 + rng.uniform() * 6;
+                for (float r : {0.02f, 0.1f, 0.3f}) {
+                    tb::beamPhotons(map, o, d, t0, t1, r, 1000, nb, got);
+                    std::vector<uint32_t> want;
+                    for (size_t i = 0; i < pts.size(); ++i) {
+                        const Vec3 v = pts[i] - o;
+                        const float t = tb::dot(v, d);
+                        const Vec3 perp = v - d * t;
+                        if (t >= t0 && t < t1 && tb::dot(perp, perp) < r * r) want.push_back(uint32_t(i));
+                    }
+                    std::vector<uint32_t> have;
+                    for (size_t i = 0; i < got.size(); ++i) {
+                        have.push_back(got[i].index);
+                        if (i > 0) ASSERT_LE(got[i - 1].t, got[i].t) << "not sorted by t";
+                    }
+                    std::sort(have.begin(), have.end());
+                    ASSERT_EQ(have, want) << tb::photonIndexName(kind) << " " << name << " query " << q << " r " << r;
+                }
+            }
+        }
+}
+
 // ppm sums the photons of its fixed-radius estimate in photon order, so every
-// range search gives the same image bits (scene5: glass, caustics; both
-// radius rules); pm's k-nearest estimate refuses the grid.
+// range search gives the same image bits (scene5: glass, caustics; every
+// estimate and radius rule, the gathered map read at twice the radius);
+// pm's k-nearest estimate refuses the grid.
 TEST(PhotonMap, PpmImageIsTheSameForEveryRangeSearch) {
     const auto scene = tbtest::loadScene("scene5.geom");
+    for (const char* estimate : {"estimate=gather", "estimate=nee", "estimate=photons"})
     for (const char* radius : {"radius=global", "radius=pixel"}) {
+        if (std::string(estimate) == "estimate=gather" && std::string(radius) == "radius=pixel") continue;  // refused
         std::vector<float> first;
         for (const char* index : {"index=grid", "index=flann", "index=nanoflann"}) {
             tbtest::RenderSpec rs;
             rs.integrator = "ppm", rs.width = 32, rs.height = 24, rs.spp = 4;
-            rs.params = {"photons_per_pass=5000", radius, index};
+            rs.params = {"photons_per_pass=5000", estimate, radius, index};
             const auto b = tbtest::renderBlocks(*scene, rs);
             if (first.empty()) first = b.image;
-            else EXPECT_EQ(0, std::memcmp(first.data(), b.image.data(), first.size() * sizeof(float))) << radius << " " << index;
+            else
+                EXPECT_EQ(0, std::memcmp(first.data(), b.image.data(), first.size() * sizeof(float)))
+                    << estimate << " " << radius << " " << index;
         }
     }
     EXPECT_THROW(tb::makeIntegrator("pm", tb::ParamMap::fromStrings({"index=grid"})), tb::ParamError);
@@ -341,7 +418,7 @@ TEST(Convergence, PmErrorFallsWithPhotonCount) {
 // (Knaus and Zwicker 2011): variance ~ N^-alpha and bias ~ N^(alpha - 1), so
 // RMSE ~ N^-1/3 for the density estimate, and N^-1/2 for the camera-sample
 // noise that the block means leave. One run of 256 passes (seed 5,
-// photons_per_pass=10000), snapshots at 16, 32, ..., 256 passes (the asymptotic
+// photons_per_pass=10000, estimate=photons: the density estimate alone), snapshots at 16, 32, ..., 256 passes (the asymptotic
 // regime: the first few passes fall faster, the analysis is for large N),
 // against bdpt at 1024 spp (seed 1000; its block noise is below a tenth of the
 // errors measured); the least-squares slope of log RMSE on log N must lie in
@@ -354,7 +431,7 @@ TEST(Convergence, PpmErrorSlopeMatchesTheory) {
         const auto& ref = bdptReference(name, *scene);
         const tb::Camera camera(tb::CameraParams{}, kW, kH);
         tb::RenderContext ctx{*scene, camera, 5, {}, 5};
-        auto ppm = tb::makeIntegrator("ppm", tb::ParamMap::fromStrings({"photons_per_pass=10000"}));
+        auto ppm = tb::makeIntegrator("ppm", tb::ParamMap::fromStrings({"photons_per_pass=10000", "estimate=photons"}));
         tb::RenderSettings settings;
         settings.spp = 256;
         settings.sampler = tb::SamplerKind::Independent;  // i.i.d. camera passes, as the slope's theory assumes
@@ -396,7 +473,10 @@ void expectPpmAgrees(const char* name, const char* reference, const std::vector<
     what += std::string(" vs ") + reference;
     const auto b = tbtest::renderBlocks(*scene, rs);
     const double z = tbtest::bonferroniZ(1e-3, int(b.mean.size()) + 1);
-    const double edge = 2 / (3 * 3.14159265358979) * (120.0 / 144.0) * 0.06;
+    // The largest radius: r1 = 0.06 m, twice that for the gathered global map.
+    bool gather = true;
+    for (const std::string& kv : params) gather = gather && kv.rfind("estimate=", 0) != 0;
+    const double edge = 2 / (3 * 3.14159265358979) * (120.0 / 144.0) * (gather ? 0.12 : 0.06);
     int blocks = 0;
     for (size_t k = 0; k < b.mean.size(); ++k) {
         const double se = std::hypot(ref.stderr_[k], b.stderr_[k]);
@@ -434,13 +514,20 @@ TEST(Agreement, LongPpmAgreesWithBdpt) {
 // 28% and scene5's 23% too bright), and caustic photons left out with the
 // direct ones (3 blocks under scene5's sphere too dark).
 TEST(Agreement, PpmWithNeeAgreesWithPt) {
-    for (const char* name : {"scene3.geom", "scene4.geom", "scene5.geom"}) expectPpmAgrees(name, "pt", {"nee=true"});
+    for (const char* name : {"scene3.geom", "scene4.geom", "scene5.geom"}) expectPpmAgrees(name, "pt", {"estimate=nee"});
+}
+
+// The default, final gathering (estimate=gather), the same way: direct light
+// by light sampling, the global map read where the cosine sample lands, the
+// caustic map at the visible point (scene5's caustic; scene2's mirror floor).
+TEST(Agreement, PpmWithGatheringAgreesWithPt) {
+    for (const char* name : {"scene3.geom", "scene4.geom", "scene5.geom"}) expectPpmAgrees(name, "pt", {});
 }
 
 // The same with each pixel's radius by Hachisuka and Jensen's statistics
 // (radius=pixel): no pixel's radius exceeds r1, so the same bound holds.
 TEST(Agreement, PpmWithPixelRadiiAgreesWithPt) {
-    for (const char* name : {"scene3.geom", "scene5.geom"}) expectPpmAgrees(name, "pt", {"nee=true", "radius=pixel"});
+    for (const char* name : {"scene3.geom", "scene5.geom"}) expectPpmAgrees(name, "pt", {"estimate=nee", "radius=pixel"});
 }
 
 }  // namespace

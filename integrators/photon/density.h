@@ -136,6 +136,54 @@ inline float volumeDensityRadius(const PhotonMap& map, Vec3 x, Vec3 wo, float g,
     return sum / (4.0f / 3.0f * kPi * r * r * r);
 }
 
+// The volume photons a beam query gathers (Jarosz, Zwicker and Jensen 2008):
+// those whose distance to the ray o + t d (d unit) is below r and whose
+// projection t lies in [t0, t1), with at most maxBounces events, each once,
+// sorted by t (ties by index). The cylinder is covered by balls of radius
+// sqrt(r^2 + h^2 / 4) centred at spacing h <= r along the segment, so the map
+// is asked for radii up to sqrt(1.25) r (kBeamQueryRadiusFactor).
+inline constexpr float kBeamQueryRadiusFactor = 1.1181f;  // > sqrt(1.25)
+struct BeamPhoton {
+    float t;
+    float d2;  // squared distance to the ray
+    uint32_t index;
+};
+inline void beamPhotons(const PhotonMap& map, Vec3 o, Vec3 d, float t0, float t1, float r, int maxBounces,
+                        std::vector<PhotonNeighbor>& nb, std::vector<BeamPhoton>& out) {
+    out.clear();
+    if (map.empty() || !(r > 0) || !(t1 > t0)) return;
+    const int n = std::max(1, int(std::ceil((t1 - t0) / r)));
+    const float h = (t1 - t0) / float(n), R2 = r * r + 0.25f * h * h;
+    const auto& ph = map.photons();
+    for (int j = 0; j < n; ++j) {
+        map.withinRadius(o + d * (t0 + (float(j) + 0.5f) * h), R2, nb);
+        for (const PhotonNeighbor& x : nb) {
+            const Photon& p = ph[x.index];
+            if (p.bounces > maxBounces) continue;
+            const Vec3 v = p.p - o;
+            const float t = dot(v, d);
+            if (!(t >= t0 && t < t1)) continue;
+            const Vec3 perp = v - d * t;
+            const float d2 = dot(perp, perp);
+            if (d2 < r * r) out.push_back({t, d2, x.index});
+        }
+    }
+    // A photon near the boundary of two balls is found twice.
+    std::sort(out.begin(), out.end(), [](const BeamPhoton& a, const BeamPhoton& b) { return a.index < b.index; });
+    out.erase(std::unique(out.begin(), out.end(), [](const BeamPhoton& a, const BeamPhoton& b) { return a.index == b.index; }),
+              out.end());
+    std::sort(out.begin(), out.end(),
+              [](const BeamPhoton& a, const BeamPhoton& b) { return a.t < b.t || (a.t == b.t && a.index < b.index); });
+}
+
+// The beam kernel: the ball kernel 1 / (4/3 pi r^3) integrated along the ray,
+// over the chord 2 sqrt(r^2 - d^2): K(d) = 3 sqrt(1 - d^2 / r^2) / (2 pi r^2),
+// whose integral over the disc of radius r is 1. The beam estimate is then the
+// collision estimate integrated along the segment.
+inline float beamKernel(float d2, float r) {
+    return 3 * std::sqrt(std::max(0.0f, 1 - d2 / (r * r))) / (2 * kPi * r * r);
+}
+
 // Photons of nb that q accepts (the count M of Hachisuka and Jensen's radius update).
 inline size_t photonsAccepted(const PhotonMap& map, const PhotonQuery& q, const std::vector<PhotonNeighbor>& nb) {
     size_t n = 0;

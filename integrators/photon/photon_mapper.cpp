@@ -17,6 +17,12 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
+// A fixed-radius global map read after the final-gather bounce uses twice the
+// caustic map's radius: its blur is averaged over the gather's cosine lobe, as
+// pm's k-nearest gathering reads its global map with wider discs than its
+// caustic map (Jensen 2001, ch. 9), and a wider disc holds more photons.
+constexpr float kGatherRadiusScale = 2;
+
 double secondsSince(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
 // One map of the family: its photons per pass and what they have cost.
@@ -29,7 +35,7 @@ struct MapSlot {
 class PhotonMapper final : public Integrator {
 public:
     explicit PhotonMapper(PhotonMapperConfig c) : cfg_(std::move(c)) {
-        if (cfg_.index == PhotonIndexKind::Grid && (cfg_.radius == PhotonRadius::Knn || cfg_.gather))
+        if (cfg_.index == PhotonIndexKind::Grid && cfg_.radius == PhotonRadius::Knn)
             throw ParamError(cfg_.name + ": index=grid answers fixed-radius queries only; k-nearest estimates need flann or nanoflann");
         global_.name = cfg_.globalMapName, caustic_.name = "caustic", volume_.name = "volume";
         global_.map = PhotonMap(cfg_.index), caustic_.map = PhotonMap(cfg_.index), volume_.map = PhotonMap(cfg_.index);
@@ -81,7 +87,7 @@ public:
         if (cfg_.gather) e += " final-gather";
         else if (cfg_.readGlobal) e += " " + cfg_.globalMapName + "-map-direct";
         if (media_) {
-            e += std::string(" volume-estimator=") + (cfg_.estimator == VolumeEstimator::Collision ? "collision" : "march");
+            e += std::string(" volume-estimator=") + volumeEstimatorName(cfg_.estimator);
             if (cfg_.estimator == VolumeEstimator::March) e += " step=" + std::to_string(cfg_.step);
             e += std::string(" majorant=") + (cfg_.majorant == MajorantMode::Grid ? "grid" : "global");
         }
@@ -193,7 +199,9 @@ public:
             st.numbers["alpha"] = cfg_.alpha;
             st.numbers["initial_radius_m"] = r1_;
             st.numbers["final_radius_m"] = radius_;
-            if (media_) {
+            if (media_ && cfg_.estimator == VolumeEstimator::Beam) {
+                st.text["volume_radius_schedule"] = "the beam's radius is the surfaces' (its kernel is 2-D across the ray)";
+            } else if (media_) {
                 st.text["volume_radius_schedule"] = "r_{i+1}^3 = r_i^3 (i + alpha) / (i + 1)";
                 st.numbers["final_volume_radius_m"] = volumeRadius_;
             }
@@ -201,7 +209,7 @@ public:
         st.text["kernel"] = photonKernelName(cfg_.kernel);
         st.text["index"] = photonIndexName(cfg_.index);
         if (media_) {
-            st.text["estimator"] = cfg_.estimator == VolumeEstimator::Collision ? "collision" : "march";
+            st.text["estimator"] = volumeEstimatorName(cfg_.estimator);
             st.text["majorant"] = cfg_.majorant == MajorantMode::Grid ? "grid" : "global";
             if (cfg_.estimator == VolumeEstimator::March) st.numbers["step_m"] = cfg_.step;
         }
@@ -233,18 +241,24 @@ private:
         emitted_ += r.emitted, photonRays_ += r.rays;
         std::vector<Photon>& photons = volume ? r.volume : r.photons;
         slot.stored += photons.size();
-        slot.map.build(std::move(photons), volume ? volumeRadius_ : radius_);  // the grid's largest query
+        // The grid's largest query: a beam asks for balls a little wider than its radius.
+        const float surface = &slot == &global_ && cfg_.gather ? kGatherRadiusScale * radius_ : radius_;
+        const float largest = !volume ? surface : cfg_.estimator == VolumeEstimator::Beam ? kBeamQueryRadiusFactor * radius_ : volumeRadius_;
+        slot.map.build(std::move(photons), largest);
         buildSeconds_ += slot.map.buildSeconds();
         if (volume) volumeBuildSeconds_ += slot.map.buildSeconds();
     }
 
     // The flux density of `map` at a surface query, by the configured radius
     // rule (radius=pixel: the radius of `pixel`; nb holds the photons within it).
+    // `gathered`: the global map read where the gather ray lands, at
+    // kGatherRadiusScale times the radius.
     float density(const PhotonMap& map, const PhotonQuery& q, std::vector<PhotonNeighbor>& nb, uint64_t& queries,
-                  int pixel) const {
+                  int pixel, bool gathered = false) const {
         ++queries;
         if (cfg_.radius == PhotonRadius::Pixel) return photonDensityRadius(map, q, std::sqrt(pixelR2_[size_t(pixel)]), cfg_.kernel, nb);
-        if (cfg_.radius == PhotonRadius::Shrinking) return photonDensityRadius(map, q, radius_, cfg_.kernel, nb);
+        if (cfg_.radius == PhotonRadius::Shrinking)
+            return photonDensityRadius(map, q, gathered ? kGatherRadiusScale * radius_ : radius_, cfg_.kernel, nb);
         return photonDensityKnn(map, q, cfg_.k, maxRadius_, cfg_.kernel, nb);
     }
 
@@ -332,7 +346,7 @@ private:
             }
             const Vec3 n = dot(h->ng, w) > 0 ? h->ng : -h->ng;
             // (Gathering is pm's, whose radius rule is kNN: no pixel radius here.)
-            Li += beta * m.R * kInvPi * density(global_.map, {h->p, n, N - 1 - d2, false}, nb, queries, -1);
+            Li += beta * m.R * kInvPi * density(global_.map, {h->p, n, N - 1 - d2, false}, nb, queries, -1, true);
             break;
         }
         return Li;
@@ -343,10 +357,13 @@ private:
     // in-scattering added and beta attenuated.
     bool mediumSegment(const RenderContext& ctx, const Ray& ray, float tHit, int d, Sampler& sampler, float& beta, float& L,
                        std::vector<PhotonNeighbor>& nb, uint64_t& queries) const {
-        if (cfg_.estimator == VolumeEstimator::Collision) {
+        if (cfg_.estimator != VolumeEstimator::March) {
+            const bool beam = cfg_.estimator == VolumeEstimator::Beam;
+            if (beam && d < ctx.maxBounces) L += beta * beamEstimate(ctx, ray, tHit, d, sampler, nb, queries);
             const auto mi = sampleCollision(ctx.scene.media(), ray, tHit, sampler.rng(), cfg_.majorant);
             if (!mi) return true;
-            if (d < ctx.maxBounces) L += beta * mi->medium->albedo() * inScattered(ctx, *mi, -ray.d, d, sampler, nb, queries);
+            if (d < ctx.maxBounces)
+                L += beta * mi->medium->albedo() * inScattered(ctx, *mi, -ray.d, d, sampler, nb, queries, !beam);
             return false;
         }
         float T = 1;
@@ -356,19 +373,62 @@ private:
     }
 
     // Collision estimator at x (density T sigma_t): single + multiple scattering
-    // divided by albedo (the caller multiplies).
+    // (the latter from the volume map where `multiple`) divided by albedo (the
+    // caller multiplies).
     float inScattered(const RenderContext& ctx, const MediumInteraction& mi, Vec3 wo, int d, Sampler& sampler,
-                      std::vector<PhotonNeighbor>& nb, uint64_t& queries) const {
+                      std::vector<PhotonNeighbor>& nb, uint64_t& queries, bool multiple) const {
         const float g = mi.medium->g();
         const float uL = sampler.get1D(dims::camera(d, dims::kLightChoice));
         const Vec2 u = sampler.get2D(dims::camera(d, dims::kLightPoint));
         float L = sampleLdMedium<false>(ctx.scene, *lights_, mi.p, wo, g, uL, u, sampler.rng(), cfg_.majorant);
         const float sigmaT = mi.medium->sigmaT(mi.p);
-        if (sigmaT > 0) {
+        if (multiple && sigmaT > 0) {
             ++queries;
             L += volumeDensity(mi.p, wo, g, ctx.maxBounces - 1 - d, nb) / sigmaT;
         }
         return L;
+    }
+
+    // The beam estimate of multiple scattering along [0, tHit) (event d): over
+    // the photons beamPhotons finds in each medium the ray crosses,
+    //   L = sum_p albedo T(t_p) p(wo, -w_p) Phi_p K(d_p)   (density.h's K),
+    // T(t_p) by ratio tracking from the ray's origin, one unbiased estimate per
+    // interval between consecutive photons (their product is unbiased for the
+    // product of the intervals' transmittances).
+    float beamEstimate(const RenderContext& ctx, const Ray& ray, float tHit, int d, Sampler& sampler,
+                       std::vector<PhotonNeighbor>& nb, uint64_t& queries) const {
+        const int maxBounces = ctx.maxBounces - 1 - d;
+        if (maxBounces < 1) return 0;
+        thread_local std::vector<BeamPhoton> hits, part;
+        thread_local std::vector<std::pair<float, float>> medium;  // each hit's albedo and g
+        hits.clear(), medium.clear();
+        for (const Medium& m : ctx.scene.media()) {
+            float t0, t1;
+            if (!m.clip(ray.o, ray.d, tHit, &t0, &t1)) continue;
+            ++queries;
+            beamPhotons(volume_.map, ray.o, ray.d, t0, t1, radius_, maxBounces, nb, part);
+            hits.insert(hits.end(), part.begin(), part.end());
+            medium.insert(medium.end(), part.size(), {m.albedo(), m.g()});
+        }
+        if (hits.empty()) return 0;
+        // Each box's photons are sorted in t; the boxes' runs are merged here.
+        thread_local std::vector<size_t> order;
+        order.resize(hits.size());
+        for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+        std::sort(order.begin(), order.end(), [&](size_t a, size_t b) {
+            return hits[a].t < hits[b].t || (hits[a].t == hits[b].t && hits[a].index < hits[b].index);
+        });
+        const auto& ph = volume_.map.photons();
+        float sum = 0, T = 1, tPrev = 0;
+        for (size_t i : order) {
+            const BeamPhoton& h = hits[i];
+            if (h.t > tPrev) T *= transmittanceRatio(ctx.scene.media(), ray.o + ray.d * tPrev, ray.d, h.t - tPrev, sampler.rng(), cfg_.majorant);
+            tPrev = std::max(tPrev, h.t);
+            if (T <= 0) break;
+            const Photon& p = ph[h.index];
+            sum += medium[i].first * T * p.power * phaseEval(medium[i].second, -ray.d, -p.n) * beamKernel(h.d2, radius_);
+        }
+        return sum;
     }
 
     // Ray marching over [0, tHit) of every medium the ray crosses (Jensen 2001,
@@ -427,6 +487,10 @@ private:
 
 std::unique_ptr<Integrator> makePhotonMapper(PhotonMapperConfig config) {
     return std::make_unique<PhotonMapper>(std::move(config));
+}
+
+const char* volumeEstimatorName(VolumeEstimator e) {
+    return e == VolumeEstimator::Collision ? "collision" : e == VolumeEstimator::March ? "march" : "beam";
 }
 
 ParamSpec photonKernelParam() { return {"kernel", "epanechnikov", "density kernel: box, cone or epanechnikov"}; }

@@ -21,7 +21,9 @@
 // E is a k-nearest estimate or, for the shrinking rule, a fixed radius per
 // pass (integrators/photon/density.h). In a medium the camera ray either
 // ends at a delta-tracked collision (single scattering by light sampling, the
-// volume map for the rest) or marches through it.
+// volume map for the rest), marches through it, or gathers the volume photons
+// along the segment (the beam estimate) and ends at a collision for single
+// scattering alone.
 #pragma once
 
 #include <memory>
@@ -49,7 +51,11 @@ enum class PhotonRadius : uint8_t {
     Pixel,
 };
 
-enum class VolumeEstimator : uint8_t { Collision, March };
+// Camera rays in media: a delta-tracked collision (single scattering by light
+// sampling, the volume map's point estimate for the rest), ray marching, or
+// the collision for single scattering and the beam estimate (Jarosz, Zwicker
+// and Jensen 2008) of the volume map over the whole segment for the rest.
+enum class VolumeEstimator : uint8_t { Collision, March, Beam };
 
 struct PhotonMapperConfig {
     std::string name;
@@ -83,6 +89,7 @@ struct PhotonMapperConfig {
 };
 
 std::unique_ptr<Integrator> makePhotonMapper(PhotonMapperConfig config);
+const char* volumeEstimatorName(VolumeEstimator e);
 
 // Parameter specs the family's members share (same key, same meaning).
 ParamSpec photonKernelParam();

@@ -11,9 +11,11 @@ std::vector<ParamSpec> progressivePhotonMapperParams() {
             {"radius", "global",
              "radius rule: global (the Knaus-Zwicker schedule, one r_i everywhere) or pixel (each pixel's radius from "
              "Hachisuka and Jensen's statistics of the photons its visible points found)"},
-            {"nee", "false",
-             "direct light at the visible point by light sampling and a cosine sample under MIS (stochastic PPM as in "
-             "pbrt); the photons then carry only the light that NEE does not estimate (false: photons alone)"},
+            {"estimate", "gather",
+             "what the photons estimate at the visible point: gather (direct light by light sampling and a cosine "
+             "sample under MIS; the cosine sample reads the global map where it lands, a caustic map of "
+             "photons_per_pass photons the L S+ D light), nee (stochastic PPM as in pbrt: direct light by light "
+             "sampling and the cosine sample, the photons the rest) or photons (all of it)"},
             photonKernelParam(),
             photonVisualizeParam(),
             // The grid: the same image bits as the trees, about 2x the speed (its
@@ -33,15 +35,31 @@ std::unique_ptr<Integrator> makeProgressivePhotonMapper(const ParamMap& p) {
     if (radius != "global" && radius != "pixel") throw ParamError("ppm: radius '" + radius + "' (valid: global, pixel)");
     c.radius = radius == "pixel" ? PhotonRadius::Pixel : PhotonRadius::Shrinking;
     c.readGlobal = true;
+    const std::string estimate = p.getString("estimate");
+    if (estimate != "gather" && estimate != "nee" && estimate != "photons")
+        throw ParamError("ppm: estimate '" + estimate + "' (valid: gather, nee, photons)");
     // With NEE the visible point's direct light is light sampling plus the
     // cosine sample's emission (MIS), so the photons stored at their first
     // surface hit from the luminaire (L D) are left out of the estimate; a
     // photon that reached its surface through a specular chain (L S+ D)
     // stays in: neither NEE nor the cosine sample, which counts only the
     // emission it hits directly, finds that light.
-    c.nee = p.getBool("nee");
-    c.cosineBounce = c.nee;
+    c.nee = c.cosineBounce = estimate != "photons";
     if (c.nee) c.mark = PhotonMark::Direct;
+    // Gathering: the global map (every photon) is read one bounce later, where
+    // the cosine sample lands, so the light it holds there is the visible
+    // point's indirect light; the L S+ D light at the visible point itself
+    // comes from the caustic map (pm's split, with the shrinking radius).
+    if (estimate == "gather") {
+        if (c.radius == PhotonRadius::Pixel)
+            throw ParamError("ppm: estimate=gather reads the map away from the pixel's visible point; radius=pixel needs "
+                             "estimate=nee or estimate=photons");
+        c.gather = true;
+        c.readGlobal = false;
+        c.mark = PhotonMark::SpecularChain;
+        c.causticPhotons = c.photons;
+        c.streamsPerPass = 2;
+    }
     return makePhotonMapper(std::move(c));
 }
 

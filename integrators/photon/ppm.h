@@ -8,9 +8,14 @@
 // (their eq. 16). The image is the average of the passes: variance falls as
 // N^-alpha and bias as N^(alpha - 1), so the error goes to zero (for
 // alpha = 2/3 both give RMSE ~ N^-1/3) and --time runs keep improving.
-// nee=true is stochastic PPM as pbrt implements it (Hachisuka and Jensen
-// 2009): the visible point's direct light by light sampling and a cosine
-// sample under MIS, the photons only for the rest (the rule: ppm.cpp).
+// What the photons estimate (`estimate`; the rules: ppm.cpp):
+//   photons  all of the visible point's reflected light (the teaching form);
+//   nee      stochastic PPM as pbrt implements it (Hachisuka and Jensen
+//            2009): direct light by light sampling and a cosine sample under
+//            MIS, the photons only for the rest;
+//   gather   nee, then the cosine sample reads the global map where it lands
+//            (final gathering, Jensen 2001 ch. 9, with the shrinking radius)
+//            and a caustic map gives the L S+ D light at the visible point.
 // radius=pixel replaces the one schedule by each pixel's radius from the
 // photons its visible points found (Hachisuka and Jensen's N, r update;
 // integrators/photon/photon_mapper.h).

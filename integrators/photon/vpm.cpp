@@ -15,7 +15,9 @@ std::vector<ParamSpec> volumetricPhotonMapperParams() {
             photonAlphaParam(),
             photonInitialRadiusParam(),
             photonIndexParam(),
-            {"estimator", "collision", "camera rays in media: collision (delta tracking) or march (ray marching)"},
+            {"estimator", "collision",
+             "camera rays in media: collision (delta tracking), march (ray marching) or beam (the volume photons "
+             "within the radius of the camera ray, weighted by transmittance; radius=shrinking)"},
             {"step", "0.05", "ray-marching step in m (estimator=march)"},
             {"majorant", "grid", "majorant for delta/ratio tracking: grid or global"},
             lightSamplerParam()};
@@ -34,7 +36,8 @@ std::unique_ptr<Integrator> makeVolumetricPhotonMapper(const ParamMap& p) {
     const std::string e = p.getString("estimator");
     if (e == "collision") c.estimator = VolumeEstimator::Collision;
     else if (e == "march") c.estimator = VolumeEstimator::March;
-    else throw ParamError("vpm: estimator '" + e + "' (valid: collision, march)");
+    else if (e == "beam") c.estimator = VolumeEstimator::Beam;
+    else throw ParamError("vpm: estimator '" + e + "' (valid: collision, march, beam)");
     try {
         c.majorant = parseMajorantMode(p.getString("majorant"));
     } catch (const std::invalid_argument& x) {
@@ -45,6 +48,8 @@ std::unique_ptr<Integrator> makeVolumetricPhotonMapper(const ParamMap& p) {
     const std::string radius = p.getString("radius");
     if (radius != "knn" && radius != "shrinking") throw ParamError("vpm: radius '" + radius + "' (valid: knn, shrinking)");
     c.radius = radius == "knn" ? PhotonRadius::Knn : PhotonRadius::Shrinking;
+    if (c.estimator == VolumeEstimator::Beam && c.radius != PhotonRadius::Shrinking)
+        throw ParamError("vpm: estimator=beam gathers within a fixed radius per pass: it needs radius=shrinking");
     c.nee = true;
     c.readGlobal = true;
     return makePhotonMapper(std::move(c));
