@@ -46,6 +46,8 @@ check "experiment direct_light" "$build/testbed" --experiment "$src/experiments/
 [[ -s $work/direct_light/summary.md ]] && pass=$((pass + 1)) || { fail=$((fail + 1)); echo "FAIL: direct_light wrote no summary.md"; }
 report many_lights table.md many_lights_report.py
 report photon_bias report.md photon_bias_report.py
+report photon_equal_time report.md photon_report.py
+report photon_media report.md photon_report.py
 report samplers_scene10 samplers_report.md samplers_report.py
 report samplers samplers_report.md samplers_report.py
 report bdpt_emission report.md bdpt_emission_report.py --paired ""
