@@ -168,8 +168,8 @@ TEST(PhotonMap, BeamQueryEqualsBruteForce) {
                 for (float r : {0.02f, 0.1f, 0.3f}) {
                     tb::beamPhotons(map, o, d, t0, t1, r, 1000, nb, got);
                     std::vector<uint32_t> want;
-                    for (size_t i = 0; i < pts.size(); ++i) {
-                        const Vec3 v = pts[i] - o;
+                    for (size_t i = 0; i < map.size(); ++i) {  // the map's order (build sorts them spatially)
+                        const Vec3 v = map.photons()[i].p - o;
                         const float t = tb::dot(v, d);
                         const Vec3 perp = v - d * t;
                         if (t >= t0 && t < t1 && tb::dot(perp, perp) < r * r) want.push_back(uint32_t(i));
@@ -177,7 +177,9 @@ TEST(PhotonMap, BeamQueryEqualsBruteForce) {
                     std::vector<uint32_t> have;
                     for (size_t i = 0; i < got.size(); ++i) {
                         have.push_back(got[i].index);
-                        if (i > 0) ASSERT_LE(got[i - 1].t, got[i].t) << "not sorted by t";
+                        if (i > 0) {
+                            ASSERT_LE(got[i - 1].t, got[i].t) << "not sorted by t";
+                        }
                     }
                     std::sort(have.begin(), have.end());
                     ASSERT_EQ(have, want) << tb::photonIndexName(kind) << " " << name << " query " << q << " r " << r;

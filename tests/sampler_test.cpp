@@ -54,11 +54,13 @@ tb::RenderOutput renderSmall(const tb::Scene& scene, const std::string& integrat
 // AVX kernels give other bits again), so each image has a hash per kernel set:
 // avx512 as recorded on an AVX-512 machine; avx2 rendered by commit 60d25e4
 // (which matched every avx512 hash there) on an AVX2 machine without AVX-512.
-// ppm's two (estimate=photons: its default then) were re-recorded when its
-// fixed-radius estimate began to sum the photons in index order (the same bits for every range search): 0, not yet
-// recorded, in the avx512 column (the test prints the hash it renders there).
-// The sse42 column holds everywhere: every image rendered again with Embree
-// held to its SSE4.2 kernels (ptmis and scene3 ppm by this code; the
+// ppm's rows were re-recorded when its fixed-radius estimate began to sum
+// the photons in index order (the same bits for every range search), and
+// again when the photon maps began to store their photons in the grid's
+// spatial order (fewer cache misses; pm's and vpm's images kept their bits):
+// 0, not yet recorded, in the avx512 column (the test prints the hash it
+// renders there). The sse42 column holds everywhere: every image rendered
+// again with Embree held to its SSE4.2 kernels (ptmis and ppm by this code; the
 // other 19 equal what 60d25e4 renders so), so a CPU whose own
 // kernels have no column, or a row without its avx512 hash, is still checked.
 enum class EmbreeIsa { Avx512, Avx2, Other };
@@ -86,12 +88,12 @@ const std::vector<Golden> kGolden = {
     {"scene3.geom", "bdpt", {"vmis=false"}, 0x4c2b65d02c0026ccull, 0x5241fbee4d7d4599ull, 0xb080b1d021e169a4ull},
     {"scene3.geom", "lt", {}, 0x7f83ddf273747480ull, 0x6695ad24b452d8e5ull, 0x3a5d7a2e72cd271eull},
     {"scene3.geom", "pm", {"photons=2000", "caustic_photons=2000"}, 0xb2c6a66a48e693b9ull, 0x079f41e85f710b76ull, 0x72983b2b3c68089dull},
-    {"scene3.geom", "ppm", {"photons_per_pass=2000", "estimate=photons"}, 0, 0x59145e1a123ac1c2ull, 0x64637ca0766ede1full},
+    {"scene3.geom", "ppm", {"photons_per_pass=2000", "estimate=photons"}, 0, 0x6729becb1ce34ae2ull, 0xc5d30c288dfb1654ull},
     {"scene5.geom", "pt", {}, 0x68a47aa07970ab4bull, 0xdca43628224dda5bull, 0x6ad6c8360281c984ull},
     {"scene5.geom", "bdpt", {"vmis=false"}, 0xad7598ac28c6681eull, 0xbb84f30b2a19facdull, 0xe24d5446d834c6e2ull},
     {"scene5.geom", "lt", {}, 0x0a0ebb2a52a45449ull, 0x42708f40f684b5e8ull, 0x36f2fbc2c0fea5d0ull},
     {"scene5.geom", "pm", {"photons=2000", "caustic_photons=2000"}, 0x7c572073044f77f6ull, 0xb1341d07cf031b3bull, 0xe8dfd80aa21c69c0ull},
-    {"scene5.geom", "ppm", {"photons_per_pass=2000", "estimate=photons"}, 0, 0x22bc26f5ba7a9783ull, 0xbd5479dcc2c40bf6ull},
+    {"scene5.geom", "ppm", {"photons_per_pass=2000", "estimate=photons"}, 0, 0xe8a6ca51be3d0d38ull, 0xe93a64f3978dcb96ull},
     {"cloud_small.geom", "pt", {"rr=true"}, 0x7821acf4a5abc9c9ull, 0x8d9121ade57fccd3ull, 0x4de80d2a0f829571ull},
     {"cloud_small.geom", "pt", {"majorant=global"}, 0x0c7da161a4a7cab1ull, 0x9807f1b6632ac052ull, 0xda77fc487f7fdb98ull},
     {"scene5.geom", "bdpt", {"emission=veach", "vmis=false"}, 0xfb800f0aa09a38efull, 0xe840d433606c59f9ull, 0x9926ac18cb2a832cull},
@@ -108,7 +110,7 @@ const std::vector<Golden> kGolden = {
     // The guide's example (integrators/README.md), recorded when it was added.
     {"scene5.geom", "ptmis", {}, 0, 0x3be3514dff216df0ull, 0x124e322044ad5015ull},
     // ppm's final gathering (its default) and vpm's beam estimate, recorded when they were added.
-    {"scene5.geom", "ppm", {"photons_per_pass=2000"}, 0, 0xf7d53d5a760dd263ull, 0xf371dadaa064d66bull},
+    {"scene5.geom", "ppm", {"photons_per_pass=2000"}, 0, 0x39542a351079cbd3ull, 0x81f3bcc24ba6ae8eull},
     {"cloud_small.geom", "vpm", {"photons=2000", "volume_photons=2000", "radius=shrinking", "estimator=beam"}, 0, 0x39334903e064843eull, 0xddf7d4f05dd04ab2ull},
 };
 

@@ -88,13 +88,22 @@ PhotonMap& PhotonMap::operator=(PhotonMap&&) noexcept = default;
 
 void PhotonMap::build(std::vector<Photon> photons, float maxQueryRadius) {
     const auto t0 = std::chrono::steady_clock::now();
-    photons_ = std::move(photons);
     index_.reset();
+    if (kind_ == PhotonIndexKind::Grid && !photons.empty() && !(maxQueryRadius > 0))
+        throw std::invalid_argument("photon grid: the largest query radius must be a positive number");
+    PhotonGridLayout layout;
+    if (maxQueryRadius > 0 && !photons.empty()) {
+        layout = photonGridLayout(photons, maxQueryRadius);
+        photons_.resize(photons.size());
+        for (size_t k = 0; k < photons.size(); ++k) photons_[k] = photons[layout.order[k]];
+    } else {
+        photons_ = std::move(photons);
+    }
     if (!photons_.empty()) {
         switch (kind_) {
             case PhotonIndexKind::Flann: index_ = makeFlannIndex(photons_); break;
             case PhotonIndexKind::Nanoflann: index_ = makeNanoflannIndex(photons_); break;
-            case PhotonIndexKind::Grid: index_ = makeGridIndex(photons_, maxQueryRadius); break;
+            case PhotonIndexKind::Grid: index_ = makeGridIndex(photons_, std::move(layout)); break;
         }
     }
     buildSeconds_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -6,6 +6,7 @@
 // queries only. Neither library's headers leave photon_map*.cpp.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -43,8 +44,12 @@ public:
     PhotonMap(PhotonMap&&) noexcept;
     PhotonMap& operator=(PhotonMap&&) noexcept;
 
-    // Replaces the photons and builds the tree over their positions. The grid
-    // needs the largest radius it will be asked for (the others ignore it).
+    // Replaces the photons and builds the index over their positions. With a
+    // largest query radius (> 0; the grid needs one) the photons are first put
+    // in the grid layout's order, for every index kind alike: a query's
+    // photons then lie in a few runs of memory, and an estimate summed in
+    // index order gives the same bits whichever index found them. photons()
+    // is in that order.
     void build(std::vector<Photon> photons, float maxQueryRadius = 0);
     // The k nearest photons with dist2 < maxDist2, sorted by distance (ties by
     // index), into `out` (resized); exact.
@@ -79,7 +84,30 @@ struct PhotonMap::Index {
 };
 std::unique_ptr<PhotonMap::Index> makeFlannIndex(const std::vector<Photon>& photons);
 std::unique_ptr<PhotonMap::Index> makeNanoflannIndex(const std::vector<Photon>& photons);
-std::unique_ptr<PhotonMap::Index> makeGridIndex(const std::vector<Photon>& photons, float maxRadius);
+// The hashed grid's layout (photon_map_grid.cpp): cells of side 2 maxRadius
+// hashed into one bucket per photon; `order` lists the photons by bucket
+// (by index within one), `start` each bucket's range of that list.
+struct PhotonGridLayout {
+    Vec3 lo;
+    float cell = 0, invCell = 0;
+    uint32_t buckets = 0;
+    std::vector<uint32_t> start, order;
+    struct Cell {
+        int64_t x, y, z;
+    };
+    Cell cellOf(Vec3 p) const {
+        return {int64_t(std::floor((p.x - lo.x) * invCell)), int64_t(std::floor((p.y - lo.y) * invCell)),
+                int64_t(std::floor((p.z - lo.z) * invCell))};
+    }
+    // Teschner et al. 2003: (x p1 xor y p2 xor z p3) mod table size.
+    uint32_t bucketOf(Cell c) const {
+        const uint64_t h = (uint64_t(c.x) * 73856093u) ^ (uint64_t(c.y) * 19349663u) ^ (uint64_t(c.z) * 83492791u);
+        return uint32_t(h % uint64_t(buckets));
+    }
+};
+PhotonGridLayout photonGridLayout(const std::vector<Photon>& photons, float maxRadius);  // throws unless maxRadius > 0
+// The grid over photons already in the layout's order.
+std::unique_ptr<PhotonMap::Index> makeGridIndex(const std::vector<Photon>& photons, PhotonGridLayout layout);
 
 // Exact reference search by brute force (tests, benchmarks), same conventions.
 void knnBruteForce(const std::vector<Photon>& photons, Vec3 q, int k, float maxDist2, std::vector<PhotonNeighbor>& out);
