@@ -60,8 +60,8 @@ tb::RenderOutput renderSmall(const tb::Scene& scene, const std::string& integrat
 // spatial order (fewer cache misses; pm's and vpm's images kept their bits):
 // 0, not yet recorded, in the avx512 column (the test prints the hash it
 // renders there). The sse42 column holds everywhere: every image rendered
-// again with Embree held to its SSE4.2 kernels (ptmis and ppm by this code; the
-// other 19 equal what 60d25e4 renders so), so a CPU whose own
+// again with Embree held to its SSE4.2 kernels (ptmis, ppm and vpm's beam by this code; the
+// other 18 equal what 60d25e4 renders so), so a CPU whose own
 // kernels have no column, or a row without its avx512 hash, is still checked.
 enum class EmbreeIsa { Avx512, Avx2, Other };
 // Embree 3's choice: AVX-512 for F+CD+DQ+BW+VL, AVX2 for AVX2+FMA+BMI1+BMI2.
