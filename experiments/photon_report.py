@@ -87,7 +87,7 @@ def region_mse(img, ref, mask):
     if not sel:
         return math.nan, math.nan
     mse = sum((a - b) ** 2 for a, b in sel) / len(sel)
-    rel = sum((a - b) ** 2 / (b * b + 1e-4) for a, b in sel) / len(sel)  # the harness's relMSE floor
+    rel = sum((a - b) ** 2 / (b * b + 0.01) for a, b in sel) / len(sel)  # the harness's relMSE (harness.cpp)
     return mse, rel
 
 

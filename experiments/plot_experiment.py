@@ -72,9 +72,12 @@ def slope(pts):
 
 
 def save(fig, path):
+    """The figure as a 256-colour PNG (the plots are lines on white: a palette
+    loses nothing visible and makes the file about 4x smaller), written whole."""
     tmp = path + ".tmp.png"
     fig.savefig(tmp, dpi=110)
     plt.close(fig)
+    tb.quantize_png(tmp)
     os.replace(tmp, path)
 
 

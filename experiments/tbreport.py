@@ -5,7 +5,8 @@ markdown tables, and writing files whole (a temporary name, then renamed).
 
 The pixel classes are the harness's (experiments/pixel_classes.h), read from
 runs.csv's columns or from references/SCENE.classes.exr; nothing here
-recomputes them. Standard library only (numpy is not needed); when the
+recomputes them. Standard library only (numpy is not needed; quantize_png,
+for the plotting scripts, imports Pillow, which matplotlib needs); when the
 Python module `testbed` imports (BUILD/python, built for /usr/bin/python3),
 render() and read_exr() go through it instead of a subprocess and the pure
 Python reader (TESTBED_NO_MODULE=1: never).
@@ -262,6 +263,14 @@ def write_text(path, text):
     with open(path + ".tmp", "w") as f:
         f.write(text)
     os.replace(path + ".tmp", path)
+
+
+def quantize_png(path):
+    """Rewrites the PNG at PATH with an adaptive 256-colour palette (Pillow, which matplotlib needs)."""
+    from PIL import Image
+    with Image.open(path) as im:
+        q = im.convert("RGB").quantize(colors=256)
+    q.save(path, optimize=True)
 
 
 def write_json(path, data):
