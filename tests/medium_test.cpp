@@ -479,7 +479,45 @@ TEST(MediumIntegrators, VpmFurnaceWithinItsBiasBound) {
     }
 }
 
-// vpm against pt on cloud.geom, 48 x 36 pixels in 6 x 6 blocks (seed 7): pt
+// vpm's consistent variant loses its bias as the radius shrinks: the beam
+// estimate with radius=shrinking (r_1 = 0.05 m, index=grid, 20000 + 20000
+// photons per pass, 96 x 72 pixels, seed 11, max-bounces 1000: truncation
+// negligible as above) after 256 passes, in the medium furnace and in one
+// only half filled with the medium (the box x < 0: its face at x = 0 stands
+// inside the room, where the kernel reaches past the medium: the harder
+// case). The image mean is within 0.5% of 0.5 in the full furnace and 1% in
+// the half-filled one, and its standard error (per-pass values; the passes'
+// radii differ, so this is the spread of the mix) is at most a quarter of
+// that bound, so that a run at the bound is 4 sigma from an unbiased one and
+// the test has the power to see it (measured: -0.20% +- 0.09% and -0.41% +- 0.18% of 0.5;
+// at 2048 passes the half-filled one is at -0.045%, with a standard error
+// of about 0.06% scaled from the 256-pass one: below 0.5% at 4 sigma; CLI,
+// same settings, max-bounces 64). The point estimate's bias at its defaults,
+// 2.6% in the full furnace, does not fall with passes (its k-nearest radius
+// is the same in every pass).
+TEST(MediumIntegrators, VpmShrinkingBeamBiasFallsBelowHalfAPercent) {
+    const std::string halfFilled = std::string(tbtest::kFurnaceRoom) + "v -3 0 -3  0 3 3  const 0.6 1 0.5\n";
+    for (const std::string* text : {&kMediumFurnace, &halfFilled}) {
+        const auto scene = tbtest::loadScene(*text, true);
+        tbtest::RenderSpec rs;
+        rs.integrator = "vpm";
+        rs.params = {"photons=20000", "volume_photons=20000", "radius=shrinking", "initial_radius=0.05", "index=grid", "estimator=beam"};
+        rs.maxBounces = 1000;
+        rs.width = 96, rs.height = 72, rs.spp = 256, rs.seed = 11;
+        const tbtest::BlockImage b = tbtest::renderBlocks(*scene, rs);
+        const bool full = text == &kMediumFurnace;
+        const std::string what = full ? "medium furnace" : "half-filled furnace";
+        std::printf("    vpm beam %s: image mean %.5f +- %.5f (bias %.2f%%)\n", what.c_str(), b.imageMean, b.imageStderr,
+                    100 * (b.imageMean - 0.5) / 0.5);
+        const double bound = (full ? 0.005 : 0.01) * 0.5;
+        EXPECT_LE(b.imageStderr, bound / 4) << what << ": too noisy to see a bias of " << bound;
+        EXPECT_LT(std::fabs(b.imageMean - 0.5), bound) << what;
+        EXPECT_EQ(b.stats.counters.invalidSamples, 0u);
+    }
+}
+
+// vpm (its defaults, and the beam estimate with the shrinking radius)
+// against pt on cloud.geom, 48 x 36 pixels in 6 x 6 blocks (seed 7): pt
 // with 512 passes is the reference. Tolerance per block: the Bonferroni z
 // (family-wise 1e-3) of the two standard errors combined, plus the density
 // estimation bias, stated as 5% of pt's block mean + 0.003 (the cloud's
@@ -490,22 +528,28 @@ TEST(MediumIntegrators, VpmAgreesWithPtOnCloud) {
     tbtest::RenderSpec rs;
     rs.spp = 512;
     const auto ref = tbtest::renderBlocks(*scene, rs);
-    rs.integrator = "vpm";
-    rs.params = {"photons=20000", "volume_photons=20000"};
-    rs.spp = 32;
-    const auto b = tbtest::renderBlocks(*scene, rs);
-    int m = 0;
-    for (int p : b.pixels) m += p > 0;
-    const double z = tbtest::bonferroniZ(1e-3, m);
-    double worst = 0;
-    for (size_t k = 0; k < b.mean.size(); ++k) {
-        const double se = std::hypot(b.stderr_[k], ref.stderr_[k]);
-        const double excess = std::fabs(b.mean[k] - ref.mean[k]) - z * se;
-        worst = std::max(worst, excess / (ref.mean[k] + 1e-9));
-        EXPECT_LE(std::fabs(b.mean[k] - ref.mean[k]), z * se + 0.05 * ref.mean[k] + 0.003)
-            << "block " << k << ": vpm " << b.mean[k] << " pt " << ref.mean[k] << " se " << se;
+    for (const std::vector<std::string>& variant :
+         {std::vector<std::string>{}, std::vector<std::string>{"radius=shrinking", "estimator=beam"}}) {
+        rs.integrator = "vpm";
+        rs.params = {"photons=20000", "volume_photons=20000"};
+        rs.params.insert(rs.params.end(), variant.begin(), variant.end());
+        rs.spp = 32;
+        const auto b = tbtest::renderBlocks(*scene, rs);
+        const std::string what = variant.empty() ? "defaults" : "radius=shrinking estimator=beam";
+        int m = 0;
+        for (int p : b.pixels) m += p > 0;
+        const double z = tbtest::bonferroniZ(1e-3, m);
+        double worst = 0;
+        for (size_t k = 0; k < b.mean.size(); ++k) {
+            const double se = std::hypot(b.stderr_[k], ref.stderr_[k]);
+            const double excess = std::fabs(b.mean[k] - ref.mean[k]) - z * se;
+            worst = std::max(worst, excess / (ref.mean[k] + 1e-9));
+            EXPECT_LE(std::fabs(b.mean[k] - ref.mean[k]), z * se + 0.05 * ref.mean[k] + 0.003)
+                << what << " block " << k << ": vpm " << b.mean[k] << " pt " << ref.mean[k] << " se " << se;
+        }
+        std::printf("    cloud.geom vpm %s: %.5f +- %.5f, pt %.5f +- %.5f; worst block excess over z se: %.3f of pt's mean\n",
+                    what.c_str(), b.imageMean, b.imageStderr, ref.imageMean, ref.imageStderr, worst);
+        EXPECT_LE(std::fabs(b.imageMean - ref.imageMean), 4 * std::hypot(b.imageStderr, ref.imageStderr) + 0.03 * ref.imageMean)
+            << what;
     }
-    std::printf("    cloud.geom: vpm %.5f +- %.5f, pt %.5f +- %.5f; worst block excess over z se: %.3f of pt's mean\n", b.imageMean,
-                b.imageStderr, ref.imageMean, ref.imageStderr, worst);
-    EXPECT_LE(std::fabs(b.imageMean - ref.imageMean), 4 * std::hypot(b.imageStderr, ref.imageStderr) + 0.03 * ref.imageMean);
 }

@@ -31,7 +31,7 @@ std::vector<Photon> pointsToPhotons(const std::vector<Vec3>& pts) {
     return ph;
 }
 
-// Point sets: random in a box, heavy duplicates, all on one plane, one point repeated.
+// Point sets: random in a box, heavy duplicates, all on one plane, one point repeated, and a large one.
 std::vector<std::pair<std::string, std::vector<Vec3>>> pointSets() {
     std::vector<std::pair<std::string, std::vector<Vec3>>> sets;
     tb::Rng rng(21, 0, 0);
@@ -46,6 +46,12 @@ std::vector<std::pair<std::string, std::vector<Vec3>>> pointSets() {
     sets.push_back({"duplicates", dup});
     sets.push_back({"coplanar", plane});
     sets.push_back({"one-point", same});
+    // Large enough for FLANN's two trees (photon_map.cpp), with a slab of
+    // duplicates on the split plane.
+    std::vector<Vec3> large;
+    for (int i = 0; i < 250000; ++i) large.push_back({rng.uniform() * 6 - 3, rng.uniform() * 3, rng.uniform() * 6 - 3});
+    for (int i = 0; i < 2000; ++i) large.push_back({0.0f, rng.uniform() * 3, rng.uniform() * 6 - 3});
+    sets.push_back({"large", large});
     return sets;
 }
 
@@ -99,6 +105,7 @@ TEST(PhotonMap, KnnAndRadiusEqualBruteForce) {
 // anywhere in the box, on every point set; k-nearest queries are refused.
 TEST(PhotonMap, GridRadiusEqualsBruteForce) {
     for (const auto& [name, pts] : pointSets()) {
+        if (name == "large") continue;  // (FLANN's two trees; one grid is one grid)
         tb::PhotonMap map(PhotonIndexKind::Grid);
         map.build(pointsToPhotons(pts), 0.3f);
         tb::Rng rng(24, 0, 0);
@@ -155,6 +162,7 @@ TEST(PhotonRadius, ShrinkingScheduleMatchesTheClosedForm) {
 TEST(PhotonMap, BeamQueryEqualsBruteForce) {
     for (const auto& [name, pts] : pointSets())
         for (PhotonIndexKind kind : {PhotonIndexKind::Grid, PhotonIndexKind::Flann, PhotonIndexKind::Nanoflann}) {
+            if (name == "large") continue;  // the trees' split is KnnAndRadiusEqualBruteForce's
             tb::PhotonMap map(kind);
             map.build(pointsToPhotons(pts), tb::kBeamQueryRadiusFactor * 0.3f);
             tb::Rng rng(25, 0, 0);
@@ -416,44 +424,76 @@ TEST(Convergence, PmErrorFallsWithPhotonCount) {
     }
 }
 
+// The least-squares slope of log RMSE (block means, `mask`) on log passes at
+// 16, 32, ..., 256 passes of one run of `integrator` (seed 5, independent
+// sampler: i.i.d. camera passes, as the slope's theory assumes) against `ref`.
+double fittedSlope(const tb::Scene& scene, const char* integrator, const std::vector<std::string>& params,
+                   const std::vector<float>& ref, const std::vector<char>& mask, const std::string& what) {
+    const tb::Camera camera(tb::CameraParams{}, kW, kH);
+    tb::RenderContext ctx{scene, camera, 5, {}, 5};
+    auto integ = tb::makeIntegrator(integrator, tb::ParamMap::fromStrings(params));
+    tb::RenderSettings settings;
+    settings.spp = 256;
+    settings.sampler = tb::SamplerKind::Independent;
+    std::vector<double> logN, logE;
+    tb::render(ctx, *integ, settings, [&](const tb::Film& film, int64_t spp, double) {
+        if (spp < 16 || (spp & (spp - 1))) return;
+        logN.push_back(std::log(double(spp)));
+        logE.push_back(std::log(rmse(film.image(0, spp), ref, mask)));
+    });
+    if (logN.size() != 5) return NAN;
+    const double mx = std::accumulate(logN.begin(), logN.end(), 0.0) / logN.size();
+    const double my = std::accumulate(logE.begin(), logE.end(), 0.0) / logE.size();
+    double sxy = 0, sxx = 0;
+    for (size_t i = 0; i < logN.size(); ++i) sxy += (logN[i] - mx) * (logE[i] - my), sxx += (logN[i] - mx) * (logN[i] - mx);
+    const double slope = sxy / sxx;
+    std::printf("%s RMSE at 16..256 passes:", what.c_str());
+    for (double e : logE) std::printf(" %.5f", std::exp(e));
+    std::printf("; slope %.3f\n", slope);
+    return slope;
+}
+
 // ppm's error falls with passes at the rate theory gives for alpha = 2/3
 // (Knaus and Zwicker 2011): variance ~ N^-alpha and bias ~ N^(alpha - 1), so
 // RMSE ~ N^-1/3 for the density estimate, and N^-1/2 for the camera-sample
 // noise that the block means leave. One run of 256 passes (seed 5,
-// photons_per_pass=10000, estimate=photons: the density estimate alone), snapshots at 16, 32, ..., 256 passes (the asymptotic
-// regime: the first few passes fall faster, the analysis is for large N),
+// photons_per_pass=10000, estimate=photons: the density estimate
+// alone), snapshots at 16, 32, ..., 256 passes (the asymptotic regime: the first few passes fall faster, the analysis is for large N),
 // against bdpt at 1024 spp (seed 1000; its block noise is below a tenth of the
 // errors measured); the least-squares slope of log RMSE on log N must lie in
 // [-0.6, -0.2]: the theory's -1/3 .. -1/2 with 0.1 either side for the noise of a
-// five-point fit. scene3 and scene4.
+// five-point fit. scene3 and scene4. (The default, estimate=gather, has 3x
+// smaller errors, near this reference's own block noise: its slope is not
+// measurable against it; PpmWithGatheringAgreesWithPt covers its limit.)
 TEST(Convergence, PpmErrorSlopeMatchesTheory) {
     for (const char* name : {"scene3.geom", "scene4.geom"}) {
         const auto scene = tbtest::loadScene(name);
-        const auto mask = indirectPixels(*scene);
-        const auto& ref = bdptReference(name, *scene);
-        const tb::Camera camera(tb::CameraParams{}, kW, kH);
-        tb::RenderContext ctx{*scene, camera, 5, {}, 5};
-        auto ppm = tb::makeIntegrator("ppm", tb::ParamMap::fromStrings({"photons_per_pass=10000", "estimate=photons"}));
-        tb::RenderSettings settings;
-        settings.spp = 256;
-        settings.sampler = tb::SamplerKind::Independent;  // i.i.d. camera passes, as the slope's theory assumes
-        std::vector<double> logN, logE;
-        const auto out = tb::render(ctx, *ppm, settings, [&](const tb::Film& film, int64_t spp, double) {
-            if (spp < 16 || (spp & (spp - 1))) return;
-            logN.push_back(std::log(double(spp)));
-            logE.push_back(std::log(rmse(film.image(0, spp), ref, mask)));
-        });
-        ASSERT_EQ(logN.size(), 5u);
-        const double mx = std::accumulate(logN.begin(), logN.end(), 0.0) / logN.size();
-        const double my = std::accumulate(logE.begin(), logE.end(), 0.0) / logE.size();
-        double sxy = 0, sxx = 0;
-        for (size_t i = 0; i < logN.size(); ++i) sxy += (logN[i] - mx) * (logE[i] - my), sxx += (logN[i] - mx) * (logN[i] - mx);
-        const double slope = sxy / sxx;
-        std::printf("%s ppm RMSE at 16..256 passes:", name);
-        for (double e : logE) std::printf(" %.5f", std::exp(e));
-        std::printf("; slope %.3f\n", slope);
-        EXPECT_LT(slope, -0.2) << name;
-        EXPECT_GT(slope, -0.6) << name;
+        for (const char* estimate : {"estimate=photons"}) {
+            const double slope = fittedSlope(*scene, "ppm", {"photons_per_pass=10000", estimate}, bdptReference(name, *scene),
+                                             indirectPixels(*scene), std::string(name) + " ppm " + estimate);
+            EXPECT_LT(slope, -0.2) << name << " " << estimate;
+            EXPECT_GT(slope, -0.6) << name << " " << estimate;
+        }
+    }
+}
+
+// vpm's consistent variants the same way: Knaus and Zwicker's analysis holds
+// for the volume estimate with r^3 in place of r^2 (variance ~ N^-alpha, bias
+// ~ N^(alpha - 1)) and for the beam, whose kernel is 2-D across the ray, with
+// r^2; so the same interval [-0.6, -0.2] for alpha = 2/3. cloud_small.geom
+// (the medium lit from outside), photons=10000 volume_photons=10000,
+// initial_radius=0.1, against pt at 4096 spp (seed 1000), the pixels that
+// see no luminaire.
+TEST(Convergence, VpmErrorSlopeMatchesTheory) {
+    const auto scene = tbtest::loadScene("cloud_small.geom");
+    const std::vector<float> ref = renderImage(*scene, "pt", 4096, {}, 1000);
+    const std::vector<char> mask = indirectPixels(*scene);
+    for (const char* estimator : {"estimator=collision", "estimator=beam"}) {
+        const double slope = fittedSlope(*scene, "vpm",
+                                         {"photons=10000", "volume_photons=10000", "radius=shrinking", "initial_radius=0.1", estimator},
+                                         ref, mask, std::string("cloud_small vpm ") + estimator);
+        EXPECT_LT(slope, -0.2) << estimator;
+        EXPECT_GT(slope, -0.6) << estimator;
     }
 }
 
@@ -524,6 +564,51 @@ TEST(Agreement, PpmWithNeeAgreesWithPt) {
 // caustic map at the visible point (scene5's caustic; scene2's mirror floor).
 TEST(Agreement, PpmWithGatheringAgreesWithPt) {
     for (const char* name : {"scene3.geom", "scene4.geom", "scene5.geom"}) expectPpmAgrees(name, "pt", {});
+}
+
+// The split, tested alone: with estimate=nee the photons must carry exactly
+// the light that light sampling does not, pt's indirect light. At N = 1
+// event ppm reads no photon (every stored photon has one event and is
+// marked direct), so ppm(N = 5) - ppm(N = 1) is the photon term, and
+// pt(N = 5) - pt(N = 1) the indirect light. Per 8 x 8 block of 32 x 24
+// (scene3, scene4; pt 1024 spp seed 1000, ppm 256 passes seed 3,
+// photons_per_pass=10000): within the Bonferroni z (alpha 1e-3) of the four
+// standard errors combined (the two renders of one method share a seed, so
+// treating them as independent overstates the noise of the difference),
+// plus the edge-darkening bound of expectPpmAgrees, now as a fraction of the
+// block's indirect light alone, so the bound is tighter where direct light
+// dominates (scene4). What the difference cannot see: a photon that light
+// sampling also counts (its first hit read at both N) cancels in it; the
+// whole-image agreement (PpmWithNeeAgreesWithPt) catches that one (checked
+// by hand: 28% too bright on scene3).
+TEST(Agreement, PpmPhotonTermIsPtsIndirectLight) {
+    for (const char* name : {"scene3.geom", "scene4.geom"}) {
+        const auto scene = tbtest::loadScene(name);
+        auto render = [&](const char* integrator, int N) {
+            tbtest::RenderSpec rs;
+            rs.width = kW, rs.height = kH, rs.block = 8, rs.maxBounces = N;
+            rs.integrator = integrator;
+            if (std::string(integrator) == "ppm") rs.spp = 256, rs.seed = 3, rs.params = {"photons_per_pass=10000", "estimate=nee"};
+            else rs.spp = 1024, rs.seed = 1000;
+            return tbtest::renderBlocks(*scene, rs);
+        };
+        const auto pt5 = render("pt", 5), pt1 = render("pt", 1), ppm5 = render("ppm", 5), ppm1 = render("ppm", 1);
+        const double z = tbtest::bonferroniZ(1e-3, int(pt5.mean.size()));
+        const double edge = 2 / (3 * 3.14159265358979) * (120.0 / 144.0) * 0.06;
+        int known = 0;
+        double indirectSum = 0, photonSum = 0;
+        for (size_t k = 0; k < pt5.mean.size(); ++k) {
+            const double indirect = pt5.mean[k] - pt1.mean[k], photons = ppm5.mean[k] - ppm1.mean[k];
+            const double se = std::sqrt(std::pow(pt5.stderr_[k], 2) + std::pow(pt1.stderr_[k], 2) + std::pow(ppm5.stderr_[k], 2) +
+                                        std::pow(ppm1.stderr_[k], 2));
+            if (indirect > 0 && se / indirect < 0.1) ++known;
+            indirectSum += indirect, photonSum += photons;
+            EXPECT_LE(std::fabs(photons - indirect), z * se + edge * std::max(indirect, 0.0))
+                << name << " block " << k << ": photon term " << photons << ", pt's indirect light " << indirect << " se " << se;
+        }
+        std::printf("%s: photon term %.5f, pt's indirect light %.5f (block means summed)\n", name, photonSum, indirectSum);
+        EXPECT_GE(known, int(pt5.mean.size()) / 2) << name << ": too few blocks whose indirect light is known to 10%";
+    }
 }
 
 // The same with each pixel's radius by Hachisuka and Jensen's statistics

@@ -15,7 +15,16 @@
 //     over the k-nearest ball of the volume map
 //     (integrators/photon/density.h);
 //   estimator=march: Jensen's ray marching with a jittered step:
-//     L += T albedo (sigma_t single + sum p dPhi / V) step, T *= exp(-sigma_t step).
+//     L += T albedo (sigma_t single + sum p dPhi / V) step, T *= exp(-sigma_t step);
+//   estimator=beam: the beam radiance estimate (Jarosz, Zwicker and Jensen
+//     2008) for multiple scattering over the whole segment,
+//       L += sum_p albedo T(t_p) p(w, -w_p) dPhi_p K(d_p)
+//     over the volume photons within r of the ray (K: the ball kernel
+//     integrated along the ray, density.h; T by ratio tracking), then delta
+//     tracking as for collision, with single scattering alone at the collision.
+// radius=shrinking (Knaus and Zwicker 2011): per pass the surface r^2, the
+// volume r^3 (collision, march) and the beam's r^2 (its kernel is 2-D across
+// the ray) shrink by (i + alpha) / (i + 1), so bias and variance both vanish.
 // At the first diffuse surface: direct light by light sampling with MIS
 // against one cosine sample (both with transmittance), and the indirect rest
 // from the surface map read directly (direct photons left out), k nearest.
