@@ -1,5 +1,5 @@
 // FLANN behind PhotonMap (the only file that includes FLANN: its index
-// templates cost seconds to compile). KDTreeSingleIndex with leaf size 10 and
+// templates cost seconds to compile). KDTreeSingleIndex with leaf size 20 and
 // reordered points: an exact k-d tree, which is what a photon map needs (two
 // of them, built in parallel, for large maps).
 #include "core/photon_map/photon_map.h"
@@ -126,7 +126,7 @@ private:
             points[3 * i] = p.x, points[3 * i + 1] = p.y, points[3 * i + 2] = p.z;
         }
         const flann::Matrix<float> m(points.data(), t.global.size(), 3);
-        t.index = std::make_unique<flann::KDTreeSingleIndex<flann::L2<float>>>(m, flann::KDTreeSingleIndexParams(10, true));
+        t.index = std::make_unique<flann::KDTreeSingleIndex<flann::L2<float>>>(m, flann::KDTreeSingleIndexParams(20, true));
         t.index->buildIndex();  // with reorder = true the index keeps its own copy of the points
     }
     // The tree(s), the one holding q's side first.
