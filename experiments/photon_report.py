@@ -19,6 +19,8 @@ import math
 import os
 import sys
 
+import numpy as np
+
 import tbreport as tb
 
 CAMERA = {"lookfrom": (2.6, 2.04, -2.8), "lookat": (0.0, 0.8, 0.0), "vup": (0.0, 1.0, 0.0), "vfov": 73.0}
@@ -35,60 +37,44 @@ def spheres(path):
     return out
 
 
-def sub(a, b):
-    return tuple(x - y for x, y in zip(a, b))
-
-
-def dot(a, b):
-    return sum(x * y for x, y in zip(a, b))
-
-
-def cross(a, b):
-    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
-
-
-def unit(a):
-    n = math.sqrt(dot(a, a))
-    return tuple(x / n for x in a)
-
-
 def regions(scene_path, w, h, cam):
-    """The `through` and `caustic` masks (lists of bools, row-major) by the camera model of core/scene/camera.cpp."""
+    """The `through` and `caustic` masks (flat row-major bool arrays) by the camera model of core/scene/camera.cpp."""
     sph = spheres(scene_path)
     if not sph:
         return {}
-    eye = tuple(cam["lookfrom"])
-    f = unit(sub(cam["lookat"], eye))
-    r = unit(cross(f, cam["vup"]))
-    u = cross(r, f)
+    eye = np.array(cam["lookfrom"], float)
+    f = np.array(cam["lookat"], float) - eye
+    f /= np.linalg.norm(f)
+    r = np.cross(f, np.array(cam["vup"], float))
+    r /= np.linalg.norm(r)
+    u = np.cross(r, f)
     dd = 0.5 * h / math.tan(0.5 * math.radians(cam["vfov"]))
-    through, caustic = [], []
-    for y in range(h):
-        for x in range(w):
-            dx, dy = x + 0.5 - 0.5 * w, 0.5 * h - (y + 0.5)
-            d = unit(tuple(f[i] * dd + r[i] * dx + u[i] * dy for i in range(3)))
-            ts = math.inf
-            for c, rad, _ in sph:
-                oc = sub(eye, c)
-                b = dot(d, oc)
-                disc = b * b - (dot(oc, oc) - rad * rad)
-                if disc > 0 and -b - math.sqrt(disc) > 0:
-                    ts = min(ts, -b - math.sqrt(disc))
-            tf = -eye[1] / d[1] if d[1] < 0 else math.inf
-            p = tuple(eye[i] + d[i] * tf for i in range(3)) if tf < math.inf else None
-            under = p is not None and any(k == "t" and (p[0] - c[0]) ** 2 + (p[2] - c[2]) ** 2 < rad * rad for c, rad, k in sph)
-            through.append(ts < math.inf)
-            caustic.append(tf < ts and under)
-    return {"through": through, "caustic": caustic}
+    ys, xs = np.mgrid[0:h, 0:w] + 0.5
+    d = f * dd + r * (xs[..., None] - 0.5 * w) + u * (0.5 * h - ys[..., None])
+    d = (d / np.linalg.norm(d, axis=-1, keepdims=True)).reshape(-1, 3)
+    ts = np.full(len(d), np.inf)
+    for c, rad, _ in sph:
+        oc = eye - np.array(c)
+        b = d @ oc
+        disc = b * b - (oc @ oc - rad * rad)
+        t = -b - np.sqrt(np.maximum(disc, 0))
+        ts = np.minimum(ts, np.where((disc > 0) & (t > 0), t, np.inf))
+    down = d[:, 1] < 0
+    tf = np.full(len(d), np.inf)
+    tf[down] = -eye[1] / d[down, 1]
+    p = eye + d * np.where(down, tf, 0)[:, None]
+    under = np.zeros(len(d), bool)
+    for c, rad, kind in sph:
+        if kind == "t":
+            under |= (p[:, 0] - c[0]) ** 2 + (p[:, 2] - c[2]) ** 2 < rad * rad
+    return {"through": np.isfinite(ts), "caustic": down & (tf < ts) & under}
 
 
 def region_mse(img, ref, mask):
-    sel = [(a, b) for a, b, m in zip(img, ref, mask) if m]
-    if not sel:
+    if not mask.any():
         return math.nan, math.nan
-    mse = sum((a - b) ** 2 for a, b in sel) / len(sel)
-    rel = sum((a - b) ** 2 / (b * b + 0.01) for a, b in sel) / len(sel)  # the harness's relMSE (harness.cpp)
-    return mse, rel
+    e2 = (np.asarray(img)[mask] - ref[mask]) ** 2
+    return float(e2.mean()), float((e2 / (ref[mask] ** 2 + 0.01)).mean())  # the harness's relMSE (harness.cpp)
 
 
 def main():
@@ -111,6 +97,7 @@ def main():
         refimg = None
         if os.path.exists(scene_path):
             refimg, w, h = tb.read_exr(os.path.join(d, sr[0]["reference"]))
+            refimg = np.asarray(refimg)
             reg = regions(scene_path, w, h, cam)
         cols = [("image", lambda r: (r["mse"], r["rel_mse"])),
                 ("luminaires", lambda r: (tb.class_mse(r, ["luminaire", "luminaire_edge"]),
@@ -135,7 +122,7 @@ def main():
                     eff = (b[which] * base[1]) / (e[which] * t) if e[which] > 0 and t > 0 else math.nan
                     cells.append(f"{tb.fmt(e[which])} ({tb.fmt(eff, '.2f')}x)")
             body.append([label, f"{spp:.0f}", f"{t:.1f}"] + cells[:len(cols)] + cells[len(cols):])
-        pix = {n: sum(m) for n, m in reg.items()}
+        pix = {n: int(m.sum()) for n, m in reg.items()}
         lines += [f"### {sc}", ""]
         lines += tb.md_table(header, body)
         lines += ["", f"Pixels: luminaires {sr[0]['pixels_luminaire'] + sr[0]['pixels_luminaire_edge']:.0f}, "
