@@ -360,8 +360,8 @@ void writeNpy(const std::string& path, const std::vector<float>& v, int w, int h
 }
 
 // Errors of one image against the reference: over the whole image, over the
-// "indirect" pixels (no luminaire seen, nor in a neighbouring pixel: class
-// rest) and per pixel class (pixel_classes.h).
+// "indirect" pixels (no luminaire seen, nor in a neighbouring pixel: classes
+// rest, specular, caustic) and per pixel class (pixel_classes.h).
 // mse = mean (x - ref)^2; rel_mse = mean (x - ref)^2 / (ref^2 + 0.01); NaN over no pixels.
 struct ErrorStats {
     double mse = 0, relMse = 0, mseIndirect = 0, relMseIndirect = 0;
@@ -382,8 +382,14 @@ ErrorStats errorOf(const std::vector<float>& x, const std::vector<float>& ref, c
         e.mseClass[c] = m > 0 ? e.mseClass[c] / m : std::nan("");
         e.relMseClass[c] = m > 0 ? e.relMseClass[c] / m : std::nan("");
     }
-    const int rest = static_cast<int>(PixelClass::rest);
-    e.mseIndirect = e.mseClass[rest], e.relMseIndirect = e.relMseClass[rest];
+    double n = 0;
+    for (int c = 0; c < kPixelClassCount; ++c)
+        if (isIndirect(PixelClass(c)) && classes.count[c] > 0) {
+            const double m = double(classes.count[c]);
+            e.mseIndirect += m * e.mseClass[c], e.relMseIndirect += m * e.relMseClass[c], n += m;
+        }
+    e.mseIndirect = n > 0 ? e.mseIndirect / n : std::nan("");
+    e.relMseIndirect = n > 0 ? e.relMseIndirect / n : std::nan("");
     return e;
 }
 
@@ -436,7 +442,7 @@ SceneTruth sceneTruth(const Plan& p, const SceneEntry& s, const std::string& out
     int64_t m = 0;
     for (size_t i = 0; i < n; ++i) {
         t.refVar += rv.pixels[i];
-        if (t.classes.cls[i] == PixelClass::rest) t.refVarIndirect += rv.pixels[i], ++m;
+        if (isIndirect(t.classes.cls[i])) t.refVarIndirect += rv.pixels[i], ++m;
     }
     t.refVar /= double(n);
     t.refVarIndirect = m ? t.refVarIndirect / double(m) : std::nan("");

@@ -192,7 +192,7 @@ PixelClasses pixelClasses(const JobSpec& spec) {
     return computePixelClasses(scene, Camera(spec.camera, spec.width, spec.height));
 }
 
-std::vector<char> indirectPixelMask(const JobSpec& spec) { return pixelClasses(spec).restMask(); }
+std::vector<char> indirectPixelMask(const JobSpec& spec) { return pixelClasses(spec).indirectMask(); }
 
 std::shared_ptr<const LoadedScene> loadScene(const std::string& nameOrPath, uint64_t maxInputBytes) {
     auto s = std::make_shared<LoadedScene>();
@@ -265,7 +265,7 @@ JobResult runJob(const JobSpec& spec) {
     JobResult res = resultOf(render(ctx, *integrator, spec.render, spec.onPass), scene, *integrator);
     if (compare) {
         res.hasError = true;
-        const std::vector<char> mask = computePixelClasses(scene, camera).restMask();
+        const std::vector<char> mask = computePixelClasses(scene, camera).indirectMask();
         res.error = compareImages(res.image, reference.pixels, &mask);
     }
     const nlohmann::json sidecar = sidecarOf(spec, res, params, path, desc);

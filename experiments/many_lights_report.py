@@ -19,7 +19,7 @@ import os
 import tbreport as tb
 
 BASE = {"pt": "pt_power", "bdpt": "bdpt_power_power", "lt": "lt_power"}
-LUM, NOT_LUM = ["luminaire", "luminaire_edge"], ["beside", "rest"]
+LUM, NOT_LUM = ["luminaire", "luminaire_edge"], ["beside", "rest", "specular", "caustic"]
 
 
 def gain(rows, base, key):

@@ -27,8 +27,9 @@ import zlib
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
-# The classes, by their value in the mask EXR (pixel_classes.h), and their names in runs.csv.
-CLASSES = ["rest", "beside", "luminaire_edge", "luminaire"]
+# The classes, by their value in the mask EXR (pixel_classes.h), and their names in runs.csv
+# (runs.csv files written before specular and caustic existed lack those two: read as 0 pixels).
+CLASSES = ["rest", "beside", "luminaire_edge", "luminaire", "specular", "caustic"]
 # runs.csv columns that are text; every other column is a number ("nan" where undefined).
 TEXT_COLUMNS = {"scene", "label", "integrator", "params", "budget_unit", "image", "reference"}
 
@@ -145,16 +146,16 @@ def at_budget(rows, budget=None):
 def class_mse(row, classes, key="mse"):
     """The error over a union of pixel classes from one row's per-class columns:
     sum n_c mse_c / sum n_c (key="rel_mse" for the relative one); NaN over no pixels."""
-    n = sum(row["pixels_" + c] for c in classes)
+    n = sum(row.get("pixels_" + c, 0) for c in classes)
     if n <= 0:
         return math.nan
-    return sum(row["pixels_" + c] * row[f"{key}_{c}"] for c in classes if row["pixels_" + c] > 0) / n
+    return sum(row["pixels_" + c] * row[f"{key}_{c}"] for c in classes if row.get("pixels_" + c, 0) > 0) / n
 
 
 def class_share(row, c):
     """The share of the image's squared error in class c."""
-    n = sum(row["pixels_" + k] for k in CLASSES)
-    return row["pixels_" + c] * row["mse_" + c] / (n * row["mse"]) if row["pixels_" + c] > 0 and row["mse"] > 0 else 0.0
+    n = sum(row.get("pixels_" + k, 0) for k in CLASSES)
+    return row["pixels_" + c] * row["mse_" + c] / (n * row["mse"]) if row.get("pixels_" + c, 0) > 0 and row["mse"] > 0 else 0.0
 
 
 def read_classes(d, scene):

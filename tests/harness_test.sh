@@ -23,7 +23,7 @@ rows_ok() { awk -F, 'NR == 1 { n = NF } NF != n { bad = 1 } END { exit bad }' "$
 # 1. The quick study, unsharded: every output, one row per run and budget.
 "$TB" --experiment "$cfg" --quick --out full -q > full.log 2>&1
 check test $? -eq 0
-check test "$(head -1 full/runs.csv)" = "scene,label,integrator,params,repeat,seed,budget,budget_unit,spp,time_s,mean,mse,rel_mse,variance,bias2,efficiency,mse_indirect,rel_mse_indirect,image,reference,variance_repeats,ref_variance,ref_variance_indirect,mse_luminaire,rel_mse_luminaire,pixels_luminaire,mse_luminaire_edge,rel_mse_luminaire_edge,pixels_luminaire_edge,mse_beside,rel_mse_beside,pixels_beside,mse_rest,rel_mse_rest,pixels_rest"
+check test "$(head -1 full/runs.csv)" = "scene,label,integrator,params,repeat,seed,budget,budget_unit,spp,time_s,mean,mse,rel_mse,variance,bias2,efficiency,mse_indirect,rel_mse_indirect,image,reference,variance_repeats,ref_variance,ref_variance_indirect,mse_caustic,rel_mse_caustic,pixels_caustic,mse_specular,rel_mse_specular,pixels_specular,mse_luminaire,rel_mse_luminaire,pixels_luminaire,mse_luminaire_edge,rel_mse_luminaire_edge,pixels_luminaire_edge,mse_beside,rel_mse_beside,pixels_beside,mse_rest,rel_mse_rest,pixels_rest"
 labels=$(grep -c '^\[\[integrators\]\]' "$cfg")  # the study's labels (all of them run in --quick)
 check test "$labels" -ge 5
 check test "$(($(wc -l < full/runs.csv) - 1))" -eq $((2 * labels * 2 * 4))  # scenes x labels x repeats x budgets
@@ -33,15 +33,19 @@ check test -s full/images/scene4/bdpt_power/mean_16spp.exr -a -s full/images/sce
 check grep -q '"variance_channel"' full/images/scene4/pt/r1_8spp.json
 check grep -q '| pt_nonee |' full/summary.md
 # Pixel classes: a mask next to each reference; per row the class counts partition the image
-# (32 x 24 in --quick), class rest is the indirect set, and the class errors pool to the whole.
+# (32 x 24 in --quick), the class errors pool to the whole, and rest, specular and caustic
+# pool to the indirect set (scene4 and scene7 have no mirror or glass: those two are empty).
 check test -s full/references/scene4.classes.exr -a -s full/references/scene7.classes.exr
 check awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) c[$i] = i; next }
-  { n = $c["pixels_luminaire"] + $c["pixels_luminaire_edge"] + $c["pixels_beside"] + $c["pixels_rest"]
-    if (n != 768 || $c["mse_rest"] != $c["mse_indirect"]) bad = 1
-    s = 0
-    split("luminaire luminaire_edge beside rest", cl, " ")
-    for (j = 1; j <= 4; j++) if ($c["pixels_" cl[j]] > 0) s += $c["pixels_" cl[j]] * $c["mse_" cl[j]]
-    if ((s / n - $c["mse"]) ^ 2 > (1e-6 * $c["mse"]) ^ 2) bad = 1 }
+  { split("luminaire luminaire_edge beside rest specular caustic", cl, " ")
+    n = 0; s = 0; m = 0; si = 0
+    for (j = 1; j <= 6; j++) {
+      k = $c["pixels_" cl[j]]; n += k
+      if (k > 0) s += k * $c["mse_" cl[j]]
+      if (j >= 4 && k > 0) { m += k; si += k * $c["mse_" cl[j]] } }
+    if (n != 768 || $c["pixels_specular"] != 0 || $c["pixels_caustic"] != 0) bad = 1
+    if ((s / n - $c["mse"]) ^ 2 > (1e-6 * $c["mse"]) ^ 2) bad = 1
+    if ((si / m - $c["mse_indirect"]) ^ 2 > (1e-6 * $c["mse_indirect"]) ^ 2) bad = 1 }
   END { exit bad }' full/runs.csv
 check grep -q '^| label | MSE | MSE luminaire_edge' full/summary.md
 # A snapshot at 8 passes is the render of --spp 8 (same seed, the default sampler): same mean, bit for bit.

@@ -49,6 +49,8 @@ TEST(PixelClasses, Scene4HeadOnCountsFromTheGeometry) {
     EXPECT_EQ(count(pc, PixelClass::luminaireEdge), 20);
     EXPECT_EQ(count(pc, PixelClass::beside), 28);
     EXPECT_EQ(count(pc, PixelClass::rest), 192);
+    EXPECT_EQ(count(pc, PixelClass::specular), 0);  // no mirror or glass in scene4
+    EXPECT_EQ(count(pc, PixelClass::caustic), 0);
     for (int y = 0; y < 16; ++y)
         for (int x = 0; x < 16; ++x) {
             const auto in = [&](int lo, int hi) { return x >= lo && x <= hi && y >= lo && y <= hi; };
@@ -98,7 +100,7 @@ TEST(PixelClasses, Scene4DefaultCameraMatchesTheProjectedSquare) {
                 (long long)count(pc, PixelClass::luminaire), (long long)count(pc, PixelClass::luminaireEdge),
                 (long long)count(pc, PixelClass::beside), (long long)count(pc, PixelClass::rest));
     // rest is the complement of the luminaire pixels and their 8 neighbours.
-    const std::vector<char> rest = pc.restMask();
+    const std::vector<char> rest = pc.indirectMask();
     for (int y = 0; y < H; ++y)
         for (int x = 0; x < W; ++x) {
             bool near = false;
@@ -107,6 +109,108 @@ TEST(PixelClasses, Scene4DefaultCameraMatchesTheProjectedSquare) {
                     if (x + dx >= 0 && y + dy >= 0 && x + dx < W && y + dy < H) near |= hits[size_t(y + dy) * W + x + dx] > 0;
             EXPECT_EQ(bool(rest[size_t(y) * W + x]), !near) << "pixel " << x << ", " << y;
         }
+}
+
+// The 8 x 8 probes of pixel (x, y), as unit directions from the camera.
+template <class F>
+int probesWhere(const tb::Camera& camera, int x, int y, F&& f) {
+    const int P = tb::kProbesPerAxis;
+    int n = 0;
+    for (int k = 0; k < P * P; ++k)
+        n += f(camera.generateRay(float(x) + (float(k % P) + 0.5f) / P, float(y) + (float(k / P) + 0.5f) / P));
+    return n;
+}
+
+// Distance along o + t d (d unit) to the sphere (c, r), or infinity.
+double sphereT(tb::Vec3 o, tb::Vec3 d, tb::Vec3 c, double r) {
+    const double ox = o.x - c.x, oy = o.y - c.y, oz = o.z - c.z;
+    const double b = ox * d.x + oy * d.y + oz * d.z, q = ox * ox + oy * oy + oz * oz - r * r, disc = b * b - q;
+    if (disc <= 0) return INFINITY;
+    const double t0 = -b - std::sqrt(disc), t1 = -b + std::sqrt(disc);
+    return t0 > 1e-6 ? t0 : t1 > 1e-6 ? t1 : INFINITY;
+}
+
+// scene2 is the 6 x 3 x 6 m room alone, its floor a mirror and its ceiling
+// the luminaire. From the default camera (inside the room) a probe's first
+// hit is the floor exactly when the ray goes down and meets the plane y = 0
+// within |x|, |z| <= 3 (the walls stand on the floor's edges). So a pixel is
+// `specular` iff more than 32 of its probes do so (and it is not beside the
+// ceiling: none is, at 32 x 24), and no pixel is `caustic`: every wall point
+// sees the ceiling directly. Counts derived so, without tracing rays.
+TEST(PixelClasses, Scene2MirrorFloorIsTheSpecularClass) {
+    const auto scene = tbtest::loadScene("scene2.geom");
+    const int W = 32, H = 24;
+    const tb::Camera camera(tb::CameraParams{}, W, H);
+    const tb::PixelClasses pc = tb::computePixelClasses(*scene, camera);
+    expectPartition(pc);
+    int64_t want = 0;
+    for (int y = 0; y < H; ++y)
+        for (int x = 0; x < W; ++x) {
+            const int floor = probesWhere(camera, x, y, [](const tb::Ray& r) {
+                if (!(r.d.y < 0)) return false;
+                const float t = -r.o.y / r.d.y, px = r.o.x + t * r.d.x, pz = r.o.z + t * r.d.z;
+                return std::fabs(px) <= 3 && std::fabs(pz) <= 3;
+            });
+            const bool specular = 2 * floor > tb::kProbesPerAxis * tb::kProbesPerAxis;
+            want += specular;
+            if (specular) EXPECT_EQ(pc.at(x, y), PixelClass::specular) << "pixel " << x << ", " << y;
+            else EXPECT_NE(pc.at(x, y), PixelClass::specular) << "pixel " << x << ", " << y;
+        }
+    EXPECT_EQ(count(pc, PixelClass::specular), want);
+    EXPECT_GT(want, W * H / 4);
+    EXPECT_EQ(count(pc, PixelClass::caustic), 0);
+    std::printf("scene2 at %dx%d: %lld specular, %lld luminaire\n", W, H, (long long)want,
+                (long long)count(pc, PixelClass::luminaire));
+}
+
+// scene5: a glass sphere (centre (0, 1, 0), radius 1) on the floor under the
+// 1 x 1 m luminaire at y = 2.8. `specular`: more than 32 probes meet the
+// sphere (nothing stands in front of it). `caustic`: the pixel centre's ray
+// meets the floor first (before the sphere, within the room), and of the 64
+// luminaire points of the rule (Scene::sampleLightPoint, the luminaire faces
+// down, the floor up) more segments from the floor point pass through the
+// sphere than miss it; both by ray-sphere and ray-plane algebra here.
+TEST(PixelClasses, Scene5SphereAndItsCausticFromTheGeometry) {
+    const auto scene = tbtest::loadScene("scene5.geom");
+    const int W = 32, H = 24, S = tb::kCausticLightSamples;
+    const tb::Camera camera(tb::CameraParams{}, W, H);
+    const tb::PixelClasses pc = tb::computePixelClasses(*scene, camera);
+    expectPartition(pc);
+    const tb::Vec3 c{0, 1, 0};
+    std::vector<tb::LightPoint> lights;
+    for (int k = 0; k < S; ++k)
+        lights.push_back(scene->sampleLightPoint((float(k) + 0.5f) / S, {(float(k % 8) + 0.5f) / 8, (float(k / 8) + 0.5f) / 8}));
+    int64_t wantSpecular = 0, wantCaustic = 0;
+    for (int y = 0; y < H; ++y)
+        for (int x = 0; x < W; ++x) {
+            const PixelClass got = pc.at(x, y);
+            if (got == PixelClass::luminaire || got == PixelClass::luminaireEdge || got == PixelClass::beside) continue;
+            const int sphere = probesWhere(camera, x, y, [&](const tb::Ray& r) { return std::isfinite(sphereT(r.o, r.d, c, 1)); });
+            const bool specular = 2 * sphere > tb::kProbesPerAxis * tb::kProbesPerAxis;
+            bool caustic = false;
+            const tb::Ray r = camera.generateRay(float(x) + 0.5f, float(y) + 0.5f);
+            if (!specular && r.d.y < 0) {
+                const float t = -r.o.y / r.d.y;
+                const tb::Vec3 p = r.o + r.d * t;
+                if (std::fabs(p.x) <= 3 && std::fabs(p.z) <= 3 && t < sphereT(r.o, r.d, c, 1)) {
+                    int through = 0;
+                    for (const tb::LightPoint& lp : lights) {
+                        const tb::Vec3 w = lp.p - p;
+                        const double len = tb::length(w);
+                        through += sphereT(p, w * float(1 / len), c, 1) < len;
+                    }
+                    caustic = through > S - through;
+                }
+            }
+            wantSpecular += specular, wantCaustic += caustic;
+            const PixelClass want = specular ? PixelClass::specular : caustic ? PixelClass::caustic : PixelClass::rest;
+            EXPECT_EQ(got, want) << "pixel " << x << ", " << y;
+        }
+    EXPECT_EQ(count(pc, PixelClass::specular), wantSpecular);
+    EXPECT_EQ(count(pc, PixelClass::caustic), wantCaustic);
+    EXPECT_GT(wantSpecular, 0);
+    EXPECT_GT(wantCaustic, 0);
+    std::printf("scene5 at %dx%d: %lld specular, %lld caustic\n", W, H, (long long)wantSpecular, (long long)wantCaustic);
 }
 
 }  // namespace
