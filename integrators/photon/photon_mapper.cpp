@@ -399,35 +399,38 @@ private:
                        std::vector<PhotonNeighbor>& nb, uint64_t& queries) const {
         const int maxBounces = ctx.maxBounces - 1 - d;
         if (maxBounces < 1) return 0;
+        // One run of photons per medium box the ray crosses; the boxes do not
+        // overlap, so ordering the runs by where they start orders all the
+        // photons by t (each run is sorted by beamPhotons).
+        struct Run {
+            float t0;
+            size_t begin, end;
+            const Medium* medium;
+        };
         thread_local std::vector<BeamPhoton> hits, part;
-        thread_local std::vector<std::pair<float, float>> medium;  // each hit's albedo and g
-        hits.clear(), medium.clear();
+        thread_local std::vector<Run> runs;
+        hits.clear(), runs.clear();
         for (const Medium& m : ctx.scene.media()) {
             float t0, t1;
             if (!m.clip(ray.o, ray.d, tHit, &t0, &t1)) continue;
             ++queries;
             beamPhotons(volume_.map, ray.o, ray.d, t0, t1, radius_, maxBounces, nb, part);
+            runs.push_back({t0, hits.size(), hits.size() + part.size(), &m});
             hits.insert(hits.end(), part.begin(), part.end());
-            medium.insert(medium.end(), part.size(), {m.albedo(), m.g()});
         }
-        if (hits.empty()) return 0;
-        // Each box's photons are sorted in t; the boxes' runs are merged here.
-        thread_local std::vector<size_t> order;
-        order.resize(hits.size());
-        for (size_t i = 0; i < order.size(); ++i) order[i] = i;
-        std::sort(order.begin(), order.end(), [&](size_t a, size_t b) {
-            return hits[a].t < hits[b].t || (hits[a].t == hits[b].t && hits[a].index < hits[b].index);
-        });
+        std::sort(runs.begin(), runs.end(), [](const Run& a, const Run& b) { return a.t0 < b.t0; });
         const auto& ph = volume_.map.photons();
         float sum = 0, T = 1, tPrev = 0;
-        for (size_t i : order) {
-            const BeamPhoton& h = hits[i];
-            if (h.t > tPrev) T *= transmittanceRatio(ctx.scene.media(), ray.o + ray.d * tPrev, ray.d, h.t - tPrev, sampler.rng(), cfg_.majorant);
-            tPrev = std::max(tPrev, h.t);
-            if (T <= 0) break;
-            const Photon& p = ph[h.index];
-            sum += medium[i].first * T * p.power * phaseEval(medium[i].second, -ray.d, -p.n) * beamKernel(h.d2, radius_);
-        }
+        for (const Run& run : runs)
+            for (size_t i = run.begin; i < run.end && T > 0; ++i) {
+                const BeamPhoton& h = hits[i];
+                if (h.t > tPrev)
+                    T *= transmittanceRatio(ctx.scene.media(), ray.o + ray.d * tPrev, ray.d, h.t - tPrev, sampler.rng(), cfg_.majorant);
+                tPrev = std::max(tPrev, h.t);
+                if (T <= 0) break;
+                const Photon& p = ph[h.index];
+                sum += run.medium->albedo() * T * p.power * phaseEval(run.medium->g(), -ray.d, -p.n) * beamKernel(h.d2, radius_);
+            }
         return sum;
     }
 
