@@ -136,19 +136,19 @@ TEST(PhotonRadius, ShrinkingScheduleMatchesTheClosedForm) {
             const double f = std::exp(std::lgamma(n + a) - std::lgamma(1 + a) - std::lgamma(n + 1.0));
             tb::RenderSettings settings;
             settings.spp = n;
-            auto ppm = tb::makeIntegrator("ppm", tb::ParamMap::fromStrings({"photons_per_pass=200", "estimate=photons",
-                                                                           "initial_radius=0.05", std::string("alpha=") + alpha}));
-            tb::RenderContext ctx{*scene, camera, 5, {}, 5};
-            tb::render(ctx, *ppm, settings);
-            tb::IntegratorStats st;
-            ppm->reportStats(st);
+            // The integrator's statistics after n passes.
+            auto statsAfter = [&](const tb::Scene& sc, const char* name, std::vector<std::string> params) {
+                params.insert(params.end(), {"initial_radius=0.05", std::string("alpha=") + alpha});
+                auto integ = tb::makeIntegrator(name, tb::ParamMap::fromStrings(params));
+                tb::RenderContext ctx{sc, camera, 5, {}, 5};
+                tb::render(ctx, *integ, settings);
+                tb::IntegratorStats st;
+                integ->reportStats(st);
+                return st;
+            };
+            const tb::IntegratorStats st = statsAfter(*scene, "ppm", {"photons_per_pass=200", "estimate=photons"});
             EXPECT_NEAR(st.numbers.at("final_radius_m"), 0.05 * std::sqrt(f), 1e-5 * 0.05) << "ppm alpha " << alpha << " n " << n;
-            auto vpm = tb::makeIntegrator("vpm", tb::ParamMap::fromStrings({"photons=200", "volume_photons=200", "radius=shrinking",
-                                                                           "initial_radius=0.05", std::string("alpha=") + alpha}));
-            tb::RenderContext cctx{*cloud, camera, 5, {}, 5};
-            tb::render(cctx, *vpm, settings);
-            tb::IntegratorStats vs;
-            vpm->reportStats(vs);
+            const tb::IntegratorStats vs = statsAfter(*cloud, "vpm", {"photons=200", "volume_photons=200", "radius=shrinking"});
             EXPECT_NEAR(vs.numbers.at("final_radius_m"), 0.05 * std::sqrt(f), 1e-5 * 0.05) << "vpm alpha " << alpha << " n " << n;
             EXPECT_NEAR(vs.numbers.at("final_volume_radius_m"), 0.05 * std::cbrt(f), 1e-5 * 0.05) << "vpm alpha " << alpha << " n " << n;
         }

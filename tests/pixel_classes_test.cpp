@@ -26,6 +26,20 @@ void expectPartition(const tb::PixelClasses& pc) {
     EXPECT_EQ(pc.cls.size(), size_t(pc.width) * pc.height);
 }
 
+// How many of pixel (x, y)'s 8 x 8 probes (raster positions, pixel_classes.h) satisfy f(rx, ry).
+template <class F>
+int probesWhere(int x, int y, F&& f) {
+    const int P = tb::kProbesPerAxis;
+    int n = 0;
+    for (int k = 0; k < P * P; ++k) n += f(float(x) + (float(k % P) + 0.5f) / P, float(y) + (float(k / P) + 0.5f) / P);
+    return n;
+}
+// The same for the probes' primary rays: f(ray).
+template <class F>
+int probeRaysWhere(const tb::Camera& camera, int x, int y, F&& f) {
+    return probesWhere(x, y, [&](float rx, float ry) { return f(camera.generateRay(rx, ry)); });
+}
+
 // Looking straight up at the fixture from 2 m below it (camera at y = 0.8),
 // 16 x 16 pixels, tan(vfov / 2) = 0.08: the raster distance is
 // 8 / 0.08 = 100 pixels, so the 0.1 m square spans 0.1 / 2 * 100 = 5 pixels
@@ -88,9 +102,7 @@ TEST(PixelClasses, Scene4DefaultCameraMatchesTheProjectedSquare) {
     };
     std::vector<int> hits(size_t(W) * H, 0);
     for (int y = 0; y < H; ++y)
-        for (int x = 0; x < W; ++x)
-            for (int k = 0; k < P * P; ++k)
-                hits[size_t(y) * W + x] += inside(float(x) + (float(k % P) + 0.5f) / P, float(y) + (float(k / P) + 0.5f) / P);
+        for (int x = 0; x < W; ++x) hits[size_t(y) * W + x] = probesWhere(x, y, inside);
     int64_t full = 0, some = 0;
     for (int h : hits) full += h == P * P, some += h > 0 && h < P * P;
     EXPECT_EQ(count(pc, PixelClass::luminaire), full);
@@ -109,16 +121,6 @@ TEST(PixelClasses, Scene4DefaultCameraMatchesTheProjectedSquare) {
                     if (x + dx >= 0 && y + dy >= 0 && x + dx < W && y + dy < H) near |= hits[size_t(y + dy) * W + x + dx] > 0;
             EXPECT_EQ(bool(rest[size_t(y) * W + x]), !near) << "pixel " << x << ", " << y;
         }
-}
-
-// The 8 x 8 probes of pixel (x, y), as unit directions from the camera.
-template <class F>
-int probesWhere(const tb::Camera& camera, int x, int y, F&& f) {
-    const int P = tb::kProbesPerAxis;
-    int n = 0;
-    for (int k = 0; k < P * P; ++k)
-        n += f(camera.generateRay(float(x) + (float(k % P) + 0.5f) / P, float(y) + (float(k / P) + 0.5f) / P));
-    return n;
 }
 
 // Distance along o + t d (d unit) to the sphere (c, r), or infinity.
@@ -146,7 +148,7 @@ TEST(PixelClasses, Scene2MirrorFloorIsTheSpecularClass) {
     int64_t want = 0;
     for (int y = 0; y < H; ++y)
         for (int x = 0; x < W; ++x) {
-            const int floor = probesWhere(camera, x, y, [](const tb::Ray& r) {
+            const int floor = probeRaysWhere(camera, x, y, [](const tb::Ray& r) {
                 if (!(r.d.y < 0)) return false;
                 const float t = -r.o.y / r.d.y, px = r.o.x + t * r.d.x, pz = r.o.z + t * r.d.z;
                 return std::fabs(px) <= 3 && std::fabs(pz) <= 3;
@@ -185,7 +187,7 @@ TEST(PixelClasses, Scene5SphereAndItsCausticFromTheGeometry) {
         for (int x = 0; x < W; ++x) {
             const PixelClass got = pc.at(x, y);
             if (got == PixelClass::luminaire || got == PixelClass::luminaireEdge || got == PixelClass::beside) continue;
-            const int sphere = probesWhere(camera, x, y, [&](const tb::Ray& r) { return std::isfinite(sphereT(r.o, r.d, c, 1)); });
+            const int sphere = probeRaysWhere(camera, x, y, [&](const tb::Ray& r) { return std::isfinite(sphereT(r.o, r.d, c, 1)); });
             const bool specular = 2 * sphere > tb::kProbesPerAxis * tb::kProbesPerAxis;
             bool caustic = false;
             const tb::Ray r = camera.generateRay(float(x) + 0.5f, float(y) + 0.5f);
