@@ -7,6 +7,7 @@
 
 #include "integrators/bidirectional/bdpt.h"
 #include "integrators/bidirectional/lt.h"
+#include "integrators/bidirectional/vcm.h"
 #include "integrators/path/pt.h"
 #include "integrators/path/ptmis.h"
 #include "integrators/photon/pm.h"
@@ -34,6 +35,10 @@ std::vector<IntegratorInfo>& table() {
          progressivePhotonMapperParams(), makeProgressivePhotonMapper, {}},
         {"vpm", "volumetric photon mapping (Jensen-Christensen): surface + volume FLANN maps",
          "Jensen and Christensen 1998", volumetricPhotonMapperParams(), makeVolumetricPhotonMapper, {.media = true}},
+        {"vcm", "vertex connection and merging: bdpt's connections + photon merging under one MIS, shrinking radius",
+         "Georgiev, Krivanek, Davidovic and Slusallek 2012; Hachisuka, Pantaleoni and Jensen 2012", vcmParams(), makeVcm, {}},
+        {"bpm", "bidirectional photon mapping: vcm's merges alone (and the camera reaching a luminaire)",
+         "Vorba 2011; Georgiev et al. 2012", bpmParams(), makeBpm, {}},
     };
     return t;
 }

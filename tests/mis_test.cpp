@@ -14,6 +14,7 @@
 #include "integrators/bidirectional/emission_mis.h"
 #include "integrators/bidirectional/subpath.h"
 #include "integrators/bidirectional/variance_mis.h"
+#include "integrators/bidirectional/vcm_mis.h"
 #include "tests/test_util.h"
 
 namespace {
@@ -358,3 +359,128 @@ TEST(VarianceMis, ScalesAreInverseVariancesOfTheStrategies) {
     EXPECT_EQ(vm.scales(18, 1, 3), nullptr) << "another block";
     EXPECT_EQ(vm.blocksAdapted(), 1);
 }
+
+// Vertex connection and merging (integrators/bidirectional/vcm_mis.h): the
+// recursive weights of every strategy of a path, each connection (s, t) and
+// each merge at an interior non-delta vertex, equal the explicit
+// p^beta / sum p^beta with p_s = prod_{i<s} pL[i] prod_{i>=s} pC[i] and
+// p_VM,i = p_i pL[i] eta (double), and sum to 1. The paths are those bdpt's
+// connections form (non-zero contribution); each strategy is evaluated on the
+// split of the path it would be sampled from: the light subpath x_0..x_{s-1}
+// (x_0..x_i for a merge) and the camera subpath x_{n-1}..x_s (..x_i), with the
+// subpaths' stored densities from the full path's. eta spans merges that
+// hardly count to merges that dominate; connect = false is bpm. Tolerance
+// 2e-4 absolute (float recursion against double products). Seeds: RNG streams
+// 0..N-1 of seed 77.
+namespace {
+
+tb::Subpath splitSubpath(const std::vector<const tb::PathVertex*>& x, const tb::PathDensities& d, int from, int to,
+                         bool lightSide) {
+    tb::Subpath sp;
+    const int step = from <= to ? 1 : -1;
+    for (int i = from;; i += step) {
+        tb::PathVertex v = *x[i];
+        const int k = sp.size;
+        v.pdfFwd = lightSide ? d.pL[i] : d.pC[i];
+        v.pdfRev = lightSide ? d.pC[i] : d.pL[i];
+        v.delta = d.delta[i];
+        if (i == 0) v.type = tb::PathVertex::Type::Light;  // the camera path's luminaire hit, as a light endpoint
+        if (k >= 1) v.wo = tb::normalize(x[i - step]->p - v.p);
+        sp.v[k] = v;
+        ++sp.size;
+        if (i == to) break;
+    }
+    return sp;
+}
+
+void checkVcmWeights(const tb::Scene& scene, bool specular, int maxBounces, int paths) {
+    const tb::Camera camera(tb::CameraParams{}, 64, 48);
+    const tb::RenderContext ctx{scene, camera, maxBounces, {}, 77};
+    tb::Subpath cam, light;
+    tb::PathDensities ref;
+    const int maxV = maxBounces + 2;
+    int checked = 0, merges = 0, withDelta = 0;
+    for (int k = 0; k < paths; ++k) {
+        tb::Sampler rng(tb::SamplerKind::Independent, 77, uint64_t(k), 0);
+        const float x = rng.rng().uniform() * 64, y = rng.rng().uniform() * 48;
+        tb::cameraSubpath(ctx, x, y, rng, maxV, specular, cam);
+        tb::lightSubpath(ctx, rng, maxV - 1, specular, light);
+        for (int t = 1; t <= cam.size; ++t)
+            for (int s = 0; s <= light.size; ++s) {
+                const int n = s + t;
+                if (n < 3 || n > maxV || (s == 0 && !cam.v[t - 1].material->isEmissive())) continue;
+                if (s > 0 && (light.v[s - 1].delta || (t > 1 && cam.v[t - 1].delta))) continue;
+                const float value = t == 1 ? tb::connectToCamera(ctx, light, s).value
+                                           : tb::connectContribution(ctx, light, s, cam, t);
+                if (!(value > 0)) continue;
+                tb::recomputeDensities(ctx, light, s, cam, t, ref);
+                std::vector<const tb::PathVertex*> xs(n);
+                for (int i = 0; i < n; ++i) xs[i] = i < s ? &light.v[i] : &cam.v[n - 1 - i];
+                bool anyDelta = false;
+                for (int i = 0; i < n; ++i) anyDelta |= ref.delta[i];
+                withDelta += anyDelta;
+                std::vector<double> p(n, 1.0);
+                for (int i = 0; i < n; ++i)
+                    for (int j = 0; j < n; ++j) p[i] *= j < i ? ref.pL[j] : ref.pC[j];
+                for (float beta : {1.0f, 2.0f})
+                    for (float eta : {0.0f, 0.05f, 3.0f, 400.0f})
+                        for (bool connect : {true, false}) {
+                            if (!connect && eta == 0) continue;
+                            tb::VcmMis mis;
+                            mis.exponent = beta, mis.eta = eta, mis.connect = connect;
+                            auto vcValid = [&](int i) { return tb::strategyValid(ref, i) && (connect || i == 0); };
+                            auto vmValid = [&](int i) { return eta > 0 && i >= 1 && i <= n - 2 && !ref.delta[i]; };
+                            double denom = 0;
+                            for (int i = 0; i < n; ++i) {
+                                if (vcValid(i)) denom += std::pow(p[i], beta);
+                                if (vmValid(i)) denom += std::pow(p[i] * ref.pL[i] * eta, beta);
+                            }
+                            double sum = 0;
+                            float DL[tb::kMaxPathVertices], DC[tb::kMaxPathVertices];
+                            const std::string what = "(s,t)=(" + std::to_string(s) + "," + std::to_string(t) + ") beta " +
+                                                     std::to_string(beta) + " eta " + std::to_string(eta) +
+                                                     (connect ? "" : " bpm") + " path " + std::to_string(k);
+                            for (int i = 0; i < n; ++i) {
+                                if (vcValid(i) && p[i] > 0) {
+                                    const tb::Subpath L = i > 0 ? splitSubpath(xs, ref, 0, i - 1, true) : tb::Subpath{};
+                                    const tb::Subpath C = splitSubpath(xs, ref, n - 1, i, false);
+                                    tb::subpathMisSums(L, true, mis, DL);
+                                    tb::subpathMisSums(C, false, mis, DC);
+                                    const double w = tb::connectionMisWeight(ctx, L, DL, i, C, DC, n - i, mis);
+                                    EXPECT_NEAR(w, std::pow(p[i], beta) / denom, 2e-4) << "connection " << i << " of " << what;
+                                    sum += w;
+                                }
+                                if (vmValid(i) && p[i] > 0) {
+                                    const tb::Subpath L = splitSubpath(xs, ref, 0, i, true);
+                                    const tb::Subpath C = splitSubpath(xs, ref, n - 1, i, false);
+                                    tb::subpathMisSums(L, true, mis, DL);
+                                    tb::subpathMisSums(C, false, mis, DC);
+                                    const int j = n - 1 - i;  // the merge vertex in the camera subpath
+                                    const double w = tb::mergeMisWeight(L.v[i - 1], L.v[i], DL[i - 1], C.v[j - 1], C.v[j],
+                                                                        DC[j - 1], ctx, mis);
+                                    EXPECT_NEAR(w, std::pow(p[i] * ref.pL[i] * eta, beta) / denom, 2e-4)
+                                        << "merge at " << i << " of " << what;
+                                    sum += w;
+                                    ++merges;
+                                }
+                            }
+                            EXPECT_NEAR(sum, 1.0, 2e-4) << what;
+                        }
+                ++checked;
+                if (::testing::Test::HasFailure()) return;
+            }
+    }
+    EXPECT_GT(checked, 500) << "too few paths exercised";
+    EXPECT_GT(merges, 1000) << "too few merges exercised";
+    if (specular) {
+        EXPECT_GT(withDelta, 50) << "too few paths through mirrors or glass";
+    }
+    std::printf("%d paths, %d merges checked\n", checked, merges);
+}
+
+}  // namespace
+
+TEST(VcmMisWeights, DiffuseScene3) { checkVcmWeights(*tbtest::loadScene("scene3.geom"), false, 5, 200); }
+TEST(VcmMisWeights, MirrorFloorScene2) { checkVcmWeights(*tbtest::loadScene("scene2.geom"), true, 5, 200); }
+TEST(VcmMisWeights, GlassSphereScene5) { checkVcmWeights(*tbtest::loadScene("scene5.geom"), true, 6, 300); }
+TEST(VcmMisWeights, GlassAndMirrorRoom) { checkVcmWeights(*tbtest::loadScene(glassMirrorRoom(), true), true, 7, 300); }

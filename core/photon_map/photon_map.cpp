@@ -153,7 +153,7 @@ PhotonMap::~PhotonMap() = default;
 PhotonMap::PhotonMap(PhotonMap&&) noexcept = default;
 PhotonMap& PhotonMap::operator=(PhotonMap&&) noexcept = default;
 
-void PhotonMap::build(std::vector<Photon> photons, float maxQueryRadius) {
+void PhotonMap::build(std::vector<Photon> photons, float maxQueryRadius, std::vector<uint32_t>* source) {
     const auto t0 = std::chrono::steady_clock::now();
     index_.reset();
     if (kind_ == PhotonIndexKind::Grid && !photons.empty() && !(maxQueryRadius > 0))
@@ -163,7 +163,12 @@ void PhotonMap::build(std::vector<Photon> photons, float maxQueryRadius) {
         layout = photonGridLayout(photons, maxQueryRadius);
         photons_.resize(photons.size());
         for (size_t k = 0; k < photons.size(); ++k) photons_[k] = photons[layout.order[k]];
+        if (source) *source = layout.order;
     } else {
+        if (source) {
+            source->resize(photons.size());
+            for (size_t k = 0; k < photons.size(); ++k) (*source)[k] = uint32_t(k);
+        }
         photons_ = std::move(photons);
     }
     if (!photons_.empty()) {

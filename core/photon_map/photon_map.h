@@ -49,8 +49,9 @@ public:
     // in the grid layout's order, for every index kind alike: a query's
     // photons then lie in a few runs of memory, and an estimate summed in
     // index order gives the same bits whichever index found them. photons()
-    // is in that order.
-    void build(std::vector<Photon> photons, float maxQueryRadius = 0);
+    // is in that order; `source`, if given, receives for each stored photon
+    // its index in the input (callers that keep per-photon data beside it).
+    void build(std::vector<Photon> photons, float maxQueryRadius = 0, std::vector<uint32_t>* source = nullptr);
     // The k nearest photons with dist2 < maxDist2, sorted by distance (ties by
     // index), into `out` (resized); exact.
     void knn(Vec3 q, int k, float maxDist2, std::vector<PhotonNeighbor>& out) const;

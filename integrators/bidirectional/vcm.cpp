@@ -1,0 +1,290 @@
+#include "integrators/bidirectional/vcm.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+
+#include "core/photon_map/photon_map.h"
+#include "integrators/bidirectional/subpath.h"
+#include "integrators/bidirectional/vcm_mis.h"
+#include "integrators/photon/density.h"
+#include "integrators/photon/photon_mapper.h"
+#include "integrators/photon/photon_tracer.h"
+
+namespace tb {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double secondsSince(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+// Light subpath k of pass i draws from Sampler(independent, seed, kLightPathStream + k, i).
+constexpr uint64_t kLightPathStream = uint64_t(3) << 48;
+constexpr int64_t kChunk = 1024;  // light paths per task (fixed: the result does not depend on scheduling)
+
+enum class VcmMode { Vcm, Vc, Bpm };
+
+class Vcm final : public Integrator {
+public:
+    Vcm(const ParamMap& p, VcmMode mode) : mode_(mode) {
+        const std::string owner = mode == VcmMode::Bpm ? "bpm" : "vcm";
+        if (mode != VcmMode::Bpm) {
+            const std::string m = p.getString("mode");
+            if (m == "vc") mode_ = VcmMode::Vc;
+            else if (m != "vcm") throw ParamError("vcm: mode '" + m + "' (valid: vcm, vc)");
+        }
+        const std::string mis = p.getString("mis");
+        if (mis == "power") mis_.exponent = 2;
+        else if (mis != "balance") throw ParamError(owner + ": mis '" + mis + "' (valid: balance, power)");
+        mis_.connect = mode_ != VcmMode::Bpm;
+        if (mode_ != VcmMode::Vc) {
+            alpha_ = p.getFloat("alpha");
+            if (!(alpha_ > 0 && alpha_ < 1)) throw ParamError(owner + ": alpha must be in (0, 1)");
+            initialRadius_ = p.getFloat("initial_radius");
+            if (!(initialRadius_ >= 0)) throw ParamError(owner + ": initial_radius must be >= 0");
+            try {
+                index_ = parsePhotonIndexKind(p.getString("index"));
+            } catch (const std::invalid_argument& e) {
+                throw ParamError(owner + ": " + e.what());
+            }
+            if (index_ == PhotonIndexKind::Nanoflann) throw ParamError(owner + ": index 'nanoflann' (valid: grid, flann)");
+        }
+    }
+
+    std::string name() const override { return mode_ == VcmMode::Bpm ? "bpm" : "vcm"; }
+
+    void prepare(const RenderContext& ctx) override {
+        if (ctx.maxBounces + 2 > kMaxPathVertices) throw ParamError(name() + " supports --max-bounces up to 64");
+        specular_ = ctx.scene.features().specular() || ctx.forced.specular;
+        paths_ = int64_t(ctx.camera.width()) * ctx.camera.height();
+        r1_ = initialRadius_ > 0 ? initialRadius_ : 0.02f * smallestExtent(ctx.scene);
+    }
+
+    uint64_t memoryEstimate(const RenderContext& ctx) const override {
+        // Per light path at most --max-bounces + 1 vertices with their D, photon and index entry.
+        const uint64_t perVertex = sizeof(PathVertex) + sizeof(float) + sizeof(uint32_t) +
+                                   (mode_ == VcmMode::Vc ? 0 : uint64_t(kPhotonBytesEstimate) + sizeof(uint32_t));
+        return uint64_t(ctx.camera.width()) * ctx.camera.height() * uint64_t(ctx.maxBounces + 1) * perVertex +
+               // the driver's splat buffer: one t = 1 splat per light vertex and sample
+               uint64_t(ctx.camera.width()) * ctx.camera.height() * uint64_t(ctx.maxBounces + 1) * sizeof(Splat);
+    }
+
+    std::string effects() const override {
+        std::string e = mode_ == VcmMode::Vcm ? "connections+merging" : mode_ == VcmMode::Vc ? "connections" : "merging";
+        e += std::string(" mis(") + (mis_.exponent == 2 ? "power" : "balance") + ")";
+        if (mode_ != VcmMode::Vc) {
+            char buf[96];
+            std::snprintf(buf, sizeof buf, " radius(r1=%.4g,alpha=%.3g) index=%s", r1_, alpha_, photonIndexName(index_));
+            e += buf;
+        }
+        e += specular_ ? " specular-paths" : " diffuse-only-paths";
+        return e;
+    }
+
+    // r_i = r_1 i^((alpha - 1) / 2) for pass i = pass + 1.
+    float radiusOfPass(int pass) const { return r1_ * std::pow(float(pass + 1), (alpha_ - 1) / 2); }
+
+    void beginPass(const RenderContext& ctx, int pass) override {
+        const auto t0 = Clock::now();
+        const int maxVertices = ctx.maxBounces + 2;
+        if (mode_ != VcmMode::Vc) {
+            radius_ = radiusOfPass(pass);
+            mis_.eta = float(double(paths_) * kPi * double(radius_) * radius_);
+        }
+        // Light subpaths in chunks, concatenated in chunk order (bit-identical for any thread count).
+        const int64_t chunks = (paths_ + kChunk - 1) / kChunk;
+        struct Chunk {
+            std::vector<PathVertex> v;
+            std::vector<float> D;
+            std::vector<uint32_t> size;
+            uint64_t rays = 0;
+        };
+        std::vector<Chunk> out(static_cast<size_t>(chunks));
+        tbb::parallel_for(tbb::blocked_range<int64_t>(0, chunks), [&](const tbb::blocked_range<int64_t>& r) {
+            Subpath light;
+            float D[kMaxPathVertices];
+            for (int64_t c = r.begin(); c != r.end(); ++c) {
+                Chunk& ch = out[size_t(c)];
+                const uint64_t raysBefore = threadCounters().rays;
+                for (int64_t k = c * kChunk; k < std::min(paths_, (c + 1) * kChunk); ++k) {
+                    Sampler sampler(SamplerKind::Independent, ctx.seed, kLightPathStream + uint64_t(k), uint64_t(pass));
+                    lightSubpath(ctx, sampler, maxVertices - 1, specular_, light);
+                    subpathMisSums(light, true, mis_, D);
+                    ch.v.insert(ch.v.end(), light.v.begin(), light.v.begin() + light.size);
+                    ch.D.insert(ch.D.end(), D, D + light.size);
+                    ch.size.push_back(uint32_t(light.size));
+                }
+                ch.rays = threadCounters().rays - raysBefore;
+            }
+        });
+        vertices_.clear();
+        D_.clear();
+        start_.assign(1, 0);
+        for (const Chunk& ch : out) {
+            vertices_.insert(vertices_.end(), ch.v.begin(), ch.v.end());
+            D_.insert(D_.end(), ch.D.begin(), ch.D.end());
+            for (uint32_t s : ch.size) start_.push_back(start_.back() + s);
+            lightRays_ += ch.rays;
+        }
+        const auto t1 = Clock::now();
+        traceSeconds_ += std::chrono::duration<double>(t1 - t0).count();
+        if (mode_ == VcmMode::Vc) return;
+        // The range search over the light vertices a merge can use: after the
+        // luminaire, not delta. Photon::bounces holds the vertex's index in its subpath.
+        std::vector<Photon> photons;
+        std::vector<uint32_t> vertexOf;
+        for (int64_t k = 0; k < paths_; ++k)
+            for (uint32_t i = start_[size_t(k)] + 1; i < start_[size_t(k) + 1]; ++i) {
+                const PathVertex& v = vertices_[i];
+                if (v.delta) continue;
+                Photon ph;
+                ph.p = v.p;
+                ph.n = dot(v.ng, v.wo) >= 0 ? v.ng : -v.ng;
+                ph.power = v.beta;
+                ph.bounces = uint16_t(i - start_[size_t(k)]);
+                photons.push_back(ph);
+                vertexOf.push_back(i);
+            }
+        std::vector<uint32_t> source;
+        map_ = PhotonMap(index_);
+        map_.build(std::move(photons), radius_, &source);
+        mergeVertex_.resize(source.size());
+        for (size_t i = 0; i < source.size(); ++i) mergeVertex_[i] = vertexOf[source[i]];
+        buildSeconds_ += secondsSince(t1);
+        stored_ += int64_t(map_.size());
+        ++passes_;
+    }
+
+    float sample(const RenderContext& ctx, int px, int py, Sampler& sampler, SampleSink& sink) const override {
+        thread_local Subpath camera, light;
+        thread_local float DC[kMaxPathVertices];
+        thread_local std::vector<PhotonNeighbor> nb;
+        const auto t0 = Clock::now();
+        const int maxVertices = ctx.maxBounces + 2;
+        const Vec2 uf = sampler.get2D(dims::kFilm);
+        cameraSubpath(ctx, float(px) + uf.x, float(py) + uf.y, sampler, maxVertices, specular_, camera);
+        subpathMisSums(camera, false, mis_, DC);
+        // This pixel's light subpath.
+        const size_t k = size_t(py) * ctx.camera.width() + size_t(px);
+        const uint32_t b = start_[k];
+        light.size = int(start_[k + 1] - b);
+        std::copy(vertices_.begin() + b, vertices_.begin() + b + light.size, light.v.begin());
+        const float* DL = D_.data() + b;
+        float L = 0;
+        int64_t connections = 0, merges = 0;
+        double mergeSeconds = 0;
+        for (int t = 1; t <= camera.size; ++t) {
+            const PathVertex& pv = camera.v[t - 1];
+            if (t >= 2 && pv.material->isEmissive()) {  // s = 0
+                const float value = connectContribution(ctx, light, 0, camera, t);
+                if (value > 0) L += connectionMisWeight(ctx, light, DL, 0, camera, DC, t, mis_) * value;
+            }
+            if (mis_.connect && !pv.delta)
+                for (int s = 1; s <= light.size && s + t <= maxVertices; ++s) {
+                    if (t == 1) {
+                        const CameraSplat c = connectToCamera(ctx, light, s);
+                        if (!(c.value > 0)) continue;
+                        sink.splat(0, c.x, c.y, connectionMisWeight(ctx, light, DL, s, camera, DC, 1, mis_) * c.value);
+                    } else {
+                        const float value = connectContribution(ctx, light, s, camera, t);
+                        if (!(value > 0)) continue;
+                        L += connectionMisWeight(ctx, light, DL, s, camera, DC, t, mis_) * value;
+                    }
+                    ++connections;
+                }
+            // Merges at camera vertex j = t - 1 >= 1 with light vertices i, i + j + 1 <= maxVertices.
+            if (mis_.merge() && t >= 2 && !pv.delta && t + 1 <= maxVertices) {
+                const auto m0 = Clock::now();
+                map_.withinRadius(pv.p, radius_ * radius_, nb);
+                std::sort(nb.begin(), nb.end(), [](const PhotonNeighbor& a, const PhotonNeighbor& c) { return a.index < c.index; });
+                const Vec3 n = dot(pv.ng, pv.wo) >= 0 ? pv.ng : -pv.ng;
+                float sum = 0;
+                for (const PhotonNeighbor& q : nb) {
+                    const Photon& ph = map_.photons()[q.index];
+                    if (int(ph.bounces) + t > maxVertices || !(dot(ph.n, n) > kPhotonNormalCos)) continue;
+                    const uint32_t i = mergeVertex_[q.index];
+                    const PathVertex& lv = vertices_[i];
+                    const float f = bsdfEval(*pv.material, pv.ng, pv.wo, lv.wo, TransportMode::Radiance);
+                    if (!(f > 0)) continue;
+                    sum += mergeMisWeight(vertices_[i - 1], lv, D_[i - 1], camera.v[t - 2], pv, DC[t - 2], ctx, mis_) * f * lv.beta;
+                    ++merges;
+                }
+                L += pv.beta * sum / mis_.eta;  // eta = N pi r^2: the box kernel over N light paths
+                mergeSeconds += secondsSince(m0);
+            }
+        }
+        connections_.fetch_add(connections, std::memory_order_relaxed);
+        merges_.fetch_add(merges, std::memory_order_relaxed);
+        mergeNs_.fetch_add(int64_t(mergeSeconds * 1e9), std::memory_order_relaxed);
+        sampleNs_.fetch_add(int64_t(secondsSince(t0) * 1e9), std::memory_order_relaxed);
+        return L;
+    }
+
+    void reportStats(IntegratorStats& st) const override {
+        st.numbers["light_paths_per_pass"] = double(paths_);
+        st.numbers["light_vertices_traced"] = double(vertices_.size());  // the last pass
+        st.numbers["light_path_rays"] = double(lightRays_);  // beside the driver's camera and shadow rays
+        st.numbers["connections"] = double(connections_.load());
+        st.numbers["seconds_light_paths"] = traceSeconds_;
+        const double sampleS = double(sampleNs_.load()) * 1e-9, mergeS = double(mergeNs_.load()) * 1e-9;
+        st.numbers["seconds_camera_paths_and_connections"] = sampleS - mergeS;  // summed over threads
+        if (mode_ == VcmMode::Vc) return;
+        st.numbers["radius_initial"] = r1_;
+        st.numbers["radius_alpha"] = alpha_;
+        st.numbers["radius_final"] = radius_;
+        st.numbers["light_vertices_stored"] = double(stored_);  // over all passes
+        st.numbers["merges"] = double(merges_.load());
+        st.numbers["seconds_build"] = buildSeconds_;
+        st.numbers["seconds_merging"] = mergeS;  // summed over threads
+        st.text["index"] = photonIndexName(index_);
+        st.text["radius_schedule"] = "r_i = r_1 i^((alpha - 1) / 2)";
+    }
+
+private:
+    VcmMode mode_;
+    VcmMis mis_;
+    float alpha_ = 0.75f, initialRadius_ = 0, r1_ = 0, radius_ = 0;
+    PhotonIndexKind index_ = PhotonIndexKind::Grid;
+    bool specular_ = true;
+    int64_t paths_ = 0;
+    // The pass's light subpaths: path k's vertices are vertices_[start_[k] .. start_[k + 1]), D_ beside them.
+    std::vector<PathVertex> vertices_;
+    std::vector<float> D_;
+    std::vector<uint32_t> start_;
+    PhotonMap map_;
+    std::vector<uint32_t> mergeVertex_;  // map photon -> index in vertices_
+    double traceSeconds_ = 0, buildSeconds_ = 0;
+    int64_t stored_ = 0, passes_ = 0;
+    uint64_t lightRays_ = 0;
+    mutable std::atomic<int64_t> connections_{0}, merges_{0}, mergeNs_{0}, sampleNs_{0};
+};
+
+std::vector<ParamSpec> mergingParams() {
+    return {{"alpha", "0.75", "radius schedule r_i = r_1 i^((alpha - 1) / 2); in (0, 1)"},
+            photonInitialRadiusParam(),
+            photonIndexParam("grid")};
+}
+
+}  // namespace
+
+std::vector<ParamSpec> vcmParams() {
+    std::vector<ParamSpec> p = {{"mode", "vcm", "vcm (connections and merging) or vc (connections only)"},
+                                {"mis", "balance", "MIS heuristic: balance or power (beta = 2)"}};
+    for (auto& s : mergingParams()) p.push_back(s);
+    return p;
+}
+std::unique_ptr<Integrator> makeVcm(const ParamMap& params) { return std::make_unique<Vcm>(params, VcmMode::Vcm); }
+
+std::vector<ParamSpec> bpmParams() {
+    std::vector<ParamSpec> p = {{"mis", "balance", "MIS heuristic: balance or power (beta = 2)"}};
+    for (auto& s : mergingParams()) p.push_back(s);
+    return p;
+}
+std::unique_ptr<Integrator> makeBpm(const ParamMap& params) { return std::make_unique<Vcm>(params, VcmMode::Bpm); }
+
+}  // namespace tb

@@ -1,0 +1,41 @@
+// vcm: vertex connection and merging (Georgiev, Krivanek, Davidovic and
+// Slusallek 2012; the same estimator as Hachisuka, Pantaleoni and Jensen's
+// unified path sampling, 2012), and bpm, bidirectional photon mapping (its
+// merging half; Vorba 2011).
+//
+// Pass i traces one light subpath per pixel (bdpt's light subpaths), keeps
+// its vertices, and builds a range search over the non-delta ones after the
+// luminaire (a hashed grid or FLANN's k-d tree, integrators/photon's maps).
+// The camera subpath of pixel p then, at each of its vertices,
+//   - connects to light subpath p: every bdpt strategy (s, t), the camera
+//     reaching a luminaire (s = 0) and light vertices splatted to the camera
+//     (t = 1) included;
+//   - merges with every stored light vertex of any subpath within r_i:
+//     beta_C f beta_L / (N pi r_i^2), N light paths per pass (a box kernel);
+// and all of them are combined by one MIS over connections and merges
+// (vcm_mis.h, O(1) per vertex). The radius shrinks per pass,
+//   r_i = r_1 i^((alpha - 1) / 2),   i = 1, 2, ...
+// (Georgiev et al., sec. 5), so the merges' bias vanishes and vcm is
+// consistent; the connections alone are unbiased.
+// Modes: vcm (default), vc (`mode=vc`: merging off, the estimator bdpt
+// computes with the vertex-0 and MIS choices described in bdpt.h left at
+// their plainest: power-chosen luminaires, balance heuristic by default, no
+// footprint or variance-aware weights), and `bpm` (merging with the camera
+// reaching a luminaire only).
+// Parameters and defaults: vcmParams(), bpmParams() (`testbed --list`).
+// --max-bounces N: connections and merges form paths of at most N events.
+#pragma once
+
+#include <memory>
+
+#include "core/render/integrator.h"
+#include "core/render/params.h"
+
+namespace tb {
+
+std::vector<ParamSpec> vcmParams();
+std::unique_ptr<Integrator> makeVcm(const ParamMap& params);
+std::vector<ParamSpec> bpmParams();
+std::unique_ptr<Integrator> makeBpm(const ParamMap& params);
+
+}  // namespace tb

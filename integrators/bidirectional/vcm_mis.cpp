@@ -1,0 +1,71 @@
+#include "integrators/bidirectional/vcm_mis.h"
+
+namespace tb {
+
+namespace {
+
+// vc_k: the connection between subpath vertices k - 1 and k is a strategy.
+bool connectionStrategy(const Subpath& path, bool lightSide, int k, const VcmMis& mis) {
+    if (k == 0) return lightSide;  // the camera path reaching the luminaire (t = 0 never: a pinhole)
+    return mis.connect && !path.v[k - 1].delta && !path.v[k].delta;
+}
+
+// One step of the recursion: D_k from D_{k-1}, b[k-1] and f[k] (raw densities).
+float misStep(float vc, float bPrev, float Dprev, float f, bool vm, const VcmMis& mis) {
+    const float pf = mis.pw(f);
+    const float sum = pf > 0 ? (vc + mis.pw(bPrev) * Dprev) / pf : 0.0f;
+    return sum + (vm ? mis.pw(mis.eta) : 0.0f);
+}
+
+}  // namespace
+
+void subpathMisSums(const Subpath& path, bool lightSide, const VcmMis& mis, float* D) {
+    for (int k = 0; k < path.size; ++k) {
+        const PathVertex& v = path.v[k];
+        const bool vm = mis.merge() && k >= 1 && !v.delta;
+        D[k] = misStep(connectionStrategy(path, lightSide, k, mis) ? 1.0f : 0.0f, k >= 1 ? path.v[k - 1].pdfRev : 0.0f,
+                       k >= 1 ? D[k - 1] : 0.0f, v.pdfFwd, vm, mis);
+    }
+}
+
+float connectionMisWeight(const RenderContext& ctx, const Subpath& light, const float* DL, int s,
+                          const Subpath& camera, const float* DC, int t, const VcmMis& mis) {
+    const PathVertex& p = camera.v[t - 1];
+    const PathVertex* pPrev = t >= 2 ? &camera.v[t - 2] : nullptr;
+    float lightSide = 0, cameraSide = 0;
+    if (s >= 1) {
+        const PathVertex& q = light.v[s - 1];
+        const PathVertex* qPrev = s >= 2 ? &light.v[s - 2] : nullptr;
+        const float pCq = pdfArea(ctx, p, pPrev, q);                           // pC[s-1]
+        const float pCqPrev = qPrev ? pdfArea(ctx, q, &p, *qPrev) : 0.0f;      // pC[s-2]
+        const float vc = connectionStrategy(light, true, s - 1, mis) ? 1.0f : 0.0f;
+        const bool vm = mis.merge() && s >= 2 && !q.delta;
+        lightSide = mis.pw(pCq) * misStep(vc, pCqPrev, qPrev ? DL[s - 2] : 0.0f, q.pdfFwd, vm, mis);
+    }
+    if (t >= 2) {
+        // pL[s] and pL[s+1]; s = 0: p is the luminaire point (the emission densities).
+        const float pLp = s >= 1 ? pdfArea(ctx, light.v[s - 1], s >= 2 ? &light.v[s - 2] : nullptr, p)
+                                 : ctx.scene.lightPdfA(p.prim);
+        const float pLpPrev = s >= 1 ? pdfArea(ctx, p, &light.v[s - 1], *pPrev) : pdfArea(ctx, p, nullptr, *pPrev, true);
+        const float vc = connectionStrategy(camera, false, t - 1, mis) ? 1.0f : 0.0f;
+        const bool vm = mis.merge() && s >= 1 && !p.delta;  // not at the luminaire (s = 0)
+        cameraSide = mis.pw(pLp) * misStep(vc, pLpPrev, DC[t - 2], p.pdfFwd, vm, mis);
+    }
+    return 1.0f / (1.0f + lightSide + cameraSide);
+}
+
+float mergeMisWeight(const PathVertex& lightPrev, const PathVertex& lightVertex, float DLprev,
+                     const PathVertex& cameraPrev, const PathVertex& cameraVertex, float DCprev,
+                     const RenderContext& ctx, const VcmMis& mis) {
+    const float etaPw = mis.pw(mis.eta);
+    const float pCprev = pdfArea(ctx, cameraVertex, &cameraPrev, lightPrev);  // pC[k-1]: camera's incoming direction
+    const float pLprev = pdfArea(ctx, lightVertex, &lightPrev, cameraPrev);   // pL[k+1]: light's incoming direction
+    const float vcL = mis.connect && !lightPrev.delta ? 1.0f : 0.0f;          // the merge vertex is never delta
+    const float vcC = mis.connect && !cameraPrev.delta ? 1.0f : 0.0f;
+    const float fL = mis.pw(lightVertex.pdfFwd) * etaPw, fC = mis.pw(cameraVertex.pdfFwd) * etaPw;
+    const float lightSide = fL > 0 ? (vcL + mis.pw(pCprev) * DLprev) / fL : 0.0f;
+    const float cameraSide = fC > 0 ? (vcC + mis.pw(pLprev) * DCprev) / fC : 0.0f;
+    return 1.0f / (1.0f + lightSide + cameraSide);
+}
+
+}  // namespace tb

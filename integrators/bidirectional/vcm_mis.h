@@ -1,0 +1,67 @@
+// Multiple importance sampling over vertex connection and vertex merging
+// (Georgiev, Krivanek, Davidovic and Slusallek 2012; the recursion of
+// Georgiev's "Implementing Vertex Connection and Merging", 2012), written
+// in the area densities the bidirectional subpaths already store.
+//
+// A path x_0 (luminaire) .. x_{n-1} (eye) has the connection strategies
+// VC_s (s light vertices; s = 0 the camera path reaches the luminaire,
+// s = n - 1 the light vertex splatted to the camera), of density
+//   p_s = prod_{j<s} pL[j] prod_{j>=s} pC[j],
+// and a merge VM_i at every interior non-delta vertex (1 <= i <= n - 2): the
+// light subpath to x_i and the camera subpath to x_i meet within radius r,
+//   p_VM,i = p_i pL[i] eta,   eta = N_VM pi r^2 / N_VC,
+// with N_VM light paths per pass and N_VC = 1 (Georgiev et al., eq. 11).
+// A strategy's weight is p^beta / sum over all strategies of p^beta
+// (balance beta = 1, power beta = 2).
+//
+// The sums of the strategies on one side of a strategy, divided by the
+// pdfs that depend on the other side, follow a recursion along each subpath
+// that costs O(1) per vertex. With f[k] = v[k].pdfFwd and b[k] = v[k].pdfRev
+// of either subpath (the light's pL and pC, the camera's pC and pL), all
+// raised to beta:
+//   D_k = (vc_k + b[k-1] D_{k-1}) / f[k] + eta [vm_k],
+// where vc_k says whether the connection between subpath vertices k - 1 and
+// k is a strategy (neither is delta; connections used; on the light side
+// k = 0, the camera reaching the luminaire, always) and vm_k whether a merge
+// at vertex k is (k >= 1, not delta, merging used). Then, for VC_s with
+// light vertex q = x_{s-1} and camera vertex p = x_s,
+//   1 / w = 1 + pC[s-1] ((vc_{s-1} + pC[s-2] D_{s-2}) / pL[s-1] + eta [vm_{s-1}])
+//             + pL[s] ((vc'_{t-1} + pL[s+1] D'_{t-2}) / pC[s] + eta [vm'_{t-1}]),
+// the four entries pL[s], pL[s+1], pC[s-1], pC[s-2] evaluated across the
+// connection as connectionDensities does; for a merge of light vertex k
+// with camera vertex j at x_k,
+//   1 / w = 1 + (vc_k + pC[k-1] D_{k-1}) / (pL[k] eta)
+//             + (vc'_j + pL[k+1] D'_{j-1}) / (pC[k] eta),
+// pC[k-1] from the camera vertex's incoming direction and pL[k+1] from the
+// light vertex's. Only D_{k-1} of the vertex before each endpoint enters, so
+// every D is a property of its own subpath, computed once per subpath.
+#pragma once
+
+#include "integrators/bidirectional/subpath.h"
+
+namespace tb {
+
+struct VcmMis {
+    float exponent = 1;    // 1 balance, 2 power
+    float eta = 0;         // N_VM pi r^2 (merging off: 0)
+    bool connect = true;   // the connection strategies beside s = 0 (bpm: false)
+    bool merge() const { return eta > 0; }
+    float pw(float x) const { return exponent == 1 ? x : x * x; }
+};
+
+// D_k for k = 0 .. path.size - 1 (the last is never needed); `lightSide`
+// says which subpath this is (the light subpath's vertex 0 is the luminaire).
+void subpathMisSums(const Subpath& path, bool lightSide, const VcmMis& mis, float* D);
+
+// Weight of connection (s, t) (s = 0: camera vertex t - 1 is on a luminaire;
+// t = 1: light vertex s - 1 seen by the camera); DL, DC from subpathMisSums.
+float connectionMisWeight(const RenderContext& ctx, const Subpath& light, const float* DL, int s,
+                          const Subpath& camera, const float* DC, int t, const VcmMis& mis);
+
+// Weight of merging light vertex k (lightPrev = vertex k - 1, DLprev = D_{k-1})
+// with camera vertex j >= 1 (cameraPrev = vertex j - 1, DCprev = D'_{j-1}).
+float mergeMisWeight(const PathVertex& lightPrev, const PathVertex& lightVertex, float DLprev,
+                     const PathVertex& cameraPrev, const PathVertex& cameraVertex, float DCprev,
+                     const RenderContext& ctx, const VcmMis& mis);
+
+}  // namespace tb
