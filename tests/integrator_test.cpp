@@ -112,6 +112,8 @@ const std::vector<std::string> kEmissionVariants = {"bdpt:emission=camera", "bdp
 const std::vector<std::string> kPhotonVariants = {"ppm:estimate=nee",   "ppm:estimate=photons",
                                                   "ppm:radius=pixel,estimate=nee", "vpm:radius=shrinking",
                                                   "vpm:radius=shrinking,estimator=beam"};
+// vcm's and bpm's variants beside their defaults (mode=vcm, mis=balance, index=grid).
+const std::vector<std::string> kMergingVariants = {"vcm:mode=vc", "vcm:mis=power", "vcm:index=flann", "bpm:index=flann"};
 
 class AllIntegrators : public testing::TestWithParam<std::string> {};
 
@@ -129,7 +131,8 @@ class AllIntegrators : public testing::TestWithParam<std::string> {};
 //   a block:    all of its gather points in the band: 0.212.
 // r is the largest radius used: pm's max_radius (0.3 m at the defaults: 5.3%
 // for the image), ppm's initial radius (0.06 m: 1.06%), twice that where ppm
-// gathers (its global map's radius, integrators/photon/photon_mapper.cpp).
+// gathers (its global map's radius, integrators/photon/photon_mapper.cpp),
+// vcm's and bpm's r_1 (0.06 m); their merges may carry all but the emission.
 struct PhotonBias {
     double block = 0, image = 0;
 };
@@ -137,7 +140,12 @@ PhotonBias photonBiasBound(const std::string& variant, double photonTerm) {
     const std::string integrator = baseName(variant);
     const bool gather = integrator == "ppm" && variant.find("estimate=") == std::string::npos;
     // vpm reads its surface map at the first diffuse hit with pm's default radius cap.
-    const double r = integrator == "pm" || integrator == "vpm" ? 0.3 : integrator == "ppm" ? (gather ? 0.12 : 0.06) : 0.0;
+    // vcm and bpm merge with a box kernel of radius r_1 = 0.06 m at the first pass (smaller later).
+    const bool merges = integrator == "bpm" || (integrator == "vcm" && variant.find("mode=vc") == std::string::npos);
+    const double r = integrator == "pm" || integrator == "vpm" ? 0.3
+                     : integrator == "ppm"                     ? (gather ? 0.12 : 0.06)
+                     : merges                                  ? 0.06
+                                                               : 0.0;
     if (r == 0) return {};
     const double meanLoss = 2 / (3 * 3.14159265358979);
     return {meanLoss * photonTerm, 120.0 / 144.0 * r * meanLoss * photonTerm};
@@ -207,6 +215,8 @@ INSTANTIATE_TEST_SUITE_P(Registry, AllIntegrators, testing::ValuesIn(tb::integra
 INSTANTIATE_TEST_SUITE_P(Emission, AllIntegrators, testing::ValuesIn(kEmissionVariants),
                          [](const auto& info) { return testName(info.param); });
 INSTANTIATE_TEST_SUITE_P(Photon, AllIntegrators, testing::ValuesIn(kPhotonVariants),
+                         [](const auto& info) { return testName(info.param); });
+INSTANTIATE_TEST_SUITE_P(Merging, AllIntegrators, testing::ValuesIn(kMergingVariants),
                          [](const auto& info) { return testName(info.param); });
 INSTANTIATE_TEST_SUITE_P(Samplers, AllIntegrators, testing::ValuesIn(samplerVariants(false)),
                          [](const auto& info) { return testName(info.param); });
@@ -292,6 +302,72 @@ INSTANTIATE_TEST_SUITE_P(Scenes, Agreement,
                              if (s == "glass-lamp") s = "glassLamp";
                              return s + "_" + testName(info.param.integrator);
                          });
+// vcm's modes against a long bdpt (the default), per block as above, with no
+// allowance for bias. mode=vc is unbiased. vcm and bpm merge with a box
+// kernel whose radius shrinks from r_1 (0.06 m here; r_512 = 0.028 m): their
+// only bias is the disc's part beyond a surface's edge (the normal test keeps
+// the other wall's vertices out), so the test says that at this budget it is
+// below the blocks' resolution (a missing factor in a merge or its weight is
+// not). S D S light (scene5's floor seen through the sphere) bdpt barely
+// samples: pixels whose first hit is glass are left out.
+class AgreesWithBdpt : public testing::TestWithParam<AgreementCase> {};
+TEST_P(AgreesWithBdpt, PerBlock) {
+    const auto& c = GetParam();
+    const auto scene = tbtest::loadScene(c.scene);
+    RenderSpec rs;
+    rs.block = 12;
+    rs.spp = 1024;
+    rs.integrator = "bdpt";
+    std::vector<char> mask = tbtest::nonDeltaFirstHitMask(*scene, rs.width, rs.height);
+    rs.mask = &mask;
+    const BlockImage ref = tbtest::renderBlocks(*scene, rs);
+    setIntegrator(rs, c.integrator);
+    rs.seed = 13;
+    rs.spp = baseName(c.integrator) == "bpm" ? 1024 : 512;  // bpm: no connections, noisier
+    const BlockImage b = tbtest::renderBlocks(*scene, rs);
+    ASSERT_LT(medianRelativeStderr(ref), 0.01) << "reference too noisy";
+    ASSERT_LT(medianRelativeStderr(b), 0.01) << c.integrator << " too noisy";
+    int m = 0;
+    for (int p : b.pixels) m += p > 0;
+    const double z = tbtest::bonferroniZ(kAlpha, m + 1);
+    double worst = 0;
+    for (size_t k = 0; k < b.mean.size(); ++k) {
+        if (b.pixels[k] == 0) continue;
+        const double se = std::hypot(ref.stderr_[k], b.stderr_[k]);
+        worst = std::max(worst, std::fabs(b.mean[k] - ref.mean[k]) / se);
+        EXPECT_LE(std::fabs(b.mean[k] - ref.mean[k]), z * se)
+            << c.scene << " " << c.integrator << " block " << k << ": " << b.mean[k] << " vs bdpt " << ref.mean[k] << " se " << se;
+    }
+    std::printf("%s %s: worst block z %.2f (bound %.2f), image %.5f vs bdpt %.5f\n", c.scene.c_str(), c.integrator.c_str(),
+                worst, z, b.imageMean, ref.imageMean);
+    EXPECT_LE(std::fabs(b.imageMean - ref.imageMean), z * std::hypot(ref.imageStderr, b.imageStderr))
+        << c.scene << " " << c.integrator << " image mean " << b.imageMean << " vs bdpt " << ref.imageMean;
+}
+INSTANTIATE_TEST_SUITE_P(Vcm, AgreesWithBdpt,
+                         testing::Values(AgreementCase{"scene3.geom", "vcm:mode=vc"}, AgreementCase{"scene5.geom", "vcm:mode=vc"},
+                                         AgreementCase{"scene3.geom", "vcm"}, AgreementCase{"scene5.geom", "vcm"},
+                                         AgreementCase{"scene3.geom", "bpm"}, AgreementCase{"scene5.geom", "bpm"}),
+                         [](const auto& info) {
+                             return info.param.scene.substr(0, info.param.scene.find('.')) + "_" +
+                                    testName(info.param.integrator);
+                         });
+
+// vcm sums each merge's light vertices in the map's order, which the photon
+// maps make the same for every index (photon_map.h): FLANN and the hashed
+// grid give the same bits, so the index is a speed choice only.
+TEST(Vcm, FlannAndGridGiveTheSameBits) {
+    const auto scene = tbtest::loadScene("scene5.geom");
+    RenderSpec rs;
+    rs.integrator = "vcm";
+    rs.spp = 4;
+    rs.params = {"index=grid"};
+    const BlockImage a = tbtest::renderBlocks(*scene, rs);
+    rs.params = {"index=flann"};
+    const BlockImage b = tbtest::renderBlocks(*scene, rs);
+    EXPECT_EQ(a.mean, b.mean);
+    EXPECT_GT(a.imageMean, 0.0);
+}
+
 // The samplers against pt with the independent sampler: pt, bdpt and lt on
 // scene3 (diffuse) and scene5 (glass sphere on the floor); lt with stratified is
 // left out for time (its light paths take the same dimensions as bdpt's).
@@ -416,6 +492,8 @@ INSTANTIATE_TEST_SUITE_P(Emission, Stability, testing::ValuesIn(kEmissionVariant
                          [](const auto& info) { return testName(info.param); });
 INSTANTIATE_TEST_SUITE_P(Photon, Stability, testing::ValuesIn(kPhotonVariants),
                          [](const auto& info) { return testName(info.param); });
+INSTANTIATE_TEST_SUITE_P(Merging, Stability, testing::ValuesIn(kMergingVariants),
+                         [](const auto& info) { return testName(info.param); });
 
 // Same seed, same bits, for any thread count (splats included).
 class Determinism : public testing::TestWithParam<std::string> {};
@@ -456,6 +534,8 @@ INSTANTIATE_TEST_SUITE_P(Registry, Determinism, testing::ValuesIn(tb::integrator
 INSTANTIATE_TEST_SUITE_P(Emission, Determinism, testing::ValuesIn(kEmissionVariants),
                          [](const auto& info) { return testName(info.param); });
 INSTANTIATE_TEST_SUITE_P(Photon, Determinism, testing::ValuesIn(kPhotonVariants),
+                         [](const auto& info) { return testName(info.param); });
+INSTANTIATE_TEST_SUITE_P(Merging, Determinism, testing::ValuesIn(kMergingVariants),
                          [](const auto& info) { return testName(info.param); });
 // (Thread-count determinism of every integrator with every sampler: tests/sampler_test.cpp.)
 
