@@ -369,7 +369,8 @@ TEST(VarianceMis, ScalesAreInverseVariancesOfTheStrategies) {
 // split of the path it would be sampled from: the light subpath x_0..x_{s-1}
 // (x_0..x_i for a merge) and the camera subpath x_{n-1}..x_s (..x_i), with the
 // subpaths' stored densities from the full path's. eta spans merges that
-// hardly count to merges that dominate; connect = false is bpm. Tolerance
+// hardly count to merges that dominate; connect = false is bpm; firstHitOnly
+// merges only where x_{i+1} .. x_{n-2} are delta. Tolerance
 // 2e-4 absolute (float recursion against double products). Seeds: RNG streams
 // 0..N-1 of seed 77.
 namespace {
@@ -391,6 +392,13 @@ tb::Subpath splitSubpath(const std::vector<const tb::PathVertex*>& x, const tb::
         if (i == to) break;
     }
     return sp;
+}
+
+// The reverse densities of a subpath's last two vertices depend on the other
+// subpath; a subpath traced on its own has others there. Poisoned, so that a
+// weight that reads them instead of evaluating them across the join fails.
+void forgetAcrossTheJoin(tb::Subpath& sp) {
+    for (int k = std::max(0, sp.size - 2); k < sp.size; ++k) sp.v[k].pdfRev = 1e6f;
 }
 
 void checkVcmWeights(const tb::Scene& scene, bool specular, int maxBounces, int paths) {
@@ -424,12 +432,19 @@ void checkVcmWeights(const tb::Scene& scene, bool specular, int maxBounces, int 
                     for (int j = 0; j < n; ++j) p[i] *= j < i ? ref.pL[j] : ref.pC[j];
                 for (float beta : {1.0f, 2.0f})
                     for (float eta : {0.0f, 0.05f, 3.0f, 400.0f})
-                        for (bool connect : {true, false}) {
-                            if (!connect && eta == 0) continue;
+                        for (int variant = 0; variant < 3; ++variant) {
+                            // 0 vcm, 1 bpm (no connections), 2 vcm merging at the first non-delta camera vertex only
+                            const bool connect = variant != 1, firstHit = variant == 2;
+                            if (eta == 0 && variant != 0) continue;
                             tb::VcmMis mis;
-                            mis.exponent = beta, mis.eta = eta, mis.connect = connect;
+                            mis.exponent = beta, mis.eta = eta, mis.connect = connect, mis.firstHitOnly = firstHit;
                             auto vcValid = [&](int i) { return tb::strategyValid(ref, i) && (connect || i == 0); };
-                            auto vmValid = [&](int i) { return eta > 0 && i >= 1 && i <= n - 2 && !ref.delta[i]; };
+                            auto vmValid = [&](int i) {
+                                if (!(eta > 0 && i >= 1 && i <= n - 2 && !ref.delta[i])) return false;
+                                for (int j = i + 1; firstHit && j <= n - 2; ++j)
+                                    if (!ref.delta[j]) return false;
+                                return true;
+                            };
                             double denom = 0;
                             for (int i = 0; i < n; ++i) {
                                 if (vcValid(i)) denom += std::pow(p[i], beta);
@@ -439,20 +454,25 @@ void checkVcmWeights(const tb::Scene& scene, bool specular, int maxBounces, int 
                             float DL[tb::kMaxPathVertices], DC[tb::kMaxPathVertices];
                             const std::string what = "(s,t)=(" + std::to_string(s) + "," + std::to_string(t) + ") beta " +
                                                      std::to_string(beta) + " eta " + std::to_string(eta) +
-                                                     (connect ? "" : " bpm") + " path " + std::to_string(k);
+                                                     (connect ? "" : " bpm") + (firstHit ? " first-hit" : "") +
+                                                     " path " + std::to_string(k);
                             for (int i = 0; i < n; ++i) {
                                 if (vcValid(i) && p[i] > 0) {
-                                    const tb::Subpath L = i > 0 ? splitSubpath(xs, ref, 0, i - 1, true) : tb::Subpath{};
-                                    const tb::Subpath C = splitSubpath(xs, ref, n - 1, i, false);
+                                    tb::Subpath L = i > 0 ? splitSubpath(xs, ref, 0, i - 1, true) : tb::Subpath{};
+                                    tb::Subpath C = splitSubpath(xs, ref, n - 1, i, false);
+                                    forgetAcrossTheJoin(L), forgetAcrossTheJoin(C);
                                     tb::subpathMisSums(L, true, mis, DL);
                                     tb::subpathMisSums(C, false, mis, DC);
                                     const double w = tb::connectionMisWeight(ctx, L, DL, i, C, DC, n - i, mis);
                                     EXPECT_NEAR(w, std::pow(p[i], beta) / denom, 2e-4) << "connection " << i << " of " << what;
+                                    EXPECT_NEAR(tb::explicitMisWeight(ref, false, i, mis, nullptr), std::pow(p[i], beta) / denom, 2e-4)
+                                        << "explicit connection " << i << " of " << what;
                                     sum += w;
                                 }
                                 if (vmValid(i) && p[i] > 0) {
-                                    const tb::Subpath L = splitSubpath(xs, ref, 0, i, true);
-                                    const tb::Subpath C = splitSubpath(xs, ref, n - 1, i, false);
+                                    tb::Subpath L = splitSubpath(xs, ref, 0, i, true);
+                                    tb::Subpath C = splitSubpath(xs, ref, n - 1, i, false);
+                                    forgetAcrossTheJoin(L), forgetAcrossTheJoin(C);
                                     tb::subpathMisSums(L, true, mis, DL);
                                     tb::subpathMisSums(C, false, mis, DC);
                                     const int j = n - 1 - i;  // the merge vertex in the camera subpath
@@ -460,11 +480,37 @@ void checkVcmWeights(const tb::Scene& scene, bool specular, int maxBounces, int 
                                                                         DC[j - 1], ctx, mis);
                                     EXPECT_NEAR(w, std::pow(p[i] * ref.pL[i] * eta, beta) / denom, 2e-4)
                                         << "merge at " << i << " of " << what;
+                                    // The explicit form on the densities the merge assembles.
+                                    tb::PathDensities md;
+                                    tb::mergeDensities(ctx, L.v.data(), i, C, j, md);
+                                    for (int q = 0; q < n; ++q) {
+                                        EXPECT_NEAR(md.pL[q], ref.pL[q], 1e-5f * std::fabs(ref.pL[q])) << "merge pL[" << q << "] " << what;
+                                        EXPECT_NEAR(md.pC[q], ref.pC[q], 1e-5f * std::fabs(ref.pC[q])) << "merge pC[" << q << "] " << what;
+                                    }
+                                    EXPECT_NEAR(tb::explicitMisWeight(md, true, i, mis, nullptr), std::pow(p[i] * ref.pL[i] * eta, beta) / denom, 2e-4)
+                                        << "explicit merge at " << i << " of " << what;
                                     sum += w;
                                     ++merges;
                                 }
                             }
                             EXPECT_NEAR(sum, 1.0, 2e-4) << what;
+                            // Connection densities scaled by c in [1, 1e6] (variance-aware MIS), merges by 1.
+                            std::vector<float> c(n);
+                            for (float& ci : c) ci = std::exp(float(rng.rng().uniform()) * 13.8f);
+                            double cden = 0, csum = 0;
+                            for (int i = 0; i < n; ++i) {
+                                if (vcValid(i)) cden += std::pow(p[i] * c[i], beta);
+                                if (vmValid(i)) cden += std::pow(p[i] * ref.pL[i] * eta, beta);
+                            }
+                            for (int i = 0; i < n; ++i) {
+                                if (vcValid(i) && p[i] > 0) {
+                                    const double w = tb::explicitMisWeight(ref, false, i, mis, c.data());
+                                    EXPECT_NEAR(w, std::pow(p[i] * c[i], beta) / cden, 2e-4) << "scaled connection " << i << " of " << what;
+                                    csum += w;
+                                }
+                                if (vmValid(i) && p[i] > 0) csum += tb::explicitMisWeight(ref, true, i, mis, c.data());
+                            }
+                            EXPECT_NEAR(csum, 1.0, 2e-4) << "scaled " << what;
                         }
                 ++checked;
                 if (::testing::Test::HasFailure()) return;

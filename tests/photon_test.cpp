@@ -497,6 +497,31 @@ TEST(Convergence, VpmErrorSlopeMatchesTheory) {
     }
 }
 
+// vcm's and bpm's error on what is seen through scene5's glass sphere: the
+// floor and the caustic under the sphere, S D S paths for the eye, which only
+// merges sample well. With r_i^2 = r_1^2 i^(alpha - 1) (alpha = 0.75, the
+// default), the average of N passes has variance ~ N^-alpha and bias ~
+// N^(alpha - 1) (Georgiev et al. 2012, sec. 5), so the merged part's RMSE
+// falls as N^-0.375 .. N^-0.125 by which dominates, and the connected part's
+// (unbiased) as N^-0.5; the fitted slope at 16, 32, ..., 256 passes (seed 5)
+// must lie in [-0.6, -0.1]: that range with 0.1 either side for the noise of a
+// five-point fit. Reference: pt at 16384 spp (seed 1000), unbiased for these
+// paths (its BSDF samples reach the luminaire through the glass). The pixels:
+// those whose first hit, at the centre or a corner, is glass.
+TEST(Convergence, VcmThroughSphereErrorSlopeMatchesTheory) {
+    const auto scene = tbtest::loadScene("scene5.geom");
+    const std::vector<float> ref = renderImage(*scene, "pt", 16384, {}, 1000);
+    std::vector<char> mask = tbtest::nonDeltaFirstHitMask(*scene, kW, kH);
+    int n = 0;
+    for (char& m : mask) m = !m, n += m;
+    ASSERT_GT(n, 20) << "too few pixels see the sphere";
+    for (const char* integrator : {"vcm", "bpm"}) {
+        const double slope = fittedSlope(*scene, integrator, {}, ref, mask, std::string("scene5 through the sphere ") + integrator);
+        EXPECT_LT(slope, -0.1) << integrator;
+        EXPECT_GT(slope, -0.6) << integrator;
+    }
+}
+
 // Every block of `b` within the Bonferroni z (alpha 1e-3) of `ref` plus the
 // edge-darkening bound (below) as a fraction of the block's value, and at
 // least half the blocks known to 5% (so that the test has power).

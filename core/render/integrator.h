@@ -21,6 +21,10 @@ struct RenderContext {
     int maxBounces = 5;  // directly seen emission is bounce 0
     ForcedEffects forced;
     uint64_t seed = 1;
+    // The run's sampler and planned samples per pixel (render() sets them from
+    // its settings), for integrators that draw paths of their own per pass.
+    SamplerKind sampler = kDefaultSampler;
+    int64_t plannedSamples = 0;
 };
 
 // Where a sample's contributions go. Layer 0 is the image; others are the

@@ -54,8 +54,11 @@ private:
 
 }  // namespace
 
-RenderOutput render(const RenderContext& ctx, Integrator& integrator, const RenderSettings& settings,
+RenderOutput render(const RenderContext& context, Integrator& integrator, const RenderSettings& settings,
                     const PassCallback& onPass) {
+    RenderContext ctx = context;
+    ctx.sampler = settings.sampler;
+    ctx.plannedSamples = settings.spp;
     const int W = ctx.camera.width(), H = ctx.camera.height();
     const int layers = 1 + static_cast<int>(integrator.extraLayers().size());
     RenderOutput out{Film(W, H, layers), {}};

@@ -10,6 +10,7 @@
 #include <cstdio>
 
 #include "core/photon_map/photon_map.h"
+#include "integrators/bidirectional/emission_mis.h"
 #include "integrators/bidirectional/subpath.h"
 #include "integrators/bidirectional/vcm_mis.h"
 #include "integrators/photon/density.h"
@@ -23,7 +24,8 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double secondsSince(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
-// Light subpath k of pass i draws from Sampler(independent, seed, kLightPathStream + k, i).
+// Light subpath k of pass i draws from the run's sampler at (seed, kLightPathStream + k, i): with
+// sobol or stratified, path k's passes are stratified as a pixel's samples are.
 constexpr uint64_t kLightPathStream = uint64_t(3) << 48;
 constexpr int64_t kChunk = 1024;  // light paths per task (fixed: the result does not depend on scheduling)
 
@@ -31,12 +33,19 @@ enum class VcmMode { Vcm, Vc, Bpm };
 
 class Vcm final : public Integrator {
 public:
-    Vcm(const ParamMap& p, VcmMode mode) : mode_(mode) {
+    Vcm(const ParamMap& p, VcmMode mode)
+        : mode_(mode), strategies_(p.getBool("strategies")), strategiesMax_(p.getInt("strategies_max")) {
         const std::string owner = mode == VcmMode::Bpm ? "bpm" : "vcm";
+        if (strategiesMax_ < 2 || strategiesMax_ > 12) throw ParamError(owner + ": strategies_max: expected 2..12");
         if (mode != VcmMode::Bpm) {
             const std::string m = p.getString("mode");
             if (m == "vc") mode_ = VcmMode::Vc;
             else if (m != "vcm") throw ParamError("vcm: mode '" + m + "' (valid: vcm, vc)");
+        }
+        if (mode != VcmMode::Bpm) {
+            footprint_ = parseEmissionMode(p.getString("emission"), "emission") == EmissionMode::Footprint;
+            const std::string e = p.getString("emission");
+            if (e != "footprint" && e != "veach") throw ParamError("vcm: emission '" + e + "' (valid: footprint, veach)");
         }
         const std::string mis = p.getString("mis");
         if (mis == "power") mis_.exponent = 2;
@@ -54,7 +63,15 @@ public:
             }
             if (index_ == PhotonIndexKind::Nanoflann) throw ParamError(owner + ": index 'nanoflann' (valid: grid, flann)");
         }
+        if (mode_ != VcmMode::Vc) {
+            const std::string m = p.getString("merge");
+            if (m == "first") mis_.firstHitOnly = true;
+            else if (m != "all") throw ParamError(owner + ": merge '" + m + "' (valid: all, first)");
+        }
+        if (strategies_) addStrategyLayers();
     }
+
+    std::vector<std::string> extraLayers() const override { return layers_; }
 
     std::string name() const override { return mode_ == VcmMode::Bpm ? "bpm" : "vcm"; }
 
@@ -70,8 +87,9 @@ public:
         const uint64_t perVertex = sizeof(PathVertex) + sizeof(float) + sizeof(uint32_t) +
                                    (mode_ == VcmMode::Vc ? 0 : uint64_t(kPhotonBytesEstimate) + sizeof(uint32_t));
         return uint64_t(ctx.camera.width()) * ctx.camera.height() * uint64_t(ctx.maxBounces + 1) * perVertex +
-               // the driver's splat buffer: one t = 1 splat per light vertex and sample
-               uint64_t(ctx.camera.width()) * ctx.camera.height() * uint64_t(ctx.maxBounces + 1) * sizeof(Splat);
+               // the driver's splat buffer: one t = 1 splat per light vertex and sample (three with strategy images)
+               uint64_t(ctx.camera.width()) * ctx.camera.height() * uint64_t(ctx.maxBounces + 1) * sizeof(Splat) *
+                   (strategies_ ? 3 : 1);
     }
 
     std::string effects() const override {
@@ -79,10 +97,13 @@ public:
         e += std::string(" mis(") + (mis_.exponent == 2 ? "power" : "balance") + ")";
         if (mode_ != VcmMode::Vc) {
             char buf[96];
-            std::snprintf(buf, sizeof buf, " radius(r1=%.4g,alpha=%.3g) index=%s", r1_, alpha_, photonIndexName(index_));
+            std::snprintf(buf, sizeof buf, " radius(r1=%.4g,alpha=%.3g) index=%s merge=%s", r1_, alpha_,
+                          photonIndexName(index_), mis_.firstHitOnly ? "first" : "all");
             e += buf;
         }
         e += specular_ ? " specular-paths" : " diffuse-only-paths";
+        if (mis_.connect) e += footprint_ ? " emission(footprint)" : " emission(veach)";
+        if (strategies_) e += " strategy-images";
         return e;
     }
 
@@ -91,6 +112,7 @@ public:
 
     void beginPass(const RenderContext& ctx, int pass) override {
         const auto t0 = Clock::now();
+        if (footprint_ && mis_.connect && (pass == 0 || !emission_.builtFor(ctx.camera))) emission_.build(ctx.scene, ctx.camera);
         const int maxVertices = ctx.maxBounces + 2;
         if (mode_ != VcmMode::Vc) {
             radius_ = radiusOfPass(pass);
@@ -112,7 +134,7 @@ public:
                 Chunk& ch = out[size_t(c)];
                 const uint64_t raysBefore = threadCounters().rays;
                 for (int64_t k = c * kChunk; k < std::min(paths_, (c + 1) * kChunk); ++k) {
-                    Sampler sampler(SamplerKind::Independent, ctx.seed, kLightPathStream + uint64_t(k), uint64_t(pass));
+                    Sampler sampler(ctx.sampler, ctx.seed, kLightPathStream + uint64_t(k), uint64_t(pass), ctx.plannedSamples);
                     lightSubpath(ctx, sampler, maxVertices - 1, specular_, light);
                     subpathMisSums(light, true, mis_, D);
                     ch.v.insert(ch.v.end(), light.v.begin(), light.v.begin() + light.size);
@@ -182,28 +204,45 @@ public:
             const PathVertex& pv = camera.v[t - 1];
             if (t >= 2 && pv.material->isEmissive()) {  // s = 0
                 const float value = connectContribution(ctx, light, 0, camera, t);
-                if (value > 0) L += connectionMisWeight(ctx, light, DL, 0, camera, DC, t, mis_) * value;
+                if (value > 0) {
+                    const float w = t == 2 ? twoVertexMis(ctx, light, 0, camera, float(px) + 0.5f, float(py) + 0.5f)
+                                           : connectionMisWeight(ctx, light, DL, 0, camera, DC, t, mis_);
+                    L += w * value;
+                    addStrategy(sink, layerOf(0, t), w * value, value);
+                }
             }
             if (mis_.connect && !pv.delta)
                 for (int s = 1; s <= light.size && s + t <= maxVertices; ++s) {
                     if (t == 1) {
+                        // Where the footprint model gives the (1, 1) splat weight 0 it is not traced.
+                        if (s == 1 && footprint_ && !strategies_ && cameraOnlyAt(ctx, light.v[0].p)) continue;
                         const CameraSplat c = connectToCamera(ctx, light, s);
                         if (!(c.value > 0)) continue;
-                        sink.splat(0, c.x, c.y, connectionMisWeight(ctx, light, DL, s, camera, DC, 1, mis_) * c.value);
+                        const float w = s == 1 ? twoVertexMis(ctx, light, 1, camera, c.x, c.y)
+                                               : connectionMisWeight(ctx, light, DL, s, camera, DC, 1, mis_);
+                        sink.splat(0, c.x, c.y, w * c.value);
+                        if (const int li = layerOf(s, 1)) {
+                            sink.splat(li, c.x, c.y, w * c.value);
+                            sink.splat(li + 1, c.x, c.y, c.value);
+                        }
                     } else {
                         const float value = connectContribution(ctx, light, s, camera, t);
                         if (!(value > 0)) continue;
-                        L += connectionMisWeight(ctx, light, DL, s, camera, DC, t, mis_) * value;
+                        const float w = connectionMisWeight(ctx, light, DL, s, camera, DC, t, mis_);
+                        L += w * value;
+                        addStrategy(sink, layerOf(s, t), w * value, value);
                     }
                     ++connections;
                 }
             // Merges at camera vertex j = t - 1 >= 1 with light vertices i, i + j + 1 <= maxVertices.
-            if (mis_.merge() && t >= 2 && !pv.delta && t + 1 <= maxVertices) {
+            if (t + 1 <= maxVertices && cameraMergeStrategy(camera, t - 1, mis_)) {
                 const auto m0 = Clock::now();
                 map_.withinRadius(pv.p, radius_ * radius_, nb);
                 std::sort(nb.begin(), nb.end(), [](const PhotonNeighbor& a, const PhotonNeighbor& c) { return a.index < c.index; });
                 const Vec3 n = dot(pv.ng, pv.wo) >= 0 ? pv.ng : -pv.ng;
                 float sum = 0;
+                float byLength[2][kMaxPathVertices + 1];  // strategy images: weighted and unweighted merges by path length
+                if (strategies_) std::fill(&byLength[0][0], &byLength[0][0] + 2 * (kMaxPathVertices + 1), 0.0f);
                 for (const PhotonNeighbor& q : nb) {
                     const Photon& ph = map_.photons()[q.index];
                     if (int(ph.bounces) + t > maxVertices || !(dot(ph.n, n) > kPhotonNormalCos)) continue;
@@ -211,10 +250,19 @@ public:
                     const PathVertex& lv = vertices_[i];
                     const float f = bsdfEval(*pv.material, pv.ng, pv.wo, lv.wo, TransportMode::Radiance);
                     if (!(f > 0)) continue;
-                    sum += mergeMisWeight(vertices_[i - 1], lv, D_[i - 1], camera.v[t - 2], pv, DC[t - 2], ctx, mis_) * f * lv.beta;
+                    const float w = mergeMisWeight(vertices_[i - 1], lv, D_[i - 1], camera.v[t - 2], pv, DC[t - 2], ctx, mis_);
+                    sum += w * f * lv.beta;
                     ++merges;
+                    if (strategies_) {
+                        byLength[0][ph.bounces + t] += w * f * lv.beta;
+                        byLength[1][ph.bounces + t] += f * lv.beta;
+                    }
                 }
                 L += pv.beta * sum / mis_.eta;  // eta = N pi r^2: the box kernel over N light paths
+                if (strategies_)  // the merge of light vertex k with camera vertex t - 1: path of n = k + t vertices
+                    for (int n = t + 1; n <= std::min(maxVertices, strategiesMax_); ++n)
+                        addStrategy(sink, mergeLayer_[n][t], pv.beta * byLength[0][n] / mis_.eta,
+                                    pv.beta * byLength[1][n] / mis_.eta);
                 mergeSeconds += secondsSince(m0);
             }
         }
@@ -225,7 +273,21 @@ public:
         return L;
     }
 
+    // Two-vertex paths (directly seen emission) have no merges: bdpt's
+    // footprint weights (emission_mis.h) or, with emission=veach, the heuristic.
+    float twoVertexMis(const RenderContext& ctx, const Subpath& light, int s, const Subpath& camera, float x, float y) const {
+        thread_local PathDensities dens;
+        connectionDensities(ctx, light, s, camera, 2 - s, dens);
+        if (!footprint_ || !mis_.connect) return twoVertexWeight(dens, s, EmissionMode::Veach, mis_.exponent, 1);
+        return twoVertexWeight(dens, s, EmissionMode::Footprint, mis_.exponent, emission_.kappa(x, y));
+    }
+    bool cameraOnlyAt(const RenderContext& ctx, Vec3 p) const {
+        const auto cc = ctx.camera.connect(p);
+        return cc && std::isinf(emission_.kappa(cc->rasterX, cc->rasterY));
+    }
+
     void reportStats(IntegratorStats& st) const override {
+        if (footprint_ && mis_.connect) emission_.report(st);
         st.numbers["light_paths_per_pass"] = double(paths_);
         st.numbers["light_vertices_traced"] = double(vertices_.size());  // the last pass
         st.numbers["light_path_rays"] = double(lightRays_);  // beside the driver's camera and shadow rays
@@ -246,7 +308,50 @@ public:
     }
 
 private:
+    // Strategy images (Veach's fig. 10.3, with merges): NAME.s1_t2_w.exr
+    // (weighted) and _u (unweighted) per connection (s, t) as in bdpt, and
+    // NAME.m3_t2_w.exr / _u per merge of light vertex s - 1 with camera
+    // vertex t - 1 (a path of s + t - 1 vertices), for paths up to strategies_max vertices.
+    void addStrategyLayers() {
+        auto add = [this](const std::string& id) {
+            const int index = static_cast<int>(layers_.size()) + 1;
+            layers_.push_back(id + "_w");
+            layers_.push_back(id + "_u");
+            return index;
+        };
+        for (int n = 2; n <= strategiesMax_; ++n) {
+            for (int s = 0; s < n; ++s)
+                if (mis_.connect || s == 0) {
+                    std::string id = "s";  // appended piecewise (GCC 12's false -Wrestrict, bug 105329)
+                    id += std::to_string(s);
+                    id += "_t";
+                    id += std::to_string(n - s);
+                    connectionLayer_[n][s] = add(id);
+                }
+            if (mode_ != VcmMode::Vc)
+                for (int t = 2; t <= n - 1; ++t) {  // light vertex n - t >= 1, camera vertex t - 1 >= 1
+                    std::string id = "m";
+                    id += std::to_string(n - t + 1);
+                    id += "_t";
+                    id += std::to_string(t);
+                    mergeLayer_[n][t] = add(id);
+                }
+        }
+    }
+    int layerOf(int s, int t) const { return strategies_ && s + t <= strategiesMax_ ? connectionLayer_[s + t][s] : 0; }
+    static void addStrategy(SampleSink& sink, int layer, float weighted, float unweighted) {
+        if (layer == 0) return;
+        sink.addPixel(layer, weighted);
+        sink.addPixel(layer + 1, unweighted);
+    }
+
     VcmMode mode_;
+    bool footprint_ = false;
+    EmissionFootprint emission_;
+    bool strategies_;
+    int strategiesMax_;
+    std::vector<std::string> layers_;
+    int connectionLayer_[13][13] = {}, mergeLayer_[13][13] = {};
     VcmMis mis_;
     float alpha_ = 0.75f, initialRadius_ = 0, r1_ = 0, radius_ = 0;
     PhotonIndexKind index_ = PhotonIndexKind::Grid;
@@ -267,14 +372,18 @@ private:
 std::vector<ParamSpec> mergingParams() {
     return {{"alpha", "0.75", "radius schedule r_i = r_1 i^((alpha - 1) / 2); in (0, 1)"},
             photonInitialRadiusParam(),
-            photonIndexParam("grid")};
+            photonIndexParam("grid"),
+            {"merge", "all", "merge at every non-delta camera vertex (all) or at the first only (first: the visible point)"},
+            {"strategies", "false", "also write weighted and unweighted images of every connection (s, t) and merge (m)"},
+            {"strategies_max", "5", "longest path, in vertices, with strategy images"}};
 }
 
 }  // namespace
 
 std::vector<ParamSpec> vcmParams() {
     std::vector<ParamSpec> p = {{"mode", "vcm", "vcm (connections and merging) or vc (connections only)"},
-                                {"mis", "balance", "MIS heuristic: balance or power (beta = 2)"}};
+                                {"mis", "balance", "MIS heuristic: balance or power (beta = 2)"},
+                                {"emission", "footprint", "directly seen emission (two-vertex paths): footprint or veach, as in bdpt"}};
     for (auto& s : mergingParams()) p.push_back(s);
     return p;
 }

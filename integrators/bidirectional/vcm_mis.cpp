@@ -19,10 +19,21 @@ float misStep(float vc, float bPrev, float Dprev, float f, bool vm, const VcmMis
 
 }  // namespace
 
+bool cameraMergeStrategy(const Subpath& camera, int k, const VcmMis& mis) {
+    if (!mis.merge() || k < 1 || camera.v[k].delta) return false;
+    if (mis.firstHitOnly)
+        for (int i = 1; i < k; ++i)
+            if (!camera.v[i].delta) return false;
+    return true;
+}
+
 void subpathMisSums(const Subpath& path, bool lightSide, const VcmMis& mis, float* D) {
+    bool allDelta = true;  // camera vertices 1 .. k - 1
     for (int k = 0; k < path.size; ++k) {
         const PathVertex& v = path.v[k];
-        const bool vm = mis.merge() && k >= 1 && !v.delta;
+        const bool vm = mis.merge() && k >= 1 && !v.delta &&
+                        (mis.firstHitOnly ? !lightSide && allDelta : true);
+        if (k >= 1) allDelta = allDelta && v.delta;
         D[k] = misStep(connectionStrategy(path, lightSide, k, mis) ? 1.0f : 0.0f, k >= 1 ? path.v[k - 1].pdfRev : 0.0f,
                        k >= 1 ? D[k - 1] : 0.0f, v.pdfFwd, vm, mis);
     }
@@ -39,7 +50,8 @@ float connectionMisWeight(const RenderContext& ctx, const Subpath& light, const 
         const float pCq = pdfArea(ctx, p, pPrev, q);                           // pC[s-1]
         const float pCqPrev = qPrev ? pdfArea(ctx, q, &p, *qPrev) : 0.0f;      // pC[s-2]
         const float vc = connectionStrategy(light, true, s - 1, mis) ? 1.0f : 0.0f;
-        const bool vm = mis.merge() && s >= 2 && !q.delta;
+        // With firstHitOnly, q merges only as the eye's first hit (t = 1).
+        const bool vm = mis.merge() && (!mis.firstHitOnly || t == 1) && s >= 2 && !q.delta;
         lightSide = mis.pw(pCq) * misStep(vc, pCqPrev, qPrev ? DL[s - 2] : 0.0f, q.pdfFwd, vm, mis);
     }
     if (t >= 2) {
@@ -48,7 +60,7 @@ float connectionMisWeight(const RenderContext& ctx, const Subpath& light, const 
                                  : ctx.scene.lightPdfA(p.prim);
         const float pLpPrev = s >= 1 ? pdfArea(ctx, p, &light.v[s - 1], *pPrev) : pdfArea(ctx, p, nullptr, *pPrev, true);
         const float vc = connectionStrategy(camera, false, t - 1, mis) ? 1.0f : 0.0f;
-        const bool vm = mis.merge() && s >= 1 && !p.delta;  // not at the luminaire (s = 0)
+        const bool vm = s >= 1 && cameraMergeStrategy(camera, t - 1, mis);  // not at the luminaire (s = 0)
         cameraSide = mis.pw(pLp) * misStep(vc, pLpPrev, DC[t - 2], p.pdfFwd, vm, mis);
     }
     return 1.0f / (1.0f + lightSide + cameraSide);
@@ -66,6 +78,43 @@ float mergeMisWeight(const PathVertex& lightPrev, const PathVertex& lightVertex,
     const float lightSide = fL > 0 ? (vcL + mis.pw(pCprev) * DLprev) / fL : 0.0f;
     const float cameraSide = fC > 0 ? (vcC + mis.pw(pLprev) * DCprev) / fC : 0.0f;
     return 1.0f / (1.0f + lightSide + cameraSide);
+}
+
+float explicitMisWeight(const PathDensities& d, bool merge, int index, const VcmMis& mis, const float* scale) {
+    const int n = d.n;
+    // r[i] = p_i / p_index (connection densities), walking outward as misWeight does.
+    double r[kMaxPathVertices];
+    r[index] = 1;
+    for (int i = index + 1; i < n; ++i) r[i] = d.pC[i - 1] > 0 ? r[i - 1] * d.pL[i - 1] / d.pC[i - 1] : 0.0;
+    for (int i = index - 1; i >= 0; --i) r[i] = d.pL[i] > 0 ? r[i + 1] * d.pC[i] / d.pL[i] : 0.0;
+    auto pw = [&mis](double x) { return mis.exponent == 1 ? x : x * x; };
+    auto c = [scale](int i) { return scale ? double(scale[i]) : 1.0; };
+    bool deltaAfter = false;  // some vertex of x_{i+1} .. x_{n-2} is not delta
+    double den = 0;
+    for (int i = n - 1; i >= 0; --i) {
+        if (strategyValid(d, i) && (mis.connect || i == 0)) den += pw(c(i) * r[i]);
+        const bool vm = mis.merge() && i >= 1 && i <= n - 2 && !d.delta[i] && !(mis.firstHitOnly && deltaAfter);
+        if (vm) den += pw(r[i] * d.pL[i] * double(mis.eta));
+        if (i <= n - 2 && i >= 1 && !d.delta[i]) deltaAfter = true;
+    }
+    const double num = merge ? pw(double(d.pL[index]) * mis.eta) : pw(c(index));
+    return den > 0 ? float(num / den) : 0.0f;
+}
+
+void mergeDensities(const RenderContext& ctx, const PathVertex* light, int k, const Subpath& camera, int j,
+                    PathDensities& d) {
+    const int n = k + j + 1;
+    d.n = n;
+    d.pL0s1 = -1;
+    for (int i = 0; i <= k; ++i) d.pL[i] = light[i].pdfFwd, d.pC[i] = light[i].pdfRev, d.delta[i] = light[i].delta;
+    for (int i = k + 1; i < n; ++i) {
+        const PathVertex& p = camera.v[n - 1 - i];
+        d.pC[i] = p.pdfFwd, d.pL[i] = p.pdfRev, d.delta[i] = p.delta;
+    }
+    d.pC[k] = camera.v[j].pdfFwd;
+    d.pC[k - 1] = pdfArea(ctx, camera.v[j], &camera.v[j - 1], light[k - 1]);
+    d.pL[k + 1] = pdfArea(ctx, light[k], &light[k - 1], camera.v[j - 1]);
+    d.pL[n - 1] = 0;  // the eye
 }
 
 }  // namespace tb

@@ -45,9 +45,18 @@ struct VcmMis {
     float exponent = 1;    // 1 balance, 2 power
     float eta = 0;         // N_VM pi r^2 (merging off: 0)
     bool connect = true;   // the connection strategies beside s = 0 (bpm: false)
+    // Merges only at the camera subpath's first non-delta vertex (the visible
+    // point, as photon mapping gathers): a merge at x_i is then a strategy
+    // only where x_{i+1} .. x_{n-2} are all delta: on the light side of a
+    // connection only at its light vertex when t = 1, and never beside another merge.
+    bool firstHitOnly = false;
     bool merge() const { return eta > 0; }
     float pw(float x) const { return exponent == 1 ? x : x * x; }
 };
+
+// Whether camera vertex k may merge under `mis` (1 <= k, not delta, and with
+// firstHitOnly every vertex 1 .. k - 1 delta).
+bool cameraMergeStrategy(const Subpath& camera, int k, const VcmMis& mis);
 
 // D_k for k = 0 .. path.size - 1 (the last is never needed); `lightSide`
 // says which subpath this is (the light subpath's vertex 0 is the luminaire).
@@ -63,5 +72,19 @@ float connectionMisWeight(const RenderContext& ctx, const Subpath& light, const 
 float mergeMisWeight(const PathVertex& lightPrev, const PathVertex& lightVertex, float DLprev,
                      const PathVertex& cameraPrev, const PathVertex& cameraVertex, float DCprev,
                      const RenderContext& ctx, const VcmMis& mis);
+
+// The same weights from a whole path's densities in O(n), the form bdpt's
+// misWeight takes: what vcm uses with variance-aware MIS (vmis=true), whose
+// scales depend on the pixel and the path's length and so cannot enter a
+// per-subpath sum. Connection s's density is multiplied by scale[s]
+// (variance_mis.h; nullptr: 1), merges' by 1. The strategy is the merge at
+// vertex `index` if `merge`, else the connection s = index.
+float explicitMisWeight(const PathDensities& d, bool merge, int index, const VcmMis& mis, const float* scale);
+
+// Densities of the path that merging light vertex k (light[0..k]) with camera
+// vertex j forms: the stored ones, with pC[k] the camera vertex's own, pC[k-1]
+// from the camera's incoming direction and pL[k+1] from the light's.
+void mergeDensities(const RenderContext& ctx, const PathVertex* light, int k, const Subpath& camera, int j,
+                    PathDensities& d);
 
 }  // namespace tb
