@@ -221,22 +221,46 @@ ExperimentConfig parseExperimentConfig(const std::string& text, const std::strin
     }
     c.budget = r.budget(r.require("budget", "a table with 'seconds' or 'spp'"), "budget");
     {
+        // One reference table: integrator, params, spp or seconds, seed, sampler.
+        auto readReference = [&](Reader& rr, const toml::node* n, ReferenceSpec& ref) {
+            ref.integrator = rr.string(rr.require("integrator", "an integrator name"), "integrator", true);
+            try {
+                validatedParams(ref.integrator, {});
+            } catch (const std::exception& e) {
+                rr.fail(rr.get("integrator"), "integrator", e.what());
+            }
+            if (auto m = rr.get("params")) ref.params = rr.params(m, "params", ref.integrator);
+            const bool s = rr.has("seconds"), p = rr.has("spp");
+            if (s == p) rr.fail(n, "spp|seconds", "expected exactly one of 'spp' or 'seconds'");
+            if (p) ref.spp = rr.integer(rr.get("spp"), "spp", 1, 1 << 24);
+            if (s) ref.seconds = rr.positive(rr.get("seconds"), "seconds");
+            if (auto m = rr.get("seed")) ref.seed = uint64_t(rr.integer(m, "seed", 0, int64_t(1) << 53));
+            ref.sampler = c.sampler;
+            if (auto m = rr.get("sampler")) ref.sampler = rr.sampler(m, "sampler");
+        };
         const toml::node* n = r.require("reference", "a table: integrator, params, spp or seconds, seed");
         Reader rr(r.table(n, "reference"), fileName, "reference");
-        c.reference.integrator = rr.string(rr.require("integrator", "an integrator name"), "integrator", true);
-        try {
-            validatedParams(c.reference.integrator, {});
-        } catch (const std::exception& e) {
-            rr.fail(rr.get("integrator"), "integrator", e.what());
+        readReference(rr, n, c.reference);
+        if (const toml::node* on = rr.get("override")) {
+            const toml::array* a = on->as_array();
+            if (!a || a->empty() || !a->is_array_of_tables())
+                rr.fail(on, "override", "expected an array of tables [[reference.override]] with scenes, integrator, spp or seconds");
+            std::set<std::string> taken;
+            for (const toml::node& e : *a) {
+                Reader orr(*e.as_table(), fileName, "reference.override");
+                ReferenceSpec o;
+                const toml::node* sn = orr.require("scenes", "an array of the config's scenes");
+                o.scenes = orr.strings(sn, "scenes", false);
+                for (const auto& sc : o.scenes) {
+                    if (std::find(c.scenes.begin(), c.scenes.end(), sc) == c.scenes.end())
+                        orr.fail(sn, "scenes", "expected scenes of the top-level 'scenes', \"" + sc + "\" is not one");
+                    if (!taken.insert(sc).second) orr.fail(sn, "scenes", "\"" + sc + "\" has a reference override already");
+                }
+                readReference(orr, &e, o);
+                orr.finish();
+                c.referenceOverrides.push_back(std::move(o));
+            }
         }
-        if (auto m = rr.get("params")) c.reference.params = rr.params(m, "params", c.reference.integrator);
-        const bool s = rr.has("seconds"), p = rr.has("spp");
-        if (s == p) rr.fail(n, "spp|seconds", "expected exactly one of 'spp' or 'seconds'");
-        if (p) c.reference.spp = rr.integer(rr.get("spp"), "spp", 1, 1 << 24);
-        if (s) c.reference.seconds = rr.positive(rr.get("seconds"), "seconds");
-        if (auto m = rr.get("seed")) c.reference.seed = uint64_t(rr.integer(m, "seed", 0, int64_t(1) << 53));
-        c.reference.sampler = c.sampler;
-        if (auto m = rr.get("sampler")) c.reference.sampler = rr.sampler(m, "sampler");
         rr.finish();
     }
     {
@@ -308,8 +332,12 @@ ExperimentConfig applyQuick(const ExperimentConfig& cfg) {
     if (q.repeats) c.repeats = *q.repeats;
     if (q.scenes) c.scenes = *q.scenes;
     if (q.budget) c.budget = *q.budget;
-    if (q.referenceSpp) c.reference.spp = *q.referenceSpp, c.reference.seconds = 0;
-    if (q.referenceSeconds) c.reference.seconds = *q.referenceSeconds, c.reference.spp = 0;
+    auto quickReference = [&q](ReferenceSpec& r) {
+        if (q.referenceSpp) r.spp = *q.referenceSpp, r.seconds = 0;
+        if (q.referenceSeconds) r.seconds = *q.referenceSeconds, r.spp = 0;
+    };
+    quickReference(c.reference);
+    for (auto& o : c.referenceOverrides) quickReference(o);
     if (q.labels) {
         std::vector<LabelSpec> keep;
         for (const auto& l : cfg.labels)

@@ -37,6 +37,7 @@ struct ReferenceSpec {
     double seconds = 0;
     uint64_t seed = 1000000;
     std::string sampler;  // empty: the config's
+    std::vector<std::string> scenes;  // an override's scenes ([[reference.override]]); empty: the default
 };
 
 // What `--quick` changes (the small variant CI runs); unset fields keep the
@@ -61,7 +62,17 @@ struct ExperimentConfig {
     std::vector<LabelSpec> labels;
     BudgetLadder budget;
     ReferenceSpec reference;
+    // Scenes whose best reference method is another ([[reference.override]]
+    // in [reference]: scenes, integrator, params, spp or seconds, seed, sampler).
+    std::vector<ReferenceSpec> referenceOverrides;
     std::optional<QuickOverrides> quick;
+    // The reference of a scene (as the config writes it).
+    const ReferenceSpec& referenceFor(const std::string& scene) const {
+        for (const auto& o : referenceOverrides)
+            for (const auto& s : o.scenes)
+                if (s == scene) return o;
+        return reference;
+    }
 };
 
 // Throws std::runtime_error "FILE:LINE: KEY: expected ..., got ..." on a TOML

@@ -297,7 +297,7 @@ void executeRun(const Plan& p, const Run& run, const std::string& out, const std
 // made it; any change of those (scene file bytes, integrator, params, budget,
 // seed, size, bounces, camera) re-renders it.
 std::string ensureReference(const Plan& p, const SceneEntry& s, const std::string& out, const std::atomic<bool>* cancel, bool quiet) {
-    const ReferenceSpec& ref = p.cfg.reference;
+    const ReferenceSpec& ref = p.cfg.referenceFor(s.name);
     const auto params = validatedParams(ref.integrator, ParamMap::fromStrings(ref.params)).values();
     json inputs = {{"scene_hash", s.hash}, {"integrator", ref.integrator}, {"params", params},
                    {"spp", ref.spp}, {"seconds", ref.seconds}, {"seed", ref.seed},

@@ -118,9 +118,33 @@ TEST(ExperimentConfig, ParsesEveryKey) {
     EXPECT_FALSE(q.quick);
 }
 
+// A scene whose best reference is another method names it in [[reference.override]].
+TEST(ExperimentConfig, ReferenceOverridePerScene) {
+    const std::string text = edit("seconds = 2.5\n", "seconds = 2.5\n[[reference.override]]\nscenes = [\"scene7.geom\"]\n"
+                                                      "integrator = \"pt\"\nspp = 64\nseed = 5\n");
+    const tb::ExperimentConfig c = tb::parseExperimentConfig(text, "cfg.toml");
+    EXPECT_EQ(c.referenceFor("scene4.geom").integrator, "bdpt");
+    EXPECT_EQ(c.referenceFor("scene7.geom").integrator, "pt");
+    EXPECT_EQ(c.referenceFor("scene7.geom").spp, 64);
+    EXPECT_EQ(c.referenceFor("scene7.geom").seed, 5u);
+    const tb::ExperimentConfig q = tb::applyQuick(c);  // reference_spp applies to every reference
+    EXPECT_EQ(q.referenceFor("scene7.geom").spp, 16);
+    EXPECT_EQ(q.referenceFor("scene4.geom").spp, 16);
+    EXPECT_NE(errorOf(edit("seconds = 2.5\n", "seconds = 2.5\n[[reference.override]]\nscenes = [\"scene9.geom\"]\n"
+                                                "integrator = \"pt\"\nspp = 64\n"))
+                  .find("reference.override.scenes: expected scenes of the top-level 'scenes', \"scene9.geom\""),
+              std::string::npos);
+    EXPECT_NE(errorOf(edit("seconds = 2.5\n", "seconds = 2.5\n[[reference.override]]\nscenes = [\"scene7.geom\"]\n"
+                                                "integrator = \"pt\"\nspp = 64\n[[reference.override]]\nscenes = [\"scene7.geom\"]\n"
+                                                "integrator = \"bdpt\"\nspp = 64\n"))
+                  .find("has a reference override already"),
+              std::string::npos);
+}
+
 TEST(ExperimentConfig, CommittedConfigsParse) {
     for (const char* f : {"small_lights.toml", "samplers.toml", "bdpt_emission.toml", "bdpt_emission_paired.toml",
-                          "many_lights.toml", "photon_bias.toml", "samplers_scene10.toml"}) {
+                          "many_lights.toml", "photon_bias.toml", "samplers_scene10.toml", "photon_equal_time.toml",
+                          "photon_media.toml", "vcm_equal_time.toml"}) {
         const std::string path = std::string(TESTBED_SOURCE_DIR) + "/experiments/configs/" + f;
         std::ifstream in(path);
         ASSERT_TRUE(in) << path;

@@ -112,8 +112,10 @@ const std::vector<std::string> kEmissionVariants = {"bdpt:emission=camera", "bdp
 const std::vector<std::string> kPhotonVariants = {"ppm:estimate=nee",   "ppm:estimate=photons",
                                                   "ppm:radius=pixel,estimate=nee", "vpm:radius=shrinking",
                                                   "vpm:radius=shrinking,estimator=beam"};
-// vcm's and bpm's variants beside their defaults (mode=vcm, mis=balance, index=grid).
-const std::vector<std::string> kMergingVariants = {"vcm:mode=vc", "vcm:mis=power", "vcm:index=flann", "bpm:index=flann"};
+// vcm's and bpm's variants beside their defaults (mode=vcm, mis=balance, index=grid, merge=first,
+// vmis=true, emission=footprint).
+const std::vector<std::string> kMergingVariants = {"vcm:mode=vc",      "vcm:mis=power", "vcm:index=flann", "vcm:merge=all",
+                                                   "vcm:vmis=false",   "vcm:emission=veach", "bpm:index=flann", "bpm:merge=all"};
 
 class AllIntegrators : public testing::TestWithParam<std::string> {};
 
@@ -346,7 +348,8 @@ TEST_P(AgreesWithBdpt, PerBlock) {
 INSTANTIATE_TEST_SUITE_P(Vcm, AgreesWithBdpt,
                          testing::Values(AgreementCase{"scene3.geom", "vcm:mode=vc"}, AgreementCase{"scene5.geom", "vcm:mode=vc"},
                                          AgreementCase{"scene3.geom", "vcm"}, AgreementCase{"scene5.geom", "vcm"},
-                                         AgreementCase{"scene3.geom", "bpm"}, AgreementCase{"scene5.geom", "bpm"}),
+                                         AgreementCase{"scene3.geom", "bpm"}, AgreementCase{"scene5.geom", "bpm"},
+                                         AgreementCase{"scene5.geom", "vcm:merge=all"}),
                          [](const auto& info) {
                              return info.param.scene.substr(0, info.param.scene.find('.')) + "_" +
                                     testName(info.param.integrator);

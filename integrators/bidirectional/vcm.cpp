@@ -12,6 +12,7 @@
 #include "core/photon_map/photon_map.h"
 #include "integrators/bidirectional/emission_mis.h"
 #include "integrators/bidirectional/subpath.h"
+#include "integrators/bidirectional/variance_mis.h"
 #include "integrators/bidirectional/vcm_mis.h"
 #include "integrators/photon/density.h"
 #include "integrators/photon/photon_mapper.h"
@@ -27,6 +28,7 @@ double secondsSince(Clock::time_point t0) { return std::chrono::duration<double>
 // Light subpath k of pass i draws from the run's sampler at (seed, kLightPathStream + k, i): with
 // sobol or stratified, path k's passes are stratified as a pixel's samples are.
 constexpr uint64_t kLightPathStream = uint64_t(3) << 48;
+constexpr int kTimedEvery = 8;   // samples per one whose merging is timed
 constexpr int64_t kChunk = 1024;  // light paths per task (fixed: the result does not depend on scheduling)
 
 enum class VcmMode { Vcm, Vc, Bpm };
@@ -43,6 +45,7 @@ public:
             else if (m != "vcm") throw ParamError("vcm: mode '" + m + "' (valid: vcm, vc)");
         }
         if (mode != VcmMode::Bpm) {
+            vmis_ = p.getBool("vmis");
             footprint_ = parseEmissionMode(p.getString("emission"), "emission") == EmissionMode::Footprint;
             const std::string e = p.getString("emission");
             if (e != "footprint" && e != "veach") throw ParamError("vcm: emission '" + e + "' (valid: footprint, veach)");
@@ -80,6 +83,7 @@ public:
         specular_ = ctx.scene.features().specular() || ctx.forced.specular;
         paths_ = int64_t(ctx.camera.width()) * ctx.camera.height();
         r1_ = initialRadius_ > 0 ? initialRadius_ : 0.02f * smallestExtent(ctx.scene);
+        if (vmis_) variance_.init(ctx.camera.width(), ctx.camera.height(), ctx.maxBounces + 2);
     }
 
     uint64_t memoryEstimate(const RenderContext& ctx) const override {
@@ -89,7 +93,11 @@ public:
         return uint64_t(ctx.camera.width()) * ctx.camera.height() * uint64_t(ctx.maxBounces + 1) * perVertex +
                // the driver's splat buffer: one t = 1 splat per light vertex and sample (three with strategy images)
                uint64_t(ctx.camera.width()) * ctx.camera.height() * uint64_t(ctx.maxBounces + 1) * sizeof(Splat) *
-                   (strategies_ ? 3 : 1);
+                   (strategies_ ? 3 : 1) +
+               (footprint_ ? EmissionFootprint::bytesFor(ctx.camera.width(), ctx.camera.height()) : 0) +
+               // variance-aware MIS: one moments splat per camera strategy and sample, and its sums (as bdpt)
+               (vmis_ ? uint64_t(ctx.camera.width()) * ctx.camera.height() *
+                            (uint64_t(ctx.maxBounces + 2) * (ctx.maxBounces + 3) / 2 * sizeof(Splat) + 8) : 0);
     }
 
     std::string effects() const override {
@@ -103,6 +111,7 @@ public:
         }
         e += specular_ ? " specular-paths" : " diffuse-only-paths";
         if (mis_.connect) e += footprint_ ? " emission(footprint)" : " emission(veach)";
+        if (vmis_) e += " variance-aware-mis";
         if (strategies_) e += " strategy-images";
         return e;
     }
@@ -189,7 +198,9 @@ public:
         const auto t0 = Clock::now();
         const int maxVertices = ctx.maxBounces + 2;
         const Vec2 uf = sampler.get2D(dims::kFilm);
-        cameraSubpath(ctx, float(px) + uf.x, float(py) + uf.y, sampler, maxVertices, specular_, camera);
+        const float cx = float(px) + uf.x, cy = float(py) + uf.y;
+        cameraSubpath(ctx, cx, cy, sampler, maxVertices, specular_, camera);
+        const bool collect = vmis_ && variance_.collecting();
         subpathMisSums(camera, false, mis_, DC);
         // This pixel's light subpath.
         const size_t k = size_t(py) * ctx.camera.width() + size_t(px);
@@ -206,7 +217,8 @@ public:
                 const float value = connectContribution(ctx, light, 0, camera, t);
                 if (value > 0) {
                     const float w = t == 2 ? twoVertexMis(ctx, light, 0, camera, float(px) + 0.5f, float(py) + 0.5f)
-                                           : connectionMisWeight(ctx, light, DL, 0, camera, DC, t, mis_);
+                                           : connectionWeight(ctx, light, DL, 0, camera, DC, t, cx, cy);
+                    if (collect && t >= 3) collectMoments(sink, cx, cy, t, 0, value);
                     L += w * value;
                     addStrategy(sink, layerOf(0, t), w * value, value);
                 }
@@ -219,7 +231,7 @@ public:
                         const CameraSplat c = connectToCamera(ctx, light, s);
                         if (!(c.value > 0)) continue;
                         const float w = s == 1 ? twoVertexMis(ctx, light, 1, camera, c.x, c.y)
-                                               : connectionMisWeight(ctx, light, DL, s, camera, DC, 1, mis_);
+                                               : connectionWeight(ctx, light, DL, s, camera, DC, 1, c.x, c.y);
                         sink.splat(0, c.x, c.y, w * c.value);
                         if (const int li = layerOf(s, 1)) {
                             sink.splat(li, c.x, c.y, w * c.value);
@@ -228,7 +240,8 @@ public:
                     } else {
                         const float value = connectContribution(ctx, light, s, camera, t);
                         if (!(value > 0)) continue;
-                        const float w = connectionMisWeight(ctx, light, DL, s, camera, DC, t, mis_);
+                        const float w = connectionWeight(ctx, light, DL, s, camera, DC, t, cx, cy);
+                        if (collect && s + t >= 3) collectMoments(sink, cx, cy, s + t, s, value);
                         L += w * value;
                         addStrategy(sink, layerOf(s, t), w * value, value);
                     }
@@ -236,7 +249,9 @@ public:
                 }
             // Merges at camera vertex j = t - 1 >= 1 with light vertices i, i + j + 1 <= maxVertices.
             if (t + 1 <= maxVertices && cameraMergeStrategy(camera, t - 1, mis_)) {
-                const auto m0 = Clock::now();
+                // Merging time is sampled: the clock is read in one pixel of every 8 (the sidecar's estimate).
+                const bool timed = (px + py) % kTimedEvery == 0;
+                const auto m0 = timed ? Clock::now() : Clock::time_point{};
                 map_.withinRadius(pv.p, radius_ * radius_, nb);
                 std::sort(nb.begin(), nb.end(), [](const PhotonNeighbor& a, const PhotonNeighbor& c) { return a.index < c.index; });
                 const Vec3 n = dot(pv.ng, pv.wo) >= 0 ? pv.ng : -pv.ng;
@@ -250,7 +265,16 @@ public:
                     const PathVertex& lv = vertices_[i];
                     const float f = bsdfEval(*pv.material, pv.ng, pv.wo, lv.wo, TransportMode::Radiance);
                     if (!(f > 0)) continue;
-                    const float w = mergeMisWeight(vertices_[i - 1], lv, D_[i - 1], camera.v[t - 2], pv, DC[t - 2], ctx, mis_);
+                    const int n = int(ph.bounces) + t;
+                    const float* scale = vmis_ ? variance_.scales(cx, cy, n) : nullptr;
+                    float w;
+                    if (scale) {
+                        thread_local PathDensities dens;
+                        mergeDensities(ctx, &vertices_[i - ph.bounces], ph.bounces, camera, t - 1, dens);
+                        w = explicitMisWeight(dens, true, ph.bounces, mis_, scale);
+                    } else {
+                        w = mergeMisWeight(vertices_[i - 1], lv, D_[i - 1], camera.v[t - 2], pv, DC[t - 2], ctx, mis_);
+                    }
                     sum += w * f * lv.beta;
                     ++merges;
                     if (strategies_) {
@@ -263,7 +287,7 @@ public:
                     for (int n = t + 1; n <= std::min(maxVertices, strategiesMax_); ++n)
                         addStrategy(sink, mergeLayer_[n][t], pv.beta * byLength[0][n] / mis_.eta,
                                     pv.beta * byLength[1][n] / mis_.eta);
-                mergeSeconds += secondsSince(m0);
+                if (timed) mergeSeconds += kTimedEvery * secondsSince(m0);
             }
         }
         connections_.fetch_add(connections, std::memory_order_relaxed);
@@ -273,12 +297,32 @@ public:
         return L;
     }
 
+    // Weight of connection (s, t) for the camera sample at raster (x, y): the
+    // recursion, or with variance-aware scales for this length the explicit form.
+    float connectionWeight(const RenderContext& ctx, const Subpath& light, const float* DL, int s, const Subpath& camera,
+                           const float* DC, int t, float x, float y) const {
+        const float* scale = vmis_ ? variance_.scales(x, y, s + t) : nullptr;
+        if (!scale) return connectionMisWeight(ctx, light, DL, s, camera, DC, t, mis_);
+        thread_local PathDensities dens;
+        connectionDensities(ctx, light, s, camera, t, dens);
+        return explicitMisWeight(dens, false, s, mis_, scale);
+    }
+    void collectMoments(SampleSink& sink, float x, float y, int n, int s, float value) const {
+        const int64_t k = variance_.slot(x, y, n, s, 0);
+        if (k >= 0) sink.statMoments(uint32_t(k), value);
+    }
+    size_t statSlots(const RenderContext&) const override { return vmis_ ? variance_.slots() : 0; }
+    void endPass(const RenderContext&, const std::vector<double>& stats, int64_t passesDone) override {
+        if (vmis_) variance_.update(stats, passesDone);
+    }
+
     // Two-vertex paths (directly seen emission) have no merges: bdpt's
     // footprint weights (emission_mis.h) or, with emission=veach, the heuristic.
     float twoVertexMis(const RenderContext& ctx, const Subpath& light, int s, const Subpath& camera, float x, float y) const {
+        if (!mis_.connect) return 1;  // bpm: the camera ray is the only strategy
         thread_local PathDensities dens;
         connectionDensities(ctx, light, s, camera, 2 - s, dens);
-        if (!footprint_ || !mis_.connect) return twoVertexWeight(dens, s, EmissionMode::Veach, mis_.exponent, 1);
+        if (!footprint_) return twoVertexWeight(dens, s, EmissionMode::Veach, mis_.exponent, 1);
         return twoVertexWeight(dens, s, EmissionMode::Footprint, mis_.exponent, emission_.kappa(x, y));
     }
     bool cameraOnlyAt(const RenderContext& ctx, Vec3 p) const {
@@ -288,6 +332,10 @@ public:
 
     void reportStats(IntegratorStats& st) const override {
         if (footprint_ && mis_.connect) emission_.report(st);
+        if (vmis_) {
+            st.numbers["vmis_passes_measured"] = double(variance_.passesUsed());
+            st.numbers["vmis_blocks_adapted"] = variance_.blocksAdapted();
+        }
         st.numbers["light_paths_per_pass"] = double(paths_);
         st.numbers["light_vertices_traced"] = double(vertices_.size());  // the last pass
         st.numbers["light_path_rays"] = double(lightRays_);  // beside the driver's camera and shadow rays
@@ -348,6 +396,8 @@ private:
     VcmMode mode_;
     bool footprint_ = false;
     EmissionFootprint emission_;
+    bool vmis_ = false;
+    VarianceMis variance_;
     bool strategies_;
     int strategiesMax_;
     std::vector<std::string> layers_;
@@ -373,7 +423,7 @@ std::vector<ParamSpec> mergingParams() {
     return {{"alpha", "0.75", "radius schedule r_i = r_1 i^((alpha - 1) / 2); in (0, 1)"},
             photonInitialRadiusParam(),
             photonIndexParam("grid"),
-            {"merge", "all", "merge at every non-delta camera vertex (all) or at the first only (first: the visible point)"},
+            {"merge", "first", "merge at the camera path's first non-delta vertex only (first: the visible point) or at every one (all)"},
             {"strategies", "false", "also write weighted and unweighted images of every connection (s, t) and merge (m)"},
             {"strategies_max", "5", "longest path, in vertices, with strategy images"}};
 }
@@ -383,7 +433,8 @@ std::vector<ParamSpec> mergingParams() {
 std::vector<ParamSpec> vcmParams() {
     std::vector<ParamSpec> p = {{"mode", "vcm", "vcm (connections and merging) or vc (connections only)"},
                                 {"mis", "balance", "MIS heuristic: balance or power (beta = 2)"},
-                                {"emission", "footprint", "directly seen emission (two-vertex paths): footprint or veach, as in bdpt"}};
+                                {"emission", "footprint", "directly seen emission (two-vertex paths): footprint or veach, as in bdpt"},
+                                {"vmis", "true", "variance-aware MIS as in bdpt: connections' densities scaled by m2 / (m2 - mu^2), measured (explicit O(n) weights)"}};
     for (auto& s : mergingParams()) p.push_back(s);
     return p;
 }
