@@ -29,7 +29,10 @@ def main():
     budget = f"{rows[0]['budget']:g} {'s' if rows[0]['budget_unit'] == 's' else 'spp'}"
     lines = [f"Equal time ({budget} per run), {cfg['width']}x{cfg['height']}, max bounces {cfg['max_bounces']}, "
              f"{cfg['repeats']} repeats (medians), against a {ref['integrator']} reference "
-             f"({ref.get('spp', ref.get('seconds'))} {'spp' if 'spp' in ref else 's'}, seed {ref['seed']}). "
+             f"({ref.get('spp', ref.get('seconds'))} {'spp' if 'spp' in ref else 's'}, seed {ref['seed']})"
+             + "".join(f"; for {', '.join(s.split('.')[0] for s in o['scenes'])} a {o['integrator']} reference "
+                       f"({o.get('spp', o.get('seconds'))} {'spp' if 'spp' in o else 's'}, seed {o.get('seed', 1000000)})"
+                       for o in ref.get("override", [])) + ". "
              "Each cell: MSE, and in brackets the efficiency 1 / (MSE t) relative to the first label's; "
              "relMSE the same way. Written by experiments/photon_report.py from runs.csv.", ""]
     for sc in tb.ordered(r["scene"] for r in rows):

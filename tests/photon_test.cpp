@@ -425,29 +425,35 @@ TEST(Convergence, PmErrorFallsWithPhotonCount) {
 }
 
 // The least-squares slope of log RMSE (block means, `mask`) on log passes at
-// 16, 32, ..., 256 passes of one run of `integrator` (seed 5, independent
-// sampler: i.i.d. camera passes, as the slope's theory assumes) against `ref`.
+// 16, 32, ..., 256 passes of `integrator` (independent sampler: i.i.d. camera
+// passes, as the slope's theory assumes) against `ref`; the MSE at each pass
+// count is the mean over runs with `seeds` (default: one run, seed 5).
 double fittedSlope(const tb::Scene& scene, const char* integrator, const std::vector<std::string>& params,
-                   const std::vector<float>& ref, const std::vector<char>& mask, const std::string& what) {
+                   const std::vector<float>& ref, const std::vector<char>& mask, const std::string& what,
+                   const std::vector<uint64_t>& seeds = {5}, int64_t first = 16) {
     const tb::Camera camera(tb::CameraParams{}, kW, kH);
-    tb::RenderContext ctx{scene, camera, 5, {}, 5};
-    auto integ = tb::makeIntegrator(integrator, tb::ParamMap::fromStrings(params));
-    tb::RenderSettings settings;
-    settings.spp = 256;
-    settings.sampler = tb::SamplerKind::Independent;
-    std::vector<double> logN, logE;
-    tb::render(ctx, *integ, settings, [&](const tb::Film& film, int64_t spp, double) {
-        if (spp < 16 || (spp & (spp - 1))) return;
-        logN.push_back(std::log(double(spp)));
-        logE.push_back(std::log(rmse(film.image(0, spp), ref, mask)));
-    });
+    std::vector<double> logN, mse(5, 0.0), logE;
+    for (uint64_t seed : seeds) {
+        tb::RenderContext ctx{scene, camera, 5, {}, seed};
+        auto integ = tb::makeIntegrator(integrator, tb::ParamMap::fromStrings(params));
+        tb::RenderSettings settings;
+        settings.spp = int(first * 16);
+        settings.sampler = tb::SamplerKind::Independent;
+        size_t k = 0;
+        tb::render(ctx, *integ, settings, [&](const tb::Film& film, int64_t spp, double) {
+            if (spp < first || (spp & (spp - 1)) || k >= mse.size()) return;
+            if (seed == seeds[0]) logN.push_back(std::log(double(spp)));
+            mse[k++] += std::pow(rmse(film.image(0, spp), ref, mask), 2) / double(seeds.size());
+        });
+    }
     if (logN.size() != 5) return NAN;
+    for (double m : mse) logE.push_back(0.5 * std::log(m));
     const double mx = std::accumulate(logN.begin(), logN.end(), 0.0) / logN.size();
     const double my = std::accumulate(logE.begin(), logE.end(), 0.0) / logE.size();
     double sxy = 0, sxx = 0;
     for (size_t i = 0; i < logN.size(); ++i) sxy += (logN[i] - mx) * (logE[i] - my), sxx += (logN[i] - mx) * (logN[i] - mx);
     const double slope = sxy / sxx;
-    std::printf("%s RMSE at 16..256 passes:", what.c_str());
+    std::printf("%s RMSE at %lld..%lld passes:", what.c_str(), (long long)first, (long long)first * 16);
     for (double e : logE) std::printf(" %.5f", std::exp(e));
     std::printf("; slope %.3f\n", slope);
     return slope;
@@ -499,15 +505,24 @@ TEST(Convergence, VpmErrorSlopeMatchesTheory) {
 
 // vcm's and bpm's error on what is seen through scene5's glass sphere: the
 // floor and the caustic under the sphere, S D S paths for the eye, which only
-// merges sample well. With r_i^2 = r_1^2 i^(alpha - 1) (alpha = 0.75, the
-// default), the average of N passes has variance ~ N^-alpha and bias ~
-// N^(alpha - 1) (Georgiev et al. 2012, sec. 5), so the merged part's RMSE
-// falls as N^-0.375 .. N^-0.125 by which dominates, and the connected part's
-// (unbiased) as N^-0.5; the fitted slope at 16, 32, ..., 256 passes (seed 5)
-// must lie in [-0.6, -0.1]: that range with 0.1 either side for the noise of a
-// five-point fit. Reference: pt at 16384 spp (seed 1000), unbiased for these
-// paths (its BSDF samples reach the luminaire through the glass). The pixels:
-// those whose first hit, at the centre or a corner, is glass.
+// merges sample well. With r_i^2 = r_1^2 i^(alpha - 1) (alpha = 0.75), a merge's
+// variance per pass grows as 1 / r_i^2 and its bias falls as r_i^2, so on its
+// own its RMSE falls as N^-alpha/2 = N^-0.375 (variance) or N^(alpha-1) =
+// N^-0.25 (bias), whichever dominates (Georgiev et al. 2012, sec. 5; Knaus and
+// Zwicker 2011). Combined with connections (vcm) or with the camera reaching
+// the luminaire (bpm) under MIS, a pass's variance V_i is not stationary: eta
+// shrinks with r_i^2, weight moves from merges to the other strategies, and V_i
+// may fall as i^-g (0 <= g <= 1), which makes the average's RMSE fall as fast as
+// N^-(1+g)/2 before the merges' N^-0.375 takes over. So the fitted slope lies
+// between -1 and -0.25; with 0.1 either side for the noise of a five-point fit,
+// in [-1.1, -0.15]: the upper bound is what says the error keeps falling
+// (consistency). Measured: vcm -0.66, bpm -0.54 (16..256 passes), vcm -0.61,
+// bpm -0.51 (64..1024). The MSE at 16, 32, ..., 256 passes is averaged over
+// seeds 5, 6 and 7 (one run's is dominated by a few S D S outliers); vcm with
+// vmis=false (its scales are learnt in the first passes). Reference: pt at
+// 16384 spp (seed 1000), unbiased for these paths (its BSDF samples reach the
+// luminaire through the glass). The pixels: those whose first hit, at the
+// centre or a corner, is glass.
 TEST(Convergence, VcmThroughSphereErrorSlopeMatchesTheory) {
     const auto scene = tbtest::loadScene("scene5.geom");
     const std::vector<float> ref = renderImage(*scene, "pt", 16384, {}, 1000);
@@ -516,9 +531,13 @@ TEST(Convergence, VcmThroughSphereErrorSlopeMatchesTheory) {
     for (char& m : mask) m = !m, n += m;
     ASSERT_GT(n, 20) << "too few pixels see the sphere";
     for (const char* integrator : {"vcm", "bpm"}) {
-        const double slope = fittedSlope(*scene, integrator, {}, ref, mask, std::string("scene5 through the sphere ") + integrator);
-        EXPECT_LT(slope, -0.1) << integrator;
-        EXPECT_GT(slope, -0.6) << integrator;
+        // vcm with vmis=false: the variance-aware scales are learnt over the first 8 passes, so its passes are not i.i.d.
+        const std::vector<std::string> params = std::string(integrator) == "vcm" ? std::vector<std::string>{"vmis=false"}
+                                                                                 : std::vector<std::string>{};
+        const double slope =
+            fittedSlope(*scene, integrator, params, ref, mask, std::string("scene5 through the sphere ") + integrator, {5, 6, 7});
+        EXPECT_LT(slope, -0.15) << integrator;
+        EXPECT_GT(slope, -1.1) << integrator;
     }
 }
 
