@@ -234,6 +234,9 @@ struct AgreementCase {
 void PrintTo(const AgreementCase& c, std::ostream* os) { *os << c.scene << " " << c.integrator; }
 
 class Agreement : public testing::TestWithParam<AgreementCase> {};
+std::string agreementName(const testing::TestParamInfo<AgreementCase>& info) {
+    return info.param.scene.substr(0, info.param.scene.find('.')) + "_" + testName(info.param.integrator);
+}
 
 // A luminaire inside a glass sphere, in scene3's room: light paths start in
 // glass and refract out (importance: no 1/eta^2), camera paths refract in
@@ -350,10 +353,7 @@ INSTANTIATE_TEST_SUITE_P(Vcm, AgreesWithBdpt,
                                          AgreementCase{"scene3.geom", "vcm"}, AgreementCase{"scene5.geom", "vcm"},
                                          AgreementCase{"scene3.geom", "bpm"}, AgreementCase{"scene5.geom", "bpm"},
                                          AgreementCase{"scene5.geom", "vcm:merge=all"}),
-                         [](const auto& info) {
-                             return info.param.scene.substr(0, info.param.scene.find('.')) + "_" +
-                                    testName(info.param.integrator);
-                         });
+                         agreementName);
 
 // vcm sums each merge's light vertices in the map's order, which the photon
 // maps make the same for every index (photon_map.h): FLANN and the hashed
@@ -378,10 +378,7 @@ INSTANTIATE_TEST_SUITE_P(Samplers, Agreement,
                          testing::Values(AgreementCase{"scene5.geom", "pt@sobol"}, AgreementCase{"scene3.geom", "bdpt@sobol"},
                                          AgreementCase{"scene3.geom", "lt@sobol"}, AgreementCase{"scene3.geom", "pt@stratified"},
                                          AgreementCase{"scene3.geom", "bdpt@stratified"}),
-                         [](const auto& info) {
-                             return info.param.scene.substr(0, info.param.scene.find('.')) + "_" +
-                                    testName(info.param.integrator);
-                         });
+                         agreementName);
 // The emission choices where they matter: scene2's ceiling seen directly and in
 // the mirror, scene4's 0.1 m fixture seen edge-on.
 INSTANTIATE_TEST_SUITE_P(Emission, Agreement,
@@ -391,10 +388,7 @@ INSTANTIATE_TEST_SUITE_P(Emission, Agreement,
                                          AgreementCase{"scene4.geom", "lt:emission=footprint"},
                                          AgreementCase{"scene2.geom", "lt:emission=camera"},
                                          AgreementCase{"scene4.geom", "bdpt:vmis=false"}),
-                         [](const auto& info) {
-                             return info.param.scene.substr(0, info.param.scene.find('.')) + "_" +
-                                    testName(info.param.integrator);
-                         });
+                         agreementName);
 
 // lt with a camera ray sees luminaires through mirrors (L S E, which no splat
 // samples): with one level of reflection, a pixel whose probe rays all meet

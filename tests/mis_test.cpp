@@ -36,30 +36,46 @@ std::string glassMirrorRoom() {
            "s -1.0 1.0 0.9 0.6 s 0.9\n";
 }
 
-void checkScene(const tb::Scene& scene, bool specular, int maxBounces, int paths) {
-    const tb::Camera camera(tb::CameraParams{}, 64, 48);
-    const tb::RenderContext ctx{scene, camera, maxBounces, {}, 99};
+// Paths k = 0 .. paths-1: a camera subpath through a random point of a 64 x 48
+// image and a light subpath, from RNG stream k of the context's seed; for
+// every connection (s, t) of at least minVertices vertices that bdpt would
+// weigh (a strategy, non-zero unweighted contribution), fn(k, cam, light, s,
+// t, rng); fn returns false to stop.
+template <class Fn>
+void forEachConnection(const tb::RenderContext& ctx, bool specular, int paths, int minVertices, Fn&& fn) {
     tb::Subpath cam, light;
-    tb::PathDensities inc, ref;
-    int checked = 0, withDelta = 0;
-    const int maxV = maxBounces + 2;
+    const int maxV = ctx.maxBounces + 2;
     for (int k = 0; k < paths; ++k) {
-        tb::Sampler rng(tb::SamplerKind::Independent, 99, uint64_t(k), 0);
+        tb::Sampler rng(tb::SamplerKind::Independent, ctx.seed, uint64_t(k), 0);
         const float x = rng.rng().uniform() * 64, y = rng.rng().uniform() * 48;
         tb::cameraSubpath(ctx, x, y, rng, maxV, specular, cam);
         tb::lightSubpath(ctx, rng, maxV - 1, specular, light);
         for (int t = 1; t <= cam.size; ++t)
             for (int s = 0; s <= light.size; ++s) {
                 const int n = s + t;
-                if (n < 2 || n > maxV || (s == 0 && t == 1)) continue;
+                if (n < std::max(2, minVertices) || n > maxV) continue;
                 if (s == 0 && !cam.v[t - 1].material->isEmissive()) continue;
                 if (s > 0 && (light.v[s - 1].delta || (t > 1 && cam.v[t - 1].delta))) continue;  // not a strategy
                 const float value = t == 1 ? tb::connectToCamera(ctx, light, s).value
                                            : tb::connectContribution(ctx, light, s, cam, t);
                 if (!(value > 0)) continue;
+                if (!fn(k, cam, light, s, t, rng)) return;
+            }
+    }
+}
+
+void checkScene(const tb::Scene& scene, bool specular, int maxBounces, int paths) {
+    const tb::Camera camera(tb::CameraParams{}, 64, 48);
+    const tb::RenderContext ctx{scene, camera, maxBounces, {}, 99};
+    tb::PathDensities inc, ref;
+    int checked = 0, withDelta = 0;
+    forEachConnection(ctx, specular, paths, 2, [&](int k, const tb::Subpath& cam, const tb::Subpath& light, int s, int t,
+                                                    tb::Sampler& rng) {
+                const int n = s + t;
                 tb::connectionDensities(ctx, light, s, cam, t, inc);
                 tb::recomputeDensities(ctx, light, s, cam, t, ref);
-                ASSERT_EQ(inc.n, ref.n);
+                EXPECT_EQ(inc.n, ref.n);
+                if (inc.n != ref.n) return false;
                 bool anyDelta = false;
                 for (int i = 0; i < n; ++i) {
                     EXPECT_EQ(inc.delta[i], ref.delta[i]) << "vertex " << i << " of (s,t)=(" << s << "," << t << ")";
@@ -104,9 +120,9 @@ void checkScene(const tb::Scene& scene, bool specular, int maxBounces, int paths
                 EXPECT_GT(p[s], 0.0) << "the sampled strategy has zero density";
                 EXPECT_TRUE(tb::strategyValid(ref, s));
                 ++checked;
-                if (::testing::Test::HasFailure()) return;
-            }
-    }
+                return !::testing::Test::HasFailure();
+    });
+    if (::testing::Test::HasFailure()) return;
     EXPECT_GT(checked, 1000) << "too few connections exercised";
     if (specular) {
         EXPECT_GT(withDelta, 100) << "too few paths through mirrors or glass";
@@ -404,23 +420,11 @@ void forgetAcrossTheJoin(tb::Subpath& sp) {
 void checkVcmWeights(const tb::Scene& scene, bool specular, int maxBounces, int paths) {
     const tb::Camera camera(tb::CameraParams{}, 64, 48);
     const tb::RenderContext ctx{scene, camera, maxBounces, {}, 77};
-    tb::Subpath cam, light;
     tb::PathDensities ref;
-    const int maxV = maxBounces + 2;
     int checked = 0, merges = 0, withDelta = 0;
-    for (int k = 0; k < paths; ++k) {
-        tb::Sampler rng(tb::SamplerKind::Independent, 77, uint64_t(k), 0);
-        const float x = rng.rng().uniform() * 64, y = rng.rng().uniform() * 48;
-        tb::cameraSubpath(ctx, x, y, rng, maxV, specular, cam);
-        tb::lightSubpath(ctx, rng, maxV - 1, specular, light);
-        for (int t = 1; t <= cam.size; ++t)
-            for (int s = 0; s <= light.size; ++s) {
+    forEachConnection(ctx, specular, paths, 3, [&](int k, const tb::Subpath& cam, const tb::Subpath& light, int s, int t,
+                                                    tb::Sampler& rng) {
                 const int n = s + t;
-                if (n < 3 || n > maxV || (s == 0 && !cam.v[t - 1].material->isEmissive())) continue;
-                if (s > 0 && (light.v[s - 1].delta || (t > 1 && cam.v[t - 1].delta))) continue;
-                const float value = t == 1 ? tb::connectToCamera(ctx, light, s).value
-                                           : tb::connectContribution(ctx, light, s, cam, t);
-                if (!(value > 0)) continue;
                 tb::recomputeDensities(ctx, light, s, cam, t, ref);
                 std::vector<const tb::PathVertex*> xs(n);
                 for (int i = 0; i < n; ++i) xs[i] = i < s ? &light.v[i] : &cam.v[n - 1 - i];
@@ -513,9 +517,9 @@ void checkVcmWeights(const tb::Scene& scene, bool specular, int maxBounces, int 
                             EXPECT_NEAR(csum, 1.0, 2e-4) << "scaled " << what;
                         }
                 ++checked;
-                if (::testing::Test::HasFailure()) return;
-            }
-    }
+                return !::testing::Test::HasFailure();
+    });
+    if (::testing::Test::HasFailure()) return;
     EXPECT_GT(checked, 500) << "too few paths exercised";
     EXPECT_GT(merges, 1000) << "too few merges exercised";
     if (specular) {
