@@ -1,6 +1,7 @@
 #!/usr/bin/python3
-"""Photon mapping at equal time, from an experiment folder of
-experiments/configs/photon_equal_time.toml or photon_media.toml: per scene and
+"""Photon mapping and vcm at equal time, from an experiment folder of
+experiments/configs/photon_equal_time.toml, photon_media.toml or
+vcm_equal_time.toml: per scene and
 label at the ladder's largest budget, medians over repeats of the passes, the
 wall time, and MSE and relMSE over the whole image and its hard pixels, with
 each efficiency 1 / (MSE t) relative to pt's (the first label).
@@ -35,6 +36,7 @@ def main():
                        for o in ref.get("override", [])) + ". "
              "Each cell: MSE, and in brackets the efficiency 1 / (MSE t) relative to the first label's; "
              "relMSE the same way. Written by experiments/photon_report.py from runs.csv.", ""]
+    versus = []  # vcm against the better of bdpt and ppm, per scene and column (when all three ran)
     for sc in tb.ordered(r["scene"] for r in rows):
         sr = [r for r in rows if r["scene"] == sc]
         labels = tb.ordered(r["label"] for r in sr)
@@ -60,12 +62,26 @@ def main():
                     eff = (b[which] * base[1]) / (e[which] * t) if e[which] > 0 and t > 0 else math.nan
                     cells.append(f"{tb.fmt(e[which])} ({tb.fmt(eff, '.2f')}x)")
             body.append([label, f"{spp:.0f}", f"{t:.1f}"] + cells[:len(cols)] + cells[len(cols):])
+        if all(k in stats for k in ("vcm", "bdpt", "ppm")):
+            def efficiency(label, i, which):
+                e, t = stats[label][2][i][which], stats[label][1]
+                return 1 / (e * t) if e > 0 and t > 0 else math.nan
+            for i, (n, _, _) in enumerate(cols):
+                versus.append((sc, n, [efficiency("vcm", i, w) / max(efficiency("bdpt", i, w), efficiency("ppm", i, w))
+                                       for w in (0, 1)],
+                               ["bdpt" if efficiency("bdpt", i, w) >= efficiency("ppm", i, w) else "ppm" for w in (0, 1)]))
         pix = ", ".join(f"{n} {sum(sr[0]['pixels_' + c] for c in cl):.0f}" for n, cl, _ in cols)
         lines += [f"### {sc}", ""]
         lines += tb.md_table(header, body)
         lines += ["", f"Pixels: {pix}; the reference's own variance (its MSE floor): {tb.fmt(sr[0]['ref_variance'])} over "
                       f"the image, {tb.fmt(sr[0]['ref_variance_indirect'])} over the pixels that see no luminaire "
                       "nor lie beside one.", ""]
+    if versus:
+        lines += ["### vcm against the better of bdpt and ppm", "",
+                  "Efficiency 1 / (MSE t) of vcm over the better of bdpt's and ppm's (named), by MSE and by relMSE.", ""]
+        lines += tb.md_table(["scene", "pixels", "by MSE", "by relMSE"],
+                             [[sc.split(".")[0], n, f"{v[0]:.2f}x ({b[0]})", f"{v[1]:.2f}x ({b[1]})"] for sc, n, v, b in versus])
+        lines += [""]
     tb.write_report(os.path.join(d, "report.md"), lines)
 
 

@@ -35,10 +35,10 @@ std::vector<IntegratorInfo>& table() {
          progressivePhotonMapperParams(), makeProgressivePhotonMapper, {}},
         {"vpm", "volumetric photon mapping (Jensen-Christensen): surface + volume FLANN maps",
          "Jensen and Christensen 1998", volumetricPhotonMapperParams(), makeVolumetricPhotonMapper, {.media = true}},
-        {"vcm", "vertex connection and merging: bdpt's connections + photon merging under one MIS, shrinking radius",
-         "Georgiev, Krivanek, Davidovic and Slusallek 2012; Hachisuka, Pantaleoni and Jensen 2012", vcmParams(), makeVcm, {}},
-        {"bpm", "bidirectional photon mapping: vcm's merges alone (and the camera reaching a luminaire)",
-         "Vorba 2011; Georgiev et al. 2012", bpmParams(), makeBpm, {}},
+        {"vcm", "vertex connection and merging: bdpt's connections and photon merging under one MIS",
+         "Georgiev et al. 2012; Hachisuka et al. 2012", vcmParams(), makeVcm, {}},
+        {"bpm", "bidirectional photon mapping: vcm's merges alone", "Vorba 2011; Georgiev et al. 2012", bpmParams(),
+         makeBpm, {}},
     };
     return t;
 }

@@ -234,6 +234,26 @@ struct AgreementCase {
 void PrintTo(const AgreementCase& c, std::ostream* os) { *os << c.scene << " " << c.integrator; }
 
 class Agreement : public testing::TestWithParam<AgreementCase> {};
+
+// Each block's difference within the Bonferroni z (alpha 1e-3 per pair) of
+// se = sqrt(se_ref^2 + (f se_b)^2), and the image mean the same way; prints the worst block's z.
+void expectAgreement(const BlockImage& b, const BlockImage& ref, double f, const std::string& what, const char* refName) {
+    int m = 0;
+    for (int p : b.pixels) m += p > 0;
+    const double z = tbtest::bonferroniZ(kAlpha, m + 1);
+    double worst = 0;
+    for (size_t k = 0; k < b.mean.size(); ++k) {
+        if (b.pixels[k] == 0) continue;
+        const double se = std::hypot(ref.stderr_[k], f * b.stderr_[k]);
+        worst = std::max(worst, std::fabs(b.mean[k] - ref.mean[k]) / se);
+        EXPECT_LE(std::fabs(b.mean[k] - ref.mean[k]), z * se)
+            << what << " block " << k << ": " << b.mean[k] << " vs " << refName << " " << ref.mean[k] << " se " << se;
+    }
+    std::printf("%s: worst block z %.2f (bound %.2f), image %.5f vs %s %.5f\n", what.c_str(), worst, z, b.imageMean, refName,
+                ref.imageMean);
+    EXPECT_LE(std::fabs(b.imageMean - ref.imageMean), z * std::hypot(ref.imageStderr, f * b.imageStderr))
+        << what << " image mean " << b.imageMean << " vs " << refName << " " << ref.imageMean;
+}
 std::string agreementName(const testing::TestParamInfo<AgreementCase>& info) {
     return info.param.scene.substr(0, info.param.scene.find('.')) + "_" + testName(info.param.integrator);
 }
@@ -275,18 +295,7 @@ TEST_P(Agreement, ConvergesToPathTracer) {
     // fails. (The image mean itself may be noisy where a small luminaire is seen.)
     ASSERT_LT(medianRelativeStderr(ref), 0.01) << "reference too noisy";
     ASSERT_LT(medianRelativeStderr(b), 0.01) << c.integrator << " too noisy";
-    int m = 0;
-    for (int p : b.pixels) m += p > 0;
-    const double z = tbtest::bonferroniZ(kAlpha, m + 1);
-    const double f = samplerSeFactor(c.integrator);
-    for (size_t k = 0; k < b.mean.size(); ++k) {
-        if (b.pixels[k] == 0) continue;
-        const double se = std::hypot(ref.stderr_[k], f * b.stderr_[k]);
-        EXPECT_LE(std::fabs(b.mean[k] - ref.mean[k]), z * se)
-            << c.scene << " " << c.integrator << " block " << k << ": " << b.mean[k] << " vs pt " << ref.mean[k] << " se " << se;
-    }
-    EXPECT_LE(std::fabs(b.imageMean - ref.imageMean), z * std::hypot(ref.imageStderr, f * b.imageStderr))
-        << c.scene << " " << c.integrator << " image mean " << b.imageMean << " vs pt " << ref.imageMean;
+    expectAgreement(b, ref, samplerSeFactor(c.integrator), c.scene + " " + c.integrator, "pt");
 }
 
 INSTANTIATE_TEST_SUITE_P(Scenes, Agreement,
@@ -301,7 +310,10 @@ INSTANTIATE_TEST_SUITE_P(Scenes, Agreement,
                                          AgreementCase{"scene2.geom", "bdpt"}, AgreementCase{"scene2.geom", "lt"},
                                          AgreementCase{"scene5.geom", "bdpt"}, AgreementCase{"scene5.geom", "lt"},
                                          AgreementCase{"scene6.geom", "bdpt"}, AgreementCase{"scene6.geom", "lt"},
-                                         AgreementCase{"glass-lamp", "bdpt"}, AgreementCase{"glass-lamp", "lt"}),
+                                         AgreementCase{"glass-lamp", "bdpt"}, AgreementCase{"glass-lamp", "lt"},
+                                         // vcm's merges and connections with light starting inside glass (merging's
+                                         // edge bias is below this test's resolution, as in AgreesWithBdpt).
+                                         AgreementCase{"glass-lamp", "vcm"}),
                          [](const auto& info) {
                              std::string s = info.param.scene.substr(0, info.param.scene.find('.'));
                              if (s == "glass-lamp") s = "glassLamp";
@@ -332,21 +344,7 @@ TEST_P(AgreesWithBdpt, PerBlock) {
     const BlockImage b = tbtest::renderBlocks(*scene, rs);
     ASSERT_LT(medianRelativeStderr(ref), 0.01) << "reference too noisy";
     ASSERT_LT(medianRelativeStderr(b), 0.01) << c.integrator << " too noisy";
-    int m = 0;
-    for (int p : b.pixels) m += p > 0;
-    const double z = tbtest::bonferroniZ(kAlpha, m + 1);
-    double worst = 0;
-    for (size_t k = 0; k < b.mean.size(); ++k) {
-        if (b.pixels[k] == 0) continue;
-        const double se = std::hypot(ref.stderr_[k], b.stderr_[k]);
-        worst = std::max(worst, std::fabs(b.mean[k] - ref.mean[k]) / se);
-        EXPECT_LE(std::fabs(b.mean[k] - ref.mean[k]), z * se)
-            << c.scene << " " << c.integrator << " block " << k << ": " << b.mean[k] << " vs bdpt " << ref.mean[k] << " se " << se;
-    }
-    std::printf("%s %s: worst block z %.2f (bound %.2f), image %.5f vs bdpt %.5f\n", c.scene.c_str(), c.integrator.c_str(),
-                worst, z, b.imageMean, ref.imageMean);
-    EXPECT_LE(std::fabs(b.imageMean - ref.imageMean), z * std::hypot(ref.imageStderr, b.imageStderr))
-        << c.scene << " " << c.integrator << " image mean " << b.imageMean << " vs bdpt " << ref.imageMean;
+    expectAgreement(b, ref, 1.0, c.scene + " " + c.integrator, "bdpt");
 }
 INSTANTIATE_TEST_SUITE_P(Vcm, AgreesWithBdpt,
                          testing::Values(AgreementCase{"scene3.geom", "vcm:mode=vc"}, AgreementCase{"scene5.geom", "vcm:mode=vc"},

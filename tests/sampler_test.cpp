@@ -88,12 +88,12 @@ const std::vector<Golden> kGolden = {
     {"scene3.geom", "bdpt", {"vmis=false"}, 0x4c2b65d02c0026ccull, 0x5241fbee4d7d4599ull, 0xb080b1d021e169a4ull},
     {"scene3.geom", "lt", {}, 0x7f83ddf273747480ull, 0x6695ad24b452d8e5ull, 0x3a5d7a2e72cd271eull},
     {"scene3.geom", "pm", {"photons=2000", "caustic_photons=2000"}, 0xb2c6a66a48e693b9ull, 0x079f41e85f710b76ull, 0x72983b2b3c68089dull},
-    {"scene3.geom", "ppm", {"photons_per_pass=2000", "estimate=photons"}, 0, 0x6729becb1ce34ae2ull, 0xc5d30c288dfb1654ull},
+    {"scene3.geom", "ppm", {"photons_per_pass=2000", "estimate=photons"}, 0x3f9e1f67c32f538bull, 0x6729becb1ce34ae2ull, 0xc5d30c288dfb1654ull},
     {"scene5.geom", "pt", {}, 0x68a47aa07970ab4bull, 0xdca43628224dda5bull, 0x6ad6c8360281c984ull},
     {"scene5.geom", "bdpt", {"vmis=false"}, 0xad7598ac28c6681eull, 0xbb84f30b2a19facdull, 0xe24d5446d834c6e2ull},
     {"scene5.geom", "lt", {}, 0x0a0ebb2a52a45449ull, 0x42708f40f684b5e8ull, 0x36f2fbc2c0fea5d0ull},
     {"scene5.geom", "pm", {"photons=2000", "caustic_photons=2000"}, 0x7c572073044f77f6ull, 0xb1341d07cf031b3bull, 0xe8dfd80aa21c69c0ull},
-    {"scene5.geom", "ppm", {"photons_per_pass=2000", "estimate=photons"}, 0, 0xe8a6ca51be3d0d38ull, 0xe93a64f3978dcb96ull},
+    {"scene5.geom", "ppm", {"photons_per_pass=2000", "estimate=photons"}, 0x652b3654d5d3326eull, 0xe8a6ca51be3d0d38ull, 0xe93a64f3978dcb96ull},
     {"cloud_small.geom", "pt", {"rr=true"}, 0x7821acf4a5abc9c9ull, 0x8d9121ade57fccd3ull, 0x4de80d2a0f829571ull},
     {"cloud_small.geom", "pt", {"majorant=global"}, 0x0c7da161a4a7cab1ull, 0x9807f1b6632ac052ull, 0xda77fc487f7fdb98ull},
     {"scene5.geom", "bdpt", {"emission=veach", "vmis=false"}, 0xfb800f0aa09a38efull, 0xe840d433606c59f9ull, 0x9926ac18cb2a832cull},
@@ -108,10 +108,14 @@ const std::vector<Golden> kGolden = {
     {"scene8.geom", "pt", {"light_sampler=power"}, 0x40be6c9f01b4cae4ull, 0xa4db5ecd265b2f27ull, 0x5b4894199c5f29fdull},
     {"cloud_small.geom", "vpm", {"photons=2000", "volume_photons=2000"}, 0x6a82f8169bf83401ull, 0x21e378f32b7ce5a2ull, 0xdbe8053ec40cb513ull},
     // The guide's example (integrators/README.md), recorded when it was added.
-    {"scene5.geom", "ptmis", {}, 0, 0x3be3514dff216df0ull, 0x124e322044ad5015ull},
+    {"scene5.geom", "ptmis", {}, 0xb551935069f10f6dull, 0x3be3514dff216df0ull, 0x124e322044ad5015ull},
     // ppm's final gathering (its default) and vpm's beam estimate, recorded when they were added.
-    {"scene5.geom", "ppm", {"photons_per_pass=2000"}, 0, 0x39542a351079cbd3ull, 0x81f3bcc24ba6ae8eull},
-    {"cloud_small.geom", "vpm", {"photons=2000", "volume_photons=2000", "radius=shrinking", "estimator=beam"}, 0, 0x39334903e064843eull, 0xddf7d4f05dd04ab2ull},
+    {"scene5.geom", "ppm", {"photons_per_pass=2000"}, 0x32f6d58d5d4fdebcull, 0x39542a351079cbd3ull, 0x81f3bcc24ba6ae8eull},
+    {"cloud_small.geom", "vpm", {"photons=2000", "volume_photons=2000", "radius=shrinking", "estimator=beam"}, 0xd15067d4d0ba0fbfull, 0x39334903e064843eull, 0xddf7d4f05dd04ab2ull},
+    // vcm (connections, merges at the first hit, vmis) and bpm, recorded when they were added.
+    // (AVX2 column by TESTBED_EMBREE_CONFIG=isa=avx2 on an AVX-512 machine, which reproduces the AVX2 column of every other row.)
+    {"scene5.geom", "vcm", {}, 0x900756ad937c450cull, 0x329aa694f3a5a124ull, 0xa633fa0c3fc379d0ull},
+    {"scene5.geom", "bpm", {}, 0xd6d84b0fbb8d96d8ull, 0x3d42a2e94c1597eaull, 0x2fa87d85e37ddf75ull},
 };
 
 // Sets an environment variable for its lifetime (restores the old value).
