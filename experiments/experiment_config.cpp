@@ -241,6 +241,11 @@ ExperimentConfig parseExperimentConfig(const std::string& text, const std::strin
         const toml::node* n = r.require("reference", "a table: integrator, params, spp or seconds, seed");
         Reader rr(r.table(n, "reference"), fileName, "reference");
         readReference(rr, n, c.reference);
+        if (auto m = rr.get("precision")) {
+            const std::string v = rr.string(m, "precision", true);
+            if (v != "mark" && v != "fail") rr.fail(m, "precision", "expected \"mark\" or \"fail\", got \"" + v + "\"");
+            c.failImprecise = v == "fail";
+        }
         if (const toml::node* on = rr.get("override")) {
             const toml::array* a = on->as_array();
             if (!a || a->empty() || !a->is_array_of_tables())

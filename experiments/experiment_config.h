@@ -65,6 +65,11 @@ struct ExperimentConfig {
     // Scenes whose best reference method is another ([[reference.override]]
     // in [reference]: scenes, integrator, params, spp or seconds, seed, sampler).
     std::vector<ReferenceSpec> referenceOverrides;
+    // The precision rule (harness.cpp): a reference whose variance over a
+    // scene's pixels (or a class of them) exceeds 0.1 x the smallest MSE it
+    // ranks there is marked in precision.csv; with `precision = "fail"` in
+    // [reference] the study then fails.
+    bool failImprecise = false;
     std::optional<QuickOverrides> quick;
     // The reference of a scene (as the config writes it).
     const ReferenceSpec& referenceFor(const std::string& scene) const {

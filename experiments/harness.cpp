@@ -427,6 +427,7 @@ struct SceneTruth {
     // The reference's own noise: E (x - ref)^2 = MSE against the truth + Var(ref),
     // so its per-pixel variance is the floor under every mse of this scene.
     double refVar = 0, refVarIndirect = 0;
+    std::array<double, kPixelClassCount> refVarClass{};  // per class (NaN: no pixels)
 };
 
 SceneTruth sceneTruth(const Plan& p, const SceneEntry& s, const std::string& out, const std::atomic<bool>* cancel, bool quiet) {
@@ -442,8 +443,11 @@ SceneTruth sceneTruth(const Plan& p, const SceneEntry& s, const std::string& out
     int64_t m = 0;
     for (size_t i = 0; i < n; ++i) {
         t.refVar += rv.pixels[i];
+        t.refVarClass[static_cast<int>(t.classes.cls[i])] += rv.pixels[i];
         if (isIndirect(t.classes.cls[i])) t.refVarIndirect += rv.pixels[i], ++m;
     }
+    for (int c = 0; c < kPixelClassCount; ++c)
+        t.refVarClass[c] = t.classes.count[c] > 0 ? t.refVarClass[c] / double(t.classes.count[c]) : std::nan("");
     t.refVar /= double(n);
     t.refVarIndirect = m ? t.refVarIndirect / double(m) : std::nan("");
     return t;
@@ -596,11 +600,51 @@ std::string csvRow(const Row& row) {
     return csvLine(cells);
 }
 
+// The smallest MSE of a scene's rows, over the image and per class: what its
+// reference must be precise against.
+struct SmallestMse {
+    double image = INFINITY;
+    std::array<double, kPixelClassCount> cls;
+    SmallestMse() { cls.fill(INFINITY); }
+    void add(const ErrorStats& e) {
+        image = std::min(image, e.mse);
+        for (int c = 0; c < kPixelClassCount; ++c)
+            if (e.mseClass[c] == e.mseClass[c]) cls[c] = std::min(cls[c], e.mseClass[c]);
+    }
+};
+
+// The precision rule: a reference ranks figures only where its own variance
+// is at most kPrecisionRatio of the smallest MSE measured against it (MSE =
+// the error against the truth + the reference's variance, so the ratio says
+// how much of the best figure is the reference's noise). One line of
+// precision.csv per scene and pixel set; the imprecise ones go to `failed`.
+// Classes of fewer than kPrecisionMinPixels pixels are listed but exempt
+// (precise = n/a): a handful of pixels estimates neither number.
+constexpr double kPrecisionRatio = 0.1;
+constexpr int64_t kPrecisionMinPixels = 32;
+std::string precisionRows(const SceneEntry& s, const SceneTruth& t, const SmallestMse& m, std::vector<std::string>& failed) {
+    std::string rows;
+    auto line = [&](const std::string& what, double refVar, double smallest, int64_t pixels) {
+        const double ratio = smallest > 0 ? refVar / smallest : INFINITY;
+        const bool judged = pixels >= kPrecisionMinPixels, precise = ratio <= kPrecisionRatio;
+        rows += csvLine({s.stem, what, std::to_string(pixels), num(refVar), num(smallest), num(ratio),
+                         judged ? (precise ? "1" : "0") : "n/a"});
+        if (judged && !precise) failed.push_back(s.stem + " " + what + " (ratio " + num(ratio) + ")");
+    };
+    int64_t all = 0;
+    for (int c = 0; c < kPixelClassCount; ++c) all += t.classes.count[c];
+    line("image", t.refVar, m.image, all);
+    for (int c = kPixelClassCount - 1; c >= 0; --c)
+        if (t.classes.count[c] > 0) line(kPixelClassNames[c], t.refVarClass[c], m.cls[c], t.classes.count[c]);
+    return rows;
+}
+
 // The rows of one (scene, label, budget): one per repeat.
-std::string groupRows(const Plan& p, const SceneEntry& s, size_t b, const Group& g, const SceneTruth& t) {
+std::string groupRows(const Plan& p, const SceneEntry& s, size_t b, const Group& g, const SceneTruth& t, SmallestMse& smallest) {
     std::string rows;
     for (size_t k = 0; k < g.runs.size(); ++k) {
         const ErrorStats e = errorOf(g.images[k], t.ref.pixels, t.classes);
+        smallest.add(e);
         double mean = 0;
         for (float v : g.images[k]) mean += v;
         mean /= double(g.images[k].size());
@@ -626,20 +670,33 @@ void finish(const Plan& p, const std::string& out, const std::atomic<bool>* canc
     const ExperimentConfig& c = p.cfg;
     std::map<std::string, json> records = readRecords(p, out);
     std::string csv = csvHeader();
+    std::string precision = "scene,pixels,count,ref_variance,smallest_mse,ratio,precise\n";
+    std::vector<std::string> imprecise;
     for (const SceneEntry& s : p.scenes) {
         const SceneTruth truth = sceneTruth(p, s, out, cancel, quiet);
+        SmallestMse smallest;
         for (const LabelSpec& l : c.labels)
             for (size_t b = 0; b < c.budget.values.size(); ++b) {
                 Group g = readGroup(p, s, l, b, records, out, truth.ref.pixels.size());
                 if (g.runs.empty()) continue;  // a label limited to other scenes
                 overRepeats(g, truth);
                 writeGroupImages(p, s, l, b, g, out);
-                csv += groupRows(p, s, b, g, truth);
+                csv += groupRows(p, s, b, g, truth, smallest);
             }
+        precision += precisionRows(s, truth, smallest, imprecise);
     }
     writeTextFile(out + "/runs.csv", csv);
+    writeTextFile(out + "/precision.csv", precision);
     if (!quiet) std::fprintf(stderr, "wrote %s/runs.csv (%zu runs x %zu budgets)\n", out.c_str(), p.runs.size(), c.budget.values.size());
     plotAndSummarise(out, quiet);
+    if (!imprecise.empty()) {
+        std::string list;
+        for (const auto& f : imprecise) list += (list.empty() ? "" : "; ") + f;
+        const std::string msg = "the reference is not precise enough (its variance above " + num(kPrecisionRatio) +
+                                " x the smallest MSE it ranks) for: " + list + " (precision.csv; render a longer reference)";
+        if (c.failImprecise) throw std::runtime_error(out + ": " + msg);
+        if (!quiet) std::fprintf(stderr, "note: %s\n", msg.c_str());
+    }
 }
 
 std::string defaultOut(const Plan& p) { return "results/" + p.cfg.name + (p.quick ? "_quick" : ""); }

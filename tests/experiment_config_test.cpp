@@ -218,6 +218,8 @@ INSTANTIATE_TEST_SUITE_P(
              {"cfg.toml:30:", "integrators[1].sampler: unknown sampler 'halton' (valid: independent, stratified, sobol)"}},
         Case{"reference sampler", edit("seconds = 2.5", "seconds = 2.5\nsampler = \"zsobol\""),
              {"reference.sampler: unknown sampler 'zsobol'"}},
+        Case{"reference precision", edit("seconds = 2.5", "seconds = 2.5\nprecision = \"strict\""),
+             {"reference.precision: expected \"mark\" or \"fail\", got \"strict\""}},
         Case{"top-level sampler", edit("threads", "sampler = 3\nthreads"), {"sampler: expected a string, got 3"}},
         Case{"label scenes", edit("scenes = [\"scene7.geom\"]\n", "scenes = [\"scene9.geom\"]\n"),
              {"cfg.toml:31:", "integrators[1].scenes: expected scenes of the top-level 'scenes', \"scene9.geom\" is not one"}},

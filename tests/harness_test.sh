@@ -184,6 +184,38 @@ sed -i 's/^spp = 64/spp = 32/' stale/stale.toml
 check grep -q 'is stale (changed: spp): re-rendering' stale4.log
 check grep -q ': 0 runs rendered, 1 finished runs skipped' stale4.log
 
+# 6b. The precision rule: a reference whose variance exceeds 0.1 x the smallest
+# MSE it ranks (per scene, over the image and per class of >= 32 pixels) is
+# marked in precision.csv, and with precision = "fail" the study fails. bdpt
+# judged by bdpt at 1024 spp (ratio ~ 16 / 1024 over the image at 16 spp)
+# passes; the same at 16 spp (ratio ~ 1) fails.
+cat > precise.toml <<EOF
+name = "precise"
+scenes = ["scene3.geom"]
+width = 48
+height = 36
+repeats = 2
+sampler = "independent"
+[budget]
+spp = [4, 16]
+[reference]
+integrator = "bdpt"
+spp = 1024
+precision = "fail"
+[[integrators]]
+label = "bdpt"
+integrator = "bdpt"
+EOF
+sed -e 's/^spp = 1024/spp = 16/' -e 's/name = "precise"/name = "imprecise"/' precise.toml > imprecise.toml
+"$TB" --experiment precise.toml --out precise -q > precise.log 2>&1
+check test $? -eq 0
+check grep -q '^scene3,image,1728,.*,1$' precise/precision.csv
+"$TB" --experiment imprecise.toml --out imprecise -q > imprecise.log 2>&1
+check test $? -eq 1
+check grep -q 'the reference is not precise enough .* for: scene3 image' imprecise.log
+check grep -q '^scene3,image,1728,.*,0$' imprecise/precision.csv
+check test -s imprecise/runs.csv  # the figures are kept, marked
+
 # 7. Bad input: a clear error, non-zero exit, nothing written.
 printf 'name = "bad"\nscenes = ["scene4.geom"]\nwidth = "wide"\n' > bad.toml
 "$TB" --experiment bad.toml --out badout > bad.log 2>&1
