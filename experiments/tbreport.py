@@ -237,6 +237,20 @@ def interleaved(jobs, seed):
     return jobs
 
 
+def bootstrap_interval(values, stat=statistics.fmean, level=0.95, resamples=2000, seed=1):
+    """Percentile bootstrap (Efron and Tibshirani 1993, ch. 13) of stat over VALUES, the
+    repeats of one measurement: (low, high) at LEVEL, from RESAMPLES resamples with
+    replacement drawn by random.Random(seed). Fewer than 2 values: (nan, nan)."""
+    v = list(values)
+    if len(v) < 2:
+        return math.nan, math.nan
+    rng = random.Random(seed)
+    stats = sorted(stat([v[rng.randrange(len(v))] for _ in v]) for _ in range(resamples))
+    lo = stats[int(math.floor((1 - level) / 2 * (resamples - 1)))]
+    hi = stats[int(math.ceil((1 + level) / 2 * (resamples - 1)))]
+    return lo, hi
+
+
 def median(values):
     v = [x for x in values if not (isinstance(x, float) and math.isnan(x))]
     return statistics.median(v) if v else math.nan

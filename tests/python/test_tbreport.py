@@ -1,0 +1,36 @@
+"""experiments/tbreport.py's statistics.
+
+The bootstrap interval's coverage: for 1000 synthetic sets of 50 values
+from N(3, 2^2) (random.Random(7)), the 95% percentile-bootstrap interval of
+the mean must contain 3 in 95% of sets. The percentile bootstrap of a mean
+of n values undercovers by about (1 - (n-1)/n)-order terms (0.94 at n = 50),
+so the tolerance is the binomial standard error of 1000 sets,
+sqrt(0.95 0.05 / 1000) = 0.0069, times 4, plus 0.01 for that known bias:
+the rate must lie in [0.912, 0.988]. An interval at the wrong level (80%)
+covers about 0.80 and fails."""
+import os
+import random
+import sys
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "experiments"))
+import tbreport as tb  # noqa: E402
+
+
+def coverage(level, sets=1000, n=50, seed=7):
+    rng = random.Random(seed)
+    hits = 0
+    for k in range(sets):
+        v = [rng.gauss(3.0, 2.0) for _ in range(n)]
+        lo, hi = tb.bootstrap_interval(v, level=level, resamples=400, seed=k)
+        hits += lo <= 3.0 <= hi
+    return hits / sets
+
+
+def test_bootstrap_interval_covers_at_its_nominal_rate():
+    rate = coverage(0.95)
+    assert 0.95 - 4 * 0.0069 - 0.01 <= rate <= 0.95 + 4 * 0.0069 + 0.01, rate
+
+
+def test_bootstrap_interval_of_too_few_values_is_undefined():
+    lo, hi = tb.bootstrap_interval([1.0])
+    assert lo != lo and hi != hi  # nan
