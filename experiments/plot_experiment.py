@@ -159,7 +159,10 @@ def main():
              f"Budgets {', '.join(f'{b:g}' for b in budgets)} {unit}; {repeats} repeats; medians over repeats. "
              "relMSE = mean (x - ref)^2 / (ref^2 + 0.01); \"away\" = pixels that do not see a luminaire. "
              "Time to a relMSE is interpolated log-log on the median curve; the slope is the least-squares fit "
-             "of log relMSE against log time; efficiency = 1 / (MSE time), its ratio to `pt` at the largest budget. "
+             "of log relMSE against log time; efficiency = 1 / (MSE time), its ratio to `pt` at the largest budget, "
+             "with its 95% percentile-bootstrap interval over the repeats in brackets (a `*`: the interval excludes 1, "
+             "the difference is significant at that level; with fewer than 2 repeats, no interval; with few repeats "
+             "the percentile bootstrap understates the uncertainty). "
              "Written by experiments/plot_experiment.py from runs.csv.", ""]
     for scene in tb.ordered(r["scene"] for r in rows):
         srows = [r for r in rows if r["scene"] == scene]
@@ -168,9 +171,21 @@ def main():
         plot_maps(d, scene, labels, f"{last:g} {unit}", out)
         ptl = "pt" if "pt" in labels else next((l for l in labels if any(r["integrator"] == "pt" for r in srows if r["label"] == l)), None)
 
+        def effs(label, key):
+            return [1.0 / (r[key] * r["time_s"]) for r in srows if r["label"] == label and r["budget"] == last]
+
         def eff(label, key):
-            rs = [r for r in srows if r["label"] == label and r["budget"] == last]
-            return statistics.median(1.0 / (r[key] * r["time_s"]) for r in rs) if rs else math.nan
+            rs = effs(label, key)
+            return statistics.median(rs) if rs else math.nan
+
+        def versus_pt(label, key):
+            ratio = eff(label, key) / eff(ptl, key) if ptl else math.nan
+            if not ptl or label == ptl:
+                return tb.fmt(ratio)
+            lo, hi = tb.bootstrap_ratio_interval(effs(label, key), effs(ptl, key))
+            if lo != lo:
+                return tb.fmt(ratio)
+            return f"{tb.fmt(ratio)} [{tb.fmt(lo)}, {tb.fmt(hi)}]{'*' if lo > 1 or hi < 1 else ''}"
 
         lines += [f"## {scene}", "", f"![curves](plots/{scene}_curves.png)", "", f"![error maps](plots/{scene}_error_maps.png)", "",
                   f"| label | spp at {last:g} {unit} | time at {last:g} {unit} | relMSE | relMSE away | bias^2 / MSE | "
@@ -182,11 +197,10 @@ def main():
             lr = [r for r in lrows if r["budget"] == last]
             med = lambda k: statistics.median(r[k] for r in lr)  # noqa: E731
             b2 = lr[0]["bias2"] / med("mse") if med("mse") > 0 else math.nan
-            ratio = eff(label, "mse") / eff(ptl, "mse") if ptl else math.nan
-            ratio_a = eff(label, "mse_indirect") / eff(ptl, "mse_indirect") if ptl else math.nan
             lines.append(f"| {label} | {med('spp'):.0f} | {med('time_s'):.3g} s | {tb.fmt(med('rel_mse'))} | {tb.fmt(med('rel_mse_indirect'))} | "
                          f"{tb.fmt(b2)} | " + " | ".join(time_to(pts, t) for t in THRESHOLDS)
-                         + f" | {tb.fmt(slope(pts))} | {tb.fmt(slope(ptsa))} | {tb.fmt(ratio)} | {tb.fmt(ratio_a)} |")
+                         + f" | {tb.fmt(slope(pts))} | {tb.fmt(slope(ptsa))} | {versus_pt(label, 'mse')} | "
+                         f"{versus_pt(label, 'mse_indirect')} |")
         r0 = srows[0]
         floor = [min(r[k] for r in srows if r["label"] == label and r["budget"] == last) for label in labels for k in ["mse"]]
         lines += ["", f"The reference's own variance, the floor under every MSE of {scene}: {tb.fmt(r0['ref_variance'])} over the image, "

@@ -251,6 +251,22 @@ def bootstrap_interval(values, stat=statistics.fmean, level=0.95, resamples=2000
     return lo, hi
 
 
+def bootstrap_ratio_interval(a, b, stat=statistics.median, level=0.95, resamples=2000, seed=1):
+    """Percentile bootstrap of stat(A) / stat(B) for two independent sets of repeats, each
+    resampled with replacement; (nan, nan) if either has fewer than 2 values."""
+    a, b = list(a), list(b)
+    if len(a) < 2 or len(b) < 2:
+        return math.nan, math.nan
+    rng = random.Random(seed)
+    ratios = []
+    for _ in range(resamples):
+        den = stat([b[rng.randrange(len(b))] for _ in b])
+        ratios.append(stat([a[rng.randrange(len(a))] for _ in a]) / den if den else math.inf)
+    ratios.sort()
+    return (ratios[int(math.floor((1 - level) / 2 * (resamples - 1)))],
+            ratios[int(math.ceil((1 + level) / 2 * (resamples - 1)))])
+
+
 def median(values):
     v = [x for x in values if not (isinstance(x, float) and math.isnan(x))]
     return statistics.median(v) if v else math.nan

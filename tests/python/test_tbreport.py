@@ -34,3 +34,15 @@ def test_bootstrap_interval_covers_at_its_nominal_rate():
 def test_bootstrap_interval_of_too_few_values_is_undefined():
     lo, hi = tb.bootstrap_interval([1.0])
     assert lo != lo and hi != hi  # nan
+
+
+def test_bootstrap_ratio_interval_separates_a_real_difference_only():
+    # 40 repeats each (random.Random(3)): the same distribution gives an
+    # interval around 1; twice the values one that excludes 1.
+    rng = random.Random(3)
+    a = [rng.lognormvariate(0, 0.3) for _ in range(40)]
+    b = [rng.lognormvariate(0, 0.3) for _ in range(40)]
+    lo, hi = tb.bootstrap_ratio_interval(a, b)
+    assert lo < 1 < hi, (lo, hi)
+    lo, hi = tb.bootstrap_ratio_interval([2 * x for x in a], b)
+    assert lo > 1, (lo, hi)
