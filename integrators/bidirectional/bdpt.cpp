@@ -104,13 +104,6 @@ public:
         footprint_.report(st);
     }
 
-    // Whether the footprint model gives (1, 1) weight 0 for a light point at p.
-    bool cameraOnlyAt(const RenderContext& ctx, Vec3 p) const {
-        if (!footprint_.builtFor(ctx.camera)) throw std::logic_error("bdpt: footprint table not built (beginPass not called)");
-        const auto cc = ctx.camera.connect(p);
-        return cc && std::isinf(footprint_.kappa(cc->rasterX, cc->rasterY));
-    }
-
     // Weight of a two-vertex path (directly seen emission), emission_mis.h.
     float twoVertexMis(const RenderContext& ctx, const Subpath& light, int s, const Subpath& camera, float x,
                        float y, PathDensities& dens) const {
@@ -170,7 +163,7 @@ public:
                     // pbrt's choice: the (1, 1) connection is not even traced.
                     if (n == 2 && emissionMode_ == EmissionMode::Camera && !strategies_) continue;
                     // Nor where the footprint model gives it weight 0 (kappa = inf).
-                    if (n == 2 && emissionMode_ == EmissionMode::Footprint && !strategies_ && cameraOnlyAt(ctx, light.v[0].p))
+                    if (n == 2 && emissionMode_ == EmissionMode::Footprint && !strategies_ && footprint_.cameraOnlyAt(ctx.camera, light.v[0].p))
                         continue;
                     const CameraSplat c = connectToCamera(ctx, light, s);
                     if (c.value <= 0) continue;

@@ -7,6 +7,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <stdexcept>
 
 #include "core/render/params.h"
 
@@ -93,6 +94,12 @@ void EmissionFootprint::build(const Scene& scene, const Camera& camera) {
 float EmissionFootprint::kappa(float x, float y) const {
     const int px = std::clamp(int(x), 0, width_ - 1), py = std::clamp(int(y), 0, height_ - 1);
     return kappa_[size_t(py) * width_ + px];
+}
+
+bool EmissionFootprint::cameraOnlyAt(const Camera& camera, Vec3 p) const {
+    if (!builtFor(camera)) throw std::logic_error("footprint table not built for this camera (beginPass not called)");
+    const auto cc = camera.connect(p);
+    return cc && std::isinf(kappa(cc->rasterX, cc->rasterY));
 }
 
 float twoVertexWeight(const PathDensities& d, int s, EmissionMode mode, float exponent, float kappa) {

@@ -92,6 +92,9 @@ public:
     bool builtFor(const Camera& camera) const { return width_ == camera.width() && height_ == camera.height(); }
     // kappa_j of the pixel containing raster point (x, y); inf: camera alone.
     float kappa(float x, float y) const;
+    // Whether a luminaire point p, splatted by (1, 1), lands where kappa = inf
+    // (its weight 0: callers skip tracing it). Throws unless built for `camera`.
+    bool cameraOnlyAt(const Camera& camera, Vec3 p) const;
     // Facts for the run's report.
     int pixelsCameraOnly() const { return cameraOnly_; }  // kappa = inf
     int pixelsMixed() const { return mixed_; }            // 1 < kappa < inf: an edge

@@ -67,11 +67,7 @@ public:
         }
         for (int s = 1; s <= light.size; ++s) {
             // Not traced where the footprint model gives the (1, 1) splat weight 0 (kappa = inf).
-            if (s == 1 && emissionMode_ == EmissionMode::Footprint) {
-                if (!footprint_.builtFor(ctx.camera)) throw std::logic_error("lt: footprint table not built (beginPass not called)");
-                const auto cc = ctx.camera.connect(light.v[0].p);
-                if (cc && std::isinf(footprint_.kappa(cc->rasterX, cc->rasterY))) continue;
-            }
+            if (s == 1 && emissionMode_ == EmissionMode::Footprint && footprint_.cameraOnlyAt(ctx.camera, light.v[0].p)) continue;
             const CameraSplat c = connectToCamera(ctx, light, s);
             if (!(c.value > 0)) continue;
             float w = 1;

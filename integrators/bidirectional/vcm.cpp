@@ -46,9 +46,9 @@ public:
         }
         if (mode != VcmMode::Bpm) {
             vmis_ = p.getBool("vmis");
-            footprint_ = parseEmissionMode(p.getString("emission"), "emission") == EmissionMode::Footprint;
             const std::string e = p.getString("emission");
             if (e != "footprint" && e != "veach") throw ParamError("vcm: emission '" + e + "' (valid: footprint, veach)");
+            footprint_ = e == "footprint";
         }
         const std::string mis = p.getString("mis");
         if (mis == "power") mis_.exponent = 2;
@@ -227,7 +227,7 @@ public:
                 for (int s = 1; s <= light.size && s + t <= maxVertices; ++s) {
                     if (t == 1) {
                         // Where the footprint model gives the (1, 1) splat weight 0 it is not traced.
-                        if (s == 1 && footprint_ && !strategies_ && cameraOnlyAt(ctx, light.v[0].p)) continue;
+                        if (s == 1 && footprint_ && !strategies_ && emission_.cameraOnlyAt(ctx.camera, light.v[0].p)) continue;
                         const CameraSplat c = connectToCamera(ctx, light, s);
                         if (!(c.value > 0)) continue;
                         const float w = s == 1 ? twoVertexMis(ctx, light, 1, camera, c.x, c.y)
@@ -324,10 +324,6 @@ public:
         connectionDensities(ctx, light, s, camera, 2 - s, dens);
         if (!footprint_) return twoVertexWeight(dens, s, EmissionMode::Veach, mis_.exponent, 1);
         return twoVertexWeight(dens, s, EmissionMode::Footprint, mis_.exponent, emission_.kappa(x, y));
-    }
-    bool cameraOnlyAt(const RenderContext& ctx, Vec3 p) const {
-        const auto cc = ctx.camera.connect(p);
-        return cc && std::isinf(emission_.kappa(cc->rasterX, cc->rasterY));
     }
 
     void reportStats(IntegratorStats& st) const override {
