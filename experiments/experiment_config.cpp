@@ -237,6 +237,12 @@ ExperimentConfig parseExperimentConfig(const std::string& text, const std::strin
             if (auto m = rr.get("seed")) ref.seed = uint64_t(rr.integer(m, "seed", 0, int64_t(1) << 53));
             ref.sampler = c.sampler;
             if (auto m = rr.get("sampler")) ref.sampler = rr.sampler(m, "sampler");
+            if (auto m = rr.get("batches")) {
+                ref.batches = int(rr.integer(m, "batches", 1, 4096));
+                if (ref.batches > 1 && !p) rr.fail(m, "batches", "expected 'spp' with batches > 1 (timed batches could not be made again)");
+                if (ref.batches > 1 && ref.spp % ref.batches) rr.fail(m, "batches", "expected a divisor of spp (" + std::to_string(ref.spp) + ")");
+            }
+            if (auto m = rr.get("cache")) ref.cache = rr.string(m, "cache", false);
         };
         const toml::node* n = r.require("reference", "a table: integrator, params, spp or seconds, seed");
         Reader rr(r.table(n, "reference"), fileName, "reference");
@@ -254,6 +260,7 @@ ExperimentConfig parseExperimentConfig(const std::string& text, const std::strin
             for (const toml::node& e : *a) {
                 Reader orr(*e.as_table(), fileName, "reference.override");
                 ReferenceSpec o;
+                o.batches = c.reference.batches, o.cache = c.reference.cache;  // unless the override says otherwise
                 const toml::node* sn = orr.require("scenes", "an array of the config's scenes");
                 o.scenes = orr.strings(sn, "scenes", false);
                 for (const auto& sc : o.scenes) {
@@ -337,9 +344,13 @@ ExperimentConfig applyQuick(const ExperimentConfig& cfg) {
     if (q.repeats) c.repeats = *q.repeats;
     if (q.scenes) c.scenes = *q.scenes;
     if (q.budget) c.budget = *q.budget;
+    // --quick references stay in the quick folder (never in a shared cache); batches that
+    // do not divide the quick spp become as many as do (at most the full study's count).
     auto quickReference = [&q](ReferenceSpec& r) {
         if (q.referenceSpp) r.spp = *q.referenceSpp, r.seconds = 0;
-        if (q.referenceSeconds) r.seconds = *q.referenceSeconds, r.spp = 0;
+        if (q.referenceSeconds) r.seconds = *q.referenceSeconds, r.spp = 0, r.batches = 1;
+        while (r.batches > 1 && r.spp % r.batches) --r.batches;
+        r.cache.clear();
     };
     quickReference(c.reference);
     for (auto& o : c.referenceOverrides) quickReference(o);

@@ -38,6 +38,16 @@ struct ReferenceSpec {
     uint64_t seed = 1000000;
     std::string sampler;  // empty: the config's
     std::vector<std::string> scenes;  // an override's scenes ([[reference.override]]); empty: the default
+    // batches > 1: the reference is the mean of that many independent renders
+    // of spp / batches passes each (seeds seed, seed + 1, ...), its per-pixel
+    // variance the variance of that mean from their spread: right for any
+    // sampler (passes of a low-discrepancy sequence are not independent, so
+    // the spread of one render's passes overstates its error).
+    int batches = 1;
+    // Where the reference is kept, relative to the output folder (e.g.
+    // "../references": results/references/, shared by studies); named by a
+    // hash of its inputs. Empty: OUT/references/SCENE.exr.
+    std::string cache;
 };
 
 // What `--quick` changes (the small variant CI runs); unset fields keep the

@@ -22,6 +22,7 @@
 #include "experiments/experiment_config.h"
 #include "experiments/job.h"
 #include "experiments/pixel_classes.h"
+#include "experiments/repeat_stats.h"
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -215,8 +216,9 @@ void writeSnapshot(const std::string& exr, const Snapshot& s, json sidecar, cons
     sidecar["wall_time_s"] = s.seconds;
     sidecar["mean_radiance"] = sum / double(s.image.size());
     sidecar["variance_mean"] = vsum / double(s.variance.size());
-    sidecar["variance_channel"] = "variance.Y: per-pixel variance of Y from the per-pass values (Welford), M2 / (spp (spp - 1))";
-    sidecar["snapshot"] = "the film after its first " + std::to_string(s.spp) + " passes of one render (bit-identical to --spp " +
+    if (!sidecar.contains("variance_channel"))
+        sidecar["variance_channel"] = "variance.Y: per-pixel variance of Y from the per-pass values (Welford), M2 / (spp (spp - 1))";
+    if (!sidecar.contains("snapshot")) sidecar["snapshot"] = "the film after its first " + std::to_string(s.spp) + " passes of one render (bit-identical to --spp " +
                           std::to_string(s.spp) + "); wall_time_s is the render's time to that pass";
     const std::string js = fs::path(exr).replace_extension(".json").string();
     sidecar["files"] = {exr, js};
@@ -293,55 +295,149 @@ void executeRun(const Plan& p, const Run& run, const std::string& out, const std
     writeTextFile(recordPath(out, run), rec.dump(1) + "\n");
 }
 
-// The reference of one scene, cached in OUT/references/ with the inputs that
-// made it; any change of those (scene file bytes, integrator, params, budget,
-// seed, size, bounces, camera) re-renders it.
-std::string ensureReference(const Plan& p, const SceneEntry& s, const std::string& out, const std::atomic<bool>* cancel, bool quiet) {
-    const ReferenceSpec& ref = p.cfg.referenceFor(s.name);
+// A scene's reference: its inputs (what makes it; any change re-renders it)
+// and where it is kept.
+struct RefPlace {
+    const ReferenceSpec* ref;
+    json inputs;
+    std::string key;      // fnv1a of the inputs
+    std::string dir;      // the folder it lives in
+    std::string exr;      // the reference (for batches > 1: their combination)
+    std::string batchDir; // batches > 1: DIR/SCENE-KEY/bK.exr
+};
+
+RefPlace referencePlace(const Plan& p, const SceneEntry& s, const std::string& out) {
+    RefPlace r;
+    r.ref = &p.cfg.referenceFor(s.name);
+    const ReferenceSpec& ref = *r.ref;
     const auto params = validatedParams(ref.integrator, ParamMap::fromStrings(ref.params)).values();
-    json inputs = {{"scene_hash", s.hash}, {"integrator", ref.integrator}, {"params", params},
-                   {"spp", ref.spp}, {"seconds", ref.seconds}, {"seed", ref.seed},
-                   {"width", p.cfg.width}, {"height", p.cfg.height}, {"max_bounces", p.cfg.maxBounces},
-                   {"camera", cameraJson(p.cfg.camera)}};
-    if (ref.sampler != "independent") inputs["sampler"] = ref.sampler;  // cached references made before samplers stay valid
-    const std::string rel = "references/" + s.stem + ".exr";
-    const std::string exr = out + "/" + rel, side = out + "/references/" + s.stem + ".json";
-    if (fs::exists(exr) && fs::exists(side)) {
-        std::string why;
-        try {
-            const json j = json::parse(readFile(side));
-            const json& old = j.at("reference_inputs");
-            for (auto& [k, v] : inputs.items())
-                if (!old.contains(k) || old[k] != v) why += (why.empty() ? "" : ", ") + k;
-            if (why.empty()) {
-                const std::string rev = gitRevision();
-                if (j.value("git_revision", "") != rev)
-                    std::fprintf(stderr, "note: reference %s was rendered at revision %s (now %s); its inputs are unchanged, so it is kept\n",
-                                 rel.c_str(), j.value("git_revision", "?").c_str(), rev.c_str());
-                if (!quiet) std::fprintf(stderr, "reference %s: cached, inputs unchanged\n", rel.c_str());
-                return rel;
-            }
-        } catch (const std::exception& e) {
-            why = std::string("unreadable sidecar (") + e.what() + ")";
-        }
-        std::fprintf(stderr, "reference %s is stale (changed: %s): re-rendering\n", rel.c_str(), why.c_str());
-    } else if (!quiet) {
-        std::fprintf(stderr, "reference %s: rendering %s %s\n", rel.c_str(), ref.integrator.c_str(),
-                     ref.spp > 0 ? (std::to_string(ref.spp) + " spp").c_str() : (num(ref.seconds) + " s").c_str());
+    r.inputs = {{"scene_hash", s.hash}, {"integrator", ref.integrator}, {"params", params},
+                {"spp", ref.spp}, {"seconds", ref.seconds}, {"seed", ref.seed},
+                {"width", p.cfg.width}, {"height", p.cfg.height}, {"max_bounces", p.cfg.maxBounces},
+                {"camera", cameraJson(p.cfg.camera)}};
+    if (ref.sampler != "independent") r.inputs["sampler"] = ref.sampler;  // cached references made before samplers stay valid
+    if (ref.batches > 1) r.inputs["batches"] = ref.batches;
+    r.key = fnv1a(r.inputs.dump());
+    if (ref.cache.empty()) {
+        r.dir = out + "/references";
+        r.exr = r.dir + "/" + s.stem + ".exr";
+    } else {
+        r.dir = (fs::path(out) / ref.cache).lexically_normal().string();
+        r.exr = r.dir + "/" + s.stem + "-" + r.key.substr(0, 12) + ".exr";
     }
+    r.batchDir = fs::path(r.exr).replace_extension("").string();
+    return r;
+}
+
+// Why the file's sidecar does not hold these inputs ("" when it does).
+std::string staleness(const std::string& exr, const json& inputs) {
+    const std::string side = fs::path(exr).replace_extension(".json").string();
+    if (!fs::exists(exr) || !fs::exists(side)) return "missing";
+    std::string why;
+    try {
+        const json j = json::parse(readFile(side));
+        const json& old = j.at("reference_inputs");
+        for (auto& [k, v] : inputs.items())
+            if (!old.contains(k) || old[k] != v) why += (why.empty() ? "" : ", ") + k;
+        for (auto& [k, v] : old.items())
+            if (!inputs.contains(k)) why += (why.empty() ? "" : ", ") + k;
+    } catch (const std::exception& e) {
+        why = std::string("unreadable sidecar (") + e.what() + ")";
+    }
+    return why;
+}
+
+// One render of a reference (batch k of its batches, or the whole when it has one).
+void renderReference(const Plan& p, const SceneEntry& s, const RefPlace& r, int k, const std::string& exr, const std::atomic<bool>* cancel) {
+    const ReferenceSpec& ref = *r.ref;
     JobSpec spec = baseSpec(p, s);
     spec.integrator = ref.integrator;
     spec.params = ref.params;
-    spec.seed = ref.seed;
+    spec.seed = ref.seed + uint64_t(k);
     spec.render.sampler = parseSamplerKind(ref.sampler);
-    spec.commandLine = "testbed --experiment " + p.configPath + (p.quick ? " --quick" : "") + "  (reference " + s.stem + ")";
-    BudgetLadder ladder{ref.seconds > 0, {ref.seconds > 0 ? ref.seconds : double(ref.spp)}};
+    spec.commandLine = "testbed --experiment " + p.configPath + (p.quick ? " --quick" : "") + "  (reference " + s.stem +
+                       (ref.batches > 1 ? ", batch " + std::to_string(k) : std::string()) + ")";
+    BudgetLadder ladder{ref.seconds > 0, {ref.seconds > 0 ? ref.seconds : double(ref.spp / ref.batches)}};
     RenderResult rr = renderLadder(spec, ladder, cancel);
     if (rr.interrupted) throw Interrupted{};
     json sc = rr.sidecar;
-    sc["reference_inputs"] = inputs;
+    sc["reference_inputs"] = r.inputs;
+    if (ref.batches > 1) sc["batch"] = k;
     sc["experiment"] = p.cfg.name;
     writeSnapshot(exr, rr.snaps.back(), sc, spec);
+}
+
+std::string batchPath(const RefPlace& r, int k) { return r.batchDir + "/b" + std::to_string(k) + ".exr"; }
+
+// Batch k of a reference, rendered unless it is there with the same inputs.
+void ensureBatch(const Plan& p, const SceneEntry& s, const RefPlace& r, int k, const std::atomic<bool>* cancel, bool quiet) {
+    const std::string exr = batchPath(r, k);
+    json in = r.inputs;
+    if (staleness(exr, in).empty()) return;
+    if (!quiet) std::fprintf(stderr, "reference %s: rendering batch %d of %d (%s, %lld spp)\n", fs::path(r.exr).filename().c_str(), k + 1,
+                             r.ref->batches, r.ref->integrator.c_str(), (long long)(r.ref->spp / r.ref->batches));
+    renderReference(p, s, r, k, exr, cancel);
+}
+
+// The reference of one scene, kept with the inputs that made it (any change
+// of those re-renders it), as a path relative to OUT. With batches > 1 its
+// image is the mean of the batches and variance.Y the variance of that mean,
+// sum_k (x_k - m)^2 / (B (B - 1)), from their spread.
+std::string ensureReference(const Plan& p, const SceneEntry& s, const std::string& out, const std::atomic<bool>* cancel, bool quiet) {
+    const RefPlace r = referencePlace(p, s, out);
+    const ReferenceSpec& ref = *r.ref;
+    const std::string rel = fs::path(r.exr).lexically_relative(out).string();
+    const std::string why = staleness(r.exr, r.inputs);
+    if (why.empty()) {
+        const json j = json::parse(readFile(fs::path(r.exr).replace_extension(".json").string()));
+        const std::string rev = gitRevision();
+        if (j.value("git_revision", "") != rev)
+            std::fprintf(stderr, "note: reference %s was rendered at revision %s (now %s); its inputs are unchanged, so it is kept\n",
+                         rel.c_str(), j.value("git_revision", "?").c_str(), rev.c_str());
+        if (!quiet) std::fprintf(stderr, "reference %s: cached, inputs unchanged\n", rel.c_str());
+        return rel;
+    }
+    if (why != "missing") std::fprintf(stderr, "reference %s is stale (changed: %s): re-rendering\n", rel.c_str(), why.c_str());
+    else if (!quiet)
+        std::fprintf(stderr, "reference %s: rendering %s %s\n", rel.c_str(), ref.integrator.c_str(),
+                     ref.spp > 0 ? (std::to_string(ref.spp) + " spp").c_str() : (num(ref.seconds) + " s").c_str());
+    if (ref.batches == 1) {
+        renderReference(p, s, r, 0, r.exr, cancel);
+        return rel;
+    }
+    const size_t n = size_t(p.cfg.width) * p.cfg.height;
+    const int B = ref.batches;
+    std::vector<double> sum(n, 0.0), sum2(n, 0.0);
+    double seconds = 0;
+    json seeds = json::array();
+    for (int k = 0; k < B; ++k) {
+        ensureBatch(p, s, r, k, cancel, quiet);
+        const Image b = readExr(batchPath(r, k));
+        if (b.pixels.size() != n) throw std::runtime_error(batchPath(r, k) + ": expected " + std::to_string(n) + " pixels");
+        for (size_t i = 0; i < n; ++i) sum[i] += b.pixels[i], sum2[i] += double(b.pixels[i]) * b.pixels[i];
+        seconds += json::parse(readFile(fs::path(batchPath(r, k)).replace_extension(".json").string())).value("wall_time_s", 0.0);
+        seeds.push_back(ref.seed + uint64_t(k));
+    }
+    Snapshot c;
+    c.spp = ref.spp, c.seconds = seconds;
+    c.image.resize(n), c.variance.resize(n);
+    for (size_t i = 0; i < n; ++i) {
+        const double m = sum[i] / B;
+        c.image[i] = float(m);
+        c.variance[i] = float(std::max(0.0, sum2[i] - B * m * m) / (double(B) * (B - 1)));
+    }
+    json sc = json::parse(readFile(fs::path(batchPath(r, 0)).replace_extension(".json").string()));
+    sc.erase("batch");
+    sc["command_line"] = "testbed --experiment " + p.configPath + (p.quick ? " --quick" : "") + "  (reference " + s.stem + ", batches 0.." +
+                         std::to_string(B - 1) + ")";
+    sc["seed"] = ref.seed;
+    sc["batches"] = {{"count", B}, {"spp_each", ref.spp / B}, {"seeds", seeds}, {"files", fs::path(r.batchDir).filename().string() + "/b*.exr"},
+                     {"rule", "image: the mean of the batches; variance.Y: the variance of that mean, sum_k (x_k - m)^2 / (B (B - 1))"}};
+    sc["reference_inputs"] = r.inputs;
+    sc["experiment"] = p.cfg.name;
+    sc["variance_channel"] = "variance.Y: the variance of the mean of " + std::to_string(B) + " independent batches, from their spread";
+    sc["snapshot"] = "the mean of " + std::to_string(B) + " batches of " + std::to_string(ref.spp / B) + " passes; wall_time_s is their sum";
+    writeSnapshot(r.exr, c, sc, baseSpec(p, s));
     return rel;
 }
 
@@ -437,6 +533,7 @@ SceneTruth sceneTruth(const Plan& p, const SceneEntry& s, const std::string& out
     t.classes = pixelClasses(baseSpec(p, s));
     Metadata md{{"experiment", p.cfg.name}, {"scene", s.stem}, {"what", "pixel classes"}, {"classes", pixelClassLegend()}};
     for (int c = 0; c < kPixelClassCount; ++c) md[std::string("pixels_") + kPixelClassNames[c]] = std::to_string(t.classes.count[c]);
+    fs::create_directories(out + "/references");
     writeExr(out + "/references/" + s.stem + ".classes.exr", {p.cfg.width, p.cfg.height, t.classes.asImage(), md});
     const Image rv = readExrChannel(out + "/" + t.refRel, "variance.Y");
     const size_t n = t.ref.pixels.size();
@@ -459,7 +556,7 @@ struct Group {
     std::vector<json> snaps;                 // each run's snapshot record at this budget
     std::vector<std::vector<float>> images;  // each run's snapshot image
     std::vector<float> meanImg, varImg, relErr;  // per pixel, over the repeats
-    double bias2 = 0, varRepeats = 0;
+    double bias2 = 0, bias2Lo = 0, bias2Hi = 0, varRepeats = 0;
 };
 
 Group readGroup(const Plan& p, const SceneEntry& s, const LabelSpec& l, size_t b, std::map<std::string, json>& records,
@@ -477,7 +574,8 @@ Group readGroup(const Plan& p, const SceneEntry& s, const LabelSpec& l, size_t b
 }
 
 // Over repeats: mean and unbiased variance per pixel; bias^2 = squared error
-// of the mean - variance of the mean (var / R).
+// of the mean - variance of the mean (var / R) - the reference's variance,
+// with its jackknife interval (experiments/repeat_stats.h).
 void overRepeats(Group& g, const SceneTruth& t) {
     const size_t n = t.ref.pixels.size();
     const double R = double(g.images.size());
@@ -496,7 +594,10 @@ void overRepeats(Group& g, const SceneTruth& t) {
             g.relErr[i] += float(d * d / (double(t.ref.pixels[i]) * t.ref.pixels[i] + 0.01) / R);
         }
     }
-    g.bias2 = errorOf(g.meanImg, t.ref.pixels, t.classes).mse - varOfMean / double(n);
+    std::vector<const std::vector<float>*> xs;
+    for (const auto& im : g.images) xs.push_back(&im);
+    const Bias2 b = bias2OverRepeats(xs, t.ref.pixels, t.refVar);
+    g.bias2 = b.value, g.bias2Lo = b.lo, g.bias2Hi = b.hi;
     // Pixel mean of the variance over repeats: what each run's own `variance` estimates.
     g.varRepeats = varOfMean * R / double(n);
 }
@@ -561,6 +662,8 @@ const std::vector<Column>& csvColumns() {
                  return num(var.is_number() ? var.get<double>() : std::nan(""));
              }},
             {"bias2", [](const Row& r) { return num(r.group.bias2); }},
+            {"bias2_lo", [](const Row& r) { return num(r.group.bias2Lo); }},
+            {"bias2_hi", [](const Row& r) { return num(r.group.bias2Hi); }},
             {"efficiency", [](const Row& r) { return num(1.0 / (r.err.mse * r.time())); }},
             {"mse_indirect", [](const Row& r) { return num(r.err.mseIndirect); }},
             {"rel_mse_indirect", [](const Row& r) { return num(r.err.relMseIndirect); }},
@@ -737,6 +840,17 @@ int runExperiment(const HarnessOptions& opt) {
         std::vector<const Run*> mine;
         for (size_t i = 0; i < p.runs.size(); ++i)
             if (int(i % size_t(opt.shardCount)) == opt.shardIndex - 1) mine.push_back(&p.runs[i]);
+        // This shard's share of the references' batches, before its runs.
+        int batch = 0;
+        for (const SceneEntry& s : p.scenes) {
+            const RefPlace r = referencePlace(p, s, out);
+            if (r.ref->batches == 1 || staleness(r.exr, r.inputs).empty()) continue;
+            for (int k = 0; k < r.ref->batches; ++k)
+                if (batch++ % opt.shardCount == opt.shardIndex - 1) {
+                    if (opt.cancel && opt.cancel->load()) throw Interrupted{};
+                    ensureBatch(p, s, r, k, opt.cancel, opt.quiet);
+                }
+        }
         int done = 0, skipped = 0, k = 0, otherRevision = 0;
         const std::string rev = gitRevision();
         for (const Run* r : mine) {
@@ -811,6 +925,19 @@ int mergeResults(const std::vector<std::string>& dirs, const std::string& outDir
                 copy(fs::path(src + "/" + img).replace_extension(".json").string(), fs::path(outDir + "/" + img).replace_extension(".json").string());
             }
             copy(recordPath(src, *r), recordPath(outDir, *r));  // the record last, as in a run
+        }
+        // The references' batches the shards rendered, where the merged folder looks for them.
+        for (const SceneEntry& s : p.scenes) {
+            const RefPlace to = referencePlace(p, s, outDir);
+            if (to.ref->batches == 1 || staleness(to.exr, to.inputs).empty()) continue;
+            for (int k = 0; k < to.ref->batches; ++k)
+                for (const auto& d : dirs) {
+                    const RefPlace from = referencePlace(p, s, d);
+                    if (!staleness(batchPath(to, k), to.inputs).empty() && staleness(batchPath(from, k), from.inputs).empty()) {
+                        copy(fs::path(batchPath(from, k)).replace_extension(".json").string(), fs::path(batchPath(to, k)).replace_extension(".json").string());
+                        copy(batchPath(from, k), batchPath(to, k));
+                    }
+                }
         }
         std::fprintf(stderr, "%s: merged %zu runs from %zu folders\n", outDir.c_str(), from.size(), dirs.size());
         finish(p, outDir, opt.cancel, opt.quiet);

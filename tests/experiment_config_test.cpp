@@ -118,6 +118,22 @@ TEST(ExperimentConfig, ParsesEveryKey) {
     EXPECT_FALSE(q.quick);
 }
 
+// A batched reference in a shared cache; its overrides inherit both; --quick
+// keeps its references in its own folder and the batches to a divisor of its spp.
+TEST(ExperimentConfig, BatchedReferenceInACache) {
+    const std::string text = edit("seconds = 2.5\n", "spp = 96\nbatches = 8\ncache = \"../references\"\n"
+                                                      "[[reference.override]]\nscenes = [\"scene7.geom\"]\nintegrator = \"pt\"\nspp = 64\n");
+    const tb::ExperimentConfig c = tb::parseExperimentConfig(text, "cfg.toml");
+    EXPECT_EQ(c.reference.batches, 8);
+    EXPECT_EQ(c.reference.cache, "../references");
+    EXPECT_EQ(c.referenceFor("scene7.geom").batches, 8);
+    EXPECT_EQ(c.referenceFor("scene7.geom").cache, "../references");
+    const tb::ExperimentConfig q = tb::applyQuick(c);  // reference_spp = 16
+    EXPECT_EQ(q.reference.spp, 16);
+    EXPECT_EQ(q.reference.batches, 8);
+    EXPECT_TRUE(q.reference.cache.empty());
+}
+
 // A scene whose best reference is another method names it in [[reference.override]].
 TEST(ExperimentConfig, ReferenceOverridePerScene) {
     const std::string text = edit("seconds = 2.5\n", "seconds = 2.5\n[[reference.override]]\nscenes = [\"scene7.geom\"]\n"
@@ -220,6 +236,11 @@ INSTANTIATE_TEST_SUITE_P(
              {"reference.sampler: unknown sampler 'zsobol'"}},
         Case{"reference precision", edit("seconds = 2.5", "seconds = 2.5\nprecision = \"strict\""),
              {"reference.precision: expected \"mark\" or \"fail\", got \"strict\""}},
+        Case{"reference batches timed", edit("seconds = 2.5", "seconds = 2.5\nbatches = 4"),
+             {"reference.batches: expected 'spp' with batches > 1"}},
+        Case{"reference batches divisor", edit("seconds = 2.5", "spp = 100\nbatches = 8"), {"reference.batches: expected a divisor of spp (100)"}},
+        Case{"reference batches range", edit("seconds = 2.5", "spp = 100\nbatches = 0"), {"reference.batches: expected an integer in [1, 4096]"}},
+        Case{"reference cache type", edit("seconds = 2.5", "seconds = 2.5\ncache = 1"), {"reference.cache: expected a string, got 1"}},
         Case{"top-level sampler", edit("threads", "sampler = 3\nthreads"), {"sampler: expected a string, got 3"}},
         Case{"label scenes", edit("scenes = [\"scene7.geom\"]\n", "scenes = [\"scene9.geom\"]\n"),
              {"cfg.toml:31:", "integrators[1].scenes: expected scenes of the top-level 'scenes', \"scene9.geom\" is not one"}},

@@ -16,14 +16,14 @@ bad() { fail=$((fail + 1)); echo "FAIL: $*"; }
 check() { if "$@"; then ok; else bad "${FUNCNAME[1]:-main}: $*"; fi; }
 cfg=$src/experiments/configs/small_lights.toml
 # runs.csv without the measured columns (time_s, efficiency): what must not depend on sharding.
-content() { cut -d, -f1-9,11-15,17- "$1"; }
+content() { cut -d, -f1-9,11-17,19- "$1"; }
 # Every row has the header's number of fields.
 rows_ok() { awk -F, 'NR == 1 { n = NF } NF != n { bad = 1 } END { exit bad }' "$1"; }
 
 # 1. The quick study, unsharded: every output, one row per run and budget.
 "$TB" --experiment "$cfg" --quick --out full -q > full.log 2>&1
 check test $? -eq 0
-check test "$(head -1 full/runs.csv)" = "scene,label,integrator,params,repeat,seed,budget,budget_unit,spp,time_s,mean,mse,rel_mse,variance,bias2,efficiency,mse_indirect,rel_mse_indirect,image,reference,variance_repeats,ref_variance,ref_variance_indirect,mse_caustic,rel_mse_caustic,pixels_caustic,mse_specular,rel_mse_specular,pixels_specular,mse_luminaire,rel_mse_luminaire,pixels_luminaire,mse_luminaire_edge,rel_mse_luminaire_edge,pixels_luminaire_edge,mse_beside,rel_mse_beside,pixels_beside,mse_rest,rel_mse_rest,pixels_rest"
+check test "$(head -1 full/runs.csv)" = "scene,label,integrator,params,repeat,seed,budget,budget_unit,spp,time_s,mean,mse,rel_mse,variance,bias2,bias2_lo,bias2_hi,efficiency,mse_indirect,rel_mse_indirect,image,reference,variance_repeats,ref_variance,ref_variance_indirect,mse_caustic,rel_mse_caustic,pixels_caustic,mse_specular,rel_mse_specular,pixels_specular,mse_luminaire,rel_mse_luminaire,pixels_luminaire,mse_luminaire_edge,rel_mse_luminaire_edge,pixels_luminaire_edge,mse_beside,rel_mse_beside,pixels_beside,mse_rest,rel_mse_rest,pixels_rest"
 labels=$(grep -c '^\[\[integrators\]\]' "$cfg")  # the study's labels (all of them run in --quick)
 check test "$labels" -ge 5
 check test "$(($(wc -l < full/runs.csv) - 1))" -eq $((2 * labels * 2 * 4))  # scenes x labels x repeats x budgets
@@ -127,7 +127,7 @@ sed -e 's/name = "resume"/name = "welford"/' -e 's/scene4.geom/scene0.geom/' -e 
 "$TB" --experiment welford.toml --out welford -q > welford.log 2>&1
 check test $? -eq 0
 for b in 4 16; do
-  ratio=$(awk -F, -v b=$b 'NR > 1 && $7 == b { s += $14; n++; r = $21 } END { printf "%.4f", s / n / r }' welford/runs.csv)
+  ratio=$(awk -F, -v b=$b 'NR > 1 && $7 == b { s += $14; n++; r = $23 } END { printf "%.4f", s / n / r }' welford/runs.csv)
   echo "within-run / over-repeats variance at $b spp: $ratio"
   check awk -v r="$ratio" 'BEGIN { exit !(r > 0.9 && r < 1.1) }'
 done
@@ -215,6 +215,46 @@ check test $? -eq 1
 check grep -q 'the reference is not precise enough .* for: scene3 image' imprecise.log
 check grep -q '^scene3,image,1728,.*,0$' imprecise/precision.csv
 check test -s imprecise/runs.csv  # the figures are kept, marked
+
+# 6c. A reference of 8 independent batches in a cache outside the study,
+# rendered by two shards in two trees and gathered by the merge (which renders
+# nothing). Its variance (from the batches' spread) agrees with one render's
+# Welford variance at the same spp (independent sampler, pt on the furnace):
+# 1728 pixels of 7-dof estimates give the ratio a standard deviation of about
+# 0.013 for Gaussian values, 3x that for path values: |ratio - 1| < 0.2 is 4 sigma or more.
+cat > batched.toml <<EOF
+name = "batched"
+scenes = ["scene0.geom"]
+width = 48
+height = 36
+repeats = 2
+sampler = "independent"
+[budget]
+spp = [4, 8]
+[reference]
+integrator = "pt"
+spp = 512
+batches = 8
+cache = "../refcache"
+[[integrators]]
+label = "pt"
+integrator = "pt"
+EOF
+mkdir -p b1 b2
+for i in 1 2; do "$TB" --experiment batched.toml --shard $i/2 --out b$i/out -q > batched$i.log 2>&1; check test $? -eq 0; done
+check test "$(ls b1/refcache/scene0-*/b*.exr | wc -l)" -eq 4
+"$TB" --merge-results b1/out b2/out --out merged/out > batched_merge.log 2>&1
+check test $? -eq 0
+check test "$(ls merged/refcache/scene0-*/b*.exr | wc -l)" -eq 8
+check test -s "$(ls merged/refcache/scene0-*.exr | head -1)"
+check test "$(grep -c 'rendering batch' batched_merge.log)" -eq 0
+check grep -q ',\.\./refcache/scene0-[0-9a-f]*\.exr,' merged/out/runs.csv
+sed -e '/^batches/d' -e '/^cache/d' -e 's/name = "batched"/name = "single"/' batched.toml > single.toml
+"$TB" --experiment single.toml --out single -q > single.log 2>&1
+col=$(head -1 single/runs.csv | tr , '\n' | grep -n '^ref_variance$' | cut -d: -f1)
+vb=$(awk -F, -v c="$col" 'NR == 2 { print $c }' merged/out/runs.csv) vs=$(awk -F, -v c="$col" 'NR == 2 { print $c }' single/runs.csv)
+echo "reference variance, 8 batches / one render's Welford: $vb / $vs"
+check awk -v a="$vb" -v b="$vs" 'BEGIN { exit !(a / b > 0.8 && a / b < 1.2) }'
 
 # 7. Bad input: a clear error, non-zero exit, nothing written.
 printf 'name = "bad"\nscenes = ["scene4.geom"]\nwidth = "wide"\n' > bad.toml
