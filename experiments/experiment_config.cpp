@@ -243,6 +243,29 @@ ExperimentConfig parseExperimentConfig(const std::string& text, const std::strin
                 if (ref.batches > 1 && ref.spp % ref.batches) rr.fail(m, "batches", "expected a divisor of spp (" + std::to_string(ref.spp) + ")");
             }
             if (auto m = rr.get("cache")) ref.cache = rr.string(m, "cache", false);
+            if (const toml::node* wn = rr.get("with")) {
+                const toml::array* a = wn->as_array();
+                if (!a || a->empty() || !a->is_array_of_tables())
+                    rr.fail(wn, "with", "expected an array of tables [[reference.with]] with integrator, params, spp");
+                if (ref.batches < 4 || ref.batches % 2)
+                    rr.fail(wn, "with", "expected batches = an even number >= 4 (the combination's weights come from the other half of the batches)");
+                for (const toml::node& e : *a) {
+                    Reader wr(*e.as_table(), fileName, rr.qualified("with"));
+                    ReferenceMethod m;
+                    m.integrator = wr.string(wr.require("integrator", "an integrator name"), "integrator", true);
+                    try {
+                        validatedParams(m.integrator, {});
+                    } catch (const std::exception& ex) {
+                        wr.fail(wr.get("integrator"), "integrator", ex.what());
+                    }
+                    if (auto q = wr.get("params")) m.params = wr.params(q, "params", m.integrator);
+                    const toml::node* sn = wr.require("spp", "the estimator's samples per pixel (a multiple of batches)");
+                    m.spp = wr.integer(sn, "spp", 1, 1 << 24);
+                    if (m.spp % ref.batches) wr.fail(sn, "spp", "expected a multiple of batches (" + std::to_string(ref.batches) + ")");
+                    wr.finish();
+                    ref.with.push_back(m);
+                }
+            }
         };
         const toml::node* n = r.require("reference", "a table: integrator, params, spp or seconds, seed");
         Reader rr(r.table(n, "reference"), fileName, "reference");
@@ -350,6 +373,7 @@ ExperimentConfig applyQuick(const ExperimentConfig& cfg) {
         if (q.referenceSpp) r.spp = *q.referenceSpp, r.seconds = 0;
         if (q.referenceSeconds) r.seconds = *q.referenceSeconds, r.spp = 0, r.batches = 1;
         while (r.batches > 1 && r.spp % r.batches) --r.batches;
+        for (auto& w : r.with) w.spp = r.spp;  // each estimator at the quick budget
         r.cache.clear();
     };
     quickReference(c.reference);

@@ -30,6 +30,13 @@ struct BudgetLadder {
     std::vector<double> values;
 };
 
+// Another unbiased estimator of a reference's image ([[reference.with]]).
+struct ReferenceMethod {
+    std::string integrator;
+    std::vector<std::string> params;
+    int64_t spp = 0;
+};
+
 struct ReferenceSpec {
     std::string integrator = "bdpt";
     std::vector<std::string> params;
@@ -48,6 +55,10 @@ struct ReferenceSpec {
     // "../references": results/references/, shared by studies); named by a
     // hash of its inputs. Empty: OUT/references/SCENE.exr.
     std::string cache;
+    // Further independent unbiased estimators (batches > 1 required): the
+    // reference combines them per pixel by inverse variance (harness.cpp,
+    // combineBatches), so each pixel is as precise as the best of them there.
+    std::vector<ReferenceMethod> with;
 };
 
 // What `--quick` changes (the small variant CI runs); unset fields keep the

@@ -295,37 +295,66 @@ void executeRun(const Plan& p, const Run& run, const std::string& out, const std
     writeTextFile(recordPath(out, run), rec.dump(1) + "\n");
 }
 
+// One estimator of a reference: the main one, or one of `with` (each an
+// independent unbiased estimator of the same image, combined per pixel).
+struct RefComponent {
+    std::string integrator, sampler;
+    std::vector<std::string> params;
+    int64_t spp = 0;
+    double seconds = 0;
+    uint64_t seed = 0;
+    json inputs;           // what makes its batches
+    std::string batchDir;  // batches > 1: its batches, DIR/bK.exr
+};
+
 // A scene's reference: its inputs (what makes it; any change re-renders it)
 // and where it is kept.
 struct RefPlace {
     const ReferenceSpec* ref;
+    std::vector<RefComponent> parts;  // [0]: the main estimator
     json inputs;
-    std::string key;      // fnv1a of the inputs
-    std::string dir;      // the folder it lives in
-    std::string exr;      // the reference (for batches > 1: their combination)
-    std::string batchDir; // batches > 1: DIR/SCENE-KEY/bK.exr
+    std::string key;  // fnv1a of the inputs
+    std::string exr;  // the reference (for batches > 1: their combination)
 };
 
 RefPlace referencePlace(const Plan& p, const SceneEntry& s, const std::string& out) {
     RefPlace r;
     r.ref = &p.cfg.referenceFor(s.name);
     const ReferenceSpec& ref = *r.ref;
-    const auto params = validatedParams(ref.integrator, ParamMap::fromStrings(ref.params)).values();
-    r.inputs = {{"scene_hash", s.hash}, {"integrator", ref.integrator}, {"params", params},
-                {"spp", ref.spp}, {"seconds", ref.seconds}, {"seed", ref.seed},
-                {"width", p.cfg.width}, {"height", p.cfg.height}, {"max_bounces", p.cfg.maxBounces},
-                {"camera", cameraJson(p.cfg.camera)}};
-    if (ref.sampler != "independent") r.inputs["sampler"] = ref.sampler;  // cached references made before samplers stay valid
-    if (ref.batches > 1) r.inputs["batches"] = ref.batches;
-    r.key = fnv1a(r.inputs.dump());
-    if (ref.cache.empty()) {
-        r.dir = out + "/references";
-        r.exr = r.dir + "/" + s.stem + ".exr";
-    } else {
-        r.dir = (fs::path(out) / ref.cache).lexically_normal().string();
-        r.exr = r.dir + "/" + s.stem + "-" + r.key.substr(0, 12) + ".exr";
+    auto inputsOf = [&](const RefComponent& c) {
+        const auto params = validatedParams(c.integrator, ParamMap::fromStrings(c.params)).values();
+        json in = {{"scene_hash", s.hash}, {"integrator", c.integrator}, {"params", params},
+                   {"spp", c.spp}, {"seconds", c.seconds}, {"seed", c.seed},
+                   {"width", p.cfg.width}, {"height", p.cfg.height}, {"max_bounces", p.cfg.maxBounces},
+                   {"camera", cameraJson(p.cfg.camera)}};
+        if (c.sampler != "independent") in["sampler"] = c.sampler;  // cached references made before samplers stay valid
+        if (ref.batches > 1) in["batches"] = ref.batches;
+        return in;
+    };
+    RefComponent main{ref.integrator, ref.sampler, ref.params, ref.spp, ref.seconds, ref.seed, {}, {}};
+    main.inputs = inputsOf(main);
+    r.parts.push_back(main);
+    for (size_t j = 0; j < ref.with.size(); ++j) {
+        // Seeds far from the main one's batches: no two estimators share a random stream.
+        RefComponent c{ref.with[j].integrator, ref.sampler, ref.with[j].params, ref.with[j].spp, 0, ref.seed + (j + 1) * 1000003ull, {}, {}};
+        c.inputs = inputsOf(c);
+        r.parts.push_back(c);
     }
-    r.batchDir = fs::path(r.exr).replace_extension("").string();
+    r.inputs = main.inputs;
+    if (!ref.with.empty()) {
+        r.inputs["with"] = json::array();
+        for (size_t j = 1; j < r.parts.size(); ++j) r.inputs["with"].push_back(r.parts[j].inputs);
+    }
+    r.key = fnv1a(r.inputs.dump());
+    std::string dir;
+    if (ref.cache.empty()) {
+        dir = out + "/references";
+        r.exr = dir + "/" + s.stem + ".exr";
+    } else {
+        dir = (fs::path(out) / ref.cache).lexically_normal().string();
+        r.exr = dir + "/" + s.stem + "-" + r.key.substr(0, 12) + ".exr";
+    }
+    for (auto& c : r.parts) c.batchDir = dir + "/" + s.stem + "-" + fnv1a(c.inputs.dump()).substr(0, 12);
     return r;
 }
 
@@ -347,42 +376,40 @@ std::string staleness(const std::string& exr, const json& inputs) {
     return why;
 }
 
-// One render of a reference (batch k of its batches, or the whole when it has one).
-void renderReference(const Plan& p, const SceneEntry& s, const RefPlace& r, int k, const std::string& exr, const std::atomic<bool>* cancel) {
-    const ReferenceSpec& ref = *r.ref;
+// One render of a reference's estimator (batch k of its batches, or the whole when it has one).
+void renderReference(const Plan& p, const SceneEntry& s, const RefPlace& r, const RefComponent& c, int k, const std::string& exr,
+                     const std::atomic<bool>* cancel) {
     JobSpec spec = baseSpec(p, s);
-    spec.integrator = ref.integrator;
-    spec.params = ref.params;
-    spec.seed = ref.seed + uint64_t(k);
-    spec.render.sampler = parseSamplerKind(ref.sampler);
+    spec.integrator = c.integrator;
+    spec.params = c.params;
+    spec.seed = c.seed + uint64_t(k);
+    spec.render.sampler = parseSamplerKind(c.sampler);
     spec.commandLine = "testbed --experiment " + p.configPath + (p.quick ? " --quick" : "") + "  (reference " + s.stem +
-                       (ref.batches > 1 ? ", batch " + std::to_string(k) : std::string()) + ")";
-    BudgetLadder ladder{ref.seconds > 0, {ref.seconds > 0 ? ref.seconds : double(ref.spp / ref.batches)}};
+                       (r.ref->batches > 1 ? ", " + c.integrator + " batch " + std::to_string(k) : std::string()) + ")";
+    BudgetLadder ladder{c.seconds > 0, {c.seconds > 0 ? c.seconds : double(c.spp / r.ref->batches)}};
     RenderResult rr = renderLadder(spec, ladder, cancel);
     if (rr.interrupted) throw Interrupted{};
     json sc = rr.sidecar;
-    sc["reference_inputs"] = r.inputs;
-    if (ref.batches > 1) sc["batch"] = k;
+    sc["reference_inputs"] = r.ref->batches > 1 ? c.inputs : r.inputs;
+    if (r.ref->batches > 1) sc["batch"] = k;
     sc["experiment"] = p.cfg.name;
     writeSnapshot(exr, rr.snaps.back(), sc, spec);
 }
 
-std::string batchPath(const RefPlace& r, int k) { return r.batchDir + "/b" + std::to_string(k) + ".exr"; }
+std::string batchPath(const RefComponent& c, int k) { return c.batchDir + "/b" + std::to_string(k) + ".exr"; }
 
-// Batch k of a reference, rendered unless it is there with the same inputs.
-void ensureBatch(const Plan& p, const SceneEntry& s, const RefPlace& r, int k, const std::atomic<bool>* cancel, bool quiet) {
-    const std::string exr = batchPath(r, k);
-    json in = r.inputs;
-    if (staleness(exr, in).empty()) return;
-    if (!quiet) std::fprintf(stderr, "reference %s: rendering batch %d of %d (%s, %lld spp)\n", fs::path(r.exr).filename().c_str(), k + 1,
-                             r.ref->batches, r.ref->integrator.c_str(), (long long)(r.ref->spp / r.ref->batches));
-    renderReference(p, s, r, k, exr, cancel);
+// Batch k of a reference's estimator, rendered unless it is there with the same inputs.
+void ensureBatch(const Plan& p, const SceneEntry& s, const RefPlace& r, const RefComponent& c, int k, const std::atomic<bool>* cancel,
+                 bool quiet) {
+    if (staleness(batchPath(c, k), c.inputs).empty()) return;
+    if (!quiet) std::fprintf(stderr, "reference %s: rendering %s batch %d of %d (%lld spp)\n", fs::path(r.exr).filename().c_str(),
+                             c.integrator.c_str(), k + 1, r.ref->batches, (long long)(c.spp / r.ref->batches));
+    renderReference(p, s, r, c, k, batchPath(c, k), cancel);
 }
 
 // The reference of one scene, kept with the inputs that made it (any change
-// of those re-renders it), as a path relative to OUT. With batches > 1 its
-// image is the mean of the batches and variance.Y the variance of that mean,
-// sum_k (x_k - m)^2 / (B (B - 1)), from their spread.
+// of those re-renders it), as a path relative to OUT. With batches > 1 it is
+// combineBatches() of its estimators' batches.
 std::string ensureReference(const Plan& p, const SceneEntry& s, const std::string& out, const std::atomic<bool>* cancel, bool quiet) {
     const RefPlace r = referencePlace(p, s, out);
     const ReferenceSpec& ref = *r.ref;
@@ -402,42 +429,44 @@ std::string ensureReference(const Plan& p, const SceneEntry& s, const std::strin
         std::fprintf(stderr, "reference %s: rendering %s %s\n", rel.c_str(), ref.integrator.c_str(),
                      ref.spp > 0 ? (std::to_string(ref.spp) + " spp").c_str() : (num(ref.seconds) + " s").c_str());
     if (ref.batches == 1) {
-        renderReference(p, s, r, 0, r.exr, cancel);
+        renderReference(p, s, r, r.parts[0], 0, r.exr, cancel);
         return rel;
     }
     const size_t n = size_t(p.cfg.width) * p.cfg.height;
     const int B = ref.batches;
-    std::vector<double> sum(n, 0.0), sum2(n, 0.0);
+    std::vector<std::vector<std::vector<float>>> x;
     double seconds = 0;
-    json seeds = json::array();
-    for (int k = 0; k < B; ++k) {
-        ensureBatch(p, s, r, k, cancel, quiet);
-        const Image b = readExr(batchPath(r, k));
-        if (b.pixels.size() != n) throw std::runtime_error(batchPath(r, k) + ": expected " + std::to_string(n) + " pixels");
-        for (size_t i = 0; i < n; ++i) sum[i] += b.pixels[i], sum2[i] += double(b.pixels[i]) * b.pixels[i];
-        seconds += json::parse(readFile(fs::path(batchPath(r, k)).replace_extension(".json").string())).value("wall_time_s", 0.0);
-        seeds.push_back(ref.seed + uint64_t(k));
+    json parts = json::array();
+    for (const RefComponent& c : r.parts) {
+        x.emplace_back();
+        json seeds = json::array();
+        for (int k = 0; k < B; ++k) {
+            ensureBatch(p, s, r, c, k, cancel, quiet);
+            Image b = readExr(batchPath(c, k));
+            if (b.pixels.size() != n) throw std::runtime_error(batchPath(c, k) + ": expected " + std::to_string(n) + " pixels");
+            x.back().push_back(std::move(b.pixels));
+            seconds += json::parse(readFile(fs::path(batchPath(c, k)).replace_extension(".json").string())).value("wall_time_s", 0.0);
+            seeds.push_back(c.seed + uint64_t(k));
+        }
+        parts.push_back({{"integrator", c.integrator}, {"params", c.inputs["params"]}, {"spp", c.spp}, {"spp_each", c.spp / B},
+                         {"seeds", seeds}, {"files", fs::path(c.batchDir).filename().string() + "/b*.exr"}});
     }
-    Snapshot c;
-    c.spp = ref.spp, c.seconds = seconds;
-    c.image.resize(n), c.variance.resize(n);
-    for (size_t i = 0; i < n; ++i) {
-        const double m = sum[i] / B;
-        c.image[i] = float(m);
-        c.variance[i] = float(std::max(0.0, sum2[i] - B * m * m) / (double(B) * (B - 1)));
-    }
-    json sc = json::parse(readFile(fs::path(batchPath(r, 0)).replace_extension(".json").string()));
+    Snapshot comb;
+    comb.spp = ref.spp, comb.seconds = seconds;
+    combineBatches(x, comb.image, comb.variance);
+    json sc = json::parse(readFile(fs::path(batchPath(r.parts[0], 0)).replace_extension(".json").string()));
     sc.erase("batch");
-    sc["command_line"] = "testbed --experiment " + p.configPath + (p.quick ? " --quick" : "") + "  (reference " + s.stem + ", batches 0.." +
-                         std::to_string(B - 1) + ")";
+    sc["command_line"] = "testbed --experiment " + p.configPath + (p.quick ? " --quick" : "") + "  (reference " + s.stem + ")";
     sc["seed"] = ref.seed;
-    sc["batches"] = {{"count", B}, {"spp_each", ref.spp / B}, {"seeds", seeds}, {"files", fs::path(r.batchDir).filename().string() + "/b*.exr"},
-                     {"rule", "image: the mean of the batches; variance.Y: the variance of that mean, sum_k (x_k - m)^2 / (B (B - 1))"}};
+    sc["batches"] = {{"count", B}, {"estimators", parts},
+                     {"rule", r.parts.size() == 1 ? "the mean of the batches; variance.Y: the variance of that mean, sum_k (x_k - m)^2 / (B (B - 1))"
+                                                  : "per pixel, inverse-variance weights cross-fitted over the two halves of the batches "
+                                                    "(harness.cpp, combineBatches); variance.Y: the variance of that combination"}};
     sc["reference_inputs"] = r.inputs;
     sc["experiment"] = p.cfg.name;
-    sc["variance_channel"] = "variance.Y: the variance of the mean of " + std::to_string(B) + " independent batches, from their spread";
-    sc["snapshot"] = "the mean of " + std::to_string(B) + " batches of " + std::to_string(ref.spp / B) + " passes; wall_time_s is their sum";
-    writeSnapshot(r.exr, c, sc, baseSpec(p, s));
+    sc["variance_channel"] = "variance.Y: the variance of the reference, from the spread of its " + std::to_string(B) + " independent batches";
+    sc["snapshot"] = "a combination of " + std::to_string(B) + " batches per estimator; wall_time_s is the sum of their times";
+    writeSnapshot(r.exr, comb, sc, baseSpec(p, s));
     return rel;
 }
 
@@ -845,11 +874,12 @@ int runExperiment(const HarnessOptions& opt) {
         for (const SceneEntry& s : p.scenes) {
             const RefPlace r = referencePlace(p, s, out);
             if (r.ref->batches == 1 || staleness(r.exr, r.inputs).empty()) continue;
-            for (int k = 0; k < r.ref->batches; ++k)
-                if (batch++ % opt.shardCount == opt.shardIndex - 1) {
-                    if (opt.cancel && opt.cancel->load()) throw Interrupted{};
-                    ensureBatch(p, s, r, k, opt.cancel, opt.quiet);
-                }
+            for (const RefComponent& c : r.parts)
+                for (int k = 0; k < r.ref->batches; ++k)
+                    if (batch++ % opt.shardCount == opt.shardIndex - 1) {
+                        if (opt.cancel && opt.cancel->load()) throw Interrupted{};
+                        ensureBatch(p, s, r, c, k, opt.cancel, opt.quiet);
+                    }
         }
         int done = 0, skipped = 0, k = 0, otherRevision = 0;
         const std::string rev = gitRevision();
@@ -930,14 +960,17 @@ int mergeResults(const std::vector<std::string>& dirs, const std::string& outDir
         for (const SceneEntry& s : p.scenes) {
             const RefPlace to = referencePlace(p, s, outDir);
             if (to.ref->batches == 1 || staleness(to.exr, to.inputs).empty()) continue;
-            for (int k = 0; k < to.ref->batches; ++k)
-                for (const auto& d : dirs) {
-                    const RefPlace from = referencePlace(p, s, d);
-                    if (!staleness(batchPath(to, k), to.inputs).empty() && staleness(batchPath(from, k), from.inputs).empty()) {
-                        copy(fs::path(batchPath(from, k)).replace_extension(".json").string(), fs::path(batchPath(to, k)).replace_extension(".json").string());
-                        copy(batchPath(from, k), batchPath(to, k));
+            for (const auto& d : dirs) {
+                const RefPlace from = referencePlace(p, s, d);
+                for (size_t j = 0; j < to.parts.size(); ++j)
+                    for (int k = 0; k < to.ref->batches; ++k) {
+                        const std::string a = batchPath(from.parts[j], k), b = batchPath(to.parts[j], k);
+                        if (!staleness(b, to.parts[j].inputs).empty() && staleness(a, from.parts[j].inputs).empty()) {
+                            copy(fs::path(a).replace_extension(".json").string(), fs::path(b).replace_extension(".json").string());
+                            copy(a, b);
+                        }
                     }
-                }
+            }
         }
         std::fprintf(stderr, "%s: merged %zu runs from %zu folders\n", outDir.c_str(), from.size(), dirs.size());
         finish(p, outDir, opt.cancel, opt.quiet);

@@ -52,4 +52,42 @@ Bias2 bias2OverRepeats(const std::vector<const std::vector<float>*>& repeats, co
     return b;
 }
 
+void combineBatches(const std::vector<std::vector<std::vector<float>>>& x, std::vector<float>& image, std::vector<float>& variance) {
+    const size_t J = x.size(), B = x[0].size(), n = x[0][0].size();
+    image.assign(n, 0), variance.assign(n, 0);
+    // Mean and variance of the mean over batches [b0, b1) of estimator j at pixel i.
+    auto moments = [&](size_t j, size_t i, size_t b0, size_t b1, double& m, double& v) {
+        m = 0;
+        for (size_t b = b0; b < b1; ++b) m += x[j][b][i];
+        m /= double(b1 - b0);
+        double q = 0;
+        for (size_t b = b0; b < b1; ++b) q += (x[j][b][i] - m) * (x[j][b][i] - m);
+        v = q / (double(b1 - b0) * double(b1 - b0 - 1));
+    };
+    for (size_t i = 0; i < n; ++i) {
+        if (J == 1) {
+            double m, v;
+            moments(0, i, 0, B, m, v);
+            image[i] = float(m), variance[i] = float(v);
+            continue;
+        }
+        const size_t H = B / 2;
+        std::vector<double> m(2 * J), v(2 * J);
+        for (size_t j = 0; j < J; ++j) moments(j, i, 0, H, m[j], v[j]), moments(j, i, H, B, m[J + j], v[J + j]);
+        double c = 0, var = 0;
+        for (size_t h = 0; h < 2; ++h) {
+            const size_t self = h * J, other = (1 - h) * J;
+            double wsum = 0;
+            for (size_t j = 0; j < J; ++j) wsum += 1.0 / (v[other + j] + 1e-30);
+            for (size_t j = 0; j < J; ++j) {
+                const double w = 1.0 / (v[other + j] + 1e-30) / wsum;
+                c += 0.5 * w * m[self + j];
+                var += 0.25 * w * w * v[self + j];
+            }
+        }
+        image[i] = float(c), variance[i] = float(var);
+    }
+}
+
+
 }  // namespace tb

@@ -1,6 +1,7 @@
-// Statistics over the repeats of one measurement (independent renders of the
-// same image with different seeds): the squared bias of their mean against a
-// reference, with an interval that says whether it is distinguishable from 0.
+// Statistics over independent renders of the same image (different seeds):
+// the squared bias of the repeats' mean against a reference, with an interval
+// that says whether it is distinguishable from 0; and a reference made of
+// independent batches of one or several unbiased estimators.
 #pragma once
 
 #include <vector>
@@ -26,5 +27,19 @@ struct Bias2 {
 // Interval: the delete-one jackknife over repeats (Efron and Tibshirani 1993,
 // ch. 11), theta +- t_{R-1} se, se^2 = (R-1)/R sum_r (theta_(r) - theta_(.))^2.
 Bias2 bias2OverRepeats(const std::vector<const std::vector<float>*>& repeats, const std::vector<float>& ref, double refVariance);
+
+// The per-pixel combination of a reference's estimators, each given as B
+// independent batches (pixels x batches). One estimator: the mean of its
+// batches, and variance.Y the variance of that mean, sum_k (x_k - m)^2 /
+// (B (B - 1)). Several: inverse-variance weights per pixel, cross-fitted so
+// that no weight depends on the values it weighs (a weight estimated from the
+// same batches correlates with them and biases the result): the batches split
+// into halves h = 1, 2; half h's estimators are combined with weights
+// w_j proportional to 1 / s^2_j from the other half (s^2_j: the variance of
+// estimator j's half-mean, from its batches' spread), c = (c_1 + c_2) / 2,
+// and its variance (V_1 + V_2) / 4 with V_h = sum_j w_j^2 s^2_j(h).
+// x[j][b]: batch b of estimator j (each a whole image); every estimator has
+// the same number B of batches (B >= 2; with several estimators B even, >= 4).
+void combineBatches(const std::vector<std::vector<std::vector<float>>>& x, std::vector<float>& image, std::vector<float>& variance);
 
 }  // namespace tb

@@ -88,3 +88,87 @@ TEST(RepeatStats, FewRepeats) {
 
 }  // namespace
 }  // namespace tb
+
+namespace tb {
+namespace {
+
+TEST(CombineBatches, OneEstimatorIsTheMeanAndItsVariance) {
+    const std::vector<std::vector<std::vector<float>>> x = {{{1, 10}, {3, 10}, {5, 10}, {7, 10}}};
+    std::vector<float> img, var;
+    combineBatches(x, img, var);
+    EXPECT_FLOAT_EQ(img[0], 4);
+    EXPECT_FLOAT_EQ(var[0], 20.0f / 3.0f / 4.0f);  // sum (x - 4)^2 = 20, / (B - 1) / B
+    EXPECT_FLOAT_EQ(img[1], 10);
+    EXPECT_FLOAT_EQ(var[1], 0);
+}
+
+// Two unbiased estimators of a known truth t_p over 20000 pixels (seed 3), 8
+// batches each: A Gaussian with a per-pixel spread t_p u_p, u_p ~ U(0.2, 2);
+// B a mean of 16 Bernoulli samples t_p / 0.1 with probability 0.1 (its
+// variance estimate correlates with its value, as a path tracer's does where
+// a small light is hit rarely). The cross-fitted combination is unbiased
+// (|mean (c - t)| < 4 standard errors); weights from the same batches are not
+// (the same statistic fails there: the test can tell); its variance estimate
+// agrees with the squared error within 4 standard errors; and its squared
+// error is below either estimator's alone by more than 4 standard errors
+// (0.059 against 0.078 and 0.20 in this model: the halves' 3-dof weights cost
+// some of the oracle's gain).
+TEST(CombineBatches, CrossFittedInverseVarianceIsUnbiasedAndPrecise) {
+    const int P = 20000, B = 8, m = 16;
+    std::mt19937_64 rng(3);
+    std::uniform_real_distribution<double> u(0, 1);
+    std::normal_distribution<double> n(0, 1);
+    std::bernoulli_distribution hit(0.1);
+    std::vector<std::vector<std::vector<float>>> x(2, std::vector<std::vector<float>>(B, std::vector<float>(P)));
+    std::vector<double> t(P);
+    for (int p = 0; p < P; ++p) {
+        t[p] = 0.5 + u(rng);
+        const double sdA = t[p] * (0.2 + 1.8 * u(rng));
+        for (int b = 0; b < B; ++b) {
+            x[0][b][p] = float(t[p] + sdA * n(rng));
+            int k = 0;
+            for (int i = 0; i < m; ++i) k += hit(rng);
+            x[1][b][p] = float(t[p] / 0.1 * k / m);
+        }
+    }
+    std::vector<float> img, var;
+    combineBatches(x, img, var);
+    auto meanAndSe = [&](auto f) {
+        double s = 0, s2 = 0;
+        for (int p = 0; p < P; ++p) {
+            const double v = f(p);
+            s += v, s2 += v * v;
+        }
+        const double mean = s / P;
+        return std::pair{mean, std::sqrt((s2 / P - mean * mean) / P)};
+    };
+    const auto [bias, biasSe] = meanAndSe([&](int p) { return img[p] - t[p]; });
+    EXPECT_LT(std::abs(bias), 4 * biasSe) << "combined: bias " << bias;
+    const auto [sq, sqSe] = meanAndSe([&](int p) { return (img[p] - t[p]) * (img[p] - t[p]); });
+    const auto [v, vSe] = meanAndSe([&](int p) { return double(var[p]); });
+    EXPECT_LT(std::abs(sq - v), 4 * std::hypot(sqSe, vSe)) << "squared error " << sq << ", variance estimate " << v;
+    for (int j = 0; j < 2; ++j) {
+        const std::vector<std::vector<std::vector<float>>> one = {x[j]};
+        std::vector<float> ij, vj;
+        combineBatches(one, ij, vj);
+        const auto [sqj, sqjSe] = meanAndSe([&](int p) { return (ij[p] - t[p]) * (ij[p] - t[p]); });
+        EXPECT_LT(sq, sqj - 4 * std::hypot(sqSe, sqjSe)) << "estimator " << j << " alone: " << sqj;
+    }
+    // Inverse-variance weights from all the batches, applied to the same batches.
+    const auto [naive, naiveSe] = meanAndSe([&](int p) {
+        double mj[2], vj[2];
+        for (int j = 0; j < 2; ++j) {
+            double s = 0, q = 0;
+            for (int b = 0; b < B; ++b) s += x[j][b][p];
+            mj[j] = s / B;
+            for (int b = 0; b < B; ++b) q += (x[j][b][p] - mj[j]) * (x[j][b][p] - mj[j]);
+            vj[j] = q / (B * (B - 1.0)) + 1e-30;
+        }
+        const double w = (1 / vj[0]) / (1 / vj[0] + 1 / vj[1]);
+        return w * mj[0] + (1 - w) * mj[1] - t[p];
+    });
+    EXPECT_GT(std::abs(naive), 4 * naiveSe) << "weights from the same batches: bias " << naive;
+}
+
+}  // namespace
+}  // namespace tb
