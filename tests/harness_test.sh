@@ -256,6 +256,20 @@ vb=$(awk -F, -v c="$col" 'NR == 2 { print $c }' merged/out/runs.csv) vs=$(awk -F
 echo "reference variance, 8 batches / one render's Welford: $vb / $vs"
 check awk -v a="$vb" -v b="$vs" 'BEGIN { exit !(a / b > 0.8 && a / b < 1.2) }'
 
+# 6d. pt combined with bdpt per pixel (cross-fitted inverse variance): on
+# scene4, whose small fixture's edge pixels pt estimates badly and bdpt well,
+# the combination's variance is below pt's alone at the same pt batches.
+sed -e 's/scene0.geom/scene4.geom/' -e 's/name = "batched"/name = "ptonly"/' batched.toml > ptonly.toml
+awk '/^\[\[integrators\]\]/ { print "[[reference.with]]\nintegrator = \"bdpt\"\nspp = 128" } { print }' ptonly.toml | sed 's/name = "ptonly"/name = "combined"/' > combined.toml
+"$TB" --experiment ptonly.toml --out c1/out -q > ptonly.log 2>&1
+check test $? -eq 0
+"$TB" --experiment combined.toml --out c2/out -q > combined.log 2>&1
+check test $? -eq 0
+check grep -q '"integrator": "bdpt"' c2/refcache/scene4-*.json
+va=$(awk -F, -v c="$col" 'NR == 2 { print $c }' c1/out/runs.csv) vc=$(awk -F, -v c="$col" 'NR == 2 { print $c }' c2/out/runs.csv)
+echo "reference variance on scene4, pt alone / pt with bdpt: $va / $vc"
+check awk -v a="$va" -v b="$vc" 'BEGIN { exit !(b < 0.5 * a) }'
+
 # 7. Bad input: a clear error, non-zero exit, nothing written.
 printf 'name = "bad"\nscenes = ["scene4.geom"]\nwidth = "wide"\n' > bad.toml
 "$TB" --experiment bad.toml --out badout > bad.log 2>&1
