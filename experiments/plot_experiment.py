@@ -10,7 +10,8 @@ MSE is mean (x - ref)^2 / (ref^2 + 0.01) over the pixels; "away from the
 luminaires" leaves out the pixels that see one directly (and their neighbours).
 Variance is each run's own per-pixel variance of its estimate (from its passes),
 averaged over pixels; bias^2 is the squared error of the repeats' mean minus
-their variance of the mean (noise around 0 for an unbiased method).
+their variance of the mean and the reference's (noise around 0 for an
+unbiased method), with the harness's jackknife interval.
 
 Usage: experiments/plot_experiment.py DIR
 """
@@ -47,18 +48,66 @@ def curve(rows, key):
     return pts
 
 
-def time_to(pts, thr):
-    """Time at which the median curve first falls to thr, interpolated log-log."""
+def time_to_value(pts, thr):
+    """(seconds, kind) at which the median curve first falls to thr, interpolated log-log:
+    kind "=" (interpolated), "<=" (already at the first budget), or (inf, "not reached")."""
     for i, (t, v, *_rest) in enumerate(pts):
         if v <= thr:
             if i == 0:
-                return f"<= {t:.3g} s"
+                return t, "<="
             t0, v0 = pts[i - 1][0], pts[i - 1][1]
             if v0 <= 0 or v <= 0 or t0 <= 0 or t <= 0 or v0 == v:
-                return f"{t:.3g} s"
+                return t, "="
             a = (math.log(thr) - math.log(v0)) / (math.log(v) - math.log(v0))
-            return f"{math.exp(math.log(t0) + a * (math.log(t) - math.log(t0))):.3g} s"
-    return "not reached"
+            return math.exp(math.log(t0) + a * (math.log(t) - math.log(t0))), "="
+    return math.inf, "not reached"
+
+
+def time_to(pts, thr):
+    t, kind = time_to_value(pts, thr)
+    return "not reached" if kind == "not reached" else f"<= {t:.3g} s" if kind == "<=" else f"{t:.3g} s"
+
+
+def by_repeat(rows):
+    """The rows of one label grouped by repeat: the items a bootstrap over repeats resamples."""
+    g = defaultdict(list)
+    for r in rows:
+        g[r["repeat"]].append(r)
+    return list(g.values())
+
+
+def with_interval(rows, key, stat, fmt):
+    """stat(median curve of rows' key) and its 95% percentile-bootstrap interval over the
+    repeats (each resample's median curve), as "v [lo, hi]"; no interval with < 2 repeats."""
+    reps = by_repeat(rows)
+    v = stat(curve(rows, key))
+    text = fmt(v)
+    if len(reps) < 2 or not math.isfinite(v):
+        return text
+    lo, hi = tb.bootstrap_interval(reps, stat=lambda rs: stat(curve([r for x in rs for r in x], key)))
+    return f"{text} [{fmt(lo)}, {fmt(hi)}]"
+
+
+def time_to_cell(rows, thr):
+    """Time to thr with its bootstrap interval; "not reached" and "<= first budget" as such."""
+    pts = curve(rows, "rel_mse")
+    t, kind = time_to_value(pts, thr)
+    if kind != "=":
+        return time_to(pts, thr)
+    secs = lambda v: "n/r" if not math.isfinite(v) else f"{v:.3g}"  # noqa: E731
+    return with_interval(rows, "rel_mse", lambda p: time_to_value(p, thr)[0], secs) + " s"
+
+
+def bias2_cell(lr, mse):
+    """bias^2 / MSE at one budget with its interval (runs.csv's jackknife bias2_lo, bias2_hi);
+    "~0" where the interval holds 0 (the bias is not distinguishable from the noise)."""
+    b, lo, hi = lr[0]["bias2"], lr[0].get("bias2_lo", math.nan), lr[0].get("bias2_hi", math.nan)
+    if not mse > 0 or b != b:
+        return "n/a"
+    if lo != lo:
+        return tb.fmt(b / mse)
+    cell = f"{tb.fmt(b / mse)} [{tb.fmt(lo / mse)}, {tb.fmt(hi / mse)}]"
+    return ("~0 " if lo <= 0 <= hi else "") + cell
 
 
 def slope(pts):
@@ -159,7 +208,11 @@ def main():
              f"Budgets {', '.join(f'{b:g}' for b in budgets)} {unit}; {repeats} repeats; medians over repeats. "
              "relMSE = mean (x - ref)^2 / (ref^2 + 0.01); \"away\" = pixels that do not see a luminaire. "
              "Time to a relMSE is interpolated log-log on the median curve; the slope is the least-squares fit "
-             "of log relMSE against log time; efficiency = 1 / (MSE time), its ratio to `pt` at the largest budget, "
+             "of log relMSE against log time; both with their 95% percentile-bootstrap interval over the repeats "
+             "(each resample's median curve; n/r: not reached in a resample). bias^2 / MSE at the largest budget, "
+             "bias^2 net of the repeats' and the reference's variance, with its 95% jackknife interval over the "
+             "repeats (runs.csv's bias2_lo, bias2_hi); `~0`: the interval holds 0, the bias is not distinguishable "
+             "from the noise. Efficiency = 1 / (MSE time), its ratio to `pt` at the largest budget, "
              "with its 95% percentile-bootstrap interval over the repeats in brackets (a `*`: the interval excludes 1, "
              "the difference is significant at that level; with fewer than 2 repeats, no interval; with few repeats "
              "the percentile bootstrap understates the uncertainty). "
@@ -196,10 +249,9 @@ def main():
             pts, ptsa = curve(lrows, "rel_mse"), curve(lrows, "rel_mse_indirect")
             lr = [r for r in lrows if r["budget"] == last]
             med = lambda k: statistics.median(r[k] for r in lr)  # noqa: E731
-            b2 = lr[0]["bias2"] / med("mse") if med("mse") > 0 else math.nan
             lines.append(f"| {label} | {med('spp'):.0f} | {med('time_s'):.3g} s | {tb.fmt(med('rel_mse'))} | {tb.fmt(med('rel_mse_indirect'))} | "
-                         f"{tb.fmt(b2)} | " + " | ".join(time_to(pts, t) for t in THRESHOLDS)
-                         + f" | {tb.fmt(slope(pts))} | {tb.fmt(slope(ptsa))} | {versus_pt(label, 'mse')} | "
+                         f"{bias2_cell(lr, med('mse'))} | " + " | ".join(time_to_cell(lrows, t) for t in THRESHOLDS)
+                         + f" | {with_interval(lrows, 'rel_mse', slope, tb.fmt)} | {tb.fmt(slope(ptsa))} | {versus_pt(label, 'mse')} | "
                          f"{versus_pt(label, 'mse_indirect')} |")
         r0 = srows[0]
         floor = [min(r[k] for r in srows if r["label"] == label and r["budget"] == last) for label in labels for k in ["mse"]]

@@ -14,6 +14,7 @@ Python reader (TESTBED_NO_MODULE=1: never).
     import tbreport as tb      # from a script in experiments/ (or experiments/bench/: see below)
 """
 import csv
+import gzip
 import json
 import math
 import os
@@ -113,9 +114,15 @@ def fnum(s):
 
 
 def read_runs(d):
-    """DIR/runs.csv as a list of dicts, the numeric columns as floats."""
-    with open(os.path.join(d, "runs.csv"), newline="") as f:
-        rows = list(csv.DictReader(f))
+    """DIR/runs.csv (or, where only that is committed, DIR/runs.csv.gz) as a list of dicts,
+    the numeric columns as floats."""
+    path = os.path.join(d, "runs.csv")
+    if not os.path.exists(path) and os.path.exists(path + ".gz"):
+        with gzip.open(path + ".gz", "rt", newline="") as f:
+            rows = list(csv.DictReader(f))
+    else:
+        with open(path, newline="") as f:
+            rows = list(csv.DictReader(f))
     for r in rows:
         for k in r:
             if k not in TEXT_COLUMNS:
@@ -302,6 +309,17 @@ def quantize_png(path):
     with Image.open(path) as im:
         q = im.convert("RGB").quantize(colors=256)
     q.save(path, optimize=True)
+
+
+def write_gzip_copy(path):
+    """PATH.gz, the same bytes compressed, with no time stamp or name in its header (the same
+    input gives the same file), written whole."""
+    with open(path, "rb") as f:
+        data = f.read()
+    tmp = path + ".gz.tmp"
+    with open(tmp, "wb") as raw, gzip.GzipFile(filename="", mode="wb", fileobj=raw, mtime=0, compresslevel=9) as z:
+        z.write(data)
+    os.replace(tmp, path + ".gz")
 
 
 def write_json(path, data):

@@ -13,6 +13,10 @@ set_tests_properties(cli PROPERTIES TIMEOUT 300)
 add_test(NAME harness COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/harness_test.sh ${CMAKE_SOURCE_DIR} $<TARGET_FILE:testbed>)
 set_tests_properties(harness PROPERTIES TIMEOUT 600)
 
+# The atlas's --quick variant and its report (well under a minute).
+add_test(NAME atlas_quick COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/atlas_quick_test.sh ${CMAKE_SOURCE_DIR} $<TARGET_FILE:testbed>)
+set_tests_properties(atlas_quick PROPERTIES TIMEOUT 300)
+
 add_test(NAME scripts COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts_test.sh ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR})
 set_tests_properties(scripts PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)
 

@@ -1,0 +1,211 @@
+#!/usr/bin/python3
+"""The atlas's findings, from an experiment folder of
+experiments/configs/atlas.toml: per scene and pixel class, which method
+wins, by how much and whether the difference is significant, and the time
+each takes to relMSE 1e-2 and 1e-3; one overview figure (scenes x methods,
+coloured by efficiency relative to the best).
+
+Efficiency is 1 / (error x time) at the ladder's largest budget, for relMSE
+(the ranking) and for MSE (beside it): relMSE weighs every pixel by its own
+brightness, MSE lets the brightest pixels (a fixture's edge) decide. Ratios
+to the best carry their 95% percentile-bootstrap interval over the repeats;
+`*` marks an interval that excludes 1 (the best is significantly better).
+Time to a target has its bootstrap interval too (plot_experiment.py's rule).
+bias^2 is the harness's, with its jackknife interval; "~0": not
+distinguishable from 0. The references' precision is precision.csv's: rows
+whose reference variance exceeds 0.1 x the smallest MSE it ranks are marked.
+
+Classes (experiments/pixel_classes.h): luminaire (interior), luminaire_edge,
+beside, specular (seen in a mirror or through glass), caustic, rest; a class
+of fewer than 32 pixels is left out of the per-class rankings (too few pixels
+to estimate either figure). "hard" in the overview = luminaire,
+luminaire_edge, specular and caustic pooled.
+
+Writes DIR/report.md, DIR/plots/overview.png and DIR/runs.csv.gz (runs.csv
+compressed, the copy that is committed; read when runs.csv is absent).
+Usage: experiments/atlas_report.py [DIR]
+"""
+import csv
+import math
+import os
+import statistics
+import sys
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+import plot_experiment as pe  # noqa: E402
+import tbreport as tb  # noqa: E402
+
+MIN_PIXELS = 32
+HARD = ["luminaire", "luminaire_edge", "specular", "caustic"]
+CLASS_ORDER = ["luminaire", "luminaire_edge", "beside", "specular", "caustic", "rest"]
+
+
+def error(r, key, cls):
+    """relMSE (key "rel_mse") or MSE ("mse") of one row over the image (cls None), a class, or the hard pool."""
+    if cls is None:
+        return r[key]
+    if cls == "hard":
+        return tb.class_mse(r, [c for c in HARD if r.get("pixels_" + c, 0) > 0], key)
+    return r[f"{key}_{cls}"]
+
+
+def effs(rows, label, key, cls):
+    return [1.0 / (error(r, key, cls) * r["time_s"]) for r in rows if r["label"] == label and error(r, key, cls) > 0]
+
+
+def ranking(last, labels, key, cls):
+    """[(label, median efficiency, (lo, hi) of its ratio to the best's)] best first."""
+    med = {l: statistics.median(e) for l in labels if (e := effs(last, l, key, cls))}
+    order = sorted(med, key=lambda l: -med[l])
+    if not order:
+        return []
+    best = order[0]
+    out = []
+    for l in order:
+        lo, hi = (1.0, 1.0) if l == best else tb.bootstrap_ratio_interval(effs(last, l, key, cls), effs(last, best, key, cls))
+        out.append((l, med[l], med[l] / med[best], lo, hi))
+    return out
+
+
+def ratio_cell(ratio, lo, hi):
+    if ratio == 1 and lo == 1 and hi == 1:
+        return "1 (best)"
+    if lo != lo:
+        return tb.fmt(ratio)
+    return f"{tb.fmt(ratio)} [{tb.fmt(lo)}, {tb.fmt(hi)}]{'*' if hi < 1 else ''}"
+
+
+def read_precision(d):
+    p = os.path.join(d, "precision.csv")
+    if not os.path.exists(p):
+        return {}
+    with open(p, newline="") as f:
+        return {(r["scene"], r["pixels"]): r for r in csv.DictReader(f)}
+
+
+def overview(scenes, labels, last, path):
+    """Scenes x methods, log10 of efficiency / the scene's best, for three measures."""
+    panels = [("rel_mse", None, "relMSE, whole image"), ("mse", None, "MSE, whole image"), ("rel_mse", "hard", "relMSE, hard pixels")]
+    fig, axes = plt.subplots(1, 3, figsize=(3 * (0.5 * len(labels) + 0.6) + 2.5, 0.36 * len(scenes) + 2.4), squeeze=False, sharey=True)
+    for ax, (key, cls, title) in zip(axes[0], panels):
+        m = np.full((len(scenes), len(labels)), np.nan)
+        for i, s in enumerate(scenes):
+            srows = [r for r in last if r["scene"] == s]
+            med = {l: statistics.median(e) for l in labels if (e := effs(srows, l, key, cls))}
+            if not med:
+                continue
+            best = max(med.values())
+            for j, l in enumerate(labels):
+                if l in med:
+                    m[i, j] = math.log10(med[l] / best)
+        im = ax.imshow(np.maximum(m, -3), cmap="viridis", vmin=-3, vmax=0, aspect="auto")
+        for i in range(len(scenes)):
+            for j in range(len(labels)):
+                if m[i, j] == m[i, j]:
+                    v = 10 ** m[i, j]
+                    ax.text(j, i, "1" if v == 1 else f"{v:.2g}", ha="center", va="center", fontsize=7,
+                            color="black" if m[i, j] > -1.5 else "white")
+        ax.set_xticks(range(len(labels)), labels, rotation=45, ha="right", fontsize=8)
+        ax.set_yticks(range(len(scenes)), scenes, fontsize=8)
+        ax.set_title(title, fontsize=10)
+    fig.subplots_adjust(left=0.07, right=0.9, bottom=0.2, top=0.86, wspace=0.05)
+    fig.colorbar(im, cax=fig.add_axes([0.92, 0.2, 0.012, 0.66]), label="log10 efficiency / best (clipped at -3)")
+    fig.suptitle("efficiency 1 / (error x time) at the largest budget, relative to each scene's best (1 = best; blank: not run)", fontsize=10)
+    pe.save(fig, path)
+
+
+def main():
+    d = sys.argv[1] if len(sys.argv) > 1 else os.path.join(tb.ROOT, "results", "atlas")
+    if os.path.exists(os.path.join(d, "runs.csv")):
+        tb.write_gzip_copy(os.path.join(d, "runs.csv"))  # what is committed (runs.csv is 5x larger)
+    rows = tb.read_runs(d)
+    cfg = tb.read_config(d)
+    budgets = sorted({r["budget"] for r in rows})
+    unit = rows[0]["budget_unit"]
+    last = tb.at_budget(rows)
+    scenes = tb.ordered(r["scene"] for r in rows)
+    labels = tb.ordered(r["label"] for r in rows)
+    precision = read_precision(d)
+    repeats = len({r["repeat"] for r in rows})
+    os.makedirs(os.path.join(d, "plots"), exist_ok=True)
+    overview(scenes, labels, last, os.path.join(d, "plots", "overview.png"))
+    lines = [f"# {os.path.basename(os.path.abspath(d))}: findings", "",
+             f"{cfg['width']} x {cfg['height']} pixels, max bounces {cfg.get('max_bounces', 5)}, {repeats} repeats, budgets "
+             f"{budgets[0]:g} to {budgets[-1]:g} {unit} ({len(budgets)} rungs). Efficiency = 1 / (error x time) at "
+             f"{budgets[-1]:g} {unit}; \"x best\": the median efficiency over the best label's, with its 95% bootstrap "
+             "interval over the repeats, `*` where the interval excludes 1. Time to a relMSE: on the median curve, with "
+             "its bootstrap interval; \"<=\": already at the first budget. bias^2 / MSE with its jackknife interval, "
+             "`~0` where it holds 0. Written by experiments/atlas_report.py from runs.csv and precision.csv.", "",
+             "![overview](plots/overview.png)", ""]
+    # The winners, one line per scene and class.
+    win = []
+    for s in scenes:
+        srows = [r for r in rows if r["scene"] == s]
+        sl = [r for r in last if r["scene"] == s]
+        for cls in [None] + CLASS_ORDER:
+            if cls is not None and sl[0].get("pixels_" + cls, 0) < MIN_PIXELS:
+                continue
+            rk = ranking(sl, tb.ordered(r["label"] for r in sl), "rel_mse", cls)
+            rm = ranking(sl, tb.ordered(r["label"] for r in sl), "mse", cls)
+            if not rk:
+                continue
+            second = rk[1] if len(rk) > 1 else None
+            margin = "" if not second else f"{tb.fmt(1 / second[2])}x over {second[0]}" + (
+                " (significant)" if second[4] < 1 else " (not significant)")
+            px = sum(sl[0].get("pixels_" + c, 0) for c in tb.CLASSES) if cls is None else sl[0]["pixels_" + cls]
+            p = precision.get((s, cls or "image"))
+            prec = "" if not p else ("yes" if p["precise"] == "1" else "n/a" if p["precise"] == "n/a" else f"no ({float(p['ratio']):.2g})")
+            win.append([s, cls or "image", f"{px:.0f}", rk[0][0], margin, rm[0][0], prec])
+    lines += ["## Who wins where", "",
+              "Per scene and pixel class (of >= 32 pixels), the best label by relMSE efficiency and its margin over the "
+              "runner-up, the best by MSE efficiency, and whether the reference is precise enough there (its variance "
+              "<= 0.1 x the smallest MSE it ranks; otherwise the ratio).", ""]
+    lines += tb.md_table(["scene", "class", "pixels", "best (relMSE)", "margin", "best (MSE)", "reference precise"], win)
+    lines.append("")
+    for s in scenes:
+        srows = [r for r in rows if r["scene"] == s]
+        sl = [r for r in last if r["scene"] == s]
+        sls = tb.ordered(r["label"] for r in sl)
+        rk = {l: (ratio, lo, hi) for l, _, ratio, lo, hi in ranking(sl, sls, "rel_mse", None)}
+        rm = {l: (ratio, lo, hi) for l, _, ratio, lo, hi in ranking(sl, sls, "mse", None)}
+        lines += [f"## {s}", "", f"![curves](plots/{s}_curves.png)", ""]
+        first = [r for r in srows if r["budget"] == budgets[0]]
+        best_first = min(statistics.median(r["rel_mse"] for r in first if r["label"] == l) for l in sls)
+        best_last = min(statistics.median(r["rel_mse"] for r in sl if r["label"] == l) for l in sls)
+        lines += [f"Ladder: at {budgets[0]:g} {unit} the best median relMSE is {tb.fmt(best_first)} "
+                  f"({'above' if best_first > 0.1 else 'not above'} 1e-1); at {budgets[-1]:g} {unit} {tb.fmt(best_last)} "
+                  f"({'below' if best_last < 1e-3 else 'not below'} 1e-3).", ""]
+        table = []
+        for l in sorted(sls, key=lambda l: -rk.get(l, (0,))[0]):
+            lr = [r for r in srows if r["label"] == l]
+            ll = [r for r in sl if r["label"] == l]
+            mse = statistics.median(r["mse"] for r in ll)
+            table.append([l, f"{statistics.median(r['spp'] for r in ll):.0f}", tb.fmt(statistics.median(r["rel_mse"] for r in ll)),
+                          ratio_cell(*rk[l]) if l in rk else "n/a", tb.fmt(mse), ratio_cell(*rm[l]) if l in rm else "n/a",
+                          pe.time_to_cell(lr, 1e-2), pe.time_to_cell(lr, 1e-3), pe.bias2_cell(ll, mse)])
+        lines += tb.md_table(["label", "spp", "relMSE", "x best (relMSE)", "MSE", "x best (MSE)", "time to 1e-2", "time to 1e-3",
+                              "bias^2 / MSE"], table)
+        cls_rows = []
+        for cls in CLASS_ORDER:
+            if sl[0].get("pixels_" + cls, 0) < MIN_PIXELS:
+                continue
+            rkc = ranking(sl, sls, "rel_mse", cls)
+            rmc = {l: ratio for l, _, ratio, _, _ in ranking(sl, sls, "mse", cls)}
+            cls_rows.append([f"{cls} ({sl[0]['pixels_' + cls]:.0f} px)",
+                             ", ".join(f"{l} {ratio_cell(ratio, lo, hi)}" for l, _, ratio, lo, hi in rkc[:4]),
+                             ", ".join(f"{l} {tb.fmt(v)}" for l, v in sorted(rmc.items(), key=lambda x: -x[1])[:3])])
+        if cls_rows:
+            lines += ["", "Per class, the top four by relMSE efficiency (x best, interval) and the top three by MSE efficiency:", ""]
+            lines += tb.md_table(["class", "by relMSE", "by MSE"], cls_rows)
+        lines.append("")
+    tb.write_report(os.path.join(d, "report.md"), lines, echo=False)
+    print(f"wrote {d}/report.md and {d}/plots/overview.png")
+
+
+if __name__ == "__main__":
+    main()

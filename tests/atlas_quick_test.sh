@@ -1,0 +1,28 @@
+#!/bin/bash
+# The atlas's --quick variant end to end (CI's check that the main study still
+# runs): its references (pt combined with bdpt, in batches; pt alone on the
+# cloud), every label's runs, runs.csv with the bias^2 interval, precision.csv,
+# then atlas_report.py's report and overview. Well under a minute.
+# Usage: atlas_quick_test.sh SOURCE_DIR PATH/TO/testbed
+set -u
+src=$(realpath "$1") TB=$(realpath "$2")
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+pass=0 fail=0
+check() { if "$@"; then pass=$((pass + 1)); else fail=$((fail + 1)); echo "FAIL: $*"; fi; }
+start=$(date +%s)
+"$TB" --experiment "$src/experiments/configs/atlas.toml" --quick --out "$work/atlas" -q > "$work/run.log" 2>&1
+check test $? -eq 0
+# 9 labels on scene5, 3 on the cloud, 3 repeats, 3 budgets: one row each, plus the header.
+check test "$(wc -l < "$work/atlas/runs.csv")" -eq $(( (9 + 3) * 3 * 3 + 1 ))
+check grep -q '"integrator": "bdpt"' "$work/atlas/references/scene5.json"  # the combination's second estimator
+check test "$(ls "$work"/atlas/references/scene5-*/b*.exr | wc -l)" -eq 16  # 8 batches of each
+check grep -q '^scene5,image,432,' "$work/atlas/precision.csv"
+/usr/bin/python3 "$src/experiments/atlas_report.py" "$work/atlas" > "$work/report.log" 2>&1
+check test $? -eq 0
+check grep -q '^## Who wins where' "$work/atlas/report.md"
+check grep -q '^| scene5 | image | 432 |' "$work/atlas/report.md"
+check test -s "$work/atlas/plots/overview.png"
+echo "atlas --quick and its report: $(( $(date +%s) - start )) s"
+echo "$pass passed, $fail failed"
+[[ $fail -eq 0 ]]
