@@ -46,3 +46,19 @@ def test_bootstrap_ratio_interval_separates_a_real_difference_only():
     assert lo < 1 < hi, (lo, hi)
     lo, hi = tb.bootstrap_ratio_interval([2 * x for x in a], b)
     assert lo > 1, (lo, hi)
+
+
+def test_runs_read_from_their_compressed_copy(tmp_path):
+    """The atlas commits runs.csv.gz only: read_runs falls back to it, and the copy is
+    the same bytes for the same input (no time stamp in the gzip header)."""
+    csv = "scene,label,mse,image\nscene4,pt,0.5,a.exr\nscene4,bdpt,nan,b.exr\n"
+    (tmp_path / "runs.csv").write_text(csv)
+    tb.write_gzip_copy(str(tmp_path / "runs.csv"))
+    first = (tmp_path / "runs.csv.gz").read_bytes()
+    tb.write_gzip_copy(str(tmp_path / "runs.csv"))
+    assert (tmp_path / "runs.csv.gz").read_bytes() == first
+    direct = tb.read_runs(str(tmp_path))
+    (tmp_path / "runs.csv").unlink()
+    packed = tb.read_runs(str(tmp_path))
+    assert [r["label"] for r in packed] == ["pt", "bdpt"] and packed[0]["mse"] == 0.5
+    assert str(packed) == str(direct)
