@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <set>
+#include <tuple>
 #include <sstream>
 #include <stdexcept>
 
@@ -165,6 +166,20 @@ public:
         }
     }
 
+    // The table's `integrator` (a registered name) and its optional `params`
+    // (validated against that integrator's specs).
+    std::pair<std::string, std::vector<std::string>> integratorAndParams() {
+        const std::string name = string(require("integrator", "an integrator name"), "integrator", true);
+        try {
+            validatedParams(name, {});
+        } catch (const std::exception& e) {
+            fail(get("integrator"), "integrator", e.what());
+        }
+        std::vector<std::string> ps;
+        if (auto m = get("params")) ps = params(m, "params", name);
+        return {name, ps};
+    }
+
 private:
     const toml::table& t_;
     std::string file_, where_;
@@ -223,13 +238,7 @@ ExperimentConfig parseExperimentConfig(const std::string& text, const std::strin
     {
         // One reference table: integrator, params, spp or seconds, seed, sampler.
         auto readReference = [&](Reader& rr, const toml::node* n, ReferenceSpec& ref) {
-            ref.integrator = rr.string(rr.require("integrator", "an integrator name"), "integrator", true);
-            try {
-                validatedParams(ref.integrator, {});
-            } catch (const std::exception& e) {
-                rr.fail(rr.get("integrator"), "integrator", e.what());
-            }
-            if (auto m = rr.get("params")) ref.params = rr.params(m, "params", ref.integrator);
+            std::tie(ref.integrator, ref.params) = rr.integratorAndParams();
             const bool s = rr.has("seconds"), p = rr.has("spp");
             if (s == p) rr.fail(n, "spp|seconds", "expected exactly one of 'spp' or 'seconds'");
             if (p) ref.spp = rr.integer(rr.get("spp"), "spp", 1, 1 << 24);
@@ -252,13 +261,7 @@ ExperimentConfig parseExperimentConfig(const std::string& text, const std::strin
                 for (const toml::node& e : *a) {
                     Reader wr(*e.as_table(), fileName, rr.qualified("with"));
                     ReferenceMethod m;
-                    m.integrator = wr.string(wr.require("integrator", "an integrator name"), "integrator", true);
-                    try {
-                        validatedParams(m.integrator, {});
-                    } catch (const std::exception& ex) {
-                        wr.fail(wr.get("integrator"), "integrator", ex.what());
-                    }
-                    if (auto q = wr.get("params")) m.params = wr.params(q, "params", m.integrator);
+                    std::tie(m.integrator, m.params) = wr.integratorAndParams();
                     const toml::node* sn = wr.require("spp", "the estimator's samples per pixel (a multiple of batches)");
                     m.spp = wr.integer(sn, "spp", 1, 1 << 24);
                     if (m.spp % ref.batches) wr.fail(sn, "spp", "expected a multiple of batches (" + std::to_string(ref.batches) + ")");
@@ -309,13 +312,7 @@ ExperimentConfig parseExperimentConfig(const std::string& text, const std::strin
             Reader ir(*e.as_table(), fileName, "integrators[" + std::to_string(i++) + "]");
             LabelSpec l;
             l.label = ir.string(ir.require("label", "a label (names the curve and its files)"), "label", true);
-            l.integrator = ir.string(ir.require("integrator", "an integrator name"), "integrator", true);
-            try {
-                validatedParams(l.integrator, {});
-            } catch (const std::exception& ex) {
-                ir.fail(ir.get("integrator"), "integrator", ex.what());
-            }
-            if (auto m = ir.get("params")) l.params = ir.params(m, "params", l.integrator);
+            std::tie(l.integrator, l.params) = ir.integratorAndParams();
             l.sampler = c.sampler;
             if (auto m = ir.get("sampler")) l.sampler = ir.sampler(m, "sampler");
             if (!labels.insert(l.label).second) ir.fail(ir.get("label"), "label", "expected a unique label, \"" + l.label + "\" is used twice");

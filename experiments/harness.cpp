@@ -757,7 +757,8 @@ constexpr int64_t kPrecisionMinPixels = 32;
 std::string precisionRows(const SceneEntry& s, const SceneTruth& t, const SmallestMse& m, std::vector<std::string>& failed) {
     std::string rows;
     auto line = [&](const std::string& what, double refVar, double smallest, int64_t pixels) {
-        const double ratio = smallest > 0 ? refVar / smallest : INFINITY;
+        // No noise in the reference is precise against anything (pixels every method gets exactly).
+        const double ratio = refVar == 0 ? 0.0 : smallest > 0 ? refVar / smallest : INFINITY;
         const bool judged = pixels >= kPrecisionMinPixels, precise = ratio <= kPrecisionRatio;
         rows += csvLine({s.stem, what, std::to_string(pixels), num(refVar), num(smallest), num(ratio),
                          judged ? (precise ? "1" : "0") : "n/a"});

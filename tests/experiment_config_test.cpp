@@ -3,11 +3,13 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <set>
 #include <sstream>
 #include <stdexcept>
 
 #include "core/sampling/sampler.h"
 #include "experiments/experiment_config.h"
+#include "integrators/registry.h"
 
 namespace {
 
@@ -122,16 +124,22 @@ TEST(ExperimentConfig, ParsesEveryKey) {
 // keeps its references in its own folder and the batches to a divisor of its spp.
 TEST(ExperimentConfig, BatchedReferenceInACache) {
     const std::string text = edit("seconds = 2.5\n", "spp = 96\nbatches = 8\ncache = \"../references\"\n"
+                                                      "[[reference.with]]\nintegrator = \"bdpt\"\nparams = { mis = \"power\" }\nspp = 48\n"
                                                       "[[reference.override]]\nscenes = [\"scene7.geom\"]\nintegrator = \"pt\"\nspp = 64\n");
     const tb::ExperimentConfig c = tb::parseExperimentConfig(text, "cfg.toml");
     EXPECT_EQ(c.reference.batches, 8);
     EXPECT_EQ(c.reference.cache, "../references");
+    ASSERT_EQ(c.reference.with.size(), 1u);
+    EXPECT_EQ(c.reference.with[0].integrator, "bdpt");
+    EXPECT_EQ(c.reference.with[0].spp, 48);
     EXPECT_EQ(c.referenceFor("scene7.geom").batches, 8);
     EXPECT_EQ(c.referenceFor("scene7.geom").cache, "../references");
+    EXPECT_TRUE(c.referenceFor("scene7.geom").with.empty());  // an override names its own estimators
     const tb::ExperimentConfig q = tb::applyQuick(c);  // reference_spp = 16
     EXPECT_EQ(q.reference.spp, 16);
     EXPECT_EQ(q.reference.batches, 8);
     EXPECT_TRUE(q.reference.cache.empty());
+    EXPECT_EQ(q.reference.with[0].spp, 16);  // every estimator at the quick budget
 }
 
 // A scene whose best reference is another method names it in [[reference.override]].
@@ -160,18 +168,25 @@ TEST(ExperimentConfig, ReferenceOverridePerScene) {
 TEST(ExperimentConfig, CommittedConfigsParse) {
     for (const char* f : {"small_lights.toml", "samplers.toml", "bdpt_emission.toml", "bdpt_emission_paired.toml",
                           "many_lights.toml", "photon_bias.toml", "samplers_scene10.toml", "photon_equal_time.toml",
-                          "photon_media.toml", "vcm_equal_time.toml"}) {
+                          "photon_media.toml", "vcm_equal_time.toml", "direct_light.toml", "atlas.toml"}) {
         const std::string path = std::string(TESTBED_SOURCE_DIR) + "/experiments/configs/" + f;
         std::ifstream in(path);
         ASSERT_TRUE(in) << path;
         std::stringstream s;
         s << in.rdbuf();
         const tb::ExperimentConfig c = tb::parseExperimentConfig(s.str(), path);
-        if (std::string(f) == "small_lights.toml") {  // enough points for a curve and a fitted slope
+        if (std::string(f) == "small_lights.toml" || std::string(f) == "atlas.toml") {  // enough points for a curve and a fitted slope
             EXPECT_GE(c.budget.values.size(), 5u) << "the error-against-time study needs a ladder of at least five budgets";
             EXPECT_GE(c.repeats, 4);
         }
         EXPECT_TRUE(c.quick.has_value());
+        if (std::string(f) == "atlas.toml") {  // every seed scene and cloud, every integrator that renders them
+            EXPECT_EQ(c.scenes.size(), 14u);
+            std::set<std::string> integrators;
+            for (const auto& l : c.labels) integrators.insert(l.integrator);
+            for (const auto& info : tb::integratorRegistry())
+                if (!info.outOfTree) EXPECT_TRUE(integrators.count(info.name)) << info.name << " is not in the atlas";
+        }
     }
 }
 
@@ -241,6 +256,12 @@ INSTANTIATE_TEST_SUITE_P(
         Case{"reference batches divisor", edit("seconds = 2.5", "spp = 100\nbatches = 8"), {"reference.batches: expected a divisor of spp (100)"}},
         Case{"reference batches range", edit("seconds = 2.5", "spp = 100\nbatches = 0"), {"reference.batches: expected an integer in [1, 4096]"}},
         Case{"reference cache type", edit("seconds = 2.5", "seconds = 2.5\ncache = 1"), {"reference.cache: expected a string, got 1"}},
+        Case{"reference with batches", edit("seconds = 2.5", "spp = 96\nbatches = 3\n[[reference.with]]\nintegrator = \"pt\"\nspp = 96"),
+             {"reference.with: expected batches = an even number >= 4"}},
+        Case{"reference with spp", edit("seconds = 2.5", "spp = 96\nbatches = 8\n[[reference.with]]\nintegrator = \"pt\"\nspp = 100"),
+             {"reference.with.spp: expected a multiple of batches (8)"}},
+        Case{"reference with integrator", edit("seconds = 2.5", "spp = 96\nbatches = 8\n[[reference.with]]\nintegrator = \"ptx\"\nspp = 96"),
+             {"reference.with.integrator: unknown integrator 'ptx'"}},
         Case{"top-level sampler", edit("threads", "sampler = 3\nthreads"), {"sampler: expected a string, got 3"}},
         Case{"label scenes", edit("scenes = [\"scene7.geom\"]\n", "scenes = [\"scene9.geom\"]\n"),
              {"cfg.toml:31:", "integrators[1].scenes: expected scenes of the top-level 'scenes', \"scene9.geom\" is not one"}},
