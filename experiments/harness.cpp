@@ -342,6 +342,7 @@ RefPlace referencePlace(const Plan& p, const SceneEntry& s, const std::string& o
     }
     r.inputs = main.inputs;
     if (!ref.with.empty()) {
+        r.inputs["combination"] = "cross-fitted inverse variance, weights from 3 x 3 pixel means of the variance";  // the rule, as inputs: a new rule recombines
         r.inputs["with"] = json::array();
         for (size_t j = 1; j < r.parts.size(); ++j) r.inputs["with"].push_back(r.parts[j].inputs);
     }
@@ -453,7 +454,7 @@ std::string ensureReference(const Plan& p, const SceneEntry& s, const std::strin
     }
     Snapshot comb;
     comb.spp = ref.spp, comb.seconds = seconds;
-    combineBatches(x, comb.image, comb.variance);
+    combineBatches(x, p.cfg.width, p.cfg.height, comb.image, comb.variance);
     json sc = json::parse(readFile(fs::path(batchPath(r.parts[0], 0)).replace_extension(".json").string()));
     sc.erase("batch");
     sc["command_line"] = "testbed --experiment " + p.configPath + (p.quick ? " --quick" : "") + "  (reference " + s.stem + ")";
@@ -461,7 +462,7 @@ std::string ensureReference(const Plan& p, const SceneEntry& s, const std::strin
     sc["batches"] = {{"count", B}, {"estimators", parts},
                      {"rule", r.parts.size() == 1 ? "the mean of the batches; variance.Y: the variance of that mean, sum_k (x_k - m)^2 / (B (B - 1))"
                                                   : "per pixel, inverse-variance weights cross-fitted over the two halves of the batches "
-                                                    "(harness.cpp, combineBatches); variance.Y: the variance of that combination"}};
+                                                    "(repeat_stats.h, combineBatches); variance.Y: the variance of that combination"}};
     sc["reference_inputs"] = r.inputs;
     sc["experiment"] = p.cfg.name;
     sc["variance_channel"] = "variance.Y: the variance of the reference, from the spread of its " + std::to_string(B) + " independent batches";

@@ -52,7 +52,8 @@ Bias2 bias2OverRepeats(const std::vector<const std::vector<float>*>& repeats, co
     return b;
 }
 
-void combineBatches(const std::vector<std::vector<std::vector<float>>>& x, std::vector<float>& image, std::vector<float>& variance) {
+void combineBatches(const std::vector<std::vector<std::vector<float>>>& x, int width, int height, std::vector<float>& image,
+                    std::vector<float>& variance) {
     const size_t J = x.size(), B = x[0].size(), n = x[0][0].size();
     image.assign(n, 0), variance.assign(n, 0);
     // Mean and variance of the mean over batches [b0, b1) of estimator j at pixel i.
@@ -64,30 +65,49 @@ void combineBatches(const std::vector<std::vector<std::vector<float>>>& x, std::
         for (size_t b = b0; b < b1; ++b) q += (x[j][b][i] - m) * (x[j][b][i] - m);
         v = q / (double(b1 - b0) * double(b1 - b0 - 1));
     };
-    for (size_t i = 0; i < n; ++i) {
-        if (J == 1) {
+    if (J == 1) {
+        for (size_t i = 0; i < n; ++i) {
             double m, v;
             moments(0, i, 0, B, m, v);
             image[i] = float(m), variance[i] = float(v);
-            continue;
         }
-        const size_t H = B / 2;
-        std::vector<double> m(2 * J), v(2 * J);
-        for (size_t j = 0; j < J; ++j) moments(j, i, 0, H, m[j], v[j]), moments(j, i, H, B, m[J + j], v[J + j]);
+        return;
+    }
+    const size_t H = B / 2;
+    // m[h][j][i], v[h][j][i]: half h's mean and variance of the mean; vw: v averaged over the
+    // 3 x 3 pixels around i (clamped at the border), what the weights use.
+    std::vector<std::vector<std::vector<double>>> m(2, std::vector<std::vector<double>>(J, std::vector<double>(n))), v = m, vw = m;
+    for (size_t h = 0; h < 2; ++h)
+        for (size_t j = 0; j < J; ++j)
+            for (size_t i = 0; i < n; ++i) moments(j, i, h * H, (h + 1) * H, m[h][j][i], v[h][j][i]);
+    for (size_t h = 0; h < 2; ++h)
+        for (size_t j = 0; j < J; ++j)
+            for (int y = 0; y < height; ++y)
+                for (int xx = 0; xx < width; ++xx) {
+                    double s = 0;
+                    int k = 0;
+                    for (int dy = -1; dy <= 1; ++dy)
+                        for (int dx = -1; dx <= 1; ++dx) {
+                            const int yy = y + dy, xs = xx + dx;
+                            if (yy < 0 || yy >= height || xs < 0 || xs >= width) continue;
+                            s += v[h][j][size_t(yy) * width + xs], ++k;
+                        }
+                    vw[h][j][size_t(y) * width + xx] = s / k;
+                }
+    for (size_t i = 0; i < n; ++i) {
         double c = 0, var = 0;
         for (size_t h = 0; h < 2; ++h) {
-            const size_t self = h * J, other = (1 - h) * J;
+            const size_t other = 1 - h;
             double wsum = 0;
-            for (size_t j = 0; j < J; ++j) wsum += 1.0 / (v[other + j] + 1e-30);
+            for (size_t j = 0; j < J; ++j) wsum += 1.0 / (vw[other][j][i] + 1e-30);
             for (size_t j = 0; j < J; ++j) {
-                const double w = 1.0 / (v[other + j] + 1e-30) / wsum;
-                c += 0.5 * w * m[self + j];
-                var += 0.25 * w * w * v[self + j];
+                const double w = 1.0 / (vw[other][j][i] + 1e-30) / wsum;
+                c += 0.5 * w * m[h][j][i];
+                var += 0.25 * w * w * v[h][j][i];
             }
         }
         image[i] = float(c), variance[i] = float(var);
     }
 }
-
 
 }  // namespace tb

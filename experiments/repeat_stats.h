@@ -29,17 +29,22 @@ struct Bias2 {
 Bias2 bias2OverRepeats(const std::vector<const std::vector<float>*>& repeats, const std::vector<float>& ref, double refVariance);
 
 // The per-pixel combination of a reference's estimators, each given as B
-// independent batches (pixels x batches). One estimator: the mean of its
-// batches, and variance.Y the variance of that mean, sum_k (x_k - m)^2 /
-// (B (B - 1)). Several: inverse-variance weights per pixel, cross-fitted so
-// that no weight depends on the values it weighs (a weight estimated from the
-// same batches correlates with them and biases the result): the batches split
-// into halves h = 1, 2; half h's estimators are combined with weights
-// w_j proportional to 1 / s^2_j from the other half (s^2_j: the variance of
-// estimator j's half-mean, from its batches' spread), c = (c_1 + c_2) / 2,
-// and its variance (V_1 + V_2) / 4 with V_h = sum_j w_j^2 s^2_j(h).
-// x[j][b]: batch b of estimator j (each a whole image); every estimator has
-// the same number B of batches (B >= 2; with several estimators B even, >= 4).
-void combineBatches(const std::vector<std::vector<std::vector<float>>>& x, std::vector<float>& image, std::vector<float>& variance);
+// independent batches. One estimator: the mean of its batches, and variance
+// the variance of that mean, sum_k (x_k - m)^2 / (B (B - 1)). Several:
+// inverse-variance weights per pixel, cross-fitted so that no weight depends
+// on the values it weighs (a weight estimated from the same batches
+// correlates with them and biases the result): the batches split into
+// halves h = 1, 2; half h's estimators are combined with weights w_j
+// proportional to 1 / s^2_j from the other half, c = (c_1 + c_2) / 2, and its
+// variance is (V_1 + V_2) / 4 with V_h = sum_j w_j^2 s^2_j(h). s^2_j, the
+// variance of estimator j's half-mean from its batches' spread, is averaged
+// over the 3 x 3 pixels around each one for the weights: from 4 batches
+// alone, a pixel beside a small light that a path tracer's half happens
+// never to hit has s^2 = 0 and would take all the weight (on the atlas's
+// scene4 that made the reference 30x noisier than with the average).
+// x[j][b]: batch b of estimator j (a width x height image, row-major); every
+// estimator has the same number B of batches (B >= 2; with several, B even, >= 4).
+void combineBatches(const std::vector<std::vector<std::vector<float>>>& x, int width, int height, std::vector<float>& image,
+                    std::vector<float>& variance);
 
 }  // namespace tb

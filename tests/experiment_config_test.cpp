@@ -185,7 +185,9 @@ TEST(ExperimentConfig, CommittedConfigsParse) {
             std::set<std::string> integrators;
             for (const auto& l : c.labels) integrators.insert(l.integrator);
             for (const auto& info : tb::integratorRegistry())
-                if (!info.outOfTree) EXPECT_TRUE(integrators.count(info.name)) << info.name << " is not in the atlas";
+                if (!info.outOfTree) {
+                    EXPECT_TRUE(integrators.count(info.name)) << info.name << " is not in the atlas";
+                }
         }
     }
 }

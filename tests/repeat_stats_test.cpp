@@ -95,15 +95,17 @@ namespace {
 TEST(CombineBatches, OneEstimatorIsTheMeanAndItsVariance) {
     const std::vector<std::vector<std::vector<float>>> x = {{{1, 10}, {3, 10}, {5, 10}, {7, 10}}};
     std::vector<float> img, var;
-    combineBatches(x, img, var);
+    combineBatches(x, 2, 1, img, var);
     EXPECT_FLOAT_EQ(img[0], 4);
     EXPECT_FLOAT_EQ(var[0], 20.0f / 3.0f / 4.0f);  // sum (x - 4)^2 = 20, / (B - 1) / B
     EXPECT_FLOAT_EQ(img[1], 10);
     EXPECT_FLOAT_EQ(var[1], 0);
 }
 
-// Two unbiased estimators of a known truth t_p over 20000 pixels (seed 3), 8
-// batches each: A Gaussian with a per-pixel spread t_p u_p, u_p ~ U(0.2, 2);
+// Two unbiased estimators of a known truth t_p over 200 x 100 pixels (seed
+// 3), 8 batches each: A Gaussian with a per-pixel spread t_p u_p, u_p between
+// 0.2 and 2 varying smoothly along a row (a period of 40 pixels, as noise
+// varies across an image);
 // B a mean of 16 Bernoulli samples t_p / 0.1 with probability 0.1 (its
 // variance estimate correlates with its value, as a path tracer's does where
 // a small light is hit rarely). The cross-fitted combination is unbiased
@@ -111,10 +113,9 @@ TEST(CombineBatches, OneEstimatorIsTheMeanAndItsVariance) {
 // (the same statistic fails there: the test can tell); its variance estimate
 // agrees with the squared error within 4 standard errors; and its squared
 // error is below either estimator's alone by more than 4 standard errors
-// (0.059 against 0.078 and 0.20 in this model: the halves' 3-dof weights cost
-// some of the oracle's gain).
+// (noisy weights from half the batches cost some of the oracle's gain).
 TEST(CombineBatches, CrossFittedInverseVarianceIsUnbiasedAndPrecise) {
-    const int P = 20000, B = 8, m = 16;
+    const int W = 200, P = W * 100, B = 8, m = 16;
     std::mt19937_64 rng(3);
     std::uniform_real_distribution<double> u(0, 1);
     std::normal_distribution<double> n(0, 1);
@@ -123,7 +124,7 @@ TEST(CombineBatches, CrossFittedInverseVarianceIsUnbiasedAndPrecise) {
     std::vector<double> t(P);
     for (int p = 0; p < P; ++p) {
         t[p] = 0.5 + u(rng);
-        const double sdA = t[p] * (0.2 + 1.8 * u(rng));
+        const double sdA = t[p] * (0.2 + 0.9 * (1 + std::sin(2 * M_PI * (p % W) / 40.0)));
         for (int b = 0; b < B; ++b) {
             x[0][b][p] = float(t[p] + sdA * n(rng));
             int k = 0;
@@ -132,7 +133,7 @@ TEST(CombineBatches, CrossFittedInverseVarianceIsUnbiasedAndPrecise) {
         }
     }
     std::vector<float> img, var;
-    combineBatches(x, img, var);
+    combineBatches(x, W, P / W, img, var);
     auto meanAndSe = [&](auto f) {
         double s = 0, s2 = 0;
         for (int p = 0; p < P; ++p) {
@@ -150,7 +151,7 @@ TEST(CombineBatches, CrossFittedInverseVarianceIsUnbiasedAndPrecise) {
     for (int j = 0; j < 2; ++j) {
         const std::vector<std::vector<std::vector<float>>> one = {x[j]};
         std::vector<float> ij, vj;
-        combineBatches(one, ij, vj);
+        combineBatches(one, W, P / W, ij, vj);
         const auto [sqj, sqjSe] = meanAndSe([&](int p) { return (ij[p] - t[p]) * (ij[p] - t[p]); });
         EXPECT_LT(sq, sqj - 4 * std::hypot(sqSe, sqjSe)) << "estimator " << j << " alone: " << sqj;
     }
