@@ -142,6 +142,27 @@ def main():
              "its bootstrap interval; \"<=\": already at the first budget. bias^2 / MSE with its jackknife interval, "
              "`~0` where it holds 0. Written by experiments/atlas_report.py from runs.csv and precision.csv.", "",
              "![overview](plots/overview.png)", ""]
+    # At a glance: one line per scene.
+    glance = []
+    for s in scenes:
+        srows = [r for r in rows if r["scene"] == s]
+        sl = [r for r in last if r["scene"] == s]
+        sls = tb.ordered(r["label"] for r in sl)
+        rk, rm = ranking(sl, sls, "rel_mse", None), ranking(sl, sls, "mse", None)
+        best = rk[0][0]
+        margin = f"{tb.fmt(1 / rk[1][2])}x{'*' if rk[1][4] < 1 else ''} over {rk[1][0]}" if len(rk) > 1 else ""
+        hard = []
+        for cls in HARD:
+            if sl[0].get("pixels_" + cls, 0) >= MIN_PIXELS:
+                hard.append(f"{cls}: {ranking(sl, sls, 'rel_mse', cls)[0][0]}")
+        lr = [r for r in srows if r["label"] == best]
+        glance.append([s, f"{best} ({margin})", rm[0][0], pe.time_to_cell(lr, 1e-2), pe.time_to_cell(lr, 1e-3), "; ".join(hard) or "-"])
+    lines += ["## At a glance", "",
+              "Per scene: the best label by relMSE efficiency over the whole image (its margin over the runner-up; `*`: "
+              "significant), the best by MSE efficiency, the best label's time to relMSE 1e-2 and 1e-3 (95% bootstrap "
+              "interval), and the best by relMSE in each hard class of >= 32 pixels.", ""]
+    lines += tb.md_table(["scene", "best (relMSE)", "best (MSE)", "time to 1e-2", "time to 1e-3", "hard classes (relMSE)"], glance)
+    lines.append("")
     # The winners, one line per scene and class.
     win = []
     for s in scenes:
