@@ -204,15 +204,18 @@ def main():
     budgets = sorted({r["budget"] for r in rows})
     last = budgets[-1]
     repeats = len({r["repeat"] for r in rows})
+    bias_note = ("bias^2 / MSE at the largest budget, bias^2 net of the repeats' and the reference's variance, with its "
+                 "95% jackknife interval over the repeats (runs.csv's bias2_lo, bias2_hi); `~0`: the interval holds 0, "
+                 "the bias is not distinguishable from the noise." if "bias2_lo" in rows[0] else
+                 "bias^2 / MSE at the largest budget, bias^2 net of the repeats' variance only (this runs.csv predates "
+                 "the interval and the reference's variance subtracted from it).")
     lines = [f"# {os.path.basename(os.path.abspath(d))}: summary", "",
              f"Budgets {', '.join(f'{b:g}' for b in budgets)} {unit}; {repeats} repeats; medians over repeats. "
              "relMSE = mean (x - ref)^2 / (ref^2 + 0.01); \"away\" = pixels that do not see a luminaire. "
              "Time to a relMSE is interpolated log-log on the median curve; the slope is the least-squares fit "
              "of log relMSE against log time; both with their 95% percentile-bootstrap interval over the repeats "
-             "(each resample's median curve; n/r: not reached in a resample). bias^2 / MSE at the largest budget, "
-             "bias^2 net of the repeats' and the reference's variance, with its 95% jackknife interval over the "
-             "repeats (runs.csv's bias2_lo, bias2_hi); `~0`: the interval holds 0, the bias is not distinguishable "
-             "from the noise. Efficiency = 1 / (MSE time), its ratio to `pt` at the largest budget, "
+             "(each resample's median curve; n/r: not reached in a resample). " + bias_note +
+             " Efficiency = 1 / (MSE time), its ratio to `pt` at the largest budget, "
              "with its 95% percentile-bootstrap interval over the repeats in brackets (a `*`: the interval excludes 1, "
              "the difference is significant at that level; with fewer than 2 repeats, no interval; with few repeats "
              "the percentile bootstrap understates the uncertainty). "
