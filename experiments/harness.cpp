@@ -425,7 +425,11 @@ std::string ensureReference(const Plan& p, const SceneEntry& s, const std::strin
         if (!quiet) std::fprintf(stderr, "reference %s: cached, inputs unchanged\n", rel.c_str());
         return rel;
     }
-    if (why != "missing") std::fprintf(stderr, "reference %s is stale (changed: %s): re-rendering\n", rel.c_str(), why.c_str());
+    // Batched references render only their missing batches (ensureBatch says which), then combine.
+    const char* doing = ref.batches > 1 ? "combining its batches" : "re-rendering";
+    if (why != "missing") std::fprintf(stderr, "reference %s is stale (changed: %s): %s\n", rel.c_str(), why.c_str(), doing);
+    else if (!quiet && ref.batches > 1)
+        std::fprintf(stderr, "reference %s: combining %zu estimator(s) x %d batches\n", rel.c_str(), r.parts.size(), ref.batches);
     else if (!quiet)
         std::fprintf(stderr, "reference %s: rendering %s %s\n", rel.c_str(), ref.integrator.c_str(),
                      ref.spp > 0 ? (std::to_string(ref.spp) + " spp").c_str() : (num(ref.seconds) + " s").c_str());

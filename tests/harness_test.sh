@@ -68,25 +68,20 @@ check test $? -eq 1
 check grep -q 'runs are in none of the folders' partial.log
 check test ! -e partial
 
+# A small experiment config on stdout: small_config NAME SCENE WIDTH HEIGHT
+# REPEATS LADDER REF_INTEGRATOR REF_SPP LABEL [EXTRA_TOP] [EXTRA_REFERENCE]
+# (the label's integrator is its name; extras are whole lines, "" for none).
+# Independent sampler: the variance checks below assume i.i.d. passes.
+small_config() {
+  printf 'name = "%s"\nscenes = ["%s"]\nwidth = %s\nheight = %s\nrepeats = %s\n' "$1" "$2" "$3" "$4" "$5"
+  [[ -n ${10:-} ]] && printf '%s\n' "${10}"
+  printf 'sampler = "independent"\n[budget]\nspp = %s\n[reference]\nintegrator = "%s"\nspp = %s\n' "$6" "$7" "$8"
+  [[ -n ${11:-} ]] && printf '%s\n' "${11}"
+  printf '[[integrators]]\nlabel = "%s"\nintegrator = "%s"\n' "$9" "$9"
+}
+
 # A small experiment of 8 short runs, for the sections below.
-# Independent sampler: the within-run variance check below assumes i.i.d. passes.
-cat > resume.toml <<EOF
-name = "resume"
-scenes = ["scene4.geom"]
-width = 64
-height = 48
-repeats = 8
-threads = 1
-sampler = "independent"
-[budget]
-spp = [4, 16]
-[reference]
-integrator = "pt"
-spp = 64
-[[integrators]]
-label = "bdpt"
-integrator = "bdpt"
-EOF
+small_config resume scene4.geom 64 48 8 "[4, 16]" pt 64 bdpt "threads = 1" > resume.toml
 
 # 2b. The example Slurm batch script, as two array tasks and the merge job.
 for i in 1 2; do
@@ -189,23 +184,7 @@ check grep -q ': 0 runs rendered, 1 finished runs skipped' stale4.log
 # marked in precision.csv, and with precision = "fail" the study fails. bdpt
 # judged by bdpt at 1024 spp (ratio ~ 16 / 1024 over the image at 16 spp)
 # passes; the same at 16 spp (ratio ~ 1) fails.
-cat > precise.toml <<EOF
-name = "precise"
-scenes = ["scene3.geom"]
-width = 48
-height = 36
-repeats = 2
-sampler = "independent"
-[budget]
-spp = [4, 16]
-[reference]
-integrator = "bdpt"
-spp = 1024
-precision = "fail"
-[[integrators]]
-label = "bdpt"
-integrator = "bdpt"
-EOF
+small_config precise scene3.geom 48 36 2 "[4, 16]" bdpt 1024 bdpt "" 'precision = "fail"' > precise.toml
 sed -e 's/^spp = 1024/spp = 16/' -e 's/name = "precise"/name = "imprecise"/' precise.toml > imprecise.toml
 "$TB" --experiment precise.toml --out precise -q > precise.log 2>&1
 check test $? -eq 0
@@ -222,24 +201,7 @@ check test -s imprecise/runs.csv  # the figures are kept, marked
 # Welford variance at the same spp (independent sampler, pt on the furnace):
 # 1728 pixels of 7-dof estimates give the ratio a standard deviation of about
 # 0.013 for Gaussian values, 3x that for path values: |ratio - 1| < 0.2 is 4 sigma or more.
-cat > batched.toml <<EOF
-name = "batched"
-scenes = ["scene0.geom"]
-width = 48
-height = 36
-repeats = 2
-sampler = "independent"
-[budget]
-spp = [4, 8]
-[reference]
-integrator = "pt"
-spp = 512
-batches = 8
-cache = "../refcache"
-[[integrators]]
-label = "pt"
-integrator = "pt"
-EOF
+small_config batched scene0.geom 48 36 2 "[4, 8]" pt 512 pt "" "$(printf 'batches = 8\ncache = "../refcache"')" > batched.toml
 mkdir -p b1 b2
 for i in 1 2; do "$TB" --experiment batched.toml --shard $i/2 --out b$i/out -q > batched$i.log 2>&1; check test $? -eq 0; done
 check test "$(ls b1/refcache/scene0-*/b*.exr | wc -l)" -eq 4
