@@ -11,7 +11,10 @@
 // unweighted contribution) are checked. Seeds: RNG streams 0..N-1 of seed 99.
 #include <gtest/gtest.h>
 
+#include "core/lights/emission.h"
+#include "core/lights/light_sampler.h"
 #include "integrators/bidirectional/emission_mis.h"
+#include "integrators/bidirectional/light_paths.h"
 #include "integrators/bidirectional/subpath.h"
 #include "integrators/bidirectional/variance_mis.h"
 #include "integrators/bidirectional/vcm_mis.h"
@@ -42,14 +45,15 @@ std::string glassMirrorRoom() {
 // weigh (a strategy, non-zero unweighted contribution), fn(k, cam, light, s,
 // t, rng); fn returns false to stop.
 template <class Fn>
-void forEachConnection(const tb::RenderContext& ctx, bool specular, int paths, int minVertices, Fn&& fn) {
+void forEachConnection(const tb::RenderContext& ctx, bool specular, int paths, int minVertices, Fn&& fn,
+                       const tb::EmissionDistribution* emission = nullptr) {
     tb::Subpath cam, light;
     const int maxV = ctx.maxBounces + 2;
     for (int k = 0; k < paths; ++k) {
         tb::Sampler rng(tb::SamplerKind::Independent, ctx.seed, uint64_t(k), 0);
         const float x = rng.rng().uniform() * 64, y = rng.rng().uniform() * 48;
         tb::cameraSubpath(ctx, x, y, rng, maxV, specular, cam);
-        tb::lightSubpath(ctx, rng, maxV - 1, specular, light);
+        tb::lightSubpath(ctx, rng, maxV - 1, specular, light, emission);
         for (int t = 1; t <= cam.size; ++t)
             for (int s = 0; s <= light.size; ++s) {
                 const int n = s + t;
@@ -386,10 +390,18 @@ TEST(VarianceMis, ScalesAreInverseVariancesOfTheStrategies) {
 // (x_0..x_i for a merge) and the camera subpath x_{n-1}..x_s (..x_i), with the
 // subpaths' stored densities from the full path's. eta spans merges that
 // hardly count to merges that dominate; connect = false is bpm; firstHitOnly
-// merges only where x_{i+1} .. x_{n-2} are delta. Tolerance
-// 2e-4 absolute (float recursion against double products). Seeds: RNG streams
-// 0..N-1 of seed 77.
+// merges only where x_{i+1} .. x_{n-2} are delta. With vcm's light choices
+// (lightChoice) strategy s = 1's density is p_1 = pL0s1 prod_{j>=1} pC[j],
+// pL0s1 from the spatial light sampler at x_1, and pL[0] of every other
+// strategy and merge the image-driven emission's; the light subpaths start
+// from that emission too. Tolerance 1e-5 absolute: the weights are floats
+// from float densities, each term a product of at most 2n float ratios
+// (relative error about 2n 6e-8 = 1e-6 for n = 8), and w = 1 / (1 + S) moves
+// by at most w (1 - w) <= 1/4 of S's relative error; observed at most 1.4e-7.
+// Seeds: RNG streams 0..N-1 of seed 77.
 namespace {
+
+constexpr double kWeightTol = 1e-5;
 
 tb::Subpath splitSubpath(const std::vector<const tb::PathVertex*>& x, const tb::PathDensities& d, int from, int to,
                          bool lightSide) {
@@ -402,6 +414,7 @@ tb::Subpath splitSubpath(const std::vector<const tb::PathVertex*>& x, const tb::
         v.pdfRev = lightSide ? d.pC[i] : d.pL[i];
         v.delta = d.delta[i];
         if (i == 0) v.type = tb::PathVertex::Type::Light;  // the camera path's luminaire hit, as a light endpoint
+        v.pdfS1 = i == 0 && lightSide ? d.pL0s1 : -1.0f;  // strategy 1's own density of x_0 (vcm's light sampler)
         if (k >= 1) v.wo = tb::normalize(x[i - step]->p - v.p);
         sp.v[k] = v;
         ++sp.size;
@@ -417,23 +430,44 @@ void forgetAcrossTheJoin(tb::Subpath& sp) {
     for (int k = std::max(0, sp.size - 2); k < sp.size; ++k) sp.v[k].pdfRev = 1e6f;
 }
 
-void checkVcmWeights(const tb::Scene& scene, bool specular, int maxBounces, int paths) {
+void checkVcmWeights(const tb::Scene& scene, bool specular, int maxBounces, int paths, bool lightChoice = false) {
     const tb::Camera camera(tb::CameraParams{}, 64, 48);
     const tb::RenderContext ctx{scene, camera, maxBounces, {}, 77};
-    tb::PathDensities ref;
-    int checked = 0, merges = 0, withDelta = 0;
+    // vcm's light choices: s = 1 by the spatial sampler, light subpaths by the image-driven emission.
+    std::unique_ptr<tb::LightSampler> lights;
+    std::unique_ptr<tb::EmissionDistribution> emission;
+    if (lightChoice) {
+        ASSERT_GT(scene.lightCount(), 1);
+        lights = std::make_unique<tb::LightSampler>(scene, tb::LightSamplerKind::Spatial);
+        emission = tb::imageDrivenEmission(ctx, *lights, 4096, 0.1f);
+        ASSERT_EQ(emission->kind(), tb::EmissionKind::Image);
+    }
+    tb::PathDensities ref, dd;
+    int checked = 0, merges = 0, withDelta = 0, s1Differs = 0;
+    double worst = 0;  // largest |recursive - explicit product| seen
     forEachConnection(ctx, specular, paths, 3, [&](int k, const tb::Subpath& cam, const tb::Subpath& light, int s, int t,
                                                     tb::Sampler& rng) {
                 const int n = s + t;
                 tb::recomputeDensities(ctx, light, s, cam, t, ref);
                 std::vector<const tb::PathVertex*> xs(n);
                 for (int i = 0; i < n; ++i) xs[i] = i < s ? &light.v[i] : &cam.v[n - 1 - i];
+                if (lightChoice) {
+                    // Vertex 0: the emission distribution's density (s = 0, s >= 2, merges) and the
+                    // light sampler's from x_1 (s = 1), as vcm_mis.h defines them.
+                    ref.pL[0] = emission->pdfA(xs[0]->prim);
+                    ref.pL0s1 = lights->pdfA(xs[1]->p, xs[1]->ng, xs[0]->prim);
+                    s1Differs += std::fabs(ref.pL0s1 - ref.pL[0]) > 0.1f * ref.pL[0];
+                }
                 bool anyDelta = false;
                 for (int i = 0; i < n; ++i) anyDelta |= ref.delta[i];
                 withDelta += anyDelta;
-                std::vector<double> p(n, 1.0);
+                // p: the products with pL[0] (merges use them); pc: the connections' own, p_1 with pL0s1.
+                std::vector<double> p(n, 1.0), pc(n, 1.0);
                 for (int i = 0; i < n; ++i)
-                    for (int j = 0; j < n; ++j) p[i] *= j < i ? ref.pL[j] : ref.pC[j];
+                    for (int j = 0; j < n; ++j) {
+                        p[i] *= j < i ? ref.pL[j] : ref.pC[j];
+                        pc[i] *= j == 0 && i == 1 && lightChoice ? ref.pL0s1 : j < i ? ref.pL[j] : ref.pC[j];
+                    }
                 for (float beta : {1.0f, 2.0f})
                     for (float eta : {0.0f, 0.05f, 3.0f, 400.0f})
                         for (int variant = 0; variant < 3; ++variant) {
@@ -442,6 +476,8 @@ void checkVcmWeights(const tb::Scene& scene, bool specular, int maxBounces, int 
                             if (eta == 0 && variant != 0) continue;
                             tb::VcmMis mis;
                             mis.exponent = beta, mis.eta = eta, mis.connect = connect, mis.firstHitOnly = firstHit;
+                            mis.lights = connect ? lights.get() : nullptr;  // bpm has no strategy s = 1
+                            mis.emission = emission.get();
                             auto vcValid = [&](int i) { return tb::strategyValid(ref, i) && (connect || i == 0); };
                             auto vmValid = [&](int i) {
                                 if (!(eta > 0 && i >= 1 && i <= n - 2 && !ref.delta[i])) return false;
@@ -451,7 +487,7 @@ void checkVcmWeights(const tb::Scene& scene, bool specular, int maxBounces, int 
                             };
                             double denom = 0;
                             for (int i = 0; i < n; ++i) {
-                                if (vcValid(i)) denom += std::pow(p[i], beta);
+                                if (vcValid(i)) denom += std::pow(pc[i], beta);
                                 if (vmValid(i)) denom += std::pow(p[i] * ref.pL[i] * eta, beta);
                             }
                             double sum = 0;
@@ -461,15 +497,20 @@ void checkVcmWeights(const tb::Scene& scene, bool specular, int maxBounces, int 
                                                      (connect ? "" : " bpm") + (firstHit ? " first-hit" : "") +
                                                      " path " + std::to_string(k);
                             for (int i = 0; i < n; ++i) {
-                                if (vcValid(i) && p[i] > 0) {
+                                if (vcValid(i) && pc[i] > 0) {
                                     tb::Subpath L = i > 0 ? splitSubpath(xs, ref, 0, i - 1, true) : tb::Subpath{};
                                     tb::Subpath C = splitSubpath(xs, ref, n - 1, i, false);
                                     forgetAcrossTheJoin(L), forgetAcrossTheJoin(C);
                                     tb::subpathMisSums(L, true, mis, DL);
                                     tb::subpathMisSums(C, false, mis, DC);
                                     const double w = tb::connectionMisWeight(ctx, L, DL, i, C, DC, n - i, mis);
-                                    EXPECT_NEAR(w, std::pow(p[i], beta) / denom, 2e-4) << "connection " << i << " of " << what;
-                                    EXPECT_NEAR(tb::explicitMisWeight(ref, false, i, mis, nullptr), std::pow(p[i], beta) / denom, 2e-4)
+                                    const double expected = std::pow(pc[i], beta) / denom;
+                                    EXPECT_NEAR(w, expected, kWeightTol) << "connection " << i << " of " << what;
+                                    worst = std::max(worst, std::fabs(w - expected));
+                                    // The explicit form on the densities vcm assembles (connectionDensities, vertex0Densities).
+                                    tb::connectionDensities(ctx, L, i, C, n - i, dd);
+                                    tb::vertex0Densities(L, i, C, n - i, mis, dd);
+                                    EXPECT_NEAR(tb::explicitMisWeight(dd, false, i, mis, nullptr), expected, kWeightTol)
                                         << "explicit connection " << i << " of " << what;
                                     sum += w;
                                 }
@@ -482,8 +523,9 @@ void checkVcmWeights(const tb::Scene& scene, bool specular, int maxBounces, int 
                                     const int j = n - 1 - i;  // the merge vertex in the camera subpath
                                     const double w = tb::mergeMisWeight(L.v[i - 1], L.v[i], DL[i - 1], C.v[j - 1], C.v[j],
                                                                         DC[j - 1], ctx, mis);
-                                    EXPECT_NEAR(w, std::pow(p[i] * ref.pL[i] * eta, beta) / denom, 2e-4)
+                                    EXPECT_NEAR(w, std::pow(p[i] * ref.pL[i] * eta, beta) / denom, kWeightTol)
                                         << "merge at " << i << " of " << what;
+                                    worst = std::max(worst, std::fabs(w - std::pow(p[i] * ref.pL[i] * eta, beta) / denom));
                                     // The explicit form on the densities the merge assembles.
                                     tb::PathDensities md;
                                     tb::mergeDensities(ctx, L.v.data(), i, C, j, md);
@@ -491,41 +533,44 @@ void checkVcmWeights(const tb::Scene& scene, bool specular, int maxBounces, int 
                                         EXPECT_NEAR(md.pL[q], ref.pL[q], 1e-5f * std::fabs(ref.pL[q])) << "merge pL[" << q << "] " << what;
                                         EXPECT_NEAR(md.pC[q], ref.pC[q], 1e-5f * std::fabs(ref.pC[q])) << "merge pC[" << q << "] " << what;
                                     }
-                                    EXPECT_NEAR(tb::explicitMisWeight(md, true, i, mis, nullptr), std::pow(p[i] * ref.pL[i] * eta, beta) / denom, 2e-4)
+                                    EXPECT_NEAR(tb::explicitMisWeight(md, true, i, mis, nullptr), std::pow(p[i] * ref.pL[i] * eta, beta) / denom, kWeightTol)
                                         << "explicit merge at " << i << " of " << what;
                                     sum += w;
                                     ++merges;
                                 }
                             }
-                            EXPECT_NEAR(sum, 1.0, 2e-4) << what;
+                            EXPECT_NEAR(sum, 1.0, kWeightTol) << what;
                             // Connection densities scaled by c in [1, 1e6] (variance-aware MIS), merges by 1.
                             std::vector<float> c(n);
                             for (float& ci : c) ci = std::exp(float(rng.rng().uniform()) * 13.8f);
                             double cden = 0, csum = 0;
                             for (int i = 0; i < n; ++i) {
-                                if (vcValid(i)) cden += std::pow(p[i] * c[i], beta);
+                                if (vcValid(i)) cden += std::pow(pc[i] * c[i], beta);
                                 if (vmValid(i)) cden += std::pow(p[i] * ref.pL[i] * eta, beta);
                             }
                             for (int i = 0; i < n; ++i) {
-                                if (vcValid(i) && p[i] > 0) {
+                                if (vcValid(i) && pc[i] > 0) {
                                     const double w = tb::explicitMisWeight(ref, false, i, mis, c.data());
-                                    EXPECT_NEAR(w, std::pow(p[i] * c[i], beta) / cden, 2e-4) << "scaled connection " << i << " of " << what;
+                                    EXPECT_NEAR(w, std::pow(pc[i] * c[i], beta) / cden, kWeightTol) << "scaled connection " << i << " of " << what;
                                     csum += w;
                                 }
                                 if (vmValid(i) && p[i] > 0) csum += tb::explicitMisWeight(ref, true, i, mis, c.data());
                             }
-                            EXPECT_NEAR(csum, 1.0, 2e-4) << "scaled " << what;
+                            EXPECT_NEAR(csum, 1.0, kWeightTol) << "scaled " << what;
                         }
                 ++checked;
                 return !::testing::Test::HasFailure();
-    });
+    }, emission.get());
     if (::testing::Test::HasFailure()) return;
     EXPECT_GT(checked, 500) << "too few paths exercised";
     EXPECT_GT(merges, 1000) << "too few merges exercised";
     if (specular) {
         EXPECT_GT(withDelta, 50) << "too few paths through mirrors or glass";
     }
-    std::printf("%d paths, %d merges checked\n", checked, merges);
+    // The light sampler's density must differ from the emission's on many paths, or c = 1 tests nothing.
+    if (lightChoice) EXPECT_GT(s1Differs, checked / 4) << "pL0s1 close to pL[0] on most paths";
+    std::printf("%d paths, %d merges checked (%d with pL0s1 off pL[0] by > 10%%), largest deviation %.2g\n", checked,
+                merges, s1Differs, worst);
 }
 
 }  // namespace
@@ -534,3 +579,15 @@ TEST(VcmMisWeights, DiffuseScene3) { checkVcmWeights(*tbtest::loadScene("scene3.
 TEST(VcmMisWeights, MirrorFloorScene2) { checkVcmWeights(*tbtest::loadScene("scene2.geom"), true, 5, 200); }
 TEST(VcmMisWeights, GlassSphereScene5) { checkVcmWeights(*tbtest::loadScene("scene5.geom"), true, 6, 300); }
 TEST(VcmMisWeights, GlassAndMirrorRoom) { checkVcmWeights(*tbtest::loadScene(glassMirrorRoom(), true), true, 7, 300); }
+// vcm's light parts (vcm_mis.h): strategy s = 1 chooses its luminaire point by
+// the spatial light sampler at x_1, every other strategy and merge takes x_0
+// from light subpaths started by the image-driven emission (light_paths.h),
+// on scene8's four lights and scene10's hundred.
+TEST(VcmMisWeights, LightSamplerAndImageEmissionScene8) {
+    const auto scene = tbtest::loadScene("scene8.geom");
+    checkVcmWeights(*scene, scene->features().specular(), 5, 300, true);
+}
+TEST(VcmMisWeights, LightSamplerAndImageEmissionScene10) {
+    const auto scene = tbtest::loadScene("scene10.geom");
+    checkVcmWeights(*scene, scene->features().specular(), 5, 300, true);
+}

@@ -36,6 +36,9 @@ struct PathVertex {
     float pdfRev = 0;   // area density from the other direction
     int prim = -1;
     bool delta = false;
+    // Light endpoints where a light sampler chooses strategy s = 1's vertex 0
+    // (vcm): its area density from the path's vertex 1; -1: s = 1 uses pdfFwd.
+    float pdfS1 = -1;
     const Material* material = nullptr;
 };
 

@@ -9,8 +9,12 @@
 #include <cmath>
 #include <cstdio>
 
+#include "core/lights/emission.h"
+#include "core/lights/light_cache.h"
+#include "core/lights/light_sampler.h"
 #include "core/photon_map/photon_map.h"
 #include "integrators/bidirectional/emission_mis.h"
+#include "integrators/bidirectional/light_paths.h"
 #include "integrators/bidirectional/subpath.h"
 #include "integrators/bidirectional/variance_mis.h"
 #include "integrators/bidirectional/vcm_mis.h"
@@ -36,7 +40,8 @@ enum class VcmMode { Vcm, Vc, Bpm };
 class Vcm final : public Integrator {
 public:
     Vcm(const ParamMap& p, VcmMode mode)
-        : mode_(mode), strategies_(p.getBool("strategies")), strategiesMax_(p.getInt("strategies_max")) {
+        : mode_(mode), emissionKind_(lightPathsFrom(p)), strategies_(p.getBool("strategies")),
+          strategiesMax_(p.getInt("strategies_max")) {
         const std::string owner = mode == VcmMode::Bpm ? "bpm" : "vcm";
         if (strategiesMax_ < 2 || strategiesMax_ > 12) throw ParamError(owner + ": strategies_max: expected 2..12");
         if (mode != VcmMode::Bpm) {
@@ -45,6 +50,7 @@ public:
             else if (m != "vcm") throw ParamError("vcm: mode '" + m + "' (valid: vcm, vc)");
         }
         if (mode != VcmMode::Bpm) {
+            lightKind_ = lightSamplerFrom(p);
             vmis_ = p.getBool("vmis");
             const std::string e = p.getString("emission");
             if (e != "footprint" && e != "veach") throw ParamError("vcm: emission '" + e + "' (valid: footprint, veach)");
@@ -83,6 +89,17 @@ public:
         specular_ = ctx.scene.features().specular() || ctx.forced.specular;
         paths_ = int64_t(ctx.camera.width()) * ctx.camera.height();
         r1_ = initialRadius(ctx.scene, initialRadius_);
+        // bpm has no strategy s = 1, so no light sampler beside the luminaire
+        // choice of its light paths (whose estimate uses the tree, as lt's).
+        lights_ = std::make_unique<LightSampler>(ctx.scene, mode_ == VcmMode::Bpm ? LightSamplerKind::Tree : lightKind_);
+        lightPaths_ = std::make_unique<EmissionDistribution>(ctx.scene);
+        // Strategy s = 1 gets its own light point whenever its light choice
+        // differs from the light subpath's (one-light scenes: never), as in bdpt.
+        multipleLights_ = ctx.scene.lightCount() > 1;
+        resample_ = mis_.connect && multipleLights_ &&
+                    (lights_->kind() != LightSamplerKind::Power || emissionKind_ != EmissionKind::Power);
+        mis_.lights = resample_ ? lights_.get() : nullptr;
+        mis_.emission = lightPaths_.get();
         if (vmis_) variance_.init(ctx.camera.width(), ctx.camera.height(), ctx.maxBounces + 2);
     }
 
@@ -113,6 +130,9 @@ public:
         if (mis_.connect) e += footprint_ ? " emission(footprint)" : " emission(veach)";
         if (vmis_) e += " variance-aware-mis";
         if (strategies_) e += " strategy-images";
+        // As bdpt (vcm: where s = 1 has its own light point) and lt (bpm: wherever there is a choice).
+        if (resample_) e += lights_->effect();
+        if (resample_ || (!mis_.connect && multipleLights_)) e += std::string(" light-paths(") + emissionName(emissionKind_) + ")";
         return e;
     }
 
@@ -120,6 +140,12 @@ public:
     float radiusOfPass(int pass) const { return r1_ * std::pow(float(pass + 1), (alpha_ - 1) / 2); }
 
     void beginPass(const RenderContext& ctx, int pass) override {
+        // The emission estimate runs inside the first pass, so its time counts (as bdpt's).
+        if (pass == 0 && emissionKind_ == EmissionKind::Image && ctx.scene.lightCount() > 1) {
+            lightPaths_ = imageDrivenEmission(ctx, *lights_, kEmissionPaths, kEmissionPowerFloor);
+            mis_.emission = lightPaths_.get();
+        }
+        const EmissionDistribution* emission = lightPaths_->kind() == EmissionKind::Power ? nullptr : lightPaths_.get();
         const auto t0 = Clock::now();
         if (footprint_ && mis_.connect && (pass == 0 || !emission_.builtFor(ctx.camera))) emission_.build(ctx.scene, ctx.camera);
         const int maxVertices = ctx.maxBounces + 2;
@@ -144,7 +170,10 @@ public:
                 const uint64_t raysBefore = threadCounters().rays;
                 for (int64_t k = c * kChunk; k < std::min(paths_, (c + 1) * kChunk); ++k) {
                     Sampler sampler(ctx.sampler, ctx.seed, kLightPathStream + uint64_t(k), uint64_t(pass), ctx.plannedSamples);
-                    lightSubpath(ctx, sampler, maxVertices - 1, specular_, light);
+                    lightSubpath(ctx, sampler, maxVertices - 1, specular_, light, emission);
+                    // Strategy 1's density for vertex 0, from vertex 1 (for every s >= 2 and merge).
+                    if (resample_ && light.size >= 2)
+                        light.v[0].pdfS1 = lights_->pdfA(light.v[1].p, light.v[1].ng, light.v[0].prim);
                     subpathMisSums(light, true, mis_, D);
                     ch.v.insert(ch.v.end(), light.v.begin(), light.v.begin() + light.size);
                     ch.D.insert(ch.D.end(), D, D + light.size);
@@ -186,7 +215,7 @@ public:
     }
 
     float sample(const RenderContext& ctx, int px, int py, Sampler& sampler, SampleSink& sink) const override {
-        thread_local Subpath camera, light;
+        thread_local Subpath camera, light, light1;
         thread_local float DC[kMaxPathVertices];
         thread_local std::vector<PhotonNeighbor> nb;
         const auto t0 = Clock::now();
@@ -232,9 +261,28 @@ public:
                             sink.splat(li + 1, c.x, c.y, c.value);
                         }
                     } else {
-                        const float value = connectContribution(ctx, light, s, camera, t);
+                        const Subpath* lightPath = &light;
+                        if (resample_ && s == 1) {
+                            // s = 1 with its own light point, chosen by the light sampler at camera vertex t - 1
+                            // (bounce t - 2: its next-event slots), as in bdpt.
+                            const float uL = sampler.get1D(dims::camera(t - 2, dims::kLightChoice));
+                            const Vec2 u = sampler.get2D(dims::camera(t - 2, dims::kLightPoint));
+                            const LightPoint lp = lights_->sampleLightPoint(pv.p, pv.ng, uL, u);
+                            if (!(lp.pdfA > 0)) continue;
+                            PathVertex& l = light1.v[0];
+                            l = PathVertex{};
+                            l.type = PathVertex::Type::Light;
+                            l.p = lp.p, l.ng = lp.ng, l.prim = lp.prim;
+                            l.beta = lp.Le / lp.pdfA;
+                            l.pdfFwd = lightPaths_->pdfA(lp.prim);  // pL[0] of the other strategies
+                            l.pdfS1 = lp.pdfA;
+                            l.material = &ctx.scene.material(lp.prim);
+                            light1.size = 1;
+                            lightPath = &light1;
+                        }
+                        const float value = connectContribution(ctx, *lightPath, s, camera, t);
                         if (!(value > 0)) continue;
-                        const float w = connectionWeight(ctx, light, DL, s, camera, DC, t, cx, cy);
+                        const float w = connectionWeight(ctx, *lightPath, DL, s, camera, DC, t, cx, cy);
                         if (collect && s + t >= 3) collectMoments(sink, cx, cy, s + t, s, value);
                         L += w * value;
                         addStrategy(sink, layerOf(s, t), w * value, value);
@@ -300,6 +348,7 @@ public:
         if (!scale) return connectionMisWeight(ctx, light, DL, s, camera, DC, t, mis_);
         thread_local PathDensities dens;
         connectionDensities(ctx, light, s, camera, t, dens);
+        vertex0Densities(light, s, camera, t, mis_, dens);
         return explicitMisWeight(dens, false, s, mis_, scale);
     }
     void collectMoments(SampleSink& sink, float x, float y, int n, int s, float value) const {
@@ -317,12 +366,15 @@ public:
         if (!mis_.connect) return 1;  // bpm: the camera ray is the only strategy
         thread_local PathDensities dens;
         connectionDensities(ctx, light, s, camera, 2 - s, dens);
+        vertex0Densities(light, s, camera, 2 - s, mis_, dens);  // s = 0: the emission density of x_0
         if (!footprint_) return twoVertexWeight(dens, s, EmissionMode::Veach, mis_.exponent, 1);
         return twoVertexWeight(dens, s, EmissionMode::Footprint, mis_.exponent, emission_.kappa(x, y));
     }
 
     void reportStats(IntegratorStats& st) const override {
         if (footprint_ && mis_.connect) emission_.report(st);
+        if (lights_ && mis_.connect) reportLightSampler(*lights_, st);
+        if (lightPaths_) reportLightPaths(*lightPaths_, st);
         if (vmis_) {
             st.numbers["vmis_passes_measured"] = double(variance_.passesUsed());
             st.numbers["vmis_blocks_adapted"] = variance_.blocksAdapted();
@@ -347,6 +399,9 @@ public:
     }
 
 private:
+    static constexpr int kEmissionPaths = 16384;  // bdpt's estimate
+    static constexpr float kEmissionPowerFloor = 0.1f;
+
     // Strategy images (Veach's fig. 10.3, with merges): NAME.s1_t2_w.exr
     // (weighted) and _u (unweighted) per connection (s, t) as in bdpt, and
     // NAME.m3_t2_w.exr / _u per merge of light vertex s - 1 with camera
@@ -385,6 +440,11 @@ private:
     }
 
     VcmMode mode_;
+    LightSamplerKind lightKind_ = LightSamplerKind::Power;  // vcm's light_sampler (bpm: none)
+    EmissionKind emissionKind_;
+    std::unique_ptr<LightSampler> lights_;                 // s = 1's (bpm: the estimate's)
+    std::unique_ptr<EmissionDistribution> lightPaths_;     // the light subpaths' luminaire choice
+    bool multipleLights_ = false, resample_ = false;
     bool footprint_ = false;
     EmissionFootprint emission_;
     bool vmis_ = false;
@@ -424,6 +484,8 @@ std::vector<ParamSpec> mergingParams() {
 std::vector<ParamSpec> vcmParams() {
     std::vector<ParamSpec> p = {{"mode", "vcm", "vcm (connections and merging) or vc (connections only)"},
                                 {"mis", "balance", "MIS heuristic: balance or power (beta = 2)"},
+                                lightSamplerParam(),
+                                lightPathsParam(),
                                 {"emission", "footprint", "directly seen emission (two-vertex paths): footprint or veach, as in bdpt"},
                                 {"vmis", "true", "variance-aware MIS as in bdpt: connections' densities scaled by m2 / (m2 - mu^2), measured (explicit O(n) weights)"}};
     for (auto& s : mergingParams()) p.push_back(s);
@@ -432,7 +494,7 @@ std::vector<ParamSpec> vcmParams() {
 std::unique_ptr<Integrator> makeVcm(const ParamMap& params) { return std::make_unique<Vcm>(params, VcmMode::Vcm); }
 
 std::vector<ParamSpec> bpmParams() {
-    std::vector<ParamSpec> p = {{"mis", "balance", "MIS heuristic: balance or power (beta = 2)"}};
+    std::vector<ParamSpec> p = {{"mis", "balance", "MIS heuristic: balance or power (beta = 2)"}, lightPathsParam()};
     for (auto& s : mergingParams()) p.push_back(s);
     return p;
 }

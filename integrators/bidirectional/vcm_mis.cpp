@@ -1,5 +1,8 @@
 #include "integrators/bidirectional/vcm_mis.h"
 
+#include "core/lights/emission.h"
+#include "core/lights/light_sampler.h"
+
 namespace tb {
 
 namespace {
@@ -8,6 +11,18 @@ namespace {
 bool connectionStrategy(const Subpath& path, bool lightSide, int k, const VcmMis& mis) {
     if (k == 0) return lightSide;  // the camera path reaching the luminaire (t = 0 never: a pinhole)
     return mis.connect && !path.v[k - 1].delta && !path.v[k].delta;
+}
+
+// c^beta = (pS / pL[0])^beta for luminaire vertex x0 whose strategy s = 1 a light sampler chooses, else 1.
+float strategy1Factor(const PathVertex& x0, const VcmMis& mis) {
+    if (!(x0.pdfS1 >= 0) || !(x0.pdfFwd > 0)) return 1.0f;
+    return mis.pw(x0.pdfS1 / x0.pdfFwd);
+}
+
+// vc_k as a weight: the flag, times c^beta on the light side at k = 1.
+float connectionTerm(const Subpath& path, bool lightSide, int k, const VcmMis& mis) {
+    if (!connectionStrategy(path, lightSide, k, mis)) return 0.0f;
+    return lightSide && k == 1 ? strategy1Factor(path.v[0], mis) : 1.0f;
 }
 
 // One step of the recursion: D_k from D_{k-1}, b[k-1] and f[k] (raw densities).
@@ -34,7 +49,7 @@ void subpathMisSums(const Subpath& path, bool lightSide, const VcmMis& mis, floa
         const bool vm = mis.merge() && k >= 1 && !v.delta &&
                         (mis.firstHitOnly ? !lightSide && allDelta : true);
         if (k >= 1) allDelta = allDelta && v.delta;
-        D[k] = misStep(connectionStrategy(path, lightSide, k, mis) ? 1.0f : 0.0f, k >= 1 ? path.v[k - 1].pdfRev : 0.0f,
+        D[k] = misStep(connectionTerm(path, lightSide, k, mis), k >= 1 ? path.v[k - 1].pdfRev : 0.0f,
                        k >= 1 ? D[k - 1] : 0.0f, v.pdfFwd, vm, mis);
     }
 }
@@ -44,24 +59,31 @@ float connectionMisWeight(const RenderContext& ctx, const Subpath& light, const 
     const PathVertex& p = camera.v[t - 1];
     const PathVertex* pPrev = t >= 2 ? &camera.v[t - 2] : nullptr;
     float lightSide = 0, cameraSide = 0;
+    // VC_1 with its own light point (n >= 3): its x_0 has density pS (vcm_mis.h).
+    const bool s1Chosen = s == 1 && t >= 2 && light.v[0].pdfS1 >= 0;
     if (s >= 1) {
         const PathVertex& q = light.v[s - 1];
         const PathVertex* qPrev = s >= 2 ? &light.v[s - 2] : nullptr;
         const float pCq = pdfArea(ctx, p, pPrev, q);                           // pC[s-1]
         const float pCqPrev = qPrev ? pdfArea(ctx, q, &p, *qPrev) : 0.0f;      // pC[s-2]
-        const float vc = connectionStrategy(light, true, s - 1, mis) ? 1.0f : 0.0f;
+        const float vc = connectionTerm(light, true, s - 1, mis);
         // With firstHitOnly, q merges only as the eye's first hit (t = 1).
         const bool vm = mis.merge() && (!mis.firstHitOnly || t == 1) && s >= 2 && !q.delta;
-        lightSide = mis.pw(pCq) * misStep(vc, pCqPrev, qPrev ? DL[s - 2] : 0.0f, q.pdfFwd, vm, mis);
+        lightSide = mis.pw(pCq) * misStep(vc, pCqPrev, qPrev ? DL[s - 2] : 0.0f, s1Chosen ? q.pdfS1 : q.pdfFwd, vm, mis);
     }
     if (t >= 2) {
         // pL[s] and pL[s+1]; s = 0: p is the luminaire point (the emission densities).
-        const float pLp = s >= 1 ? pdfArea(ctx, light.v[s - 1], s >= 2 ? &light.v[s - 2] : nullptr, p)
-                                 : ctx.scene.lightPdfA(p.prim);
+        const float pLp = s >= 1       ? pdfArea(ctx, light.v[s - 1], s >= 2 ? &light.v[s - 2] : nullptr, p)
+                          : mis.emission ? mis.emission->pdfA(p.prim)
+                                         : ctx.scene.lightPdfA(p.prim);
         const float pLpPrev = s >= 1 ? pdfArea(ctx, p, &light.v[s - 1], *pPrev) : pdfArea(ctx, p, nullptr, *pPrev, true);
-        const float vc = connectionStrategy(camera, false, t - 1, mis) ? 1.0f : 0.0f;
+        float vc = connectionStrategy(camera, false, t - 1, mis) ? 1.0f : 0.0f;
+        // s = 0: strategy 1 would choose x_0 by the light sampler at camera vertex t - 2.
+        if (s == 0 && t >= 3 && vc > 0 && mis.lights && pLp > 0)
+            vc = mis.pw(mis.lights->pdfA(pPrev->p, pPrev->ng, p.prim) / pLp);
         const bool vm = s >= 1 && cameraMergeStrategy(camera, t - 1, mis);  // not at the luminaire (s = 0)
         cameraSide = mis.pw(pLp) * misStep(vc, pLpPrev, DC[t - 2], p.pdfFwd, vm, mis);
+        if (s1Chosen) cameraSide *= mis.pw(light.v[0].pdfFwd / light.v[0].pdfS1);
     }
     return 1.0f / (1.0f + lightSide + cameraSide);
 }
@@ -72,7 +94,8 @@ float mergeMisWeight(const PathVertex& lightPrev, const PathVertex& lightVertex,
     const float etaPw = mis.pw(mis.eta);
     const float pCprev = pdfArea(ctx, cameraVertex, &cameraPrev, lightPrev);  // pC[k-1]: camera's incoming direction
     const float pLprev = pdfArea(ctx, lightVertex, &lightPrev, cameraPrev);   // pL[k+1]: light's incoming direction
-    const float vcL = mis.connect && !lightPrev.delta ? 1.0f : 0.0f;          // the merge vertex is never delta
+    // The merge vertex is never delta; at light vertex 1, vc_1 carries strategy 1's c^beta.
+    const float vcL = mis.connect && !lightPrev.delta ? strategy1Factor(lightPrev, mis) : 0.0f;
     const float vcC = mis.connect && !cameraPrev.delta ? 1.0f : 0.0f;
     const float fL = mis.pw(lightVertex.pdfFwd) * etaPw, fC = mis.pw(cameraVertex.pdfFwd) * etaPw;
     const float lightSide = fL > 0 ? (vcL + mis.pw(pCprev) * DLprev) / fL : 0.0f;
@@ -88,7 +111,9 @@ float explicitMisWeight(const PathDensities& d, bool merge, int index, const Vcm
     for (int i = index + 1; i < n; ++i) r[i] = d.pC[i - 1] > 0 ? r[i - 1] * d.pL[i - 1] / d.pC[i - 1] : 0.0;
     for (int i = index - 1; i >= 0; --i) r[i] = d.pL[i] > 0 ? r[i + 1] * d.pC[i] / d.pL[i] : 0.0;
     auto pw = [&mis](double x) { return mis.exponent == 1 ? x : x * x; };
-    auto c = [scale](int i) { return scale ? double(scale[i]) : 1.0; };
+    // Strategy 1 may choose vertex 0 by a light sampler: p_1 = c1 p^_1, c1 = pL0s1 / pL[0] (vcm_mis.h).
+    const double c1 = d.pL0s1 >= 0 && d.pL[0] > 0 ? double(d.pL0s1) / d.pL[0] : 1.0;
+    auto c = [scale, c1](int i) { return (scale ? double(scale[i]) : 1.0) * (i == 1 ? c1 : 1.0); };
     bool deltaAfter = false;  // some vertex of x_{i+1} .. x_{n-2} is not delta
     double den = 0;
     for (int i = n - 1; i >= 0; --i) {
@@ -101,11 +126,23 @@ float explicitMisWeight(const PathDensities& d, bool merge, int index, const Vcm
     return den > 0 ? float(num / den) : 0.0f;
 }
 
+void vertex0Densities(const Subpath& light, int s, const Subpath& camera, int t, const VcmMis& mis, PathDensities& d) {
+    if (s == 0 && mis.emission) d.pL[0] = mis.emission->pdfA(camera.v[t - 1].prim);
+    if (s + t < 3) return;  // strategy 1 is then (1, 1): the light subpath's own vertex 0
+    if (s >= 1) {
+        d.pL0s1 = light.v[0].pdfS1;
+        return;
+    }
+    if (!mis.lights) return;
+    const PathVertex &x0 = camera.v[t - 1], &x1 = camera.v[t - 2];
+    d.pL0s1 = mis.lights->pdfA(x1.p, x1.ng, x0.prim);
+}
+
 void mergeDensities(const RenderContext& ctx, const PathVertex* light, int k, const Subpath& camera, int j,
                     PathDensities& d) {
     const int n = k + j + 1;
     d.n = n;
-    d.pL0s1 = -1;
+    d.pL0s1 = light[0].pdfS1;
     for (int i = 0; i <= k; ++i) d.pL[i] = light[i].pdfFwd, d.pC[i] = light[i].pdfRev, d.delta[i] = light[i].delta;
     for (int i = k + 1; i < n; ++i) {
         const PathVertex& p = camera.v[n - 1 - i];

@@ -56,16 +56,48 @@
 // ((vc_k + pC[k-1] D_{k-1}) / (pL[k] eta) is eq. 38's sum of its dVCM and dVM
 // terms); the flags vc_k and vm_k do what the report's zero weight factors
 // do for bpm (no connections) and vc (no merges).
+//
+// A light sampler for s = 1 (bdpt's: VcmMis::lights). Strategy VC_1 of a path
+// of n >= 3 vertices then takes a fresh x_0, chosen by the light sampler at
+// x_1 with area density pS = lights.pdfA(x_1, x_0), while VC_s (s >= 2) and
+// every merge take x_0 from the light subpath, density pL[0] (the emission
+// distribution's, VcmMis::emission); VC_0 has no pL[0]. So
+//   p_1 = c p^_1,   c = pS / pL[0],
+// p^ the product above, every other density unchanged. The s' = 1 term of
+// any light-side sum is c^beta times its old one, and c depends on light
+// vertices 0 and 1 only (pS kept in x_0's PathVertex::pdfS1): it replaces the
+// flag vc_1 of the light subpath,
+//   D_1 = (c^beta + pC[0] D_0) / pL[1] + eta [vm_1],
+// and the vc_1 that connection s = 2 (its vc_{s-1}) and a merge at light
+// vertex 1 (its vc_k) read directly. VC_1's own weight is relative to p_1:
+//   1 / w = 1 + pC[0] / pS + (pL[0] / pS) pL[1] ((vc'_{t-1} + pL[2] D'_{t-2}) / pC[1] + eta [vm'_{t-1}]),
+// that is its light vertex's pdfFwd is pS and its camera-side sum is scaled
+// by (pL[0] / pS)^beta. VC_0 (camera vertex x_0 on a luminaire, t >= 3):
+// its s' = 1 term vc'_{t-1} = pL[0] / pC[0] (relative to p_0) becomes
+// pS / pC[0], pS = lights.pdfA(x_1, x_0) from camera vertex x_1:
+//   1 / w = 1 + pL[0] ((c vc'_{t-1} + pL[1] D'_{t-2}) / pC[0]),
+// the s' >= 2 terms in D' as before. (Each density above raised to beta.)
+// explicitMisWeight multiplies connection 1's density by c
+// (PathDensities::pL0s1 = pS), as bdpt's misWeight does.
 #pragma once
 
 #include "integrators/bidirectional/subpath.h"
 
 namespace tb {
 
+class EmissionDistribution;
+class LightSampler;
+
 struct VcmMis {
     float exponent = 1;    // 1 balance, 2 power
     float eta = 0;         // N_VM pi r^2 (merging off: 0)
     bool connect = true;   // the connection strategies beside s = 0 (bpm: false)
+    // Strategy s = 1 (paths of n >= 3 vertices) chooses its luminaire point by
+    // this light sampler at x_1 (null: s = 1 uses the light subpath's x_0).
+    const LightSampler* lights = nullptr;
+    // pL[0] of s = 0, where the camera path reaches a luminaire: the light
+    // subpaths' emission distribution (null: by power, Scene::lightPdfA).
+    const EmissionDistribution* emission = nullptr;
     // Merges only at the camera subpath's first non-delta vertex (the visible
     // point, as photon mapping gathers): a merge at x_i is then a strategy
     // only where x_{i+1} .. x_{n-2} are all delta: on the light side of a
@@ -102,9 +134,16 @@ float mergeMisWeight(const PathVertex& lightPrev, const PathVertex& lightVertex,
 // vertex `index` if `merge`, else the connection s = index.
 float explicitMisWeight(const PathDensities& d, bool merge, int index, const VcmMis& mis, const float* scale);
 
+// Vertex 0's densities under `mis`'s light choices, after connectionDensities
+// of (s, t): pL[0] of s = 0 from mis.emission, and PathDensities::pL0s1 (the
+// light sampler's, strategy 1) where the path has n >= 3 vertices: x_0's
+// pdfS1 for s >= 1, the light sampler at camera vertex t - 2 for s = 0.
+void vertex0Densities(const Subpath& light, int s, const Subpath& camera, int t, const VcmMis& mis, PathDensities& d);
+
 // Densities of the path that merging light vertex k (light[0..k]) with camera
 // vertex j forms: the stored ones, with pC[k] the camera vertex's own, pC[k-1]
-// from the camera's incoming direction and pL[k+1] from the light's.
+// from the camera's incoming direction and pL[k+1] from the light's; pL0s1
+// from light[0].pdfS1.
 void mergeDensities(const RenderContext& ctx, const PathVertex* light, int k, const Subpath& camera, int j,
                     PathDensities& d);
 
