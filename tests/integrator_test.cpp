@@ -113,9 +113,12 @@ const std::vector<std::string> kPhotonVariants = {"ppm:estimate=nee",   "ppm:est
                                                   "ppm:radius=pixel,estimate=nee", "vpm:radius=shrinking",
                                                   "vpm:radius=shrinking,estimator=beam"};
 // vcm's and bpm's variants beside their defaults (mode=vcm, mis=balance, index=grid, merge=first,
-// vmis=true, emission=footprint).
+// vmis=true, emission=footprint, light_sampler=spatial, light_paths=image; bpm has no light_sampler):
+// the light choices one at a time and both by power (s = 1 reusing the light subpath's vertex 0).
 const std::vector<std::string> kMergingVariants = {"vcm:mode=vc",      "vcm:mis=power", "vcm:index=flann", "vcm:merge=all",
-                                                   "vcm:vmis=false",   "vcm:emission=veach", "bpm:index=flann", "bpm:merge=all"};
+                                                   "vcm:vmis=false",   "vcm:emission=veach", "bpm:index=flann", "bpm:merge=all",
+                                                   "vcm:light_sampler=power", "vcm:light_paths=power",
+                                                   "vcm:light_sampler=power,light_paths=power", "bpm:light_paths=power"};
 
 class AllIntegrators : public testing::TestWithParam<std::string> {};
 
@@ -352,6 +355,40 @@ INSTANTIATE_TEST_SUITE_P(Vcm, AgreesWithBdpt,
                                          AgreementCase{"scene3.geom", "bpm"}, AgreementCase{"scene5.geom", "bpm"},
                                          AgreementCase{"scene5.geom", "vcm:merge=all"}),
                          agreementName);
+// The light parts (light_sampler for s = 1, light_paths=image) where there is
+// a choice: scene8's four lights and scene10's hundred (bdpt with the same
+// defaults). bpm on scene8 is BpmLightPaths below: there its merges' bias
+// (chair legs and table edges within r) is above this test's resolution.
+INSTANTIATE_TEST_SUITE_P(VcmLights, AgreesWithBdpt,
+                         testing::Values(AgreementCase{"scene8.geom", "vcm"}, AgreementCase{"scene10.geom", "vcm"},
+                                         AgreementCase{"scene10.geom", "bpm"}),
+                         agreementName);
+
+// bpm's light subpaths by the image-driven emission against by power, per
+// block as AgreesWithBdpt, on scene8: the same merges with the same radii,
+// so the kernel's bias is common to both (bdpt is not the reference here:
+// at 2048 spp bpm's bias is above the blocks' resolution with either choice,
+// worst block z -4.2 with image and -3.0 with power, same block, same sign).
+// A wrong emission density in a light vertex's beta or in the weights (pL[0])
+// is not common. Seeds 13 and 17.
+TEST(BpmLightPaths, ImageAgreesWithPowerOnScene8) {
+    const auto scene = tbtest::loadScene("scene8.geom");
+    RenderSpec rs;
+    rs.block = 12;
+    rs.spp = 2048;
+    rs.integrator = "bpm";
+    std::vector<char> mask = tbtest::nonDeltaFirstHitMask(*scene, rs.width, rs.height);
+    rs.mask = &mask;
+    rs.params = {"light_paths=power"};
+    rs.seed = 17;
+    const BlockImage ref = tbtest::renderBlocks(*scene, rs);
+    rs.params = {"light_paths=image"};
+    rs.seed = 13;
+    const BlockImage b = tbtest::renderBlocks(*scene, rs);
+    ASSERT_LT(medianRelativeStderr(ref), 0.01) << "reference too noisy";
+    ASSERT_LT(medianRelativeStderr(b), 0.01) << "bpm too noisy";
+    expectAgreement(b, ref, 1.0, "scene8 bpm light_paths=image", "light_paths=power");
+}
 
 // vcm sums each merge's light vertices in the map's order, which the photon
 // maps make the same for every index (photon_map.h): FLANN and the hashed

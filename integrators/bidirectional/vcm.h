@@ -3,31 +3,39 @@
 // unified path sampling, 2012), and bpm, bidirectional photon mapping (its
 // merging half; Vorba 2011).
 //
-// Pass i traces one light subpath per pixel (bdpt's light subpaths), keeps
-// its vertices, and builds a range search over the non-delta ones after the
-// luminaire (a hashed grid or FLANN's k-d tree, integrators/photon's maps).
-// The camera subpath of pixel p then, at each of its vertices,
+// Pass i traces one light subpath per pixel (bdpt's light subpaths, their
+// luminaires chosen as bdpt's: light_paths=image by an estimate of each
+// one's contribution to the image from a short camera pass in pass 0, with a
+// power floor, light_paths.h), keeps its vertices, and builds a range search
+// over the non-delta ones after the luminaire (a hashed grid or FLANN's k-d
+// tree, integrators/photon's maps). The camera subpath of pixel p then, at
+// each of its vertices,
 //   - connects to light subpath p: every bdpt strategy (s, t), the camera
 //     reaching a luminaire (s = 0) and light vertices splatted to the camera
-//     (t = 1) included;
+//     (t = 1) included; s = 1 (t >= 2) with a fresh luminaire point chosen by
+//     the light sampler at the camera vertex (light_sampler, spatial by
+//     default, as bdpt's), wherever that choice differs from the light
+//     subpath's (several luminaires, not both by power);
 //   - merges with every stored light vertex of any subpath within r_i:
 //     beta_C f beta_L / (N pi r_i^2), N light paths per pass (a box kernel);
 //     by default (merge=first) only at its first non-delta vertex, the
 //     visible point as photon mapping gathers (behind mirrors and glass),
 //     with merge=all at every non-delta vertex;
 // and all of them are combined by one MIS over connections and merges
-// (vcm_mis.h, O(1) per vertex). The radius shrinks per pass,
+// (vcm_mis.h, O(1) per vertex; vertex 0 with two densities there, the light
+// sampler's for s = 1 and the emission's for the rest). The radius shrinks per pass,
 //   r_i = r_1 i^((alpha - 1) / 2),   i = 1, 2, ...
 // (Georgiev et al., sec. 5), so the merges' bias vanishes and vcm is
 // consistent; the connections alone are unbiased.
 // Modes: vcm (default); vc (`mode=vc`): merging off, the connections alone
 // under the same MIS, with directly seen emission weighted as vcm weighs it
 // (emission=footprint by default, as bdpt) and variance-aware MIS
-// (vmis=true by default); its luminaires are chosen by power, and the
-// merging keys (alpha, initial_radius, index, merge) are not read; and
-// `bpm`: merging and the camera reaching a luminaire (s = 0), no other
-// connections, no footprint or variance-aware weights (its own keys are
-// mis and the merging ones).
+// (vmis=true by default), and the merging keys (alpha, initial_radius,
+// index, merge) are not read; and `bpm`: merging and the camera reaching a
+// luminaire (s = 0), no other connections, no footprint or variance-aware
+// weights (its own keys are mis, light_paths and the merging ones; no
+// light_sampler: without s = 1 no strategy samples a luminaire point from a
+// surface, and its light_paths=image estimate uses the light tree, as lt's).
 // Parameters and defaults: vcmParams(), bpmParams() (`testbed --list`).
 // --max-bounces N: connections and merges form paths of at most N events.
 #pragma once
