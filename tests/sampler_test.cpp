@@ -116,6 +116,13 @@ const std::vector<Golden> kGolden = {
     // (AVX2 column by TESTBED_EMBREE_CONFIG=isa=avx2 on an AVX-512 machine, which reproduces the AVX2 column of every other row.)
     {"scene5.geom", "vcm", {}, 0x900756ad937c450cull, 0x329aa694f3a5a124ull, 0xa633fa0c3fc379d0ull},
     {"scene5.geom", "bpm", {}, 0xd6d84b0fbb8d96d8ull, 0x3d42a2e94c1597eaull, 0x2fa87d85e37ddf75ull},
+    // vcm and bpm with their luminaires by power on four lights: rendered by the code before their
+    // light_sampler and light_paths (commit 8f45abd, whose defaults these were), and their new
+    // defaults (spatial light sampler for s = 1, image-driven light paths), recorded when they were added.
+    {"scene8.geom", "vcm", {"light_sampler=power", "light_paths=power"}, 0x9b3fb11732dd36c5ull, 0, 0x18efb8f754c3c0b0ull},
+    {"scene8.geom", "bpm", {"light_paths=power"}, 0x4e294839967588d8ull, 0, 0x4573a17b8717f5d4ull},
+    {"scene8.geom", "vcm", {}, 0xae3b544d42ee4678ull, 0, 0xa8cb2bbb3db70604ull},
+    {"scene8.geom", "bpm", {}, 0x230a468b6b21e65bull, 0, 0x32248fbb86c4c2f6ull},
 };
 
 // Sets an environment variable for its lifetime (restores the old value).
