@@ -112,11 +112,14 @@ struct VcmMis {
 bool cameraMergeStrategy(const Subpath& camera, int k, const VcmMis& mis);
 
 // D_k for k = 0 .. path.size - 1 (the last is never needed); `lightSide`
-// says which subpath this is (the light subpath's vertex 0 is the luminaire).
+// says which subpath this is (the light subpath's vertex 0 is the luminaire;
+// with its pdfS1 >= 0, vc_1 = c^beta).
 void subpathMisSums(const Subpath& path, bool lightSide, const VcmMis& mis, float* D);
 
 // Weight of connection (s, t) (s = 0: camera vertex t - 1 is on a luminaire;
 // t = 1: light vertex s - 1 seen by the camera); DL, DC from subpathMisSums.
+// s = 1, t >= 2: `light` is the one luminaire point, pdfS1 its light-sampler
+// density (or -1: the light subpath's own x_0, by the emission distribution).
 float connectionMisWeight(const RenderContext& ctx, const Subpath& light, const float* DL, int s,
                           const Subpath& camera, const float* DC, int t, const VcmMis& mis);
 
