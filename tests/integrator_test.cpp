@@ -586,6 +586,35 @@ TEST(Effects, IntegratorsReportWhatTheSceneCallsFor) {
     EXPECT_EQ(glass->features().describe(), "luminaires=1 mirrors=no dielectrics=yes spheres=yes media=no");
 }
 
+// vcm and bpm name their light choices in the effects and the sidecar as
+// bdpt and lt do, where a scene has a choice (scene8: four lights), and not
+// on one light (scene5); bpm has no light_sampler (no strategy s = 1).
+TEST(Effects, VcmAndBpmNameTheirLightChoices) {
+    const auto four = tbtest::loadScene("scene8.geom");
+    const auto one = tbtest::loadScene("scene5.geom");
+    const tb::Camera cam(tb::CameraParams{}, 8, 6);
+    auto vcm = tb::makeIntegrator("vcm", {});
+    vcm->prepare(tb::RenderContext{*four, cam, 5, {}, 1});
+    EXPECT_NE(vcm->effects().find("light-sampler(spatial) light-paths(image)"), std::string::npos) << vcm->effects();
+    vcm->beginPass(tb::RenderContext{*four, cam, 5, {}, 1}, 0);
+    tb::IntegratorStats st;
+    vcm->reportStats(st);
+    EXPECT_EQ(st.text["light_sampler"], "spatial");
+    EXPECT_EQ(st.text["light_paths"], "image");
+    EXPECT_GT(st.numbers["light_paths_estimate_paths"], 0.0);
+    auto bpm = tb::makeIntegrator("bpm", {});
+    bpm->prepare(tb::RenderContext{*four, cam, 5, {}, 1});
+    EXPECT_NE(bpm->effects().find("light-paths(image)"), std::string::npos) << bpm->effects();
+    EXPECT_EQ(bpm->effects().find("light-sampler"), std::string::npos) << bpm->effects();
+    EXPECT_THROW(tb::makeIntegrator("bpm", tb::ParamMap::fromStrings({"light_sampler=tree"})), tb::ParamError);
+    auto old = tb::makeIntegrator("vcm", tb::ParamMap::fromStrings({"light_sampler=power", "light_paths=power"}));
+    old->prepare(tb::RenderContext{*four, cam, 5, {}, 1});
+    EXPECT_EQ(old->effects().find("light-"), std::string::npos) << old->effects();
+    auto single = tb::makeIntegrator("vcm", {});
+    single->prepare(tb::RenderContext{*one, cam, 5, {}, 1});
+    EXPECT_EQ(single->effects().find("light-"), std::string::npos) << single->effects();
+}
+
 TEST(Params, UnknownKeyListsTheValidOnes) {
     try {
         tb::makeIntegrator("pt", tb::ParamMap::fromStrings({"bogus=1"}));
