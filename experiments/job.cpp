@@ -143,6 +143,8 @@ nlohmann::json sidecarOf(const JobSpec& spec, const JobResult& res, const ParamM
     j["scene_counts"] = {{"quads", desc.quads.size()}, {"spheres", desc.spheres.size()}, {"luminaires", desc.luminaireCount()}};
     j["scene_features"] = res.sceneFeatures;
     j["effects_simulated"] = res.effects;
+    j["parts"] = nlohmann::json::object();
+    for (const auto& [part, value] : res.parts) j["parts"][part] = value;
     j["forced_effects"] = {{"specular", spec.forced.specular}};
     j["seed"] = spec.seed;
     j["sampler"] = samplerName(spec.render.sampler);
@@ -285,6 +287,8 @@ JobResult runJob(const JobSpec& spec) {
     checkMemory(budget, spec.maxMemoryBytes, runName);
 
     JobResult res = resultOf(render(ctx, *integrator, spec.render, spec.onPass), scene, *integrator);
+    res.parts = partsUsed(integratorInfo(spec.integrator), params, spec.render.sampler, scene.features().media,
+                          res.integratorStats);
     if (compare) {
         res.hasError = true;
         const std::vector<char> mask = computePixelClasses(scene, camera).indirectMask();

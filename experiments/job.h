@@ -6,6 +6,7 @@
 #include <memory>
 #include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/scene/camera.h"
@@ -69,6 +70,7 @@ struct JobResult {
     bool hasError = false;
     ImageError error;
     IntegratorStats integratorStats;  // the integrator's own facts (also in the sidecar)
+    std::vector<std::pair<std::string, std::string>> parts;  // the shared parts the run used (registry.h partsUsed)
 };
 
 // Throws std::runtime_error (ParseError, ParamError) with a clear message on
