@@ -3,7 +3,8 @@
 # route (integrators/README.md: CMake's TESTBED_EXTRA_INTEGRATORS) and run
 # through the registry tests: a copy of the guide's example renamed `ptext`
 # must pass the scene0 furnace, and a copy with the classic mistake, the path
-# throughput f / pdf without |cos theta_i| (`ptnocos`), must fail it. The
+# throughput f / pdf without |cos theta_i| (`ptnocos`), must fail it; ptext's
+# declared parts must pass parts_test. The
 # Python module built from the same tree lists both as out of tree.
 # Usage: extra_integrator_test.sh SOURCE_DIR
 set -euo pipefail
@@ -32,7 +33,10 @@ copy() {
     sed -i '1a #include "integrators/registry.h"' "$dir/$name.cpp"
     cat >> "$dir/$name.cpp" <<REG
 static const tb::RegisterIntegrator kRegistration({"$name", "a copy of ptmis built from outside the tree", "Veach 1997, ch. 9",
-                                                   tb::${name}Params(), tb::make$class, {}});
+    tb::${name}Params(), tb::make$class, {},
+    {tb::lightChoicePart(), tb::notApplicable(tb::PartKind::LightPaths, "camera paths only, no light subpaths or photons"),
+     tb::samplerPart(), tb::appliesPart(tb::PartKind::Mis, {{"strategy", {"mis", "light", "bsdf"}}, {"heuristic", {"balance", "power"}}}),
+     tb::notApplicable(tb::PartKind::Media, "surfaces only, no medium tracking")}});
 REG
 }
 copy ptext Ptext
@@ -41,7 +45,7 @@ copy ptnocos Ptnocos 's|beta \*= bs->weight;|beta *= bs->weight / std::fabs(dot(
 # Unoptimised (build type None): a third faster to compile, and one furnace is small.
 cmake -S "$src" -B "$tmp/build" -DCMAKE_BUILD_TYPE=None "-DTESTBED_EXTRA_INTEGRATORS=$tmp/ptext;$tmp/ptnocos" > "$tmp/configure.log" ||
     { cat "$tmp/configure.log"; exit 1; }
-cmake --build "$tmp/build" --target integrator_test testbed_python -j2 > "$tmp/build.log" 2>&1 || { tail -40 "$tmp/build.log"; exit 1; }
+cmake --build "$tmp/build" --target integrator_test parts_test testbed_python -j2 > "$tmp/build.log" 2>&1 || { tail -40 "$tmp/build.log"; exit 1; }
 bin=$tmp/build/tests/integrator_test
 
 # Both joined the registry-parameterised tests.
@@ -63,6 +67,11 @@ fi
 grep -q "\[  FAILED  \] $furnace/ptnocos" "$tmp/ptnocos.log" || { cat "$tmp/ptnocos.log"; exit 1; }
 grep -m2 "image mean" "$tmp/ptnocos.log" || true
 echo "ptnocos (no cosine) fails the scene0 furnace, as it must"
+
+# Its declared parts hold (parts_test: every switch read, every variant renders).
+"$tmp/build/tests/parts_test" --gtest_filter='*/ptext' > "$tmp/parts.log" 2>&1 || { cat "$tmp/parts.log"; echo "FAIL: ptext's parts"; exit 1; }
+grep -q "\[  PASSED  \] 7 tests" "$tmp/parts.log" || { cat "$tmp/parts.log"; echo "FAIL: ptext's parts tests did not all run"; exit 1; }
+echo "ptext's declared parts pass parts_test"
 
 # The Python module holds them too, marked as out of tree, and renders one.
 PYTHONPATH=$tmp/build/python /usr/bin/python3 - <<'PY' || { echo "FAIL: the Python module lacks the extra integrators"; exit 1; }

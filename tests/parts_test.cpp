@@ -222,6 +222,22 @@ TEST_P(Parts, KeysBelongToTheirPart) {
 INSTANTIATE_TEST_SUITE_P(Registry, Parts, testing::ValuesIn(tb::integratorNames()),
                          [](const testing::TestParamInfo<std::string>& i) { return i.param; });
 
+// The form RegisterIntegrator demands before an integrator joins (it stops the
+// program otherwise): all five parts once, a reason where one does not apply.
+TEST(PartsProblem, NamesWhatTheDeclarationLacks) {
+    tb::IntegratorInfo info = tb::integratorInfo("ptmis");
+    EXPECT_EQ(tb::partsProblem(info), "");
+    info.parts.pop_back();
+    EXPECT_NE(tb::partsProblem(info).find("part media declared 0 times"), std::string::npos) << tb::partsProblem(info);
+    info.parts.push_back(tb::notApplicable(PartKind::Media, ""));
+    EXPECT_NE(tb::partsProblem(info).find("part media does not apply: say why"), std::string::npos) << tb::partsProblem(info);
+    info.parts.back() = tb::appliesPart(PartKind::Media, {{"majorant", {}}});
+    EXPECT_NE(tb::partsProblem(info).find("without a key or values"), std::string::npos) << tb::partsProblem(info);
+    info.parts.back() = tb::notApplicable(PartKind::Media, "surfaces only");
+    info.parts.push_back(tb::samplerPart());
+    EXPECT_NE(tb::partsProblem(info).find("part sampler declared 2 times"), std::string::npos) << tb::partsProblem(info);
+}
+
 // The sidecar's "parts" (partsUsed): one value per kind, the run's switches,
 // and where the integrator ran another light choice than asked.
 TEST(PartsUsed, NamesTheSwitchesTheRunUsed) {

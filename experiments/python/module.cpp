@@ -216,9 +216,15 @@ py::list integrators() {
     for (const auto& info : tb::integratorRegistry()) {
         py::list params;
         for (const auto& p : info.params) params.append(py::dict("name"_a = p.name, "default"_a = p.defaultValue, "help"_a = p.help));
+        py::dict parts;  // kind -> {applies, switches: {key: values}, note}
+        for (const auto& part : info.parts) {
+            py::dict switches;
+            for (const auto& c : part.choices) switches[py::str(c.key)] = c.values;
+            parts[tb::partName(part.kind)] = py::dict("applies"_a = part.applies, "switches"_a = switches, "note"_a = part.note);
+        }
         out.append(py::dict("name"_a = info.name, "summary"_a = info.summary, "reference"_a = info.reference,
                             "capabilities"_a = py::dict("media"_a = info.caps.media), "params"_a = params,
-                            "out_of_tree"_a = info.outOfTree));
+                            "parts"_a = parts, "out_of_tree"_a = info.outOfTree));
     }
     return out;
 }
@@ -418,7 +424,7 @@ PYBIND11_MODULE(testbed, m) {
           "Bad input: ValueError with the CLI's message. Ctrl-C stops at the end of the pass under way and raises "
           "KeyboardInterrupt (its .result holds the passes done).");
 
-    m.def("integrators", &integrators, "The registry (the source of `testbed --list`): name, summary, reference, capabilities, params.");
+    m.def("integrators", &integrators, "The registry (the source of `testbed --list`): name, summary, reference, capabilities, params, parts.");
 
     m.def("run_experiment", &runExperiment, "config"_a, "quick"_a = false, "shard"_a = py::none(), "out"_a = py::none(),
           "quiet"_a = false,

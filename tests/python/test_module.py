@@ -243,6 +243,10 @@ def test_integrators_match_the_cli_list():
     pt = next(i for i in infos if i["name"] == "pt")
     assert {"name": "nee", "default": "true"}.items() <= next(p for p in pt["params"] if p["name"] == "nee").items()
     assert pt["capabilities"]["media"]
+    # The declared parts, as --list prints them: pt chooses its light by light_sampler, has no light paths.
+    assert pt["parts"]["light_choice"]["switches"]["light_sampler"] == ["spatial", "tree", "power", "uniform"]
+    assert not pt["parts"]["light_paths"]["applies"] and pt["parts"]["light_paths"]["note"] in listing
+    assert all(set(i["parts"]) == {"light_choice", "light_paths", "sampler", "mis", "media"} for i in infos)
 
 
 # -- run_experiment -----------------------------------------------------------
