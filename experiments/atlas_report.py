@@ -21,12 +21,19 @@ of fewer than 32 pixels is left out of the per-class rankings (too few pixels
 to estimate either figure). "hard" in the overview = luminaire,
 luminaire_edge, specular and caustic pooled.
 
+The Parts table says, per label, which shared parts its runs used (light
+choice, light paths, sampler, MIS, media: each run's sidecar "parts", from
+integrators/registry.h's declarations), so that a ranking can be read
+against what each method had.
+
 With report.py's DIR/report.md it writes DIR/plots/overview.png and
 DIR/runs.csv.gz (runs.csv compressed, the copy that is committed; read when
 runs.csv is absent).
 Usage: experiments/report.py results/atlas
 """
+import collections
 import csv
+import json
 import math
 import os
 import statistics
@@ -84,6 +91,52 @@ def read_precision(d):
         return {}
     with open(p, newline="") as f:
         return {(r["scene"], r["pixels"]): r for r in csv.DictReader(f)}
+
+
+PARTS = [("light_choice", "light choice"), ("light_paths", "light paths"), ("sampler", "sampler"), ("mis", "MIS"),
+         ("media", "media")]
+
+
+def parts_lines(d, rows, labels):
+    """The "Parts" section: per label, each part's value in its runs' sidecars (one run per
+    scene read), with the scenes' count where the value differs between scenes."""
+    one = {}
+    for r in rows:
+        one.setdefault((r["label"], r["scene"]), r)
+    used = collections.defaultdict(dict)  # label -> scene -> parts
+    unread = 0
+    for (label, scene), r in one.items():
+        try:
+            with open(tb.sidecar_path(os.path.join(d, r["image"]))) as f:
+                parts = json.load(f).get("parts")
+        except OSError:
+            parts = None
+        if parts is None:
+            unread += 1
+        else:
+            used[label][scene] = parts
+    lines = ["## Parts", ""]
+    if not used:
+        return lines + [f"No run's sidecar with its parts is in {os.path.basename(os.path.abspath(d))} (images/ not kept, "
+                        "or written before sidecars recorded parts).", ""]
+    lines += ["The shared parts each label's runs used (their sidecars' \"parts\"; integrators/registry.h declares "
+              "them, `testbed --list` shows the choices): `-` where a part does not apply; \"(ran X)\" where the "
+              "integrator used another than asked (one-luminaire scenes get `power`); \"(N scenes)\" where the "
+              "value differs between scenes." + (f" {unread} (label, scene) pairs without a sidecar are left out." if unread else ""),
+              ""]
+    table = []
+    for label in labels:
+        if label not in used:
+            continue
+        scenes = used[label]
+        integrator = next(r["integrator"] for r in rows if r["label"] == label)
+        cells = []
+        for key, _ in PARTS:
+            count = collections.Counter(p.get(key, "?") for p in scenes.values())
+            cells.append(next(iter(count)) if len(count) == 1 else
+                         "; ".join(f"{v} ({n} scene{'s' if n > 1 else ''})" for v, n in sorted(count.items())))
+        table.append([label, integrator] + cells)
+    return lines + tb.md_table(["label", "integrator"] + [name for _, name in PARTS], table) + [""]
 
 
 def overview(scenes, labels, last, path):
@@ -159,6 +212,7 @@ def atlas(d, rows, cfg, spec):
               "interval), and the best by relMSE in each hard class of >= 32 pixels.", ""]
     lines += tb.md_table(["scene", "best (relMSE)", "best (MSE)", "time to 1e-2", "time to 1e-3", "hard classes (relMSE)"], glance)
     lines.append("")
+    lines += parts_lines(d, last, labels)
     # The winners, one line per scene and class.
     win = []
     for s in scenes:

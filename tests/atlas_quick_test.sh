@@ -2,7 +2,8 @@
 # The atlas's --quick variant end to end (CI's check that the main study still
 # runs): its references (pt combined with bdpt, in batches; pt alone on the
 # cloud), every label's runs, runs.csv with the bias^2 interval, precision.csv,
-# then report.py's atlas view (report.md, the overview). Well under a minute.
+# then report.py's atlas view (report.md, the overview, the Parts table).
+# Well under a minute.
 # Usage: atlas_quick_test.sh SOURCE_DIR PATH/TO/testbed
 set -u
 source "$(dirname "${BASH_SOURCE[0]}")/checks.sh"
@@ -22,5 +23,11 @@ check test $? -eq 0
 check grep -q '^## Who wins where' "$work/atlas/report.md"
 check grep -q '^| scene5 | image | 432 |' "$work/atlas/report.md"
 check test -s "$work/atlas/plots/overview.png"
+# The Parts table, from the runs' sidecars: a row per label, bdpt_power's own MIS,
+# pt's media on the cloud but not on scene5, the one luminaire's light choice.
+check grep -q '^| label | integrator | light choice | light paths | sampler | MIS | media |$' "$work/atlas/report.md"
+check test "$(sed -n '/^## Parts/,/^## Who/p' "$work/atlas/report.md" | grep -c '^| [a-z]')" -eq $((11 + 1))  # 11 labels and the header
+check grep -q '^| bdpt_power | bdpt | spatial (ran power) | image (ran power) | sobol | mis=power ' "$work/atlas/report.md"
+check grep -q '^| pt | pt | .* | no (1 scene); yes majorant=grid (1 scene) |$' "$work/atlas/report.md"
 echo "atlas --quick and its report: $(( $(date +%s) - start )) s"
 summary
