@@ -119,7 +119,8 @@ std::vector<IntegratorInfo>& table() {
           notApplicable(K::Media, "subpaths have no medium vertices")}},
         {"bpm", "bidirectional photon mapping: vcm's merges alone", "Vorba 2011; Georgiev et al. 2012", bpmParams(),
          makeBpm, {},
-         {lightChoicePart(), lightPathsPart(), samplerPart(),
+         {notApplicable(PartKind::LightChoice, "merges only: no next-event estimation, no s = 1 connection"),
+          lightPathsPart(), samplerPart(),
           appliesPart(K::Mis, {{"mis", {"balance", "power"}}, {"merge", {"first", "all"}}}, "merges against merges"),
           notApplicable(K::Media, "subpaths have no medium vertices")}},
     };
