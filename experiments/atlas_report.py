@@ -21,7 +21,8 @@ of fewer than 32 pixels is left out of the per-class rankings (too few pixels
 to estimate either figure). "hard" in the overview = luminaire,
 luminaire_edge, specular and caustic pooled.
 
-With report.py's DIR/report.md it writes DIR/plots/overview.png and
+With report.py's DIR/report.md it writes DIR/plots/overview.png,
+DIR/index.html (the page to look at, atlas_page.py; where DIR/images/ is) and
 DIR/runs.csv.gz (runs.csv compressed, the copy that is committed; read when
 runs.csv is absent).
 Usage: experiments/report.py results/atlas
@@ -37,6 +38,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+import atlas_page  # noqa: E402
 import plot_experiment as pe  # noqa: E402
 import tbreport as tb  # noqa: E402
 
@@ -221,4 +223,5 @@ def atlas(d, rows, cfg, spec):
             lines += tb.md_table(["class", "by relMSE", "by MSE"], cls_rows)
         lines.append("")
     print(f"wrote {d}/plots/overview.png")
+    atlas_page.write(d, rows)  # index.html: the images, error maps and curves to look at
     return lines
