@@ -12,6 +12,7 @@ packages=(cmake g++ make pkg-config git
           libflann-dev liblz4-dev libnanoflann-dev libgtest-dev libbenchmark-dev
           libcli11-dev libtomlplusplus-dev nlohmann-json3-dev
           python3 python3-matplotlib parallel
+          chromium  # headless, opens the atlas page in its test (tests/atlas_page_test.sh)
           pybind11-dev python3-dev python3-numpy python3-pytest  # the Python module (experiments/python/)
           clang libclang-rt-14-dev  # libFuzzer and sanitizer runtimes (tests/run_fuzz.sh)
           slurmctld slurmd slurm-client munge)  # the cluster path and its one-node test (tests/slurm_test.sh)

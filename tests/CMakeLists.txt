@@ -17,6 +17,11 @@ set_tests_properties(harness PROPERTIES TIMEOUT 600)
 add_test(NAME atlas_quick COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/atlas_quick_test.sh ${CMAKE_SOURCE_DIR} $<TARGET_FILE:testbed>)
 set_tests_properties(atlas_quick PROPERTIES TIMEOUT 300)
 
+# The atlas page (atlas_page.py) opened in headless Chromium: what it lists, loads and
+# shows at one pixel against the EXRs; its screenshot lands in this build folder.
+add_test(NAME atlas_page COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/atlas_page_test.sh ${CMAKE_SOURCE_DIR} $<TARGET_FILE:testbed> ${CMAKE_CURRENT_BINARY_DIR})
+set_tests_properties(atlas_page PROPERTIES TIMEOUT 300)
+
 # The cluster path (experiments/cluster.py, slurm_experiment.sh) under a
 # one-node Slurm that the test starts and stops itself: submit, pre-emption,
 # a time-limit stop, resubmission, bad input (under a minute).
