@@ -14,6 +14,28 @@ src=$(realpath "$1") TB=$(realpath "$2") out=$(realpath "$3")
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 py=/usr/bin/python3
+# table_check DOM BUDGET: the page's per-class table (scene5 at BUDGET) holds, for every label and
+# class of runs.csv, the median relMSE over the repeats (the manifest keeps 4 digits).
+table_check() {
+  $py - "$src" "$work/atlas" "$1" "$2" <<'EOF'
+import math, os, re, statistics, sys
+sys.path.insert(0, os.path.join(sys.argv[1], "experiments"))
+import tbreport as tb
+rows = [r for r in tb.read_runs(sys.argv[2]) if r["scene"] == "scene5" and r["budget"] == float(sys.argv[4])]
+cells = {(m[1], m[2]): (float(m[3]), float(m[4])) for m in re.finditer(
+    r'data-label="([^"]+)" data-class="([^"]+)" data-budget="([^"]+)" data-median="([^"]+)"', open(sys.argv[3]).read())}
+bad = n = 0
+for l in tb.ordered(r["label"] for r in rows):
+    for c in ["image"] + [c for c in tb.CLASSES if rows[0]["pixels_" + c] > 0]:
+        want = statistics.median(r["rel_mse" if c == "image" else "rel_mse_" + c] for r in rows if r["label"] == l)
+        got = cells.get((l, c))
+        n += 1
+        if not got or got[0] != float(sys.argv[4]) or not math.isclose(got[1], want, rel_tol=5e-4):
+            print(f"FAIL: table {l} {c} at {sys.argv[4]}: page {got}, runs.csv {want}"); bad += 1
+print(f"table at {sys.argv[4]}: {n - bad} of {n} cells equal runs.csv's medians")
+sys.exit(1 if bad else 0)
+EOF
+}
 "$TB" --experiment "$src/experiments/configs/atlas.toml" --quick --out "$work/atlas" -q > "$work/run.log" 2>&1
 check test $? -eq 0
 $py "$src/experiments/report.py" "$work/atlas" > "$work/report.log" 2>&1
@@ -61,6 +83,7 @@ while read -r line; do
   check grep -qF "$line" "$work/dom.html"
 done < <(grep -E '^(scenes|labels) ' "$work/expected.txt" | sed 's/^labels .*/& (decoded: /')
 check grep -qF "($px, $py_), class $cls," "$work/dom.html"
+check table_check "$work/dom.html" "$budget"
 
 # The readout's values against the EXRs': the error exact to a factor 10^(+-step) (the code's step of
 # log10 |d| is half that in log10 d^2, and the page decodes a step's centre); the value to
@@ -111,10 +134,11 @@ total=$(sed -n 's|^wrote .*/page/: \([0-9.]*\) MB.*|\1|p' "$work/report.log")
 $py "$src/experiments/atlas_page.py" "$work/atlas" --max-mb "$($py -c "print($total * 0.95)")" > "$work/thin.log" 2>&1
 check test $? -eq 0
 check grep -q 'rungs shown 2 of 3' "$work/thin.log"
-"${chrome[@]}" --dump-dom "file://$work/atlas/index.html" > "$work/thin.html" 2>> "$work/chromium.log"
+"${chrome[@]}" --dump-dom "file://$work/atlas/index.html#scene=scene5&budget=4" > "$work/thin.html" 2>> "$work/chromium.log"
 check grep -q '^rungs shown 1 4$' "$work/thin.html"
 check grep -q '2 of the 3 rungs shown (1 spp, 4 spp)' "$work/thin.html"
 check grep -q '^status ok' "$work/thin.html"
+check table_check "$work/thin.html" 4
 $py "$src/experiments/atlas_page.py" "$work/atlas" --max-mb 0.01 > "$work/limit.log" 2>&1
 check test $? -ne 0
 check grep -q 'over the 0.01 MB limit' "$work/limit.log"

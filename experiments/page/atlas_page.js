@@ -367,7 +367,8 @@ function table() {
   for (const l of e.labels) {
     rows.push(`<tr><td>${l}</td>${cols.map((c) => {
       const v = (e.table[l][b] || {})[c];
-      return v ? `<td class="${v[0] === best[c] ? "best" : ""}">${fmt(v[0])} <small>(${fmt(v[1])})</small></td>` : "<td>n/a</td>";
+      return v ? `<td class="${v[0] === best[c] ? "best" : ""}" data-label="${l}" data-class="${c}" data-budget="${A.budgets[b]}" ` +
+        `data-median="${v[0]}">${fmt(v[0])} <small>(${fmt(v[1])})</small></td>` : "<td>n/a</td>";
     }).join("")}</tr>`);
   }
   $("table").innerHTML = `<table>${rows.join("")}</table><p class="hint">At ${budgetText(b)}: the median over the ${A.repeats} ` +
