@@ -1,12 +1,13 @@
 #!/bin/bash
 # The atlas page (experiments/atlas_page.py) end to end: the atlas's --quick
 # variant, report.py's atlas view writing index.html, then the page opened in
-# headless Chromium from file://. From the DOM it leaves (its self-check and its
-# pixel readout): every scene and label of runs.csv listed, every image it
-# references loaded, and one pixel's values for every label equal to those
-# computed here from the EXRs, within the encoding's stated precision. A
-# screenshot is written to OUT_DIR/atlas_page.png. Rungs are left out to keep the
-# size limit, and past it the generator fails loudly.
+# headless Chromium from file://. From the DOM it leaves (its self-check, its
+# pixel readout, its table): every scene and label of runs.csv listed, every
+# image it references loaded, one pixel's values for every label equal to those
+# computed here from the EXRs within the encoding's stated precision, and the
+# per-class table equal to runs.csv's medians. A screenshot is written to
+# OUT_DIR/atlas_page.png. Rungs are left out to keep the size limit, and past
+# it the generator fails loudly.
 # Usage: atlas_page_test.sh SOURCE_DIR PATH/TO/testbed OUT_DIR
 set -u
 source "$(dirname "${BASH_SOURCE[0]}")/checks.sh"

@@ -119,7 +119,8 @@ function falseColour(err) {  // log10 err on [elo, ehi] -> viridis; 0 and below 
   return VIRIDIS[i].map((c, j) => c + f * (VIRIDIS[i + 1][j] - c));
 }
 
-// The 1:1 picture (w x h) of one source: tonemapped image or error map, with the class overlays.
+// The 1:1 picture (w x h) of one source: tonemapped image or error map (the reference: its image),
+// with the class overlays.
 function picture(e, label, err) {
   const v = values(e, label, st.rung), n = e.width * e.height;
   const c = document.createElement("canvas");
@@ -129,7 +130,7 @@ function picture(e, label, err) {
   for (let i = 0; i < n; i++) {
     let rgb;
     if (!v) rgb = [40, 0, 0];
-    else if (err) rgb = v.e ? falseColour(v.e[i]) : [0, 0, 0];
+    else if (err && v.e) rgb = falseColour(v.e[i]);  // the reference has no error map: its image
     else { const y = srgb(v.I[i] * scale); rgb = [y, y, y]; }
     if (cls && st.overlay.has(A.classes[cls[i]])) {
       const k = CLASS_COLOURS[A.classes[cls[i]]];
