@@ -23,7 +23,11 @@ scenes x ~9 labels x 11 rungs of 96 x 72; results/README.md's policy):
   I = R + d sqrt(R^2 + 0.01) to 10^(STEP/2) - 1 (10%) of |I - R|: one
   byte gives both the picture and its error map, and a pixel that equals
   the reference stays equal. Per (scene, label) the rungs are stacked in
-  one greyscale lossless WebP (smaller than PNG here; see `--format`).
+  one greyscale lossless WebP (15% smaller than an optimised PNG here;
+  `--format png` to compare). Measured at 96 x 72 (scenes 4, 5 and
+  cloud_small, 1/256 to 1/2 s): 5.6 kB a method image, base64 included, so
+  the full atlas's 1188 are 6.6 MB, and every other rung (6 of 11) with the
+  references and the manifest is 3.9 MB.
 - The reference as half floats (two bytes) and the class mask (one) in an
   RGB lossless image per scene.
 - Images are data: URIs inside .js files loaded by <script src>: a canvas
@@ -84,7 +88,7 @@ def image_bytes(arr, mode, fmt):
     buf = io.BytesIO()
     im = Image.fromarray(arr, mode)
     if fmt == "webp":
-        im.save(buf, "WEBP", lossless=True, quality=100, method=6, exact=True)
+        im.save(buf, "WEBP", lossless=True, quality=100, method=4, exact=True)  # method 6: 1% smaller, 100x slower
     else:
         im.save(buf, "PNG", optimize=True)
     b = buf.getvalue()
