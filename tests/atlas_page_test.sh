@@ -75,7 +75,8 @@ EOF
 check test $? -eq 0
 read -r _ px py_ budget cls < <(grep '^pixel' "$work/expected.txt")
 url="file://$work/atlas/index.html#scene=scene5&budget=$budget&px=$px,$py_"
-chrome=(chromium --headless --no-sandbox --disable-gpu --virtual-time-budget=10000)
+# Its own profile folder, not ~/.config/chromium: runs side by side share nothing.
+chrome=(chromium --headless --no-sandbox --disable-gpu --virtual-time-budget=10000 --user-data-dir="$work/chromium-profile")
 "${chrome[@]}" --dump-dom "$url" > "$work/dom.html" 2> "$work/chromium.log"
 check test -s "$work/dom.html"
 check grep -q '^status ok' "$work/dom.html"
