@@ -26,7 +26,8 @@ choice, light paths, sampler, MIS, media: each run's sidecar "parts", from
 integrators/registry.h's declarations), so that a ranking can be read
 against what each method had.
 
-With report.py's DIR/report.md it writes DIR/plots/overview.png and
+With report.py's DIR/report.md it writes DIR/plots/overview.png,
+DIR/index.html (the page to look at, atlas_page.py; where DIR/images/ is) and
 DIR/runs.csv.gz (runs.csv compressed, the copy that is committed; read when
 runs.csv is absent).
 Usage: experiments/report.py results/atlas
@@ -44,6 +45,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+import atlas_page  # noqa: E402
 import plot_experiment as pe  # noqa: E402
 import tbreport as tb  # noqa: E402
 
@@ -275,4 +277,5 @@ def atlas(d, rows, cfg, spec):
             lines += tb.md_table(["class", "by relMSE", "by MSE"], cls_rows)
         lines.append("")
     print(f"wrote {d}/plots/overview.png")
+    atlas_page.write(d, rows)  # index.html: the images, error maps and curves to look at
     return lines
