@@ -57,7 +57,7 @@ add_library(testbed_integrators STATIC
   integrators/path/pt.cpp integrators/path/ptmis.cpp
   integrators/bidirectional/subpath.cpp integrators/bidirectional/emission_mis.cpp integrators/bidirectional/light_paths.cpp
   integrators/bidirectional/variance_mis.cpp integrators/bidirectional/bdpt.cpp integrators/bidirectional/lt.cpp
-  integrators/bidirectional/vcm_mis.cpp integrators/bidirectional/vcm.cpp
+  integrators/bidirectional/vcm_mis.cpp integrators/bidirectional/vcm.cpp integrators/bidirectional/merge_choice.cpp
   integrators/photon/photon_tracer.cpp integrators/photon/photon_mapper.cpp
   integrators/photon/pm.cpp integrators/photon/ppm.cpp integrators/photon/vpm.cpp)
 target_link_libraries(testbed_integrators PUBLIC testbed_core)

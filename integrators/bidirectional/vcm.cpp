@@ -11,6 +11,7 @@
 
 #include "core/photon_map/photon_map.h"
 #include "integrators/bidirectional/emission_mis.h"
+#include "integrators/bidirectional/merge_choice.h"
 #include "integrators/bidirectional/subpath.h"
 #include "integrators/bidirectional/variance_mis.h"
 #include "integrators/bidirectional/vcm_mis.h"
@@ -66,6 +67,13 @@ public:
             }
             if (index_ == PhotonIndexKind::Nanoflann) throw ParamError(owner + ": index 'nanoflann' (valid: grid, flann)");
         }
+        if (mode_ == VcmMode::Vcm) {
+            try {
+                choiceMode_ = MergeChoice::parse(p.getString("merge_choice"));
+            } catch (const std::invalid_argument& e) {
+                throw ParamError(std::string("vcm: ") + e.what());
+            }
+        }
         if (mode_ != VcmMode::Vc) {
             const std::string m = p.getString("merge");
             if (m == "first") mis_.firstHitOnly = true;
@@ -84,11 +92,12 @@ public:
         paths_ = int64_t(ctx.camera.width()) * ctx.camera.height();
         r1_ = initialRadius(ctx.scene, initialRadius_);
         if (vmis_) variance_.init(ctx.camera.width(), ctx.camera.height(), ctx.maxBounces + 2);
+        choice_.init(choiceMode_, ctx.camera.width(), ctx.camera.height(), vmis_ ? variance_.slots() : 0);
     }
 
     uint64_t memoryEstimate(const RenderContext& ctx) const override {
         // Per light path at most --max-bounces + 1 vertices with their D, photon and index entry.
-        const uint64_t perVertex = sizeof(PathVertex) + sizeof(float) + sizeof(uint32_t) +
+        const uint64_t perVertex = sizeof(PathVertex) + sizeof(float) * (choiceMode_ != MergeChoice::Mode::Always && !mis_.firstHitOnly ? 2 : 1) + sizeof(uint32_t) +
                                    (mode_ == VcmMode::Vc ? 0 : uint64_t(kPhotonBytesEstimate) + sizeof(uint32_t));
         return uint64_t(ctx.camera.width()) * ctx.camera.height() * uint64_t(ctx.maxBounces + 1) * perVertex +
                // the driver's splat buffer: one t = 1 splat per light vertex and sample (three with strategy images)
@@ -108,6 +117,7 @@ public:
             std::snprintf(buf, sizeof buf, " radius(r1=%.4g,alpha=%.3g) index=%s merge=%s", r1_, alpha_,
                           photonIndexName(index_), mis_.firstHitOnly ? "first" : "all");
             e += buf;
+            if (mode_ == VcmMode::Vcm) e += std::string(" merge-choice(") + MergeChoice::name(choiceMode_) + ")";
         }
         e += specular_ ? " specular-paths" : " diffuse-only-paths";
         if (mis_.connect) e += footprint_ ? " emission(footprint)" : " emission(veach)";
@@ -129,16 +139,21 @@ public:
         }
         // Light subpaths in chunks, concatenated in chunk order (bit-identical for any thread count).
         const int64_t chunks = (paths_ + kChunk - 1) / kChunk;
+        // Light-side sums with eta = 0 for the pixels that do not merge; with
+        // merge=first the light side has no merges and D_ serves both.
+        const bool keepD0 = choiceMode_ != MergeChoice::Mode::Always && !mis_.firstHitOnly;
+        VcmMis mis0 = mis_;
+        mis0.eta = 0;
         struct Chunk {
             std::vector<PathVertex> v;
-            std::vector<float> D;
+            std::vector<float> D, D0;
             std::vector<uint32_t> size;
             uint64_t rays = 0;
         };
         std::vector<Chunk> out(static_cast<size_t>(chunks));
         tbb::parallel_for(tbb::blocked_range<int64_t>(0, chunks), [&](const tbb::blocked_range<int64_t>& r) {
             Subpath light;
-            float D[kMaxPathVertices];
+            float D[kMaxPathVertices], D0[kMaxPathVertices];
             for (int64_t c = r.begin(); c != r.end(); ++c) {
                 Chunk& ch = out[size_t(c)];
                 const uint64_t raysBefore = threadCounters().rays;
@@ -148,6 +163,10 @@ public:
                     subpathMisSums(light, true, mis_, D);
                     ch.v.insert(ch.v.end(), light.v.begin(), light.v.begin() + light.size);
                     ch.D.insert(ch.D.end(), D, D + light.size);
+                    if (keepD0) {
+                        subpathMisSums(light, true, mis0, D0);
+                        ch.D0.insert(ch.D0.end(), D0, D0 + light.size);
+                    }
                     ch.size.push_back(uint32_t(light.size));
                 }
                 ch.rays = threadCounters().rays - raysBefore;
@@ -155,16 +174,21 @@ public:
         });
         vertices_.clear();
         D_.clear();
+        D0_.clear();
         start_.assign(1, 0);
         for (const Chunk& ch : out) {
             vertices_.insert(vertices_.end(), ch.v.begin(), ch.v.end());
             D_.insert(D_.end(), ch.D.begin(), ch.D.end());
+            D0_.insert(D0_.end(), ch.D0.begin(), ch.D0.end());
             for (uint32_t s : ch.size) start_.push_back(start_.back() + s);
             lightRays_ += ch.rays;
         }
         const auto t1 = Clock::now();
         traceSeconds_ += std::chrono::duration<double>(t1 - t0).count();
         if (mode_ == VcmMode::Vc) return;
+        map_ = PhotonMap(index_);
+        mergeVertex_.clear();
+        if (!choice_.any()) return;  // no block merges: no map, no queries (vcm costs what vc costs)
         // The range search over the light vertices a merge can use: after the
         // luminaire, not delta. Vertex j of a subpath has j - 1 events before it.
         std::vector<Photon> photons;
@@ -177,7 +201,6 @@ public:
                 vertexOf.push_back(i);
             }
         std::vector<uint32_t> source;
-        map_ = PhotonMap(index_);
         map_.build(std::move(photons), radius_, &source);
         mergeVertex_.resize(source.size());
         for (size_t i = 0; i < source.size(); ++i) mergeVertex_[i] = vertexOf[source[i]];
@@ -187,33 +210,45 @@ public:
 
     float sample(const RenderContext& ctx, int px, int py, Sampler& sampler, SampleSink& sink) const override {
         thread_local Subpath camera, light;
-        thread_local float DC[kMaxPathVertices];
+        thread_local float DC[kMaxPathVertices], DC0[kMaxPathVertices];
         thread_local std::vector<PhotonNeighbor> nb;
         const auto t0 = Clock::now();
+        const uint64_t raysBefore = threadCounters().rays + threadCounters().shadowRays;
         const int maxVertices = ctx.maxBounces + 2;
         const Vec2 uf = sampler.get2D(dims::kFilm);
         const float cx = float(px) + uf.x, cy = float(py) + uf.y;
         cameraSubpath(ctx, cx, cy, sampler, maxVertices, specular_, camera);
         const bool collect = vmis_ && variance_.collecting();
-        subpathMisSums(camera, false, mis_, DC);
+        // Per-pixel merging (merge_choice.h): a path's weights take eta from the
+        // pixel its film point lies in, eta = 0 where that pixel does not merge.
+        // misC is this camera pixel's; mis0 is vc's, for the measured F_vc.
+        const bool measure = choice_.collecting();
+        const VcmMis misC = misForPixel(cx, cy);
+        VcmMis mis0 = mis_;
+        mis0.eta = 0;
+        subpathMisSums(camera, false, misC, DC);
+        if (measure) subpathMisSums(camera, false, mis0, DC0);
         // This pixel's light subpath.
         const size_t k = size_t(py) * ctx.camera.width() + size_t(px);
         const uint32_t b = start_[k];
         light.size = int(start_[k + 1] - b);
         std::copy(vertices_.begin() + b, vertices_.begin() + b + light.size, light.v.begin());
         const float* DL = D_.data() + b;
-        float L = 0;
-        int64_t connections = 0, merges = 0;
+        const float* DL0 = D0_.empty() ? DL : D0_.data() + b;  // the light side's sums with eta = 0
+        float L = 0, Lvc = 0;  // Lvc: F_vc, the connections under vc's weights (measured passes only)
+        int64_t connections = 0, merges = 0, visited = 0, queries = 0;
         double mergeSeconds = 0;
         for (int t = 1; t <= camera.size; ++t) {
             const PathVertex& pv = camera.v[t - 1];
             if (t >= 2 && pv.material->isEmissive()) {  // s = 0
                 const float value = connectContribution(ctx, light, 0, camera, t);
                 if (value > 0) {
-                    const float w = t == 2 ? twoVertexMis(ctx, light, 0, camera, float(px) + 0.5f, float(py) + 0.5f)
-                                           : connectionWeight(ctx, light, DL, 0, camera, DC, t, cx, cy);
+                    const bool two = t == 2;
+                    const float w = two ? twoVertexMis(ctx, light, 0, camera, float(px) + 0.5f, float(py) + 0.5f)
+                                        : connectionWeight(ctx, light, misC.merge() ? DL : DL0, 0, camera, DC, t, cx, cy, misC);
                     if (collect && t >= 3) collectMoments(sink, cx, cy, t, 0, value);
                     L += w * value;
+                    if (measure) Lvc += (two ? w : connectionWeight(ctx, light, DL0, 0, camera, DC0, t, cx, cy, mis0)) * value;
                     addStrategy(sink, layerOf(0, t), w * value, value);
                 }
             }
@@ -224,9 +259,16 @@ public:
                         if (s == 1 && footprint_ && !strategies_ && emission_.cameraOnlyAt(ctx.camera, light.v[0].p)) continue;
                         const CameraSplat c = connectToCamera(ctx, light, s);
                         if (!(c.value > 0)) continue;
+                        // The landing pixel's flag: its camera paths would (or would not) merge this path.
+                        const VcmMis misL = misForPixel(c.x, c.y);
                         const float w = s == 1 ? twoVertexMis(ctx, light, 1, camera, c.x, c.y)
-                                               : connectionWeight(ctx, light, DL, s, camera, DC, 1, c.x, c.y);
+                                               : connectionWeight(ctx, light, misL.merge() ? DL : DL0, s, camera, DC, 1, c.x, c.y, misL);
                         sink.splat(0, c.x, c.y, w * c.value);
+                        if (measure) {
+                            const float w0 = s == 1 ? w : connectionWeight(ctx, light, DL0, s, camera, DC0, 1, c.x, c.y, mis0);
+                            sink.statMoments(choice_.slot(c.x, c.y, MergeChoice::kSplatVcm), w * c.value);
+                            sink.statMoments(choice_.slot(c.x, c.y, MergeChoice::kSplatVc), w0 * c.value);
+                        }
                         if (const int li = layerOf(s, 1)) {
                             sink.splat(li, c.x, c.y, w * c.value);
                             sink.splat(li + 1, c.x, c.y, c.value);
@@ -234,19 +276,23 @@ public:
                     } else {
                         const float value = connectContribution(ctx, light, s, camera, t);
                         if (!(value > 0)) continue;
-                        const float w = connectionWeight(ctx, light, DL, s, camera, DC, t, cx, cy);
+                        const float w = connectionWeight(ctx, light, misC.merge() ? DL : DL0, s, camera, DC, t, cx, cy, misC);
                         if (collect && s + t >= 3) collectMoments(sink, cx, cy, s + t, s, value);
                         L += w * value;
+                        if (measure) Lvc += connectionWeight(ctx, light, DL0, s, camera, DC0, t, cx, cy, mis0) * value;
                         addStrategy(sink, layerOf(s, t), w * value, value);
                     }
                     ++connections;
                 }
-            // Merges at camera vertex j = t - 1 >= 1 with light vertices i, i + j + 1 <= maxVertices.
-            if (t + 1 <= maxVertices && cameraMergeStrategy(camera, t - 1, mis_)) {
+            // Merges at camera vertex j = t - 1 >= 1 with light vertices i, i + j + 1 <= maxVertices
+            // (none where this pixel does not merge: misC.eta = 0).
+            if (t + 1 <= maxVertices && cameraMergeStrategy(camera, t - 1, misC)) {
                 // Merging time is sampled: the clock is read in one pixel of every 8 (the sidecar's estimate).
                 const bool timed = (px + py) % kTimedEvery == 0;
                 const auto m0 = timed ? Clock::now() : Clock::time_point{};
                 photonsWithinRadius(map_, pv.p, radius_ * radius_, nb);
+                ++queries;
+                visited += int64_t(nb.size());
                 // Light vertex j (j - 1 events before it) at camera vertex t - 1: a path of j + t <= maxVertices vertices.
                 const PhotonQuery query{pv.p, dot(pv.ng, pv.wo) >= 0 ? pv.ng : -pv.ng, maxVertices - t - 1, false};
                 float sum = 0;
@@ -266,9 +312,9 @@ public:
                     if (scale) {
                         thread_local PathDensities dens;
                         mergeDensities(ctx, &vertices_[i - j], j, camera, t - 1, dens);
-                        w = explicitMisWeight(dens, true, j, mis_, scale);
+                        w = explicitMisWeight(dens, true, j, misC, scale);
                     } else {
-                        w = mergeMisWeight(vertices_[i - 1], lv, D_[i - 1], camera.v[t - 2], pv, DC[t - 2], ctx, mis_);
+                        w = mergeMisWeight(vertices_[i - 1], lv, D_[i - 1], camera.v[t - 2], pv, DC[t - 2], ctx, misC);
                     }
                     sum += w * f * lv.beta;
                     ++merges;
@@ -285,6 +331,14 @@ public:
                 if (timed) mergeSeconds += kTimedEvery * secondsSince(m0);
             }
         }
+        if (measure) {  // F_vcm, F_vc and the counted cost of this sample (merge_choice.h)
+            sink.statMoments(choice_.slot(cx, cy, MergeChoice::kCamVcm), L);
+            sink.statMoments(choice_.slot(cx, cy, MergeChoice::kCamVc), Lvc);
+            sink.stat(choice_.slot(cx, cy, MergeChoice::kRays),
+                      float(threadCounters().rays + threadCounters().shadowRays - raysBefore));
+            sink.stat(choice_.slot(cx, cy, MergeChoice::kQueries), float(queries));
+            sink.stat(choice_.slot(cx, cy, MergeChoice::kPhotons), float(visited));
+        }
         connections_.fetch_add(connections, std::memory_order_relaxed);
         merges_.fetch_add(merges, std::memory_order_relaxed);
         mergeNs_.fetch_add(int64_t(mergeSeconds * 1e9), std::memory_order_relaxed);
@@ -292,23 +346,33 @@ public:
         return L;
     }
 
+    // The MIS of paths whose film point is raster (x, y): eta = 0 where that pixel does not merge.
+    VcmMis misForPixel(float x, float y) const {
+        VcmMis m = mis_;
+        if (mode_ == VcmMode::Vcm && !choice_.merges(x, y)) m.eta = 0;
+        return m;
+    }
+
     // Weight of connection (s, t) for the camera sample at raster (x, y): the
     // recursion, or with variance-aware scales for this length the explicit form.
     float connectionWeight(const RenderContext& ctx, const Subpath& light, const float* DL, int s, const Subpath& camera,
-                           const float* DC, int t, float x, float y) const {
+                           const float* DC, int t, float x, float y, const VcmMis& mis) const {
         const float* scale = vmis_ ? variance_.scales(x, y, s + t) : nullptr;
-        if (!scale) return connectionMisWeight(ctx, light, DL, s, camera, DC, t, mis_);
+        if (!scale) return connectionMisWeight(ctx, light, DL, s, camera, DC, t, mis);
         thread_local PathDensities dens;
         connectionDensities(ctx, light, s, camera, t, dens);
-        return explicitMisWeight(dens, false, s, mis_, scale);
+        return explicitMisWeight(dens, false, s, mis, scale);
     }
     void collectMoments(SampleSink& sink, float x, float y, int n, int s, float value) const {
         const int64_t k = variance_.slot(x, y, n, s, 0);
         if (k >= 0) sink.statMoments(uint32_t(k), value);
     }
-    size_t statSlots(const RenderContext&) const override { return vmis_ ? variance_.slots() : 0; }
+    // The film's statistics: variance_mis's slots, then merge_choice's.
+    size_t statSlots(const RenderContext&) const override { return (vmis_ ? variance_.slots() : 0) + choice_.slots(); }
     void endPass(const RenderContext&, const std::vector<double>& stats, int64_t passesDone) override {
         if (vmis_) variance_.update(stats, passesDone);
+        choice_.update(stats, passesDone, double(lightRays_) / (double(paths_) * double(passesDone)),
+                       double(stored_) / double(passesDone));
     }
 
     // Two-vertex paths (directly seen emission) have no merges: bdpt's
@@ -343,6 +407,12 @@ public:
         st.numbers["seconds_build"] = buildSeconds_;
         st.numbers["seconds_merging"] = mergeS;  // summed over threads
         st.text["index"] = photonIndexName(index_);
+        if (mode_ == VcmMode::Vcm) {
+            st.text["merge_choice"] = MergeChoice::name(choiceMode_);
+            st.numbers["merge_choice_blocks"] = choice_.blocks();
+            st.numbers["merge_choice_blocks_merging"] = choice_.blocksMerging();
+            st.numbers["merge_choice_passes_measured"] = double(choice_.passesUsed());
+        }
         st.text["radius_schedule"] = "r_i = r_1 i^((alpha - 1) / 2)";
     }
 
@@ -389,6 +459,8 @@ private:
     EmissionFootprint emission_;
     bool vmis_ = false;
     VarianceMis variance_;
+    MergeChoice::Mode choiceMode_ = MergeChoice::Mode::Always;
+    MergeChoice choice_;
     bool strategies_;
     int strategiesMax_;
     std::vector<std::string> layers_;
@@ -400,7 +472,7 @@ private:
     int64_t paths_ = 0;
     // The pass's light subpaths: path k's vertices are vertices_[start_[k] .. start_[k + 1]), D_ beside them.
     std::vector<PathVertex> vertices_;
-    std::vector<float> D_;
+    std::vector<float> D_, D0_;  // D0_: the sums with eta = 0 (merge=all with a merge choice; else empty)
     std::vector<uint32_t> start_;
     PhotonMap map_;
     std::vector<uint32_t> mergeVertex_;  // map photon -> index in vertices_
@@ -425,7 +497,8 @@ std::vector<ParamSpec> vcmParams() {
     std::vector<ParamSpec> p = {{"mode", "vcm", "vcm (connections and merging) or vc (connections only)"},
                                 {"mis", "balance", "MIS heuristic: balance or power (beta = 2)"},
                                 {"emission", "footprint", "directly seen emission (two-vertex paths): footprint or veach, as in bdpt"},
-                                {"vmis", "true", "variance-aware MIS as in bdpt: connections' densities scaled by m2 / (m2 - mu^2), measured (explicit O(n) weights)"}};
+                                {"vmis", "true", "variance-aware MIS as in bdpt: connections' densities scaled by m2 / (m2 - mu^2), measured (explicit O(n) weights)"},
+                                {"merge_choice", "always", "where to merge: always, moments (per 16x16 block, iff variance x counted cost beats vc's, measured in the first 8 passes) or checker (a fixed checkerboard of blocks: a test of the per-pixel MIS)"}};
     for (auto& s : mergingParams()) p.push_back(s);
     return p;
 }
