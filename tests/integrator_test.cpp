@@ -114,8 +114,11 @@ const std::vector<std::string> kPhotonVariants = {"ppm:estimate=nee",   "ppm:est
                                                   "vpm:radius=shrinking,estimator=beam"};
 // vcm's and bpm's variants beside their defaults (mode=vcm, mis=balance, index=grid, merge=first,
 // vmis=true, emission=footprint).
+// merge_choice=moments decides after 8 passes (the furnaces' 32 and 64 spp see both phases);
+// checker with merge=all needs the light side's eta = 0 sums.
 const std::vector<std::string> kMergingVariants = {"vcm:mode=vc",      "vcm:mis=power", "vcm:index=flann", "vcm:merge=all",
-                                                   "vcm:vmis=false",   "vcm:emission=veach", "bpm:index=flann", "bpm:merge=all"};
+                                                   "vcm:vmis=false",   "vcm:emission=veach", "bpm:index=flann", "bpm:merge=all",
+                                                   "vcm:merge_choice=moments", "vcm:merge_choice=checker,merge=all"};
 
 class AllIntegrators : public testing::TestWithParam<std::string> {};
 
@@ -223,6 +226,9 @@ INSTANTIATE_TEST_SUITE_P(Merging, AllIntegrators, testing::ValuesIn(kMergingVari
 INSTANTIATE_TEST_SUITE_P(Samplers, AllIntegrators, testing::ValuesIn(samplerVariants(false)),
                          [](const auto& info) { return testName(info.param); });
 INSTANTIATE_TEST_SUITE_P(Samplers, PhotonMappersWithSamplers, testing::ValuesIn(samplerVariants(true)),
+                         [](const auto& info) { return testName(info.param); });
+INSTANTIATE_TEST_SUITE_P(MergeChoiceSamplers, AllIntegrators,
+                         testing::Values("vcm:merge_choice=moments@stratified", "vcm:merge_choice=moments@sobol"),
                          [](const auto& info) { return testName(info.param); });
 
 // bdpt and lt converge to pt's image: per-block z-test of the difference,
@@ -352,6 +358,85 @@ INSTANTIATE_TEST_SUITE_P(Vcm, AgreesWithBdpt,
                                          AgreementCase{"scene3.geom", "bpm"}, AgreementCase{"scene5.geom", "bpm"},
                                          AgreementCase{"scene5.geom", "vcm:merge=all"}),
                          agreementName);
+// Merging switched on and off per 16 x 16 block (merge_choice.h) must not
+// bias: a fixed checkerboard (with merge=first, and with merge=all, whose
+// light-side sums differ with eta), and the choice from moments (on scene5 at
+// seed 13 it merges in some blocks only: MergeChoice.MixesOnScene5). The
+// agreement blocks (12 x 12) are finer than the choice's, so a block whose
+// flag is wrongly applied to its t = 1 splats or its merges shows.
+INSTANTIATE_TEST_SUITE_P(MergeChoice, AgreesWithBdpt,
+                         testing::Values(AgreementCase{"scene5.geom", "vcm:merge_choice=checker"},
+                                         AgreementCase{"scene3.geom", "vcm:merge_choice=checker"},
+                                         AgreementCase{"scene5.geom", "vcm:merge=all,merge_choice=checker"},
+                                         AgreementCase{"scene5.geom", "vcm:merge_choice=moments"}),
+                         agreementName);
+
+// A render through the registry with the integrator's own report.
+struct RunWithStats {
+    std::vector<float> image;
+    tb::IntegratorStats stats;
+};
+RunWithStats renderWithStats(const tb::Scene& scene, const std::vector<std::string>& params, int width, int height,
+                             int spp, int threads, uint64_t seed) {
+    const tb::Camera camera(tb::CameraParams{}, width, height);
+    tb::RenderContext ctx{scene, camera, 5, {}, seed};
+    auto integrator = tb::makeIntegrator("vcm", tb::ParamMap::fromStrings(params));
+    tb::RenderSettings settings;
+    settings.spp = spp;
+    settings.threads = threads;
+    settings.sampler = tb::SamplerKind::Independent;
+    const auto out = tb::render(ctx, *integrator, settings);
+    RunWithStats r{out.film.image(0, out.stats.spp), {}};
+    integrator->reportStats(r.stats);
+    return r;
+}
+
+// The moments choice on the agreement test's scene5 case (48 x 36, seed 13,
+// independent sampler; the choice after pass 8 does not depend on the spp):
+// some blocks merge and some do not, so AgreesWithBdpt.PerBlock/
+// scene5_vcm_merge_choice_moments tests a mixed image.
+TEST(MergeChoice, MixesOnScene5) {
+    const auto scene = tbtest::loadScene("scene5.geom");
+    const RunWithStats r = renderWithStats(*scene, {"merge_choice=moments"}, 48, 36, 10, 0, 13);
+    EXPECT_EQ(r.stats.numbers.at("merge_choice_passes_measured"), 8.0);
+    EXPECT_EQ(r.stats.numbers.at("merge_choice_blocks"), 9.0);
+    const double merging = r.stats.numbers.at("merge_choice_blocks_merging");
+    EXPECT_GT(merging, 0.0);
+    EXPECT_LT(merging, 9.0);
+    std::printf("scene5 48x36 seed 13: %.0f of 9 blocks merge\n", merging);
+}
+
+// With the choice made (after pass 8), the same bits for any thread count:
+// the decision comes from film statistics merged in tile order.
+TEST(MergeChoice, BitIdenticalAcrossThreadCounts) {
+    const auto scene = tbtest::loadScene("scene5.geom");
+    std::vector<float> first;
+    for (int threads : {1, 2, 3}) {
+        const RunWithStats r = renderWithStats(*scene, {"merge_choice=moments"}, 40, 30, 12, threads, 5);
+        EXPECT_EQ(r.stats.numbers.at("merge_choice_passes_measured"), 8.0);
+        if (first.empty()) first = r.image;
+        else ASSERT_EQ(0, std::memcmp(first.data(), r.image.data(), first.size() * sizeof(float))) << threads << " threads";
+    }
+}
+
+// A block that does not merge is mode=vc's image bit for bit: the same light
+// and camera subpaths, every weight with eta = 0, the t = 1 splats landing in
+// it included (they take the landing pixel's flag, not their light path's
+// pixel's). scene5 at 32 x 16: the checker merges in block 0 (x < 16) only.
+TEST(MergeChoice, BlocksThatDoNotMergeAreVcBitForBit) {
+    const auto scene = tbtest::loadScene("scene5.geom");
+    const RunWithStats vc = renderWithStats(*scene, {"mode=vc"}, 32, 16, 4, 0, 3);
+    const RunWithStats mixed = renderWithStats(*scene, {"merge_choice=checker"}, 32, 16, 4, 0, 3);
+    int differ = 0;
+    for (int y = 0; y < 16; ++y)
+        for (int x = 0; x < 32; ++x) {
+            const size_t i = size_t(y * 32 + x);
+            if (x >= 16) ASSERT_EQ(vc.image[i], mixed.image[i]) << "pixel " << x << "," << y;
+            else differ += vc.image[i] != mixed.image[i];
+        }
+    EXPECT_GT(differ, 128) << "the merging block should differ from vc";
+    EXPECT_GT(mixed.stats.numbers.at("merges"), 0.0);
+}
 
 // vcm sums each merge's light vertices in the map's order, which the photon
 // maps make the same for every index (photon_map.h): FLANN and the hashed

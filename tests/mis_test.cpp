@@ -12,6 +12,7 @@
 #include <gtest/gtest.h>
 
 #include "integrators/bidirectional/emission_mis.h"
+#include "integrators/bidirectional/merge_choice.h"
 #include "integrators/bidirectional/subpath.h"
 #include "integrators/bidirectional/variance_mis.h"
 #include "integrators/bidirectional/vcm_mis.h"
@@ -467,6 +468,16 @@ void checkVcmWeights(const tb::Scene& scene, bool specular, int maxBounces, int 
                                     forgetAcrossTheJoin(L), forgetAcrossTheJoin(C);
                                     tb::subpathMisSums(L, true, mis, DL);
                                     tb::subpathMisSums(C, false, mis, DC);
+                                    if (firstHit) {
+                                        // merge=first has no merge on the light side: the light sums
+                                        // of a pixel that merges and of one that does not (eta = 0,
+                                        // merge_choice.h) are the same, so vcm keeps one array.
+                                        tb::VcmMis off = mis;
+                                        off.eta = 0;
+                                        float DL0[tb::kMaxPathVertices];
+                                        tb::subpathMisSums(L, true, off, DL0);
+                                        for (int q = 0; q < L.size; ++q) EXPECT_EQ(DL[q], DL0[q]) << "light sum " << q << " of " << what;
+                                    }
                                     const double w = tb::connectionMisWeight(ctx, L, DL, i, C, DC, n - i, mis);
                                     EXPECT_NEAR(w, std::pow(p[i], beta) / denom, 2e-4) << "connection " << i << " of " << what;
                                     EXPECT_NEAR(tb::explicitMisWeight(ref, false, i, mis, nullptr), std::pow(p[i], beta) / denom, 2e-4)
@@ -534,3 +545,74 @@ TEST(VcmMisWeights, DiffuseScene3) { checkVcmWeights(*tbtest::loadScene("scene3.
 TEST(VcmMisWeights, MirrorFloorScene2) { checkVcmWeights(*tbtest::loadScene("scene2.geom"), true, 5, 200); }
 TEST(VcmMisWeights, GlassSphereScene5) { checkVcmWeights(*tbtest::loadScene("scene5.geom"), true, 6, 300); }
 TEST(VcmMisWeights, GlassAndMirrorRoom) { checkVcmWeights(*tbtest::loadScene(glassMirrorRoom(), true), true, 7, 300); }
+
+// The per-block choice of merging (integrators/bidirectional/merge_choice.h)
+// on synthetic film statistics: a block merges iff V_vcm C_vcm < V_vc C_vc,
+// V = m2 - mu^2 of the camera estimate plus the splats' m2, C counted; every
+// block merges until the end of pass kPasses, then the choice is frozen.
+// Three 16 x 16 blocks of a 48 x 16 image, slots after 5 others:
+//   0: camera V_vcm = 0.25, V_vc = 1.25, cost 15 vs ~19: merges;
+//   1: equal variances: merging only costs: does not;
+//   2: equal camera moments, vc's splats m2 = 2: merges (the splats count).
+TEST(MergeChoice, ChoosesFromVarianceTimesCost) {
+    tb::MergeChoice mc;
+    mc.init(tb::MergeChoice::Mode::Moments, 48, 16, 5);
+    ASSERT_EQ(mc.slots(), size_t(3 * tb::MergeChoice::kPerBlock));
+    std::vector<double> stats(5 + mc.slots(), 0.0);
+    const int P = tb::MergeChoice::kPasses;
+    const double N = 256.0 * P;
+    auto set = [&](int b, int k, double perSample) { stats[mc.slot(float(16 * b + 3), 7.5f, k)] = perSample * N; };
+    for (int b = 0; b < 3; ++b) {
+        EXPECT_EQ(mc.slot(float(16 * b), 0, 0), uint32_t(5 + b * tb::MergeChoice::kPerBlock));
+        set(b, tb::MergeChoice::kCamVcm, 0.5), set(b, tb::MergeChoice::kCamVc, 0.5);
+        set(b, tb::MergeChoice::kRays, 10), set(b, tb::MergeChoice::kQueries, 1), set(b, tb::MergeChoice::kPhotons, 2);
+    }
+    stats[mc.slot(3, 0, tb::MergeChoice::kCamVcm + 1)] = 0.5 * N, stats[mc.slot(3, 0, tb::MergeChoice::kCamVc + 1)] = 1.5 * N;
+    stats[mc.slot(20, 0, tb::MergeChoice::kCamVcm + 1)] = 1.0 * N, stats[mc.slot(20, 0, tb::MergeChoice::kCamVc + 1)] = 1.0 * N;
+    stats[mc.slot(40, 0, tb::MergeChoice::kCamVcm + 1)] = 1.0 * N, stats[mc.slot(40, 0, tb::MergeChoice::kCamVc + 1)] = 1.0 * N;
+    stats[mc.slot(40, 0, tb::MergeChoice::kSplatVc + 1)] = 2.0 * N;
+    for (int pass = 1; pass < P; ++pass) {
+        EXPECT_TRUE(mc.collecting());
+        mc.update(stats, pass, 5, 100);
+        EXPECT_EQ(mc.blocksMerging(), 3) << "chosen before pass " << P;
+    }
+    mc.update(stats, P, 5, 100);
+    EXPECT_FALSE(mc.collecting());
+    EXPECT_TRUE(mc.merges(3, 3));
+    EXPECT_FALSE(mc.merges(20, 3));
+    EXPECT_TRUE(mc.merges(47, 15));
+    EXPECT_EQ(mc.blocksMerging(), 2);
+    // Frozen: later sums change nothing.
+    std::vector<double> zero(stats.size(), 0.0);
+    mc.update(zero, P + 1, 5, 100);
+    EXPECT_TRUE(mc.merges(3, 3));
+    // The map build amortised over the merging pixels: at 1e5 stored vertices
+    // per pass (25000 rays) blocks 0 and 2 pay while all three share it, but
+    // not once block 1 is out: the fixed point switches both off.
+    tb::MergeChoice costly;
+    costly.init(tb::MergeChoice::Mode::Moments, 48, 16, 5);
+    costly.update(stats, P, 5, 1e5);
+    EXPECT_FALSE(costly.any());
+    // A black block (no variance either way) does not merge.
+    tb::MergeChoice black;
+    black.init(tb::MergeChoice::Mode::Moments, 48, 16, 5);
+    black.update(zero, P, 5, 100);
+    EXPECT_EQ(black.blocksMerging(), 0);
+}
+
+TEST(MergeChoice, CheckerAndAlwaysAndBadInput) {
+    tb::MergeChoice mc;
+    mc.init(tb::MergeChoice::Mode::Checker, 40, 30, 0);  // 3 x 2 blocks, the last ones partial
+    EXPECT_EQ(mc.slots(), 0u);
+    EXPECT_FALSE(mc.collecting());
+    EXPECT_TRUE(mc.merges(0, 0));
+    EXPECT_FALSE(mc.merges(16, 0));
+    EXPECT_TRUE(mc.merges(39.9f, 0));
+    EXPECT_FALSE(mc.merges(0, 29));
+    EXPECT_TRUE(mc.merges(20, 20));
+    EXPECT_EQ(mc.blocksMerging(), 3);
+    mc.init(tb::MergeChoice::Mode::Always, 40, 30, 0);
+    EXPECT_EQ(mc.blocksMerging(), 6);
+    EXPECT_THROW(tb::MergeChoice::parse("sometimes"), std::invalid_argument);
+    EXPECT_EQ(tb::MergeChoice::parse("moments"), tb::MergeChoice::Mode::Moments);
+}

@@ -28,6 +28,21 @@
 // `bpm`: merging and the camera reaching a luminaire (s = 0), no other
 // connections, no footprint or variance-aware weights (its own keys are
 // mis and the merging ones).
+// Where vcm merges (merge_choice; merge_choice.h): everywhere (always), or
+// per 16 x 16 block from moments measured in the first 8 passes (moments:
+// a block merges iff its variance times a counted cost beats the connections'
+// alone; checker is a fixed pattern for tests). A path's weights take eta
+// from the pixel its film point lies in: the camera pixel for t >= 2
+// connections and merges, the landing pixel for t = 1 splats; where that
+// pixel does not merge, eta = 0 in every weight of the path, so each pixel is
+// vcm's or vc's estimator and each path's weights still sum to one. Both
+// weight routes take that eta (the recursion through the subpath sums D, the
+// explicit one used with vmis directly). The camera sums are per pixel; the
+// light subpaths' are shared by all pixels, and with merge=first they carry
+// no eta (a light vertex merges only as the eye's first hit, the t = 1 term
+// the connection weight adds with the landing pixel's eta), so one array
+// serves both; with merge=all a second one with eta = 0 is kept. When no
+// block merges, no map is built and no range query made.
 // Parameters and defaults: vcmParams(), bpmParams() (`testbed --list`).
 // --max-bounces N: connections and merges form paths of at most N events.
 #pragma once
