@@ -114,11 +114,11 @@ const std::vector<std::string> kPhotonVariants = {"ppm:estimate=nee",   "ppm:est
                                                   "vpm:radius=shrinking,estimator=beam"};
 // vcm's and bpm's variants beside their defaults (mode=vcm, mis=balance, index=grid, merge=first,
 // vmis=true, emission=footprint).
-// merge_choice=moments decides after 8 passes (the furnaces' 32 and 64 spp see both phases);
-// checker with merge=all needs the light side's eta = 0 sums.
+// (vcm's default merge_choice=moments decides after pass 16: the furnaces' 32 and 64 spp
+// see both phases); checker with merge=all needs the light side's eta = 0 sums.
 const std::vector<std::string> kMergingVariants = {"vcm:mode=vc",      "vcm:mis=power", "vcm:index=flann", "vcm:merge=all",
                                                    "vcm:vmis=false",   "vcm:emission=veach", "bpm:index=flann", "bpm:merge=all",
-                                                   "vcm:merge_choice=moments", "vcm:merge_choice=checker,merge=all"};
+                                                   "vcm:merge_choice=always", "vcm:merge_choice=checker,merge=all"};
 
 class AllIntegrators : public testing::TestWithParam<std::string> {};
 
@@ -227,9 +227,6 @@ INSTANTIATE_TEST_SUITE_P(Samplers, AllIntegrators, testing::ValuesIn(samplerVari
                          [](const auto& info) { return testName(info.param); });
 INSTANTIATE_TEST_SUITE_P(Samplers, PhotonMappersWithSamplers, testing::ValuesIn(samplerVariants(true)),
                          [](const auto& info) { return testName(info.param); });
-INSTANTIATE_TEST_SUITE_P(MergeChoiceSamplers, AllIntegrators,
-                         testing::Values("vcm:merge_choice=moments@stratified", "vcm:merge_choice=moments@sobol"),
-                         [](const auto& info) { return testName(info.param); });
 
 // bdpt and lt converge to pt's image: per-block z-test of the difference,
 // se = sqrt(se_a^2 + se_b^2), Bonferroni over blocks, alpha 1e-3 per pair.
@@ -334,8 +331,9 @@ INSTANTIATE_TEST_SUITE_P(Scenes, Agreement,
 // not). S D S light (scene5's floor seen through the sphere) bdpt barely
 // samples: pixels whose first hit is glass are left out.
 class AgreesWithBdpt : public testing::TestWithParam<AgreementCase> {};
-TEST_P(AgreesWithBdpt, PerBlock) {
-    const auto& c = GetParam();
+void expectAgreesWithBdpt(const AgreementCase& c, uint64_t seed);
+TEST_P(AgreesWithBdpt, PerBlock) { expectAgreesWithBdpt(GetParam(), 13); }
+void expectAgreesWithBdpt(const AgreementCase& c, uint64_t seed) {
     const auto scene = tbtest::loadScene(c.scene);
     RenderSpec rs;
     rs.block = 12;
@@ -345,7 +343,7 @@ TEST_P(AgreesWithBdpt, PerBlock) {
     rs.mask = &mask;
     const BlockImage ref = tbtest::renderBlocks(*scene, rs);
     setIntegrator(rs, c.integrator);
-    rs.seed = 13;
+    rs.seed = seed;
     rs.spp = baseName(c.integrator) == "bpm" ? 1024 : 512;  // bpm: no connections, noisier
     const BlockImage b = tbtest::renderBlocks(*scene, rs);
     ASSERT_LT(medianRelativeStderr(ref), 0.01) << "reference too noisy";
@@ -360,15 +358,15 @@ INSTANTIATE_TEST_SUITE_P(Vcm, AgreesWithBdpt,
                          agreementName);
 // Merging switched on and off per 16 x 16 block (merge_choice.h) must not
 // bias: a fixed checkerboard (with merge=first, and with merge=all, whose
-// light-side sums differ with eta), and the choice from moments (on scene5 at
-// seed 13 it merges in some blocks only: MergeChoice.MixesOnScene5). The
+// light-side sums differ with eta), and merging everywhere; the choice from
+// moments (vcm's default) below, at a seed where it mixes. The
 // agreement blocks (12 x 12) are finer than the choice's, so a block whose
 // flag is wrongly applied to its t = 1 splats or its merges shows.
 INSTANTIATE_TEST_SUITE_P(MergeChoice, AgreesWithBdpt,
                          testing::Values(AgreementCase{"scene5.geom", "vcm:merge_choice=checker"},
                                          AgreementCase{"scene3.geom", "vcm:merge_choice=checker"},
                                          AgreementCase{"scene5.geom", "vcm:merge=all,merge_choice=checker"},
-                                         AgreementCase{"scene5.geom", "vcm:merge_choice=moments"}),
+                                         AgreementCase{"scene5.geom", "vcm:merge_choice=always"}),
                          agreementName);
 
 // A render through the registry with the integrator's own report.
@@ -391,28 +389,30 @@ RunWithStats renderWithStats(const tb::Scene& scene, const std::vector<std::stri
     return r;
 }
 
-// The moments choice on the agreement test's scene5 case (48 x 36, seed 13,
-// independent sampler; the choice after pass 8 does not depend on the spp):
-// some blocks merge and some do not, so AgreesWithBdpt.PerBlock/
-// scene5_vcm_merge_choice_moments tests a mixed image.
-TEST(MergeChoice, MixesOnScene5) {
+// The moments choice on scene5 at the agreement tests' size (48 x 36, seed 3,
+// independent sampler; the choice after pass 16 does not depend on the spp):
+// some blocks merge and some do not (at seed 13, none: the Vcm cases above
+// then test a switch from merging everywhere to nowhere after pass 16), and
+// the image still agrees with bdpt per block.
+TEST(MergeChoice, MixesOnScene5AndAgreesWithBdpt) {
     const auto scene = tbtest::loadScene("scene5.geom");
-    const RunWithStats r = renderWithStats(*scene, {"merge_choice=moments"}, 48, 36, 10, 0, 13);
+    const RunWithStats r = renderWithStats(*scene, {"merge_choice=moments"}, 48, 36, 17, 0, 3);
     EXPECT_EQ(r.stats.numbers.at("merge_choice_passes_measured"), 8.0);
     EXPECT_EQ(r.stats.numbers.at("merge_choice_blocks"), 9.0);
     const double merging = r.stats.numbers.at("merge_choice_blocks_merging");
     EXPECT_GT(merging, 0.0);
     EXPECT_LT(merging, 9.0);
-    std::printf("scene5 48x36 seed 13: %.0f of 9 blocks merge\n", merging);
+    std::printf("scene5 48x36 seed 3: %.0f of 9 blocks merge\n", merging);
+    expectAgreesWithBdpt({"scene5.geom", "vcm:merge_choice=moments"}, 3);
 }
 
-// With the choice made (after pass 8), the same bits for any thread count:
+// With the choice made (after pass 16), the same bits for any thread count:
 // the decision comes from film statistics merged in tile order.
 TEST(MergeChoice, BitIdenticalAcrossThreadCounts) {
     const auto scene = tbtest::loadScene("scene5.geom");
     std::vector<float> first;
     for (int threads : {1, 2, 3}) {
-        const RunWithStats r = renderWithStats(*scene, {"merge_choice=moments"}, 40, 30, 12, threads, 5);
+        const RunWithStats r = renderWithStats(*scene, {"merge_choice=moments"}, 40, 30, 20, threads, 5);
         EXPECT_EQ(r.stats.numbers.at("merge_choice_passes_measured"), 8.0);
         if (first.empty()) first = r.image;
         else ASSERT_EQ(0, std::memcmp(first.data(), r.image.data(), first.size() * sizeof(float))) << threads << " threads";

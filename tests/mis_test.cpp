@@ -548,55 +548,70 @@ TEST(VcmMisWeights, GlassAndMirrorRoom) { checkVcmWeights(*tbtest::loadScene(gla
 
 // The per-block choice of merging (integrators/bidirectional/merge_choice.h)
 // on synthetic film statistics: a block merges iff V_vcm C_vcm < V_vc C_vc,
-// V = m2 - mu^2 of the camera estimate plus the splats' m2, C counted; every
-// block merges until the end of pass kPasses, then the choice is frozen.
-// Three 16 x 16 blocks of a 48 x 16 image, slots after 5 others:
-//   0: camera V_vcm = 0.25, V_vc = 1.25, cost 15 vs ~19: merges;
-//   1: equal variances: merging only costs: does not;
-//   2: equal camera moments, vc's splats m2 = 2: merges (the splats count).
+// V the mean over its pixels of the variance of the pass's pixel estimate T
+// (camera value + splats, from the sums' growth) over m_p^2 + 0.01, C
+// counted; every block merges until pass kFirst + kPasses, then the choice
+// is frozen. Three 16 x 16 blocks of a 48 x 16 image, slots after 5 others;
+// every pixel has mean 0.5 and costs 10 rays + 5 per light path (+ 1 query
+// and 2 photons for vcm); T alternates mean +- d over the measured passes:
+//   0: camera d = 0.5 (vcm) and 1.118 (vc): V ratio 5, cost 15 vs ~19: merges;
+//   1: d = 0.5 both: merging only costs: does not;
+//   2: vc's camera value constant, its splats +- 1 (vcm: camera +- 0.5): V ratio 4: merges (the splats count).
 TEST(MergeChoice, ChoosesFromVarianceTimesCost) {
-    tb::MergeChoice mc;
-    mc.init(tb::MergeChoice::Mode::Moments, 48, 16, 5);
-    ASSERT_EQ(mc.slots(), size_t(3 * tb::MergeChoice::kPerBlock));
+    using MC = tb::MergeChoice;
+    MC mc;
+    mc.init(MC::Mode::Moments, 48, 16, 5);
+    ASSERT_EQ(mc.slots(), size_t(48 * 16 * MC::kPerPixel));
+    EXPECT_EQ(mc.slot(17, 1, 2), uint32_t(5 + (48 + 17) * MC::kPerPixel + 2));
     std::vector<double> stats(5 + mc.slots(), 0.0);
-    const int P = tb::MergeChoice::kPasses;
-    const double N = 256.0 * P;
-    auto set = [&](int b, int k, double perSample) { stats[mc.slot(float(16 * b + 3), 7.5f, k)] = perSample * N; };
-    for (int b = 0; b < 3; ++b) {
-        EXPECT_EQ(mc.slot(float(16 * b), 0, 0), uint32_t(5 + b * tb::MergeChoice::kPerBlock));
-        set(b, tb::MergeChoice::kCamVcm, 0.5), set(b, tb::MergeChoice::kCamVc, 0.5);
-        set(b, tb::MergeChoice::kRays, 10), set(b, tb::MergeChoice::kQueries, 1), set(b, tb::MergeChoice::kPhotons, 2);
-    }
-    stats[mc.slot(3, 0, tb::MergeChoice::kCamVcm + 1)] = 0.5 * N, stats[mc.slot(3, 0, tb::MergeChoice::kCamVc + 1)] = 1.5 * N;
-    stats[mc.slot(20, 0, tb::MergeChoice::kCamVcm + 1)] = 1.0 * N, stats[mc.slot(20, 0, tb::MergeChoice::kCamVc + 1)] = 1.0 * N;
-    stats[mc.slot(40, 0, tb::MergeChoice::kCamVcm + 1)] = 1.0 * N, stats[mc.slot(40, 0, tb::MergeChoice::kCamVc + 1)] = 1.0 * N;
-    stats[mc.slot(40, 0, tb::MergeChoice::kSplatVc + 1)] = 2.0 * N;
-    for (int pass = 1; pass < P; ++pass) {
-        EXPECT_TRUE(mc.collecting());
-        mc.update(stats, pass, 5, 100);
-        EXPECT_EQ(mc.blocksMerging(), 3) << "chosen before pass " << P;
-    }
-    mc.update(stats, P, 5, 100);
+    const double dVcm[3] = {0.5, 0.5, 0.5}, dVc[3] = {1.118, 0.5, 0.0}, dSplatVc[3] = {0, 0, 1};
+    auto addPass = [&](std::vector<double>& st, int j) {  // measured pass j: every pixel's contributions
+        const double sign = j % 2 == 0 ? 1 : -1;
+        for (int y = 0; y < 16; ++y)
+            for (int x = 0; x < 48; ++x) {
+                const int b = x / 16;
+                auto at = [&](int k) -> double& { return st[mc.slot(float(x), float(y), k)]; };
+                at(MC::kCamVcm) += 0.5 + sign * dVcm[b];
+                at(MC::kCamVc) += 0.5 + sign * dVc[b];
+                at(MC::kSplatVc) += sign * dSplatVc[b];
+                at(MC::kRays) += 10, at(MC::kQueries) += 1, at(MC::kPhotons) += 2;
+            }
+    };
+    auto run = [&](MC& m, double stored) {
+        std::vector<double> st(stats.size(), 0.0);
+        for (int pass = 1; pass <= MC::kFirst + MC::kPasses; ++pass) {
+            EXPECT_EQ(m.collecting(), pass - 1 >= MC::kFirst) << "pass " << pass - 1;
+            if (m.collecting()) addPass(st, pass - 1);
+            m.update(st, pass, 5, stored);
+            if (pass < MC::kFirst + MC::kPasses) {
+                EXPECT_EQ(m.blocksMerging(), 3) << "chosen before pass " << pass;
+            }
+        }
+        return st;
+    };
+    stats = run(mc, 100);
     EXPECT_FALSE(mc.collecting());
+    EXPECT_EQ(mc.passesUsed(), MC::kPasses);
     EXPECT_TRUE(mc.merges(3, 3));
     EXPECT_FALSE(mc.merges(20, 3));
     EXPECT_TRUE(mc.merges(47, 15));
     EXPECT_EQ(mc.blocksMerging(), 2);
+    EXPECT_EQ(mc.map(), "101");
     // Frozen: later sums change nothing.
     std::vector<double> zero(stats.size(), 0.0);
-    mc.update(zero, P + 1, 5, 100);
+    mc.update(zero, MC::kFirst + MC::kPasses + 1, 5, 100);
     EXPECT_TRUE(mc.merges(3, 3));
     // The map build amortised over the merging pixels: at 1e5 stored vertices
     // per pass (25000 rays) blocks 0 and 2 pay while all three share it, but
     // not once block 1 is out: the fixed point switches both off.
-    tb::MergeChoice costly;
-    costly.init(tb::MergeChoice::Mode::Moments, 48, 16, 5);
-    costly.update(stats, P, 5, 1e5);
+    MC costly;
+    costly.init(MC::Mode::Moments, 48, 16, 5);
+    run(costly, 1e5);
     EXPECT_FALSE(costly.any());
-    // A black block (no variance either way) does not merge.
-    tb::MergeChoice black;
-    black.init(tb::MergeChoice::Mode::Moments, 48, 16, 5);
-    black.update(zero, P, 5, 100);
+    // A black image (no variance either way) does not merge.
+    MC black;
+    black.init(MC::Mode::Moments, 48, 16, 5);
+    for (int pass = 1; pass <= MC::kFirst + MC::kPasses; ++pass) black.update(zero, pass, 5, 100);
     EXPECT_EQ(black.blocksMerging(), 0);
 }
 

@@ -40,6 +40,18 @@ void MergeChoice::init(Mode mode, int width, int height, size_t firstSlot) {
     if (mode == Mode::Checker)
         for (int b = 0; b < blocks_; ++b) merge_[size_t(b)] = ((b % blocksX_) + (b / blocksX_)) % 2 == 0;
     merging_ = int(std::count(merge_.begin(), merge_.end(), uint8_t(1)));
+    const size_t pixels = mode == Mode::Moments ? size_t(width) * height : 0;
+    for (auto* v : {&lastVcm_, &lastVc_, &squaresVcm_, &squaresVc_}) v->assign(pixels, 0.0);
+}
+
+std::string MergeChoice::map() const {
+    std::string m;
+    for (uint8_t f : merge_) m += f ? '1' : '0';
+    return m;
+}
+
+int MergeChoice::pixel(float x, float y) const {
+    return std::clamp(int(y), 0, height_ - 1) * width_ + std::clamp(int(x), 0, width_ - 1);
 }
 
 int MergeChoice::block(float x, float y) const {
@@ -49,26 +61,40 @@ int MergeChoice::block(float x, float y) const {
 
 void MergeChoice::update(const std::vector<double>& stats, int64_t passesDone, double lightRaysPerPath,
                          double storedPerPass) {
-    if (mode_ != Mode::Moments || passesDone_ >= kPasses || stats.size() < firstSlot_ + slots()) return;  // frozen
+    if (mode_ != Mode::Moments || passesDone_ >= kFirst + kPasses || stats.size() < firstSlot_ + slots()) return;  // frozen
     passesDone_ = passesDone;
-    if (passesDone < kPasses) return;
-    // Per block and pixel and pass: variances and costs (merging's without the build).
+    if (passesDone <= kFirst) return;  // nothing measured yet
+    // The pass just rendered: its pixel estimates T, from the sums' growth.
+    for (size_t p = 0; p < lastVcm_.size(); ++p) {
+        const double* s = stats.data() + firstSlot_ + p * kPerPixel;
+        const double vcm = s[kCamVcm] + s[kSplatVcm], vc = s[kCamVc] + s[kSplatVc];
+        squaresVcm_[p] += (vcm - lastVcm_[p]) * (vcm - lastVcm_[p]);
+        squaresVc_[p] += (vc - lastVc_[p]) * (vc - lastVc_[p]);
+        lastVcm_[p] = vcm, lastVc_[p] = vc;
+    }
+    if (passesDone < kFirst + kPasses) return;
+    // Per block, mean over its pixels per pass: relative variances and costs (merging's without the build).
     const size_t nb = size_t(blocks_);
     std::vector<double> vVcm(nb), vVc(nb), cVc(nb), cVcm(nb), pixels(nb);
-    for (int b = 0; b < blocks_; ++b) {
-        const int bx = (b % blocksX_) * kBlock, by = (b / blocksX_) * kBlock;
-        pixels[size_t(b)] = double(std::min(kBlock, width_ - bx)) * std::min(kBlock, height_ - by);
-        const double N = pixels[size_t(b)] * double(passesDone);  // camera samples in the block
-        const double* s = stats.data() + firstSlot_ + size_t(b) * kPerBlock;
-        auto variance = [&](int cam, int splat) {
-            const double m1 = s[cam] / N, m2 = s[cam + 1] / N;
-            return std::max(m2 - m1 * m1, 0.0) + s[splat + 1] / N;
-        };
-        vVcm[size_t(b)] = variance(kCamVcm, kSplatVcm);
-        vVc[size_t(b)] = variance(kCamVc, kSplatVc);
-        cVc[size_t(b)] = s[kRays] / N + lightRaysPerPath;
-        cVcm[size_t(b)] = cVc[size_t(b)] + kQueryCost * s[kQueries] / N + kPhotonCost * s[kPhotons] / N;
-    }
+    const double n = double(passesDone - kFirst);  // passes measured
+    for (int py = 0; py < height_; ++py)
+        for (int px = 0; px < width_; ++px) {
+            const size_t b = size_t(block(float(px), float(py)));
+            const size_t p = size_t(py) * width_ + px;
+            const double* s = stats.data() + firstSlot_ + p * kPerPixel;
+            const double m = lastVcm_[p] / n;  // m_p
+            const double omega = 1 / (m * m + 0.01);
+            auto variance = [&](double sum, double squares) {
+                const double m1 = sum / n;
+                return omega * std::max(squares / n - m1 * m1, 0.0) * n / (n - 1);
+            };
+            vVcm[b] += variance(lastVcm_[p], squaresVcm_[p]);
+            vVc[b] += variance(lastVc_[p], squaresVc_[p]);
+            cVc[b] += s[kRays] / n + lightRaysPerPath;
+            cVcm[b] += s[kRays] / n + lightRaysPerPath + kQueryCost * s[kQueries] / n + kPhotonCost * s[kPhotons] / n;
+            pixels[b] += 1;
+        }
+    for (size_t b = 0; b < nb; ++b) vVcm[b] /= pixels[b], vVc[b] /= pixels[b], cVc[b] /= pixels[b], cVcm[b] /= pixels[b];
     // Fixed point of the amortised build, from every block merging: a block's
     // share is the build over the pixels that would merge with it.
     const double build = kBuildCost * storedPerPass;

@@ -5,15 +5,27 @@
 // for bidirectional rendering algorithms", ACM TOG 41(4)), who choose per
 // pixel whether to merge; here per 16 x 16 block, as variance_mis.h measures.
 //
-// Measurement: in the first kPasses passes every block merges, and each
-// camera sample adds, from the same paths, two estimates of its pixel:
+// Measurement: in passes kFirst .. kFirst + kPasses - 1 (after vmis's
+// scales are frozen) every block merges, and each camera sample adds, from
+// the same paths, two estimates of its pixel:
 //   F_vcm = the camera-side value (t >= 2 connections, s = 0, merges) with vcm's weights,
 //   F_vc  = the same connections weighted with eta = 0 (mode=vc's weights),
-// their sums and sums of squares per block, and likewise every t = 1 splat at
-// its landing pixel with both weights. A pixel's variance per pass is
-//   V = (m2_F - mu_F^2) + m2_splat
-// (the splats are a compound Poisson sum: their variance is their second
-// moment, as variance_mis.h argues; the block mean stands in for mu). The
+// to per-pixel film sums, and every t = 1 splat adds its value under both
+// weights to its landing pixel's. After each measured pass the sums' growth
+// is that pass's pixel estimate T = F + (the pass's splats), whose square is
+// accumulated: pixel p's variance per pass is
+//   V_p = (mean T^2 - (mean T)^2) n / (n - 1)
+// over its n measured passes. It must be the whole pass's estimate: a light
+// vertex near pixel p's visible point both splats to p (t = 1) and is merged
+// there, so in vcm the splats and the merges of a pixel are correlated
+// (positively, strongly: the per-sample moments of F and of the splats
+// apart put vcm's variance at 0.78 of vc's on scene1, where at 48 spp it is
+// 1.42 of it). A block's variance is the relative variance relMSE weighs
+// (harness_metrics.cpp),
+//   V = mean_p V_p / (m_p^2 + 0.01),   m_p = pixel p's mean vcm estimate,
+// so that a block's bright pixels (scene5's luminaire seen in the glass) do
+// not decide for its dark ones (the floor and its caustic seen through it);
+// m_p comes from the same passes, which only the choice reads. The
 // cost per pixel and pass is counted, not timed (images stay bit-identical
 // for any thread count and reproducible from the seed):
 //   C_vc  = c_ray (camera and shadow rays of the sample + light-path rays per path)
@@ -23,7 +35,7 @@
 // The per-operation costs are in units of one ray (merge_choice.cpp: how
 // they were measured).
 //
-// Unbiasedness: the choice is made at the end of pass kPasses from the passes
+// Unbiasedness: the choice is made after pass kFirst + kPasses - 1 from the passes
 // already rendered and frozen; each later pass is an unbiased (in the
 // connections; consistent in the merges) estimator whatever the flags are,
 // because a path's weights use the flag of the pixel its film point lies in
@@ -33,16 +45,18 @@
 //
 // Correlation-aware MIS (Grittmann, Georgiev and Slusallek 2021) multiplies a
 // merge's density by c = cam / (cam + light - cam light) >= 1 / N, but their
-// code (CorrelAwareVcm.cs) leaves primary merges uncorrected and the camera
-// prefix of a merge behind delta vertices has acceptance min(p A, 1) = 1 at
-// each delta vertex: with merge=first (vcm's default) it would change nothing,
-// and it is not implemented.
+// code (CorrelAwareVcm.cs) leaves primary merges uncorrected (c = 1), and with
+// merge=first (vcm's default) every other merge lies behind delta vertices
+// only, whose camera prefix has cam = min(p_0 A, 1) times min(p A, 1) = 1 per
+// delta vertex, ~1 with their pixel-footprint radius, so c ~ 1: it would
+// change (almost) nothing here, and it is not implemented.
 //
 // Modes: always (every block merges: vcm as before), moments (the choice
 // above), checker (blocks merge in a fixed checkerboard from the first pass:
 // a test of the per-pixel MIS, not a rendering choice).
 #pragma once
 
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <string>
@@ -54,46 +68,54 @@ class MergeChoice {
 public:
     enum class Mode { Always, Moments, Checker };
     static constexpr int kBlock = 16;   // pixels per block side (variance_mis.h's)
+    static constexpr int kFirst = 8;    // first pass that measures (vmis's scales are frozen by then)
     static constexpr int kPasses = 8;   // passes that measure (2048 samples per block)
-    // Per block: sums of v and v^2 of F_vcm, F_vc, the vcm splats, the vc
-    // splats; then rays, range queries and photons visited.
-    enum Slot { kCamVcm = 0, kCamVc = 2, kSplatVcm = 4, kSplatVc = 6, kRays = 8, kQueries = 9, kPhotons = 10, kPerBlock = 11 };
+    // Per pixel: sums of F_vcm, F_vc, the vcm splats, the vc splats; then
+    // rays, range queries and photons visited.
+    enum Slot { kCamVcm = 0, kCamVc = 1, kSplatVcm = 2, kSplatVc = 3, kRays = 4, kQueries = 5, kPhotons = 6, kPerPixel = 7 };
 
     static Mode parse(const std::string& s);  // throws std::invalid_argument naming the valid modes
     static const char* name(Mode m);
 
     void init(Mode mode, int width, int height, size_t firstSlot);
     Mode mode() const { return mode_; }
-    size_t slots() const { return mode_ == Mode::Moments ? size_t(blocks_) * kPerBlock : 0; }
-    // Whether the pass now starting measures (moments only).
-    bool collecting() const { return mode_ == Mode::Moments && passesDone_ < kPasses; }
-    // Film statistics slot `k` (Slot) of the block of raster point (x, y).
-    uint32_t slot(float x, float y, int k) const { return uint32_t(firstSlot_ + size_t(block(x, y)) * kPerBlock + k); }
+    size_t slots() const { return mode_ == Mode::Moments ? size_t(width_) * height_ * kPerPixel : 0; }
+    // Whether the pass now starting measures (moments, passes kFirst .. kFirst + kPasses - 1).
+    bool collecting() const { return mode_ == Mode::Moments && passesDone_ >= kFirst && passesDone_ < kFirst + kPasses; }
+    // Film statistics slot `k` (Slot) of the pixel containing raster point (x, y).
+    uint32_t slot(float x, float y, int k) const { return uint32_t(firstSlot_ + size_t(pixel(x, y)) * kPerPixel + k); }
     // Whether the pixel containing raster point (x, y) merges in the pass now starting.
     bool merges(float x, float y) const { return merge_[size_t(block(x, y))] != 0; }
     // Whether any block merges (else no map is built and no query made).
     bool any() const { return merging_ > 0; }
-    // After a pass: at the end of pass kPasses, choose from the sums.
+    // After a pass: accumulate the pass's T^2 while measuring; after the last
+    // measured pass (passesDone = kFirst + kPasses), choose.
     // lightRaysPerPath: rays of the light subpaths per path and pass;
     // storedPerPass: light vertices in the map per pass.
     void update(const std::vector<double>& stats, int64_t passesDone, double lightRaysPerPath, double storedPerPass);
 
     // Facts for the report.
-    int64_t passesUsed() const { return passesDone_ < kPasses ? passesDone_ : kPasses; }
+    int64_t passesUsed() const { return std::clamp<int64_t>(passesDone_ - kFirst, 0, kPasses); }
     int blocks() const { return blocks_; }
     int blocksMerging() const { return merging_; }
+    // The flags row by row ('1' merges), blocksX() per row.
+    std::string map() const;
+    int blocksX() const { return blocksX_; }
 
     // Cost of one operation in units of one ray (merge_choice.cpp).
     static const double kQueryCost, kPhotonCost, kBuildCost;
 
 private:
     int block(float x, float y) const;
+    int pixel(float x, float y) const;
     Mode mode_ = Mode::Always;
     int width_ = 0, height_ = 0, blocksX_ = 0, blocks_ = 0;
     size_t firstSlot_ = 0;
     int64_t passesDone_ = 0;
     int merging_ = 0;
     std::vector<uint8_t> merge_;  // per block
+    // Per pixel: the vcm and vc sums after the last pass, and sum T^2 of each.
+    std::vector<double> lastVcm_, lastVc_, squaresVcm_, squaresVc_;
 };
 
 }  // namespace tb

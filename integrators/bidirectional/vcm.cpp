@@ -106,7 +106,12 @@ public:
                (footprint_ ? EmissionFootprint::bytesFor(ctx.camera.width(), ctx.camera.height()) : 0) +
                // variance-aware MIS: one moments splat per camera strategy and sample, and its sums (as bdpt)
                (vmis_ ? uint64_t(ctx.camera.width()) * ctx.camera.height() *
-                            (uint64_t(ctx.maxBounces + 2) * (ctx.maxBounces + 3) / 2 * sizeof(Splat) + 8) : 0);
+                            (uint64_t(ctx.maxBounces + 2) * (ctx.maxBounces + 3) / 2 * sizeof(Splat) + 8) : 0) +
+               // merge_choice=moments: per pixel its film sums and its own four, and the stat splats of a sample
+               (choiceMode_ == MergeChoice::Mode::Moments
+                    ? uint64_t(ctx.camera.width()) * ctx.camera.height() *
+                          ((MergeChoice::kPerPixel + 4) * 8 + uint64_t(MergeChoice::kPerPixel + 2 * (ctx.maxBounces + 1)) * sizeof(Splat))
+                    : 0);
     }
 
     std::string effects() const override {
@@ -266,8 +271,8 @@ public:
                         sink.splat(0, c.x, c.y, w * c.value);
                         if (measure) {
                             const float w0 = s == 1 ? w : connectionWeight(ctx, light, DL0, s, camera, DC0, 1, c.x, c.y, mis0);
-                            sink.statMoments(choice_.slot(c.x, c.y, MergeChoice::kSplatVcm), w * c.value);
-                            sink.statMoments(choice_.slot(c.x, c.y, MergeChoice::kSplatVc), w0 * c.value);
+                            sink.stat(choice_.slot(c.x, c.y, MergeChoice::kSplatVcm), w * c.value);
+                            sink.stat(choice_.slot(c.x, c.y, MergeChoice::kSplatVc), w0 * c.value);
                         }
                         if (const int li = layerOf(s, 1)) {
                             sink.splat(li, c.x, c.y, w * c.value);
@@ -332,8 +337,8 @@ public:
             }
         }
         if (measure) {  // F_vcm, F_vc and the counted cost of this sample (merge_choice.h)
-            sink.statMoments(choice_.slot(cx, cy, MergeChoice::kCamVcm), L);
-            sink.statMoments(choice_.slot(cx, cy, MergeChoice::kCamVc), Lvc);
+            sink.stat(choice_.slot(cx, cy, MergeChoice::kCamVcm), L);
+            sink.stat(choice_.slot(cx, cy, MergeChoice::kCamVc), Lvc);
             sink.stat(choice_.slot(cx, cy, MergeChoice::kRays),
                       float(threadCounters().rays + threadCounters().shadowRays - raysBefore));
             sink.stat(choice_.slot(cx, cy, MergeChoice::kQueries), float(queries));
@@ -412,6 +417,8 @@ public:
             st.numbers["merge_choice_blocks"] = choice_.blocks();
             st.numbers["merge_choice_blocks_merging"] = choice_.blocksMerging();
             st.numbers["merge_choice_passes_measured"] = double(choice_.passesUsed());
+            st.numbers["merge_choice_blocks_x"] = choice_.blocksX();
+            st.text["merge_choice_map"] = choice_.map();  // row by row, '1': the block merges
         }
         st.text["radius_schedule"] = "r_i = r_1 i^((alpha - 1) / 2)";
     }
@@ -459,7 +466,7 @@ private:
     EmissionFootprint emission_;
     bool vmis_ = false;
     VarianceMis variance_;
-    MergeChoice::Mode choiceMode_ = MergeChoice::Mode::Always;
+    MergeChoice::Mode choiceMode_ = MergeChoice::Mode::Always;  // bpm and mode=vc; vcm reads merge_choice
     MergeChoice choice_;
     bool strategies_;
     int strategiesMax_;
@@ -498,7 +505,7 @@ std::vector<ParamSpec> vcmParams() {
                                 {"mis", "balance", "MIS heuristic: balance or power (beta = 2)"},
                                 {"emission", "footprint", "directly seen emission (two-vertex paths): footprint or veach, as in bdpt"},
                                 {"vmis", "true", "variance-aware MIS as in bdpt: connections' densities scaled by m2 / (m2 - mu^2), measured (explicit O(n) weights)"},
-                                {"merge_choice", "always", "where to merge: always, moments (per 16x16 block, iff variance x counted cost beats vc's, measured in the first 8 passes) or checker (a fixed checkerboard of blocks: a test of the per-pixel MIS)"}};
+                                {"merge_choice", "moments", "where to merge: moments (per 16x16 block, iff relative variance x counted cost beats vc's, measured in passes 8-15), always, or checker (a fixed checkerboard of blocks: a test of the per-pixel MIS)"}};
     for (auto& s : mergingParams()) p.push_back(s);
     return p;
 }

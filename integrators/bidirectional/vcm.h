@@ -28,10 +28,12 @@
 // `bpm`: merging and the camera reaching a luminaire (s = 0), no other
 // connections, no footprint or variance-aware weights (its own keys are
 // mis and the merging ones).
-// Where vcm merges (merge_choice; merge_choice.h): everywhere (always), or
-// per 16 x 16 block from moments measured in the first 8 passes (moments:
-// a block merges iff its variance times a counted cost beats the connections'
-// alone; checker is a fixed pattern for tests). A path's weights take eta
+// Where vcm merges (merge_choice; merge_choice.h): by default (moments) per
+// 16 x 16 block, from moments measured in passes 8-15 with every block
+// merging: a block merges iff its relative variance times a counted cost
+// beats the connections' alone (results/vcm_merge_choice: on the diffuse
+// rooms no block merges, on scene5 those around the sphere do); always
+// merges everywhere, checker in a fixed pattern (for tests). A path's weights take eta
 // from the pixel its film point lies in: the camera pixel for t >= 2
 // connections and merges, the landing pixel for t = 1 splats; where that
 // pixel does not merge, eta = 0 in every weight of the path, so each pixel is
