@@ -3,7 +3,7 @@
 efficiency = 1 / (relMSE x CPU seconds) of the run (user + system time of the
 child, 1 thread: steadier than wall time on a shared machine).
 
-Usage: measure.py BUILD OUTDIR [SPP] [SEEDS]
+Usage: measure.py BUILD OUTDIR [SPP | tSECONDS] [SEEDS]   (tSECONDS: equal wall time, --time SECONDS)
 References: OUTDIR/ref_SCENE.exr (bdpt, 96 x 72, 5 bounces, seed 99, 240 s, 1 thread).
 Each run: 96 x 72, 5 bounces, SPP samples, 1 thread; relMSE = mean (x - ref)^2 / (ref^2 + 0.01)
 (the harness's). Writes OUTDIR/merge_choice.csv and per-16x16-block relMSE in OUTDIR/blocks.json.
@@ -27,7 +27,7 @@ for scene in ["scene1", "scene4", "scene5"]:
         for seed in seeds:
             exr = os.path.join(out, f"run_{scene}_{name}_{seed}.exr")
             cmd = [os.path.join(build, "testbed"), "-q", "-s", scene + ".geom", "-i", integ, "--width", "96", "--height", "72",
-                   "--spp", spp, "--threads", "1", "--seed", str(seed), "-o", exr]
+                   *(["--time", spp[1:], "--spp", "1000000"] if spp.startswith("t") else ["--spp", spp]), "--threads", "1", "--seed", str(seed), "-o", exr]
             for p in params:
                 cmd += ["-p", p]
             r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -47,7 +47,7 @@ for scene in ["scene1", "scene4", "scene5"]:
                              wall=side["wall_time_s"], spp=side["spp"], blocks_merging=st.get("merge_choice_blocks_merging", ""),
                              map=tx.get("merge_choice_map", "")))
             print(rows[-1], flush=True)
-with open(os.path.join(out, "merge_choice.csv"), "w") as f:
+with open(os.path.join(out, "merge_choice" + ("_time" if spp.startswith("t") else "") + ".csv"), "w") as f:
     keys = list(rows[0].keys())
     f.write(",".join(keys) + "\n")
     for r in rows:
