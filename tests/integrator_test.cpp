@@ -113,12 +113,15 @@ const std::vector<std::string> kPhotonVariants = {"ppm:estimate=nee",   "ppm:est
                                                   "ppm:radius=pixel,estimate=nee", "vpm:radius=shrinking",
                                                   "vpm:radius=shrinking,estimator=beam"};
 // vcm's and bpm's variants beside their defaults (mode=vcm, mis=balance, index=grid, merge=first,
-// vmis=true, emission=footprint, light_sampler=spatial, light_paths=image; bpm has no light_sampler):
-// the light choices one at a time and both by power (s = 1 reusing the light subpath's vertex 0).
+// vmis=true, emission=footprint, light_sampler=spatial, light_paths=image, merge_choice=moments;
+// bpm has no light_sampler): the light choices one at a time and both by power (s = 1 reusing the
+// light subpath's vertex 0). vcm's merge_choice=moments decides after pass 16: the furnaces' 32
+// and 64 spp see both phases; checker with merge=all needs the light side's eta = 0 sums.
 const std::vector<std::string> kMergingVariants = {"vcm:mode=vc",      "vcm:mis=power", "vcm:index=flann", "vcm:merge=all",
                                                    "vcm:vmis=false",   "vcm:emission=veach", "bpm:index=flann", "bpm:merge=all",
                                                    "vcm:light_sampler=power", "vcm:light_paths=power",
-                                                   "vcm:light_sampler=power,light_paths=power", "bpm:light_paths=power"};
+                                                   "vcm:light_sampler=power,light_paths=power", "bpm:light_paths=power",
+                                                   "vcm:merge_choice=always", "vcm:merge_choice=checker,merge=all"};
 
 class AllIntegrators : public testing::TestWithParam<std::string> {};
 
@@ -331,8 +334,9 @@ INSTANTIATE_TEST_SUITE_P(Scenes, Agreement,
 // not). S D S light (scene5's floor seen through the sphere) bdpt barely
 // samples: pixels whose first hit is glass are left out.
 class AgreesWithBdpt : public testing::TestWithParam<AgreementCase> {};
-TEST_P(AgreesWithBdpt, PerBlock) {
-    const auto& c = GetParam();
+void expectAgreesWithBdpt(const AgreementCase& c, uint64_t seed);
+TEST_P(AgreesWithBdpt, PerBlock) { expectAgreesWithBdpt(GetParam(), 13); }
+void expectAgreesWithBdpt(const AgreementCase& c, uint64_t seed) {
     const auto scene = tbtest::loadScene(c.scene);
     RenderSpec rs;
     rs.block = 12;
@@ -342,7 +346,7 @@ TEST_P(AgreesWithBdpt, PerBlock) {
     rs.mask = &mask;
     const BlockImage ref = tbtest::renderBlocks(*scene, rs);
     setIntegrator(rs, c.integrator);
-    rs.seed = 13;
+    rs.seed = seed;
     rs.spp = baseName(c.integrator) == "bpm" ? 1024 : 512;  // bpm: no connections, noisier
     const BlockImage b = tbtest::renderBlocks(*scene, rs);
     ASSERT_LT(medianRelativeStderr(ref), 0.01) << "reference too noisy";
@@ -388,6 +392,88 @@ TEST(BpmLightPaths, ImageAgreesWithPowerOnScene8) {
     ASSERT_LT(medianRelativeStderr(ref), 0.01) << "reference too noisy";
     ASSERT_LT(medianRelativeStderr(b), 0.01) << "bpm too noisy";
     expectAgreement(b, ref, 1.0, "scene8 bpm light_paths=image", "light_paths=power");
+}
+
+// Merging switched on and off per 16 x 16 block (merge_choice.h) must not
+// bias: a fixed checkerboard (with merge=first, and with merge=all, whose
+// light-side sums differ with eta), and merging everywhere; the choice from
+// moments (vcm's default) below, at a seed where it mixes. The
+// agreement blocks (12 x 12) are finer than the choice's, so a block whose
+// flag is wrongly applied to its t = 1 splats or its merges shows.
+INSTANTIATE_TEST_SUITE_P(MergeChoice, AgreesWithBdpt,
+                         testing::Values(AgreementCase{"scene5.geom", "vcm:merge_choice=checker"},
+                                         AgreementCase{"scene3.geom", "vcm:merge_choice=checker"},
+                                         AgreementCase{"scene5.geom", "vcm:merge=all,merge_choice=checker"},
+                                         AgreementCase{"scene5.geom", "vcm:merge_choice=always"}),
+                         agreementName);
+
+// A render through the registry with the integrator's own report.
+struct RunWithStats {
+    std::vector<float> image;
+    tb::IntegratorStats stats;
+};
+RunWithStats renderWithStats(const tb::Scene& scene, const std::vector<std::string>& params, int width, int height,
+                             int spp, int threads, uint64_t seed) {
+    const tb::Camera camera(tb::CameraParams{}, width, height);
+    tb::RenderContext ctx{scene, camera, 5, {}, seed};
+    auto integrator = tb::makeIntegrator("vcm", tb::ParamMap::fromStrings(params));
+    tb::RenderSettings settings;
+    settings.spp = spp;
+    settings.threads = threads;
+    settings.sampler = tb::SamplerKind::Independent;
+    const auto out = tb::render(ctx, *integrator, settings);
+    RunWithStats r{out.film.image(0, out.stats.spp), {}};
+    integrator->reportStats(r.stats);
+    return r;
+}
+
+// The moments choice on scene5 at the agreement tests' size (48 x 36, seed 3,
+// independent sampler; the choice after pass 16 does not depend on the spp):
+// some blocks merge and some do not (at seed 13, none: the Vcm cases above
+// then test a switch from merging everywhere to nowhere after pass 16), and
+// the image still agrees with bdpt per block.
+TEST(MergeChoice, MixesOnScene5AndAgreesWithBdpt) {
+    const auto scene = tbtest::loadScene("scene5.geom");
+    const RunWithStats r = renderWithStats(*scene, {"merge_choice=moments"}, 48, 36, 17, 0, 3);
+    EXPECT_EQ(r.stats.numbers.at("merge_choice_passes_measured"), 8.0);
+    EXPECT_EQ(r.stats.numbers.at("merge_choice_blocks"), 9.0);
+    const double merging = r.stats.numbers.at("merge_choice_blocks_merging");
+    EXPECT_GT(merging, 0.0);
+    EXPECT_LT(merging, 9.0);
+    std::printf("scene5 48x36 seed 3: %.0f of 9 blocks merge\n", merging);
+    expectAgreesWithBdpt({"scene5.geom", "vcm:merge_choice=moments"}, 3);
+}
+
+// With the choice made (after pass 16), the same bits for any thread count:
+// the decision comes from film statistics merged in tile order.
+TEST(MergeChoice, BitIdenticalAcrossThreadCounts) {
+    const auto scene = tbtest::loadScene("scene5.geom");
+    std::vector<float> first;
+    for (int threads : {1, 2, 3}) {
+        const RunWithStats r = renderWithStats(*scene, {"merge_choice=moments"}, 40, 30, 20, threads, 5);
+        EXPECT_EQ(r.stats.numbers.at("merge_choice_passes_measured"), 8.0);
+        if (first.empty()) first = r.image;
+        else ASSERT_EQ(0, std::memcmp(first.data(), r.image.data(), first.size() * sizeof(float))) << threads << " threads";
+    }
+}
+
+// A block that does not merge is mode=vc's image bit for bit: the same light
+// and camera subpaths, every weight with eta = 0, the t = 1 splats landing in
+// it included (they take the landing pixel's flag, not their light path's
+// pixel's). scene5 at 32 x 16: the checker merges in block 0 (x < 16) only.
+TEST(MergeChoice, BlocksThatDoNotMergeAreVcBitForBit) {
+    const auto scene = tbtest::loadScene("scene5.geom");
+    const RunWithStats vc = renderWithStats(*scene, {"mode=vc"}, 32, 16, 4, 0, 3);
+    const RunWithStats mixed = renderWithStats(*scene, {"merge_choice=checker"}, 32, 16, 4, 0, 3);
+    int differ = 0;
+    for (int y = 0; y < 16; ++y)
+        for (int x = 0; x < 32; ++x) {
+            const size_t i = size_t(y * 32 + x);
+            if (x >= 16) ASSERT_EQ(vc.image[i], mixed.image[i]) << "pixel " << x << "," << y;
+            else differ += vc.image[i] != mixed.image[i];
+        }
+    EXPECT_GT(differ, 128) << "the merging block should differ from vc";
+    EXPECT_GT(mixed.stats.numbers.at("merges"), 0.0);
 }
 
 // vcm sums each merge's light vertices in the map's order, which the photon

@@ -15,6 +15,7 @@
 #include "core/lights/light_sampler.h"
 #include "integrators/bidirectional/emission_mis.h"
 #include "integrators/bidirectional/light_paths.h"
+#include "integrators/bidirectional/merge_choice.h"
 #include "integrators/bidirectional/subpath.h"
 #include "integrators/bidirectional/variance_mis.h"
 #include "integrators/bidirectional/vcm_mis.h"
@@ -503,6 +504,16 @@ void checkVcmWeights(const tb::Scene& scene, bool specular, int maxBounces, int 
                                     forgetAcrossTheJoin(L), forgetAcrossTheJoin(C);
                                     tb::subpathMisSums(L, true, mis, DL);
                                     tb::subpathMisSums(C, false, mis, DC);
+                                    if (firstHit) {
+                                        // merge=first has no merge on the light side: the light sums
+                                        // of a pixel that merges and of one that does not (eta = 0,
+                                        // merge_choice.h) are the same, so vcm keeps one array.
+                                        tb::VcmMis off = mis;
+                                        off.eta = 0;
+                                        float DL0[tb::kMaxPathVertices];
+                                        tb::subpathMisSums(L, true, off, DL0);
+                                        for (int q = 0; q < L.size; ++q) EXPECT_EQ(DL[q], DL0[q]) << "light sum " << q << " of " << what;
+                                    }
                                     const double w = tb::connectionMisWeight(ctx, L, DL, i, C, DC, n - i, mis);
                                     const double expected = std::pow(pc[i], beta) / denom;
                                     EXPECT_NEAR(w, expected, kWeightTol) << "connection " << i << " of " << what;
@@ -590,4 +601,90 @@ TEST(VcmMisWeights, LightSamplerAndImageEmissionScene8) {
 TEST(VcmMisWeights, LightSamplerAndImageEmissionScene10) {
     const auto scene = tbtest::loadScene("scene10.geom");
     checkVcmWeights(*scene, scene->features().specular(), 5, 300, true);
+}
+
+// The per-block choice of merging (integrators/bidirectional/merge_choice.h)
+// on synthetic film statistics: a block merges iff V_vcm C_vcm < V_vc C_vc,
+// V the mean over its pixels of the variance of the pass's pixel estimate T
+// (camera value + splats, from the sums' growth) over m_p^2 + 0.01, C
+// counted; every block merges until pass kFirst + kPasses, then the choice
+// is frozen. Three 16 x 16 blocks of a 48 x 16 image, slots after 5 others;
+// every pixel has mean 0.5 and costs 10 rays + 5 per light path (+ 1 query
+// and 2 photons for vcm); T alternates mean +- d over the measured passes:
+//   0: camera d = 0.5 (vcm) and 1.118 (vc): V ratio 5, cost 15 vs ~19: merges;
+//   1: d = 0.5 both: merging only costs: does not;
+//   2: vc's camera value constant, its splats +- 1 (vcm: camera +- 0.5): V ratio 4: merges (the splats count).
+TEST(MergeChoice, ChoosesFromVarianceTimesCost) {
+    using MC = tb::MergeChoice;
+    MC mc;
+    mc.init(MC::Mode::Moments, 48, 16, 5);
+    ASSERT_EQ(mc.slots(), size_t(48 * 16 * MC::kPerPixel));
+    EXPECT_EQ(mc.slot(17, 1, 2), uint32_t(5 + (48 + 17) * MC::kPerPixel + 2));
+    std::vector<double> stats(5 + mc.slots(), 0.0);
+    const double dVcm[3] = {0.5, 0.5, 0.5}, dVc[3] = {1.118, 0.5, 0.0}, dSplatVc[3] = {0, 0, 1};
+    auto addPass = [&](std::vector<double>& st, int j) {  // measured pass j: every pixel's contributions
+        const double sign = j % 2 == 0 ? 1 : -1;
+        for (int y = 0; y < 16; ++y)
+            for (int x = 0; x < 48; ++x) {
+                const int b = x / 16;
+                auto at = [&](int k) -> double& { return st[mc.slot(float(x), float(y), k)]; };
+                at(MC::kCamVcm) += 0.5 + sign * dVcm[b];
+                at(MC::kCamVc) += 0.5 + sign * dVc[b];
+                at(MC::kSplatVc) += sign * dSplatVc[b];
+                at(MC::kRays) += 10, at(MC::kQueries) += 1, at(MC::kPhotons) += 2;
+            }
+    };
+    auto run = [&](MC& m, double stored) {
+        std::vector<double> st(stats.size(), 0.0);
+        for (int pass = 1; pass <= MC::kFirst + MC::kPasses; ++pass) {
+            EXPECT_EQ(m.collecting(), pass - 1 >= MC::kFirst) << "pass " << pass - 1;
+            if (m.collecting()) addPass(st, pass - 1);
+            m.update(st, pass, 5, stored);
+            if (pass < MC::kFirst + MC::kPasses) {
+                EXPECT_EQ(m.blocksMerging(), 3) << "chosen before pass " << pass;
+            }
+        }
+        return st;
+    };
+    stats = run(mc, 100);
+    EXPECT_FALSE(mc.collecting());
+    EXPECT_EQ(mc.passesUsed(), MC::kPasses);
+    EXPECT_TRUE(mc.merges(3, 3));
+    EXPECT_FALSE(mc.merges(20, 3));
+    EXPECT_TRUE(mc.merges(47, 15));
+    EXPECT_EQ(mc.blocksMerging(), 2);
+    EXPECT_EQ(mc.map(), "101");
+    // Frozen: later sums change nothing.
+    std::vector<double> zero(stats.size(), 0.0);
+    mc.update(zero, MC::kFirst + MC::kPasses + 1, 5, 100);
+    EXPECT_TRUE(mc.merges(3, 3));
+    // The map build amortised over the merging pixels: at 1e5 stored vertices
+    // per pass (25000 rays) blocks 0 and 2 pay while all three share it, but
+    // not once block 1 is out: the fixed point switches both off.
+    MC costly;
+    costly.init(MC::Mode::Moments, 48, 16, 5);
+    run(costly, 1e5);
+    EXPECT_FALSE(costly.any());
+    // A black image (no variance either way) does not merge.
+    MC black;
+    black.init(MC::Mode::Moments, 48, 16, 5);
+    for (int pass = 1; pass <= MC::kFirst + MC::kPasses; ++pass) black.update(zero, pass, 5, 100);
+    EXPECT_EQ(black.blocksMerging(), 0);
+}
+
+TEST(MergeChoice, CheckerAndAlwaysAndBadInput) {
+    tb::MergeChoice mc;
+    mc.init(tb::MergeChoice::Mode::Checker, 40, 30, 0);  // 3 x 2 blocks, the last ones partial
+    EXPECT_EQ(mc.slots(), 0u);
+    EXPECT_FALSE(mc.collecting());
+    EXPECT_TRUE(mc.merges(0, 0));
+    EXPECT_FALSE(mc.merges(16, 0));
+    EXPECT_TRUE(mc.merges(39.9f, 0));
+    EXPECT_FALSE(mc.merges(0, 29));
+    EXPECT_TRUE(mc.merges(20, 20));
+    EXPECT_EQ(mc.blocksMerging(), 3);
+    mc.init(tb::MergeChoice::Mode::Always, 40, 30, 0);
+    EXPECT_EQ(mc.blocksMerging(), 6);
+    EXPECT_THROW(tb::MergeChoice::parse("sometimes"), std::invalid_argument);
+    EXPECT_EQ(tb::MergeChoice::parse("moments"), tb::MergeChoice::Mode::Moments);
 }
