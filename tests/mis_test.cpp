@@ -579,7 +579,9 @@ void checkVcmWeights(const tb::Scene& scene, bool specular, int maxBounces, int 
         EXPECT_GT(withDelta, 50) << "too few paths through mirrors or glass";
     }
     // The light sampler's density must differ from the emission's on many paths, or c = 1 tests nothing.
-    if (lightChoice) EXPECT_GT(s1Differs, checked / 4) << "pL0s1 close to pL[0] on most paths";
+    if (lightChoice) {
+        EXPECT_GT(s1Differs, checked / 4) << "pL0s1 close to pL[0] on most paths";
+    }
     std::printf("%d paths, %d merges checked (%d with pL0s1 off pL[0] by > 10%%), largest deviation %.2g\n", checked,
                 merges, s1Differs, worst);
 }
