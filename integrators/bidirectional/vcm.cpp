@@ -175,13 +175,11 @@ public:
         const bool keepD0 = choiceMode_ != MergeChoice::Mode::Always && !mis_.firstHitOnly;
         VcmMis mis0 = mis_;
         mis0.eta = 0;
-        struct Chunk {
-            std::vector<PathVertex> v;
-            std::vector<float> D, D0;
-            std::vector<uint32_t> size;
-            uint64_t rays = 0;
-        };
-        std::vector<Chunk> out(static_cast<size_t>(chunks));
+        // Kept across passes, so that a pass reuses the last one's memory
+        // (fresh buffers cost page faults: 9% of a mode=vc run, perf, scene1).
+        std::vector<Chunk>& out = chunks_;
+        out.resize(static_cast<size_t>(chunks));
+        for (Chunk& ch : out) ch.v.clear(), ch.D.clear(), ch.D0.clear(), ch.size.clear(), ch.rays = 0;
         tbb::parallel_for(tbb::blocked_range<int64_t>(0, chunks), [&](const tbb::blocked_range<int64_t>& r) {
             Subpath light;
             float D[kMaxPathVertices], D0[kMaxPathVertices];
@@ -227,6 +225,8 @@ public:
         // luminaire, not delta. Vertex j of a subpath has j - 1 events before it.
         std::vector<Photon> photons;
         std::vector<uint32_t> vertexOf;
+        photons.reserve(vertices_.size());
+        vertexOf.reserve(vertices_.size());
         for (int64_t k = 0; k < paths_; ++k)
             for (uint32_t i = start_[size_t(k)] + 1; i < start_[size_t(k) + 1]; ++i) {
                 const PathVertex& v = vertices_[i];
@@ -538,6 +538,14 @@ private:
     bool specular_ = true;
     int64_t paths_ = 0;
     // The pass's light subpaths: path k's vertices are vertices_[start_[k] .. start_[k + 1]), D_ beside them.
+    // One task's light subpaths (kChunk of them) before they are concatenated in chunk order.
+    struct Chunk {
+        std::vector<PathVertex> v;
+        std::vector<float> D, D0;
+        std::vector<uint32_t> size;
+        uint64_t rays = 0;
+    };
+    std::vector<Chunk> chunks_;
     std::vector<PathVertex> vertices_;
     std::vector<float> D_, D0_;  // D0_: the sums with eta = 0 (merge=all with a merge choice; else empty)
     std::vector<uint32_t> start_;
