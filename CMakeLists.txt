@@ -35,8 +35,8 @@ add_library(testbed_core STATIC
   # input/: every file that enters, through one gate; images out
   core/input/parser.cpp core/input/cloud.cpp core/input/input_file.cpp core/input/memory_budget.cpp
   core/input/image_io.cpp
-  # lights/: light selection for next-event estimation, the emission distribution
-  core/lights/light_sampler.cpp core/lights/light_cache.cpp core/lights/emission.cpp
+  # lights/: light selection for next-event estimation, the emission distribution (by power or image)
+  core/lights/light_sampler.cpp core/lights/light_cache.cpp core/lights/emission.cpp core/lights/image_emission.cpp
   # render/: the integrator interface, its parameters, the driver and the film
   core/render/render.cpp core/render/film.cpp core/render/params.cpp
   # photon_map/: range search over photons (FLANN; nanoflann and a hashed grid for comparison)
@@ -55,7 +55,7 @@ target_link_libraries(testbed_core PRIVATE flann::flann_cpp PkgConfig::LZ4 nanof
 add_library(testbed_integrators STATIC
   integrators/registry.cpp
   integrators/path/pt.cpp integrators/path/ptmis.cpp
-  integrators/bidirectional/subpath.cpp integrators/bidirectional/emission_mis.cpp integrators/bidirectional/light_paths.cpp
+  integrators/bidirectional/subpath.cpp integrators/bidirectional/emission_mis.cpp
   integrators/bidirectional/variance_mis.cpp integrators/bidirectional/bdpt.cpp integrators/bidirectional/lt.cpp
   integrators/bidirectional/vcm_mis.cpp integrators/bidirectional/vcm.cpp
   integrators/photon/photon_tracer.cpp integrators/photon/photon_mapper.cpp

@@ -23,7 +23,7 @@
 #include "tests/chi2.h"
 #include "core/lights/light_cache.h"
 #include "core/lights/emission.h"
-#include "integrators/bidirectional/light_paths.h"
+#include "core/lights/image_emission.h"
 #include "core/lights/light_sampler.h"
 #include "core/render/params.h"
 #include "integrators/bidirectional/subpath.h"

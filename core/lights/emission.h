@@ -2,7 +2,7 @@
 //
 //   power  by emitted power Le pi A (Scene::sampleLightPoint, bit for bit)
 //   image  by an estimate C_l of each luminaire's contribution to the image
-//          (integrators/bidirectional/light_paths.h makes it from a short
+//          (core/lights/image_emission.h makes it from a short
 //          pass of camera paths). The pmf is (1 - f) C_l / sum C + f Phi_l / Phi, with a power
 //          floor f (default 0.1) so that every luminaire keeps a non-zero
 //          probability and the estimators stay unbiased. (The same idea as

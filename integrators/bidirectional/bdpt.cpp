@@ -5,7 +5,7 @@
 
 #include "integrators/bidirectional/emission_mis.h"
 #include "core/lights/emission.h"
-#include "integrators/bidirectional/light_paths.h"
+#include "core/lights/image_emission.h"
 #include "core/lights/light_cache.h"
 #include "core/lights/light_sampler.h"
 #include "integrators/bidirectional/subpath.h"

@@ -13,7 +13,7 @@
 // The s = 1 strategy samples a fresh light point at the camera vertex with
 // the light sampler (core/lights/light_sampler.h); light subpaths start from
 // luminaires chosen by power or by their estimated contribution to the image
-// (integrators/bidirectional/light_paths.h). One-light scenes skip both
+// (core/lights/image_emission.h). One-light scenes skip both
 // choices. Strategy images (Veach's fig. 10.3) are extra layers
 // NAME.s1_t2_w.exr (weighted) and NAME.s1_t2_u.exr (unweighted).
 // Parameters and defaults: bdptParams() (`testbed --list`).

@@ -1,4 +1,4 @@
-#include "integrators/bidirectional/light_paths.h"
+#include "core/lights/image_emission.h"
 
 #include <chrono>
 #include <cmath>

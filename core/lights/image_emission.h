@@ -1,4 +1,4 @@
-// Where light subpaths start: the image-driven luminaire choice
+// Where light subpaths and photons start: the image-driven luminaire choice
 // (`light_paths=image`) of bdpt and lt. A short first pass of camera paths
 // estimates each luminaire's contribution to the image,
 //   C_l = sum over the pass of beta f |cos theta_i| cos theta_L Le / (d^2 pdfA)
@@ -23,7 +23,7 @@ namespace tb {
 std::unique_ptr<EmissionDistribution> imageDrivenEmission(const RenderContext& ctx, const LightSampler& nee, int paths,
                                                           float powerFloor);
 
-// The `light_paths` parameter of bdpt and lt (one spec) and its value.
+// The `light_paths` parameter (one spec for every integrator that has it) and its value.
 ParamSpec lightPathsParam();
 EmissionKind lightPathsFrom(const ParamMap& params);
 
