@@ -88,11 +88,15 @@ double samplerSeFactor(const std::string& variant) {
 }
 // Integrators with each sampler but independent (the default: the Registry
 // cases): photon mappers or the others.
+// The photon mappers also with the luminaire choice that is not their default.
 std::vector<std::string> samplerVariants(bool photonMappers) {
     std::vector<std::string> v;
     for (const char* s : {"stratified", "sobol"})
         for (const std::string& n : tb::integratorNames())
-            if ((n == "pm" || n == "ppm" || n == "vpm") == photonMappers) v.push_back(n + "@" + s);
+            if ((n == "pm" || n == "ppm" || n == "vpm") == photonMappers) {
+                v.push_back(n + "@" + s);
+                if (photonMappers) v.push_back(n + ":light_paths=power@" + s);
+            }
     return v;
 }
 std::string testName(std::string variant) {
@@ -108,10 +112,14 @@ const std::vector<std::string> kEmissionVariants = {"bdpt:emission=camera", "bdp
                                                     "lt:emission=footprint"};
 
 // Photon-mapper variants beside their registry defaults.
-// (ppm's default is estimate=gather; vpm's estimator=collision radius=knn.)
+// (ppm's default is estimate=gather; vpm's estimator=collision radius=knn;
+// all three light_paths=image: the furnaces have six luminaires, so the
+// defaults test the image-driven emission and these the power one.)
 const std::vector<std::string> kPhotonVariants = {"ppm:estimate=nee",   "ppm:estimate=photons",
                                                   "ppm:radius=pixel,estimate=nee", "vpm:radius=shrinking",
-                                                  "vpm:radius=shrinking,estimator=beam"};
+                                                  "vpm:radius=shrinking,estimator=beam",
+                                                  "pm:light_paths=power", "ppm:light_paths=power",
+                                                  "vpm:light_paths=power"};
 // vcm's and bpm's variants beside their defaults (mode=vcm, mis=balance, index=grid, merge=first,
 // vmis=true, emission=footprint).
 const std::vector<std::string> kMergingVariants = {"vcm:mode=vc",      "vcm:mis=power", "vcm:index=flann", "vcm:merge=all",

@@ -23,6 +23,7 @@
 #include "tests/chi2.h"
 #include "core/lights/light_cache.h"
 #include "core/lights/emission.h"
+#include "core/lights/emitted_ray.h"
 #include "core/lights/image_emission.h"
 #include "core/lights/light_sampler.h"
 #include "core/render/params.h"
@@ -473,6 +474,7 @@ TEST(OneLight, EveryChoiceIsBitIdentical) {
             if (integrator != "lt") others.push_back(with({"light_sampler=uniform"})), others.push_back(with({"light_sampler=spatial"}));
             if (integrator == "bdpt") others.push_back({"light_sampler=uniform", "light_paths=image"});
             if (integrator == "bdpt" || integrator == "lt") others.push_back({"light_paths=image"});
+            if (photons) others.push_back(with({"light_paths=image"})), others.push_back(with({"light_paths=power"}));
             for (const auto& params : others) {
                 rs.params = params;
                 const BlockImage b = tbtest::renderBlocks(*scene, rs);
@@ -587,6 +589,15 @@ TEST(LightChoiceParams, UnknownValuesAreErrors) {
     }
     EXPECT_THROW(tb::makeIntegrator("bdpt", tb::ParamMap::fromStrings({"light_paths=photons"})), tb::ParamError);
     EXPECT_THROW(tb::makeIntegrator("lt", tb::ParamMap::fromStrings({"light_paths=tree"})), tb::ParamError);
+    for (const char* integrator : {"pm", "ppm", "vpm"}) {
+        try {
+            tb::makeIntegrator(integrator, tb::ParamMap::fromStrings({"light_paths=camera"}));
+            ADD_FAILURE() << integrator << " accepted light_paths=camera";
+        } catch (const tb::ParamError& e) {
+            EXPECT_NE(std::string(e.what()).find("'light_paths': expected power or image, got 'camera'"), std::string::npos)
+                << integrator << ": " << e.what();
+        }
+    }
 }
 
 // The image-driven emission distribution of scene10 puts its mass on the few
@@ -606,6 +617,84 @@ TEST(ImageEmission, ConcentratesOnVisibleRoomsAndKeepsEveryLight) {
     }
     EXPECT_NEAR(sum, 1.0, 1e-4);
     EXPECT_LE(e.lightsHolding(0.8), 10);
+}
+
+// The distribution the photons and light subpaths leave by, on scene10
+// (100 luminaires, the camera in one room): every luminaire keeps at least
+// the floor (0.1) times its power share, the pmf sums to 1, pdfA is pmf / area,
+// and an emitted particle's weight Le pi / pdfA (emitted_ray.h) has
+// expectation the total power sum pi A Le, and, counted for luminaire l
+// alone, its power pi A_l Le_l: within 4 sigma for the total and the
+// Bonferroni z (alpha 1e-3 over the 100 luminaires) for each, sigma from the
+// sample variance of 400000 emissions drawn from Rng(kSeed, 0xE3, i).
+TEST(ImageEmission, KeepsTheFloorAndEmitsEachLuminairesPower) {
+    const auto scene = tbtest::loadScene("scene10.geom");
+    const tb::Camera camera(tb::CameraParams{}, 64, 48);
+    const tb::RenderContext ctx{*scene, camera, 5, {}, 1};
+    const tb::LightSampler tree(*scene, tb::LightSamplerKind::Tree);
+    const auto emission = tb::imageDrivenEmission(ctx, tree, 4096, 0.1f);
+    const tb::EmissionDistribution& e = *emission;
+    ASSERT_EQ(e.kind(), tb::EmissionKind::Image);
+    ASSERT_LE(e.lightsHolding(0.8), 10) << "the estimate did not concentrate: the test would not tell image from power";
+    const int L = scene->lightCount();
+    double sum = 0;
+    for (int l = 0; l < L; ++l) {
+        const int prim = scene->lightPrim(l);
+        EXPECT_GE(e.pmf(l), 0.1 * scene->lightPickPmf(prim) * (1 - 1e-5)) << "luminaire " << l;
+        EXPECT_NEAR(e.pdfA(prim), e.pmf(l) / scene->primitive(prim).area, 1e-6 * e.pdfA(prim)) << "luminaire " << l;
+        sum += e.pmf(l);
+    }
+    EXPECT_NEAR(sum, 1.0, 1e-5);
+    EXPECT_GE(e.leastPowerShareRatio(), 0.1 * (1 - 1e-5));
+    const int64_t n = 400000;
+    std::vector<double> s1(L, 0.0), s2(L, 0.0);
+    for (int64_t i = 0; i < n; ++i) {
+        tb::Rng rng(kSeed, 0xE3, uint64_t(i));
+        const float uL = rng.uniform(), u0 = rng.uniform(), u1 = rng.uniform(), u2 = rng.uniform(), u3 = rng.uniform();
+        const tb::EmittedRay r = tb::sampleEmittedRay(*scene, &e, uL, {u0, u1}, {u2, u3});
+        ASSERT_GT(r.lp.pdfA, 0);
+        const double w = r.weight<double>();
+        const int l = scene->lightIndex(r.lp.prim);
+        s1[size_t(l)] += w, s2[size_t(l)] += w * w;
+    }
+    // Per luminaire, X_i = w_i [l_i = l]: mean s1 / n, variance (s2 - s1^2 / n) / (n - 1).
+    auto check = [&](double a1, double a2, double expected, double z, const std::string& what) {
+        const double mean = a1 / double(n), se = std::sqrt(std::max(0.0, a2 - a1 * a1 / double(n)) / double(n - 1) / double(n));
+        EXPECT_LE(std::fabs(mean - expected), z * se) << what << ": " << mean << " expected " << expected << " se " << se;
+    };
+    const double zLight = tbtest::bonferroniZ(kAlpha, L);
+    double t1 = 0, t2 = 0;  // the total: X_i = w_i
+    for (int l = 0; l < L; ++l) {
+        const tb::Primitive& q = scene->primitive(scene->lightPrim(l));
+        check(s1[size_t(l)], s2[size_t(l)], tb::kPi * double(q.area) * q.material.Le, zLight, "luminaire " + std::to_string(l));
+        t1 += s1[size_t(l)], t2 += s2[size_t(l)];
+    }
+    check(t1, t2, scene->totalLightPower(), 4, "total power");
+}
+
+// Each family that has light_paths keeps the floor through its own
+// constants: in the statistics of a one-pass render of scene10 with
+// light_paths=image, every luminaire's probability is >= 0.1 x its power share,
+// and the distribution is by image (not power).
+TEST(ImageEmission, EveryIntegratorWithLightPathsKeepsThePowerFloor) {
+    const auto scene = tbtest::loadScene("scene10.geom");
+    const tb::Camera camera(tb::CameraParams{}, 16, 12);
+    const tb::RenderContext ctx{*scene, camera, 5, {}, 1};
+    for (const std::string integrator : {"bdpt", "lt", "pm", "ppm", "vpm"}) {
+        std::vector<std::string> params = {"light_paths=image"};
+        if (integrator == "pm" || integrator == "vpm") params.push_back("photons=1000");
+        if (integrator == "ppm") params.push_back("photons_per_pass=1000");
+        auto it = tb::makeIntegrator(integrator, tb::ParamMap::fromStrings(params));
+        tb::RenderSettings settings;
+        settings.spp = 1;
+        tb::render(ctx, *it, settings);
+        tb::IntegratorStats st;
+        it->reportStats(st);
+        EXPECT_EQ(st.text["light_paths"], "image") << integrator;
+        EXPECT_GE(st.numbers["light_paths_least_pmf_over_power_share"], 0.1 * (1 - 1e-5)) << integrator;
+        EXPECT_LE(st.numbers["light_paths_lights_for_80_percent"], 10) << integrator;
+        EXPECT_NE(it->effects().find("light-paths(image)"), std::string::npos) << integrator << ": " << it->effects();
+    }
 }
 
 }  // namespace

@@ -12,6 +12,7 @@
 #include <map>
 #include <numeric>
 
+#include "core/lights/image_emission.h"
 #include "core/scene/camera.h"
 #include "integrators/photon/density.h"
 #include "core/photon_map/photon_map.h"
@@ -255,13 +256,15 @@ TEST(PhotonEstimate, UnbiasedOnUniformDensity) {
     }
 }
 
-tb::PhotonTraceResult trace(const tb::Scene& scene, int64_t n, int maxStored, int threads, bool causticOnly = false) {
+tb::PhotonTraceResult trace(const tb::Scene& scene, int64_t n, int maxStored, int threads, bool causticOnly = false,
+                            const tb::EmissionDistribution* emission = nullptr) {
     const tb::Camera camera(tb::CameraParams{}, 8, 6);
     tb::RenderContext ctx{scene, camera, 5, {}, 9};
     tb::PhotonTraceSettings s;
     s.count = n;
     s.maxStoredBounces = maxStored;
     s.specular = scene.features().specular();
+    s.emission = emission;
     if (causticOnly) s.surface = tb::SurfaceStore::Caustic;
     tbb::task_arena arena(threads);
     tb::PhotonTraceResult r;
@@ -291,6 +294,47 @@ TEST(PhotonTracer, FirstHitsCarryTheTotalPower) {
         }
         EXPECT_NEAR(sum, P, 1e-6 * P) << name;
         EXPECT_NEAR(scene->totalLightPower(), P, 1e-6 * P) << name;
+    }
+}
+
+// Photons emitted by image (light_paths=image) carry Le pi / pdfA with the
+// distribution's pdfA, so each region receives the flux it receives by
+// power, in expectation: scene9's first hits (closed rooms, every photon
+// lands) binned on a 10 x 10 grid over x and z (one cell per room, walls on
+// cell edges), the cell's flux summed over 300000 photons each way (seed 9,
+// the image estimate from 4096 camera paths of the default view, floor 0.1),
+// per cell within the Bonferroni z (alpha 1e-3 over the 100 cells) of
+// se = sqrt(var_power + var_image), a cell's variance the sum of its photons'
+// squared flux (Poisson counts) less its square over n. A photon weighed by
+// the power pdf instead would put about 90 times the camera room's share there.
+TEST(PhotonTracer, ImageEmissionDepositsTheFluxPowerEmissionDoes) {
+    const auto scene = tbtest::loadScene("scene9.geom");
+    const tb::Camera camera(tb::CameraParams{}, 64, 48);
+    const tb::RenderContext ctx{*scene, camera, 5, {}, 1};
+    const tb::LightSampler tree(*scene, tb::LightSamplerKind::Tree);
+    const auto image = tb::imageDrivenEmission(ctx, tree, 4096, 0.1f);
+    ASSERT_EQ(image->kind(), tb::EmissionKind::Image);
+    ASSERT_LE(image->lightsHolding(0.8), 10);
+    const int64_t n = 300000;
+    const int G = 10;
+    const Vec3 lo = scene->boundsMin(), ext = scene->boundsMax() - scene->boundsMin();
+    auto bin = [&](const tb::PhotonTraceResult& r, std::vector<double>& s1, std::vector<double>& s2) {
+        ASSERT_EQ(int64_t(r.photons.size()), n) << "every photon lands on a diffuse surface";
+        s1.assign(G * G, 0.0), s2.assign(G * G, 0.0);
+        for (const Photon& p : r.photons) {
+            const int i = std::clamp(int((p.p.x - lo.x) / ext.x * G), 0, G - 1), k = std::clamp(int((p.p.z - lo.z) / ext.z * G), 0, G - 1);
+            s1[size_t(i * G + k)] += p.power, s2[size_t(i * G + k)] += double(p.power) * p.power;
+        }
+        for (int c = 0; c < G * G; ++c) s2[size_t(c)] -= s1[size_t(c)] * s1[size_t(c)] / double(n);
+    };
+    std::vector<double> a1, a2, b1, b2;
+    bin(trace(*scene, n, 0, 2), a1, a2);
+    bin(trace(*scene, n, 0, 2, false, image.get()), b1, b2);
+    const double z = tbtest::bonferroniZ(1e-3, G * G);
+    for (int c = 0; c < G * G; ++c) {
+        const double se = std::sqrt(std::max(0.0, a2[size_t(c)]) + std::max(0.0, b2[size_t(c)]));
+        EXPECT_LE(std::fabs(b1[size_t(c)] - a1[size_t(c)]), z * se)
+            << "cell " << c << ": by image " << b1[size_t(c)] << ", by power " << a1[size_t(c)] << " se " << se;
     }
 }
 
@@ -587,6 +631,16 @@ void expectPpmAgrees(const char* name, const char* reference, const std::vector<
 // (the blocks here are large: 64 pixels spread over several surfaces).
 TEST(Agreement, LongPpmAgreesWithBdpt) {
     for (const char* name : {"scene2.geom", "scene5.geom"}) expectPpmAgrees(name, "bdpt", {});
+}
+
+// Photons by image on scene10 (100 rooms, one seen; light_paths=image, with
+// final gathering and with estimate=nee) against pt, as above: the
+// estimate only shapes the luminaire choice, the floor keeps every luminaire
+// (the ones whose light comes in through a doorway included) and the weight
+// divides by its pdf, so no allowance is made beyond the radius bias.
+TEST(Agreement, PpmWithImageEmissionAgreesWithPtOnScene10) {
+    expectPpmAgrees("scene10.geom", "pt", {"light_paths=image"});
+    expectPpmAgrees("scene10.geom", "pt", {"light_paths=image", "estimate=nee"});
 }
 
 // ppm with next-event estimation (nee=true) against pt: scene3 (diffuse),

@@ -48,6 +48,15 @@ int EmissionDistribution::lightsHolding(double mass) const {
     return static_cast<int>(p.size());
 }
 
+double EmissionDistribution::leastPowerShareRatio() const {
+    double least = 1;
+    for (int i = 0; i < scene_.lightCount(); ++i) {
+        const double share = scene_.lightPickPmf(scene_.lightPrim(i));
+        if (share > 0) least = std::min(least, double(pmf(i)) / share);
+    }
+    return least;
+}
+
 LightPoint EmissionDistribution::sampleByImage(float uLight, Vec2 u) const {
     LightPoint lp;
     float pmf = 0;
@@ -67,6 +76,7 @@ void reportLightPaths(const EmissionDistribution& emission, IntegratorStats& st)
     st.numbers["light_paths_estimate_ms"] = emission.estimateSeconds() * 1e3;
     st.numbers["light_paths_estimate_paths"] = emission.estimatePaths();
     st.numbers["light_paths_lights_for_80_percent"] = emission.lightsHolding(0.8);
+    st.numbers["light_paths_least_pmf_over_power_share"] = emission.leastPowerShareRatio();
 }
 
 }  // namespace tb

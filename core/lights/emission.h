@@ -52,6 +52,8 @@ public:
     int estimatePaths() const { return paths_; }
     // Fewest luminaires holding `mass` of the probability: how concentrated it is.
     int lightsHolding(double mass) const;
+    // min over luminaires of pmf / power share: >= the power floor (1 by power).
+    double leastPowerShareRatio() const;
 
 private:
     LightPoint sampleByImage(float uLight, Vec2 u) const;
@@ -62,8 +64,9 @@ private:
     int paths_ = 0;
 };
 
-// The choice and, for `image`, the estimate's cost and concentration, under
-// "light_paths*" keys (bdpt and lt report it alike).
+// The choice and, for `image`, the estimate's cost, its concentration and the
+// floor it kept, under "light_paths*" keys (bdpt, lt and the photon mappers
+// report it alike).
 void reportLightPaths(const EmissionDistribution& emission, IntegratorStats& st);
 
 }  // namespace tb

@@ -50,7 +50,7 @@ std::unique_ptr<EmissionDistribution> imageDrivenEmission(const RenderContext& c
 }
 
 ParamSpec lightPathsParam() {
-    return {"light_paths", "image", "luminaire choice of light subpaths: image (estimated contribution) or power"};
+    return {"light_paths", "image", "luminaire choice of light subpaths (photons): image (estimated contribution to the image) or power"};
 }
 
 EmissionKind lightPathsFrom(const ParamMap& params) { return parseEmissionKind(params.getString("light_paths"), "light_paths"); }

@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "core/lights/direct_light.h"
+#include "core/lights/image_emission.h"
 #include "core/lights/light_cache.h"
 #include "core/scene/bsdf.h"
 #include "core/scene/phase.h"
@@ -57,6 +58,8 @@ public:
         // Gathering reads the global map one event later than the first diffuse vertex.
         globalMaxK_ = N - (cfg_.gather ? 2 : 1);
         if (cfg_.nee) lights_ = std::make_unique<LightSampler>(ctx.scene, cfg_.lightSampler);
+        emission_ = std::make_unique<EmissionDistribution>(ctx.scene);
+        multipleLights_ = ctx.scene.lightCount() > 1;
         if (cfg_.radius == PhotonRadius::Pixel) {
             const size_t n = size_t(ctx.camera.width()) * size_t(ctx.camera.height());
             pixelR2_.assign(n, r1_ * r1_);
@@ -93,11 +96,20 @@ public:
         }
         e += specular_ ? " specular-paths" : " diffuse-only-paths";
         if (lights_) e += lights_->effect();
+        if (multipleLights_) e += std::string(" light-paths(") + emissionName(cfg_.lightPaths) + ")";
         return e;
     }
 
     void beginPass(const RenderContext& ctx, int pass) override {
         const int N = ctx.maxBounces;
+        // The emission estimate runs inside the first pass, so its time counts
+        // (its camera paths choose lights as the photon mapper's NEE does, or by
+        // the tree where it has none).
+        if (pass == 0 && cfg_.lightPaths == EmissionKind::Image && multipleLights_) {
+            std::unique_ptr<LightSampler> tree;
+            if (!lights_) tree = std::make_unique<LightSampler>(ctx.scene, LightSamplerKind::Tree);
+            emission_ = imageDrivenEmission(ctx, lights_ ? *lights_ : *tree, kEmissionPaths, kEmissionPowerFloor);
+        }
         if (cfg_.radius == PhotonRadius::Shrinking) {
             radius_ = float(std::sqrt(shrunkRadius2(r1_, cfg_.alpha, pass)));
             // A 3-D kernel: r^3 shrinks by the factor prod (i + alpha) / (i + 1).
@@ -112,6 +124,7 @@ public:
         s.media = cfg_.media;
         s.majorant = cfg_.majorant;
         s.mark = cfg_.mark;
+        s.emission = emission_->kind() == EmissionKind::Power ? nullptr : emission_.get();
         s.count = globalMaxK_ >= 0 ? cfg_.photons : 0;
         s.stream = stream;
         s.maxStoredBounces = globalMaxK_;
@@ -214,6 +227,7 @@ public:
             if (cfg_.estimator == VolumeEstimator::March) st.numbers["step_m"] = cfg_.step;
         }
         if (lights_) reportLightSampler(*lights_, st);
+        if (emission_ && multipleLights_) reportLightPaths(*emission_, st);
     }
 
     uint64_t memoryEstimate(const RenderContext& ctx) const override {
@@ -470,9 +484,14 @@ private:
         return L;
     }
 
+    // The image-driven emission's camera paths and power floor (bdpt's).
+    static constexpr int kEmissionPaths = 16384;
+    static constexpr float kEmissionPowerFloor = 0.1f;
+
     PhotonMapperConfig cfg_;
     std::unique_ptr<LightSampler> lights_;
-    bool specular_ = true, media_ = false, causticMap_ = false;
+    std::unique_ptr<EmissionDistribution> emission_;
+    bool specular_ = true, media_ = false, causticMap_ = false, multipleLights_ = false;
     float maxRadius_ = 0, r1_ = 0;  // set in prepare
     // Fixed-radius rules set these per pass; for k-nearest maps 0.06 m stays the
     // grid layout's cell that orders their photons (PhotonMap::build), and so their bits.
@@ -535,6 +554,7 @@ void readPhotonCommonParams(const ParamMap& p, PhotonMapperConfig& c) {
         if (!(c.initialRadius >= 0)) throw ParamError(c.name + ": initial_radius must be >= 0");
     }
     if (v.count("light_sampler")) c.lightSampler = lightSamplerFrom(p);
+    if (v.count("light_paths")) c.lightPaths = lightPathsFrom(p);
     try {
         if (v.count("kernel")) c.kernel = parsePhotonKernel(p.getString("kernel"));
         if (v.count("index")) c.index = parsePhotonIndexKind(p.getString("index"));

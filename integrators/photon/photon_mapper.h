@@ -32,6 +32,7 @@
 #include <memory>
 #include <string>
 
+#include "core/lights/emission.h"
 #include "core/lights/light_sampler.h"
 #include "core/photon_map/photon_map.h"
 #include "core/render/integrator.h"
@@ -61,7 +62,7 @@ enum class PhotonRadius : uint8_t {
 enum class VolumeEstimator : uint8_t { Collision, March, Beam };
 
 // Members a ParamSpec holds (k, radii, alpha, kernel, index, light sampler,
-// step, majorant) have no default here: readPhotonCommonParams and the
+// light paths, step, majorant) have no default here: readPhotonCommonParams and the
 // configurations set them from the spec.
 struct PhotonMapperConfig {
     std::string name;
@@ -88,6 +89,9 @@ struct PhotonMapperConfig {
     bool cosineBounce = false;  // the cosine bounce at all (emission MIS; gathering if `gather`)
     bool visualize = false;   // layer "photons": the global map's flux density at the vertex
     LightSamplerKind lightSampler{};
+    // Which luminaires the photons leave (light_paths): by power or by the
+    // image-driven estimate, made once in the first pass.
+    EmissionKind lightPaths{};
     // Media.
     VolumeEstimator estimator = VolumeEstimator::Collision;
     float step = 0;           // ray-marching step in m
@@ -105,7 +109,7 @@ ParamSpec photonMaxRadiusParam();
 ParamSpec photonAlphaParam();          // the shrinking radius rule's alpha
 ParamSpec photonInitialRadiusParam();  // and its r_1
 // Reads the shared keys the integrator's spec has (k, max_radius, alpha,
-// initial_radius, kernel, index, visualize, light_sampler) into `c`; a bad value is a ParamError
+// initial_radius, kernel, index, visualize, light_sampler, light_paths) into `c`; a bad value is a ParamError
 // naming the integrator (c.name).
 void readPhotonCommonParams(const ParamMap& p, PhotonMapperConfig& c);
 

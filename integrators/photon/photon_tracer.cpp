@@ -73,7 +73,7 @@ void tracePhoton(const RenderContext& ctx, const PhotonTraceSettings& s, int64_t
     Rng rng(ctx.seed, s.stream, uint64_t(i));
     const float uL = rng.uniform(), u0 = rng.uniform(), u1 = rng.uniform();
     const float u2 = rng.uniform(), u3 = rng.uniform();
-    const EmittedRay e = sampleEmittedRay(scene, nullptr, uL, {u0, u1}, {u2, u3});
+    const EmittedRay e = sampleEmittedRay(scene, s.emission, uL, {u0, u1}, {u2, u3});
     if (e.lp.pdfA <= 0 || e.cosTheta <= 0) return;  // (cosTheta > 0 always from an Rng: the light subpaths' rule)
     // Flux Le pi / pdfA per photon, over n photons.
     const float power = float(e.weight<double>() / double(s.count));

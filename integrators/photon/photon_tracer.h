@@ -1,7 +1,10 @@
 // Photon tracing (Jensen 2001, ch. 5; through media, Jensen and Christensen
-// 1998): photons leave the luminaires chosen by power, at a uniform point, in
-// a cosine-distributed direction, each carrying flux Phi = Le pi / pdfA / n
-// (all equal: the stored first-hit flux sums to the total power sum pi A Le).
+// 1998): photons leave the luminaires chosen by power or by an
+// EmissionDistribution (core/lights/emission.h: light_paths=image), at a
+// uniform point, in a cosine-distributed direction, each carrying flux
+// Phi = Le pi / pdfA / n with pdfA the choice's (by power all equal, and the
+// stored first-hit flux sums to the total power sum pi A Le; by image its
+// expectation does).
 //   - At a non-delta surface a photon is stored in the surface map (by the
 //     settings' store rule), then scatters by the BSDF (importance transport)
 //     and survives Russian roulette with probability min(1, weight), so its
@@ -29,6 +32,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "core/lights/emission.h"
 #include "core/photon_map/photon_map.h"
 #include "core/render/integrator.h"
 #include "core/scene/medium.h"
@@ -61,6 +65,7 @@ struct PhotonTraceSettings {
     PhotonMark mark = PhotonMark::SpecularChain;
     bool storeVolume = false;   // volume photons at medium collisions (media only)
     MajorantMode majorant = MajorantMode::Grid;
+    const EmissionDistribution* emission = nullptr;  // the luminaire choice (null: by power)
 };
 
 struct PhotonTraceResult {

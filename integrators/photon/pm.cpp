@@ -1,5 +1,6 @@
 #include "integrators/photon/pm.h"
 
+#include "core/lights/image_emission.h"
 #include "integrators/photon/photon_mapper.h"
 
 namespace tb {
@@ -13,7 +14,8 @@ std::vector<ParamSpec> photonMapperParams() {
             {"gather", "true", "final gathering (false: read the global map at the first diffuse hit)"},
             photonVisualizeParam(),
             photonIndexParam(),
-            lightSamplerParam()};
+            lightSamplerParam(),
+            lightPathsParam()};
 }
 
 std::unique_ptr<Integrator> makePhotonMapper(const ParamMap& p) {

@@ -1,5 +1,6 @@
 #include "integrators/photon/ppm.h"
 
+#include "core/lights/image_emission.h"
 #include "integrators/photon/photon_mapper.h"
 
 namespace tb {
@@ -21,7 +22,8 @@ std::vector<ParamSpec> progressivePhotonMapperParams() {
             // The grid: the same image bits as the trees, about 2x the speed (its
             // build is a counting sort, a k-d tree's per pass is most of ppm's time).
             photonIndexParam("grid"),
-            lightSamplerParam()};
+            lightSamplerParam(),
+            lightPathsParam()};
 }
 
 std::unique_ptr<Integrator> makeProgressivePhotonMapper(const ParamMap& p) {

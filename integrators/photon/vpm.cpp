@@ -1,5 +1,6 @@
 #include "integrators/photon/vpm.h"
 
+#include "core/lights/image_emission.h"
 #include "integrators/photon/photon_mapper.h"
 
 namespace tb {
@@ -20,7 +21,8 @@ std::vector<ParamSpec> volumetricPhotonMapperParams() {
              "within the radius of the camera ray, weighted by transmittance; radius=shrinking)"},
             {"step", "0.05", "ray-marching step in m (estimator=march)"},
             {"majorant", "grid", "majorant for delta/ratio tracking: grid or global"},
-            lightSamplerParam()};
+            lightSamplerParam(),
+            lightPathsParam()};
 }
 
 std::unique_ptr<Integrator> makeVolumetricPhotonMapper(const ParamMap& p) {
