@@ -1,13 +1,38 @@
 // Where light subpaths and photons start: the image-driven luminaire choice
-// (`light_paths=image`) of bdpt and lt. A short first pass of camera paths
-// estimates each luminaire's contribution to the image,
+// (`light_paths=image`) of bdpt, lt and the photon mappers (pm, ppm, vpm). A
+// short first pass of camera paths estimates each luminaire's contribution to
+// the image,
 //   C_l = sum over the pass of beta f |cos theta_i| cos theta_L Le / (d^2 pdfA)
 // for the light points that next-event estimation through `nee` chooses and
-// finds unoccluded, and core/lights/emission.h turns C into a pmf with a
-// power floor. The estimate only shapes a distribution (every luminaire
-// keeps probability >= floor x its power share), so it is accumulated in
-// double and needs no MIS. Deterministic: path k draws from
-// Rng(seed, 0x1ED5, k).
+// finds unoccluded, at every vertex of paths of up to --max-bounces events,
+// and core/lights/emission.h turns C into a pmf with a power floor. The
+// estimate only shapes a distribution (every luminaire keeps probability >=
+// floor x its power share, and the particle's weight divides by that pmf), so
+// it is accumulated in double and needs no MIS. Deterministic: path k draws
+// from Rng(seed, 0x1ED5, k). (Peter and Pietrek 1998, importance-driven
+// photon emission, reduced to one number per luminaire.)
+//
+// What C_l measures, for photons: luminaire l's share of the image's light-
+// sampled radiance, direct and indirect; a luminaire in an unseen room that
+// lights a seen room through a doorway counts, through the camera paths that
+// reach its room or see it from the doorway. What it misses: (1) that the
+// photon mappers take direct light at the visible point by light sampling, so
+// their photons carry the indirect part, while C_l weighs direct light too (a
+// luminaire that lights the view mostly through a doorway is under-weighted
+// against the view's own); (2) light that reaches the view only through
+// mirrors or glass (no next-event estimation there: such a luminaire gets its
+// floor); (3) luminaires the pass never reaches (their floor). None of these
+// biases the image, they only cost variance.
+// Only luminaires are chosen: the point stays uniform and the direction
+// cosine-distributed, so a luminaire whose reach the camera sees only in part
+// still spends photons on the part it does not see. In the seed scenes each
+// fixture lights one room that the view covers, or one bounce from the view
+// covers, nearly whole, while the luminaire choice is where the factor of 100
+// rooms lies. The next step would be directions (or cells of a large
+// luminaire) chosen by importance from the same pass: a per-luminaire table
+// over (cos theta, phi) of the camera paths' light samples, with the same
+// floor, the weight dividing by pdfA pdfW (Peter and Pietrek's importance map;
+// Hachisuka and Jensen 2011 adapt photon paths to the visible ones instead).
 #pragma once
 
 #include <memory>

@@ -11,7 +11,9 @@
 // Per pass: a global (surface) map of `photons`, and where the configuration
 // and the scene call for them a caustic map (L S+ D, scenes with mirrors or
 // glass) and a volume map (scenes with media); then one camera sample per
-// pixel. At the first diffuse vertex x, in this order:
+// pixel. Every map's photons leave luminaires chosen by power or, with
+// light_paths=image (the default), by their estimated contribution to the
+// image (core/lights/image_emission.h), estimated once in the first pass. At the first diffuse vertex x, in this order:
 //   direct light   light sampling with MIS (core/lights/direct_light.h);
 //                  with media, the cosine sample's emission joins it, both
 //                  with transmittance
