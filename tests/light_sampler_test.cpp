@@ -485,14 +485,16 @@ TEST(OneLight, EveryChoiceIsBitIdentical) {
     }
 }
 
-// Counter-based randomness survives the tree, the emission pass and the
-// spatial cache's cells (built by whichever thread gets there first).
+// Counter-based randomness survives the tree, the emission pass (bdpt's,
+// lt's and the photon mappers') and the spatial cache's cells (built by
+// whichever thread gets there first).
 TEST(LightChoiceDeterminism, BitIdenticalAcrossThreadCounts) {
     const auto scene = tbtest::loadScene("scene8.geom");
     for (const Config& c : {Config{"pt", {"light_sampler=tree"}}, Config{"bdpt", {"light_paths=image"}}, Config{"lt", {"light_paths=image"}},
                             Config{"pt", {"light_sampler=spatial"}}, Config{"bdpt", {"light_sampler=spatial"}},
-                            Config{"pm", {"light_sampler=spatial", "photons=2000"}},
-                            Config{"vpm", {"light_sampler=spatial", "photons=2000"}}}) {
+                            Config{"pm", {"light_sampler=spatial", "light_paths=image", "photons=2000"}},
+                            Config{"ppm", {"light_paths=image", "photons_per_pass=2000"}},
+                            Config{"vpm", {"light_sampler=spatial", "light_paths=image", "photons=2000"}}}) {
         std::vector<float> first;
         for (int threads : {1, 2}) {
             RenderSpec rs;
