@@ -674,6 +674,28 @@ TEST(ImageEmission, KeepsTheFloorAndEmitsEachLuminairesPower) {
     check(t1, t2, scene->totalLightPower(), 4, "total power");
 }
 
+// The photon mappers' target counts only the light sampled beyond the
+// visible point: with one level of reflection there is none, so the
+// distribution stays power, while the light subpaths' target sees the
+// direct light (scene10, 4096 paths, seed 1).
+TEST(ImageEmission, IndirectTargetCountsOnlyLightBeyondTheVisiblePoint) {
+    const auto scene = tbtest::loadScene("scene10.geom");
+    const tb::Camera camera(tb::CameraParams{}, 64, 48);
+    const tb::LightSampler tree(*scene, tb::LightSamplerKind::Tree);
+    for (int N : {1, 5}) {
+        const tb::RenderContext ctx{*scene, camera, N, {}, 1};
+        const auto all = tb::imageDrivenEmission(ctx, tree, 4096, 0.1f, tb::ImageTarget::AllLight);
+        const auto indirect = tb::imageDrivenEmission(ctx, tree, 4096, 0.1f, tb::ImageTarget::IndirectLight);
+        EXPECT_EQ(all->kind(), tb::EmissionKind::Image) << N;
+        EXPECT_EQ(indirect->kind(), N == 1 ? tb::EmissionKind::Power : tb::EmissionKind::Image) << N;
+        if (N == 1) continue;
+        int differ = 0;
+        for (int l = 0; l < scene->lightCount(); ++l) differ += all->pmf(l) != indirect->pmf(l);
+        EXPECT_GT(differ, 0) << "the target changed nothing";
+        EXPECT_LE(indirect->lightsHolding(0.8), 10);
+    }
+}
+
 // Each family that has light_paths keeps the floor through its own
 // constants: in the statistics of a one-pass render of scene10 with
 // light_paths=image, every luminaire's probability is >= 0.1 x its power share,

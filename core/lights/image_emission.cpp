@@ -9,6 +9,11 @@ namespace tb {
 
 std::unique_ptr<EmissionDistribution> imageDrivenEmission(const RenderContext& ctx, const LightSampler& nee, int paths,
                                                           float powerFloor) {
+    return imageDrivenEmission(ctx, nee, paths, powerFloor, ImageTarget::AllLight);
+}
+
+std::unique_ptr<EmissionDistribution> imageDrivenEmission(const RenderContext& ctx, const LightSampler& nee, int paths,
+                                                          float powerFloor, ImageTarget target) {
     const Scene& scene = ctx.scene;
     const int n = scene.lightCount();
     if (n <= 1) return std::make_unique<EmissionDistribution>(scene);  // nothing to choose: bit-identical to power
@@ -19,13 +24,14 @@ std::unique_ptr<EmissionDistribution> imageDrivenEmission(const RenderContext& c
         Rng rng(ctx.seed, 0x1ED5, uint64_t(k));
         Ray ray = ctx.camera.generateRay(rng.uniform() * float(W), rng.uniform() * float(H));
         float beta = 1;
+        bool pastVisiblePoint = target == ImageTarget::AllLight;  // IndirectLight: after the first non-delta vertex
         for (int depth = 0; depth < ctx.maxBounces; ++depth) {
             const auto hit = scene.intersect(ray);
             if (!hit) break;
             const Material& m = scene.material(hit->prim);
             const Vec3 wo = -ray.d;
             const float uLight = rng.uniform(), ul0 = rng.uniform(), ul1 = rng.uniform();
-            if (!m.isDelta()) {
+            if (!m.isDelta() && pastVisiblePoint) {
                 const LightPoint lp = nee.sampleLightPoint(hit->p, hit->ng, uLight, {ul0, ul1});
                 if (lp.pdfA > 0) {
                     const Vec3 d = lp.p - hit->p;
@@ -38,6 +44,7 @@ std::unique_ptr<EmissionDistribution> imageDrivenEmission(const RenderContext& c
                             double(beta) * f * std::fabs(dot(hit->ng, wi)) * cosL * lp.Le / (dist2 * lp.pdfA);
                 }
             }
+            pastVisiblePoint = pastVisiblePoint || !m.isDelta();
             const float uLobe = rng.uniform(), u0 = rng.uniform(), u1 = rng.uniform();
             const auto bs = bsdfSample(m, hit->ng, wo, uLobe, {u0, u1}, TransportMode::Radiance);
             if (!bs || bs->weight <= 0) break;

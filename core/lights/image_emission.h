@@ -13,15 +13,18 @@
 // photon emission, reduced to one number per luminaire.)
 //
 // What C_l measures, for photons: luminaire l's share of the image's light-
-// sampled radiance, direct and indirect; a luminaire in an unseen room that
-// lights a seen room through a doorway counts, through the camera paths that
-// reach its room or see it from the doorway. What it misses: (1) that the
-// photon mappers take direct light at the visible point by light sampling, so
-// their photons carry the indirect part, while C_l weighs direct light too (a
-// luminaire that lights the view mostly through a doorway is under-weighted
-// against the view's own); (2) light that reaches the view only through
-// mirrors or glass (no next-event estimation there: such a luminaire gets its
-// floor); (3) luminaires the pass never reaches (their floor). None of these
+// sampled radiance; a luminaire in an unseen room that lights a seen room
+// through a doorway counts, through the camera paths that reach its room or
+// see it from the doorway. The photon mappers with light sampling at the
+// visible point count only the light sampled beyond it (ImageTarget::
+// IndirectLight), which is what their photons carry: counting direct light
+// too under-weighs a luminaire that lights the view only through a doorway
+// against the view's own (ppm on scenes 9 and 10: about 1.2x in relMSE at
+// equal time, one rough measurement); ppm with estimate=photons counts all.
+// What it misses: (1) light that reaches the view only through mirrors or
+// glass (no light sampling there: such a luminaire gets its floor); (2)
+// luminaires the pass never reaches (their floor); (3) that a photon's
+// value is its variance reduction, not its share of the mean. None of these
 // biases the image, they only cost variance.
 // Only luminaires are chosen: the point stays uniform and the direction
 // cosine-distributed, so a luminaire whose reach the camera sees only in part
@@ -44,7 +47,17 @@
 
 namespace tb {
 
+// Which light C_l counts: all that the camera paths' light samples find
+// (light subpaths, which carry direct light too), or only the light sampled
+// after the first non-delta vertex, the visible point (photon mappers that
+// take the visible point's direct light by light sampling: their photons
+// carry the rest). The camera paths and their numbers are the same for both.
+enum class ImageTarget : uint8_t { AllLight, IndirectLight };
+
 // By image from `paths` camera paths; one-light scenes get power (nothing to choose).
+std::unique_ptr<EmissionDistribution> imageDrivenEmission(const RenderContext& ctx, const LightSampler& nee, int paths,
+                                                          float powerFloor, ImageTarget target);
+// The same with ImageTarget::AllLight (bdpt, lt).
 std::unique_ptr<EmissionDistribution> imageDrivenEmission(const RenderContext& ctx, const LightSampler& nee, int paths,
                                                           float powerFloor);
 

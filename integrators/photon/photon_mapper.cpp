@@ -102,13 +102,16 @@ public:
 
     void beginPass(const RenderContext& ctx, int pass) override {
         const int N = ctx.maxBounces;
-        // The emission estimate runs inside the first pass, so its time counts
-        // (its camera paths choose lights as the photon mapper's NEE does, or by
-        // the tree where it has none).
+        // The emission estimate runs inside the first pass, so its time counts.
+        // Its camera paths choose lights as the photon mapper's light sampling
+        // does, and count the light the photons carry: beyond the visible point
+        // where light sampling takes the direct light there, all of it where it
+        // does not (ppm estimate=photons: by the tree).
         if (pass == 0 && cfg_.lightPaths == EmissionKind::Image && multipleLights_) {
             std::unique_ptr<LightSampler> tree;
             if (!lights_) tree = std::make_unique<LightSampler>(ctx.scene, LightSamplerKind::Tree);
-            emission_ = imageDrivenEmission(ctx, lights_ ? *lights_ : *tree, kEmissionPaths, kEmissionPowerFloor);
+            emission_ = imageDrivenEmission(ctx, lights_ ? *lights_ : *tree, kEmissionPaths, kEmissionPowerFloor,
+                                            cfg_.nee ? ImageTarget::IndirectLight : ImageTarget::AllLight);
         }
         if (cfg_.radius == PhotonRadius::Shrinking) {
             radius_ = float(std::sqrt(shrunkRadius2(r1_, cfg_.alpha, pass)));
