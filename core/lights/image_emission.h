@@ -19,7 +19,7 @@
 // visible point count only the light sampled beyond it (ImageTarget::
 // IndirectLight), which is what their photons carry: counting direct light
 // too under-weighs a luminaire that lights the view only through a doorway
-// against the view's own (ppm on scenes 9 and 10: about 1.2x in relMSE at
+// against the view's own (ppm on scenes 9 and 10: 1.1-1.2x in relMSE at
 // equal time, one rough measurement); ppm with estimate=photons counts all.
 // What it misses: (1) light that reaches the view only through mirrors or
 // glass (no light sampling there: such a luminaire gets its floor); (2)
