@@ -23,7 +23,7 @@ struct Capabilities {
 //   light_choice  which luminaire next-event estimation (and bdpt's s = 1)
 //                 samples: `light_sampler` (core/lights/light_sampler.h)
 //   light_paths   which luminaire a light subpath or photon starts from:
-//                 `light_paths` (integrators/bidirectional/light_paths.h)
+//                 `light_paths` (core/lights/image_emission.h)
 //   sampler       the numbers of each pixel sample: --sampler
 //   mis           the weights of techniques that can make the same path
 //   media         participating media (Capabilities::media)

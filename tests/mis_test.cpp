@@ -14,7 +14,7 @@
 #include "core/lights/emission.h"
 #include "core/lights/light_sampler.h"
 #include "integrators/bidirectional/emission_mis.h"
-#include "integrators/bidirectional/light_paths.h"
+#include "core/lights/image_emission.h"
 #include "integrators/bidirectional/merge_choice.h"
 #include "integrators/bidirectional/subpath.h"
 #include "integrators/bidirectional/variance_mis.h"
@@ -594,7 +594,7 @@ TEST(VcmMisWeights, GlassSphereScene5) { checkVcmWeights(*tbtest::loadScene("sce
 TEST(VcmMisWeights, GlassAndMirrorRoom) { checkVcmWeights(*tbtest::loadScene(glassMirrorRoom(), true), true, 7, 300); }
 // vcm's light parts (vcm_mis.h): strategy s = 1 chooses its luminaire point by
 // the spatial light sampler at x_1, every other strategy and merge takes x_0
-// from light subpaths started by the image-driven emission (light_paths.h),
+// from light subpaths started by the image-driven emission (core/lights/image_emission.h),
 // on scene8's four lights and scene10's hundred.
 TEST(VcmMisWeights, LightSamplerAndImageEmissionScene8) {
     const auto scene = tbtest::loadScene("scene8.geom");

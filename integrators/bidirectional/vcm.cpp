@@ -14,7 +14,7 @@
 #include "core/lights/light_sampler.h"
 #include "core/photon_map/photon_map.h"
 #include "integrators/bidirectional/emission_mis.h"
-#include "integrators/bidirectional/light_paths.h"
+#include "core/lights/image_emission.h"
 #include "integrators/bidirectional/merge_choice.h"
 #include "integrators/bidirectional/subpath.h"
 #include "integrators/bidirectional/variance_mis.h"
