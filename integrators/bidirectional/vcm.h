@@ -39,7 +39,7 @@
 // Where vcm merges (merge_choice; merge_choice.h): by default (moments) per
 // 16 x 16 block, from moments measured in passes 8-15 with every block
 // merging: a block merges iff its relative variance times a counted cost
-// beats the connections' alone (results/vcm_merge_choice: on the diffuse
+// beats the connections' alone (results/parts_defaults: on the diffuse
 // rooms no block merges, on scene5 those around the sphere do); always
 // merges everywhere, checker in a fixed pattern (for tests). A path's weights take eta
 // from the pixel its film point lies in: the camera pixel for t >= 2
