@@ -63,4 +63,5 @@ set_tests_properties(python_example PROPERTIES TIMEOUT 120 ENVIRONMENT "TESTBED_
 
 # The longest tests first (ctest starts the highest COST first), so that on
 # two cores they overlap the many short ones instead of ending the run alone.
-set_tests_properties(fuzz_smoke extra_integrator harness PROPERTIES COST 1000)
+set_tests_properties(fuzz_smoke extra_integrator harness slurm PROPERTIES COST 1000)
+set_tests_properties(atlas_page cli atlas_quick PROPERTIES COST 500)
