@@ -148,14 +148,7 @@ public:
                     if (pt.delta) continue;
                     const LightPoint lp = lights_->sampleLightPoint(pt.p, pt.ng, uL, u);
                     if (!(lp.pdfA > 0)) continue;
-                    PathVertex& l = light1.v[0];
-                    l = PathVertex{};
-                    l.type = PathVertex::Type::Light;
-                    l.p = lp.p, l.ng = lp.ng, l.prim = lp.prim;
-                    l.beta = lp.Le / lp.pdfA;
-                    l.pdfFwd = emission_->pdfA(lp.prim);  // pL[0] of the other strategies
-                    l.material = &ctx.scene.material(lp.prim);
-                    light1.size = 1;
+                    lightVertexFromSampler(ctx, lp, emission_->pdfA(lp.prim), light1);
                     lightPath = &light1;
                     s1PdfA = lp.pdfA;
                 }

@@ -224,6 +224,18 @@ float connectContribution(const RenderContext& ctx, const Subpath& light, int s,
     return value;
 }
 
+void lightVertexFromSampler(const RenderContext& ctx, const LightPoint& lp, float emissionPdfA, Subpath& out) {
+    PathVertex& l = out.v[0];
+    l = PathVertex{};
+    l.type = PathVertex::Type::Light;
+    l.p = lp.p, l.ng = lp.ng, l.prim = lp.prim;
+    l.beta = lp.Le / lp.pdfA;
+    l.pdfFwd = emissionPdfA;
+    l.pdfS1 = lp.pdfA;
+    l.material = &ctx.scene.material(lp.prim);
+    out.size = 1;
+}
+
 CameraSplat connectToCamera(const RenderContext& ctx, const Subpath& light, int s) {
     const PathVertex& qs = light.v[s - 1];
     if (qs.delta) return {};

@@ -88,6 +88,12 @@ bool strategyValid(const PathDensities& d, int i);
 // validity. Includes the visibility test for s >= 1.
 float connectContribution(const RenderContext& ctx, const Subpath& light, int s, const Subpath& camera, int t);
 
+// Strategy s = 1 with a luminaire point of its own, `lp`, chosen by a light
+// sampler at the camera vertex (bdpt and vcm with light_sampler): `out`
+// becomes that one vertex, beta = Le / pdfA, pdfS1 = lp.pdfA (strategy 1's
+// density) and pdfFwd = emissionPdfA (pL[0] of the other strategies).
+void lightVertexFromSampler(const RenderContext& ctx, const LightPoint& lp, float emissionPdfA, Subpath& out);
+
 // Strategy (s >= 1, t = 1): light vertex s-1 seen by the camera.
 struct CameraSplat {
     float x = 0, y = 0, value = 0;

@@ -316,15 +316,7 @@ public:
                             const Vec2 u = sampler.get2D(dims::camera(t - 2, dims::kLightPoint));
                             const LightPoint lp = lights_->sampleLightPoint(pv.p, pv.ng, uL, u);
                             if (!(lp.pdfA > 0)) continue;
-                            PathVertex& l = light1.v[0];
-                            l = PathVertex{};
-                            l.type = PathVertex::Type::Light;
-                            l.p = lp.p, l.ng = lp.ng, l.prim = lp.prim;
-                            l.beta = lp.Le / lp.pdfA;
-                            l.pdfFwd = lightPaths_->pdfA(lp.prim);  // pL[0] of the other strategies
-                            l.pdfS1 = lp.pdfA;
-                            l.material = &ctx.scene.material(lp.prim);
-                            light1.size = 1;
+                            lightVertexFromSampler(ctx, lp, lightPaths_->pdfA(lp.prim), light1);
                             lightPath = &light1;
                         }
                         const float value = connectContribution(ctx, *lightPath, s, camera, t);
