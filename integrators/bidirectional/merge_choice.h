@@ -49,7 +49,9 @@
 // merge=first (vcm's default) every other merge lies behind delta vertices
 // only, whose camera prefix has cam = min(p_0 A, 1) times min(p A, 1) = 1 per
 // delta vertex, ~1 with their pixel-footprint radius, so c ~ 1: it would
-// change (almost) nothing here, and it is not implemented.
+// change almost nothing with merge=first. It is not implemented: merge=all
+// (where merges behind diffuse vertices are correlated across pixels) is
+// where it would be measured first.
 //
 // Modes: always (every block merges: vcm as before), moments (the choice
 // above), checker (blocks merge in a fixed checkerboard from the first pass:
