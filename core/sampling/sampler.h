@@ -159,13 +159,29 @@ uint32_t permute(uint32_t i, uint32_t n, uint32_t p);
 constexpr float toUnit(uint32_t x) { return float(x >> 8) * 0x1p-24f; }
 }  // namespace lowdisc
 
+// Numbers served from outside the layout's generators: a Markov chain's
+// state in primary sample space (integrators/mcmc/primary_samples.h). A
+// Sampler built on a source asks it for every 1-D and 2-D draw (a 1-D draw is
+// the first coordinate of its dimension's 2-D value); rng() stays the
+// Sampler's own, for unbounded draws.
+class SampleSource {
+public:
+    virtual Vec2 get2D(int dim) = 0;
+
+protected:
+    ~SampleSource() = default;
+};
+
 class Sampler {
 public:
     // plannedCount: samples per pixel the run plans (stratified needs it; <= 0: unknown).
     Sampler(SamplerKind kind, uint64_t seed, uint64_t pixel, uint64_t index, int64_t plannedCount = 0);
+    // Draws from `source`; rng() is `rng` (polar draws are served as they come, as for independent).
+    Sampler(SampleSource& source, Rng rng) : kind_(SamplerKind::Independent), index_(0), reversedIndex_(0), pixelKey_(0), rng_(rng), source_(&source) {}
 
     SamplerKind kind() const { return kind_; }
     float get1D(int dim) {
+        if (source_) [[unlikely]] return source_->get2D(dim).x;
         switch (kind_) {
             case SamplerKind::Independent: return rng_.uniform();
             case SamplerKind::Sobol: return dim < dims::kTableSize ? sobol1D(dim) : rng_.uniform();
@@ -174,6 +190,7 @@ public:
         return rng_.uniform();
     }
     Vec2 get2D(int dim) {
+        if (source_) [[unlikely]] return source_->get2D(dim);
         switch (kind_) {
             case SamplerKind::Independent: break;
             case SamplerKind::Sobol:
@@ -239,6 +256,7 @@ private:
     lowdisc::SobolKeys sobolKeys_{};
     int sobolBase_[2] = {-1, -1};
     lowdisc::SobolBlock sobol_[2];
+    SampleSource* source_ = nullptr;
 };
 
 }  // namespace tb

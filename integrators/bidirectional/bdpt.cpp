@@ -15,7 +15,7 @@ namespace tb {
 
 namespace {
 
-class Bdpt final : public Integrator {
+class Bdpt final : public BdptStrategies {
 public:
     explicit Bdpt(const ParamMap& p)
         : strategies_(p.getBool("strategies")), strategiesMax_(p.getInt("strategies_max")),
@@ -118,8 +118,7 @@ public:
     }
 
     float sample(const RenderContext& ctx, int px, int py, Sampler& sampler, SampleSink& sink) const override {
-        thread_local Subpath camera, light, light1;
-        thread_local PathDensities dens;
+        thread_local Subpath camera, light;
         const int maxVertices = ctx.maxBounces + 2;
         const Vec2 uf = sampler.get2D(dims::kFilm);
         const float cx = float(px) + uf.x, cy = float(py) + uf.y;  // raster point of every t >= 2 path
@@ -137,70 +136,109 @@ public:
                 const int n = s + t;
                 if (n < 2 || n > maxVertices) continue;
                 if (s == 0 && t == 1) continue;
-                if (s == 0 && !camera.v[t - 1].material->isEmissive()) continue;
-                const Subpath* lightPath = &light;
-                if (resample_ && s == 1 && t >= 2) {
-                    // s = 1 with its own light point, chosen by the light sampler at the camera vertex.
-                    // At camera vertex t - 1, bounce t - 2: pt's next-event slots.
-                    const float uL = sampler.get1D(dims::camera(t - 2, dims::kLightChoice));
-                    const Vec2 u = sampler.get2D(dims::camera(t - 2, dims::kLightPoint));
-                    const PathVertex& pt = camera.v[t - 1];
-                    if (pt.delta) continue;
-                    const LightPoint lp = lights_->sampleLightPoint(pt.p, pt.ng, uL, u);
-                    if (!(lp.pdfA > 0)) continue;
-                    lightVertexFromSampler(ctx, lp, emission_->pdfA(lp.prim), light1);
-                    lightPath = &light1;
-                    s1PdfA = lp.pdfA;
-                }
+                const Connection c = connect(ctx, sampler, camera, light, lightPathS1, s1PdfA, s, t, px, py, cx, cy);
+                if (c.value <= 0) continue;
                 if (t == 1) {
-                    // pbrt's choice: the (1, 1) connection is not even traced.
-                    if (n == 2 && emissionMode_ == EmissionMode::Camera && !strategies_) continue;
-                    // Nor where the footprint model gives it weight 0 (kappa = inf).
-                    if (n == 2 && emissionMode_ == EmissionMode::Footprint && !strategies_ && footprint_.cameraOnlyAt(ctx.camera, light.v[0].p))
-                        continue;
-                    const CameraSplat c = connectToCamera(ctx, light, s);
-                    if (c.value <= 0) continue;
-                    float w;
-                    if (n == 2) {
-                        w = twoVertexMis(ctx, light, s, camera, c.x, c.y, dens);
-                    } else {
-                        connectionDensities(ctx, light, s, camera, t, dens);
-                        if (resample_) vertex0Densities(light, s, camera, t, lightPathS1, dens);
-                        // t = 1 keeps c = 1 (variance_mis.h): nothing to measure
-                        w = misWeight(dens, s, exponent_, vmis_ ? variance_.scales(c.x, c.y, n) : nullptr);
-                    }
-                    sink.splat(0, c.x, c.y, w * c.value);
+                    sink.splat(0, c.x, c.y, c.w * c.value);
                     if (strategies_ && n <= strategiesMax_) {
-                        sink.splat(layerIndex_[n][s], c.x, c.y, w * c.value);
+                        sink.splat(layerIndex_[n][s], c.x, c.y, c.w * c.value);
                         sink.splat(layerIndex_[n][s] + 1, c.x, c.y, c.value);
                     }
                     continue;
                 }
-                const float value = connectContribution(ctx, *lightPath, s, camera, t);
-                if (value <= 0) continue;
-                float w;
-                if (n == 2) {
-                    w = twoVertexMis(ctx, light, s, camera, float(px) + 0.5f, float(py) + 0.5f, dens);
-                } else {
-                    connectionDensities(ctx, *lightPath, s, camera, t, dens);
-                    if (resample_) vertex0Densities(*lightPath, s, camera, t, s == 1 ? s1PdfA : lightPathS1, dens);
-                    w = misWeight(dens, s, exponent_, vmis_ ? variance_.scales(cx, cy, n) : nullptr);
-                    if (collect) {
-                        const int64_t k = variance_.slot(cx, cy, n, s, 0);
-                        if (k >= 0) sink.statMoments(uint32_t(k), value);
-                    }
+                if (collect && n > 2) {
+                    const int64_t k = variance_.slot(cx, cy, n, s, 0);
+                    if (k >= 0) sink.statMoments(uint32_t(k), c.value);
                 }
-                L += w * value;
+                L += c.w * c.value;
                 if (strategies_ && n <= strategiesMax_) {
-                    sink.addPixel(layerIndex_[n][s], w * value);
-                    sink.addPixel(layerIndex_[n][s] + 1, value);
+                    sink.addPixel(layerIndex_[n][s], c.w * c.value);
+                    sink.addPixel(layerIndex_[n][s] + 1, c.value);
                 }
             }
         }
         return L;
     }
 
+    // One strategy of bdpt for multiplexed MLT: subpaths of exactly t camera
+    // and s light vertices from `sampler`, the path's MIS-weighted value.
+    StrategySample strategy(const RenderContext& ctx, Sampler& sampler, float cx, float cy, int s, int t) const override {
+        thread_local Subpath camera, light;
+        cameraSubpath(ctx, cx, cy, sampler, t, specular_, camera);
+        if (camera.size < t) return {};
+        // s = 1 from the light sampler (t >= 2) needs no light subpath.
+        const bool ownS1 = resample_ && s == 1 && t >= 2;
+        light.size = 0;
+        if (s > 0 && !ownS1) lightSubpath(ctx, sampler, s, specular_, light,
+                                          emission_->kind() == EmissionKind::Power ? nullptr : emission_.get());
+        if (light.size < s && !ownS1) return {};
+        const float lightPathS1 =
+            resample_ && light.size >= 2 ? lights_->pdfA(light.v[1].p, light.v[1].ng, light.v[0].prim) : -1.0f;
+        float s1PdfA = -1;
+        const int px = std::min(int(cx), ctx.camera.width() - 1), py = std::min(int(cy), ctx.camera.height() - 1);
+        const Connection c = connect(ctx, sampler, camera, light, lightPathS1, s1PdfA, s, t, px, py, cx, cy);
+        if (!(c.value > 0)) return {};
+        return {c.w * c.value, c.x, c.y};
+    }
+
 private:
+    // Strategy (s, t) of the current subpaths: its unweighted value, its MIS
+    // weight and the raster point it belongs to (t = 1: where it splats).
+    struct Connection {
+        float value = 0, w = 0, x = 0, y = 0;
+    };
+    Connection connect(const RenderContext& ctx, Sampler& sampler, const Subpath& camera, const Subpath& light,
+                       float lightPathS1, float& s1PdfA, int s, int t, int px, int py, float cx, float cy) const {
+        thread_local Subpath light1;
+        thread_local PathDensities dens;
+        const int n = s + t;
+        if (s == 0 && !camera.v[t - 1].material->isEmissive()) return {};
+        const Subpath* lightPath = &light;
+        if (resample_ && s == 1 && t >= 2) {
+            // s = 1 with its own light point, chosen by the light sampler at the camera vertex.
+            // At camera vertex t - 1, bounce t - 2: pt's next-event slots.
+            const float uL = sampler.get1D(dims::camera(t - 2, dims::kLightChoice));
+            const Vec2 u = sampler.get2D(dims::camera(t - 2, dims::kLightPoint));
+            const PathVertex& pt = camera.v[t - 1];
+            if (pt.delta) return {};
+            const LightPoint lp = lights_->sampleLightPoint(pt.p, pt.ng, uL, u);
+            if (!(lp.pdfA > 0)) return {};
+            lightVertexFromSampler(ctx, lp, emission_->pdfA(lp.prim), light1);
+            lightPath = &light1;
+            s1PdfA = lp.pdfA;
+        }
+        if (t == 1) {
+            // pbrt's choice: the (1, 1) connection is not even traced.
+            if (n == 2 && emissionMode_ == EmissionMode::Camera && !strategies_) return {};
+            // Nor where the footprint model gives it weight 0 (kappa = inf).
+            if (n == 2 && emissionMode_ == EmissionMode::Footprint && !strategies_ && footprint_.cameraOnlyAt(ctx.camera, light.v[0].p))
+                return {};
+            const CameraSplat c = connectToCamera(ctx, light, s);
+            if (c.value <= 0) return {};
+            float w;
+            if (n == 2) {
+                w = twoVertexMis(ctx, light, s, camera, c.x, c.y, dens);
+            } else {
+                connectionDensities(ctx, light, s, camera, t, dens);
+                if (resample_) vertex0Densities(light, s, camera, t, lightPathS1, dens);
+                // t = 1 keeps c = 1 (variance_mis.h): nothing to measure
+                w = misWeight(dens, s, exponent_, vmis_ ? variance_.scales(c.x, c.y, n) : nullptr);
+            }
+            return {c.value, w, c.x, c.y};
+        }
+        const float value = connectContribution(ctx, *lightPath, s, camera, t);
+        if (value <= 0) return {};
+        float w;
+        if (n == 2) {
+            w = twoVertexMis(ctx, light, s, camera, float(px) + 0.5f, float(py) + 0.5f, dens);
+        } else {
+            connectionDensities(ctx, *lightPath, s, camera, t, dens);
+            if (resample_) vertex0Densities(*lightPath, s, camera, t, s == 1 ? s1PdfA : lightPathS1, dens);
+            w = misWeight(dens, s, exponent_, vmis_ ? variance_.scales(cx, cy, n) : nullptr);
+        }
+        return {value, w, cx, cy};
+    }
+
     static constexpr int kEmissionPaths = 16384;
     static constexpr float kEmissionPowerFloor = 0.1f;
 
@@ -250,5 +288,6 @@ std::vector<ParamSpec> bdptParams() {
 }
 
 std::unique_ptr<Integrator> makeBdpt(const ParamMap& params) { return std::make_unique<Bdpt>(params); }
+std::unique_ptr<BdptStrategies> makeBdptStrategies(const ParamMap& params) { return std::make_unique<Bdpt>(params); }
 
 }  // namespace tb

@@ -30,4 +30,20 @@ namespace tb {
 std::vector<ParamSpec> bdptParams();
 std::unique_ptr<Integrator> makeBdpt(const ParamMap& params);
 
+// bdpt's estimator one strategy at a time, for multiplexed MLT
+// (integrators/mcmc/mmlt.h): a camera subpath of t vertices through raster
+// point (cx, cy) and a light subpath of s vertices, drawn from `sampler` at
+// bdpt's dimensions, connected; `value` is the path's contribution times its
+// MIS weight among the s + t strategies of its length, and (x, y) the raster
+// point it adds to (t = 1: where the light vertex is seen). The weights are
+// bdpt's; vmis (measured per pixel from bdpt's own samples) is off.
+struct StrategySample {
+    float value = 0, x = 0, y = 0;
+};
+class BdptStrategies : public Integrator {
+public:
+    virtual StrategySample strategy(const RenderContext& ctx, Sampler& sampler, float cx, float cy, int s, int t) const = 0;
+};
+std::unique_ptr<BdptStrategies> makeBdptStrategies(const ParamMap& params);
+
 }  // namespace tb
