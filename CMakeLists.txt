@@ -59,7 +59,8 @@ add_library(testbed_integrators STATIC
   integrators/bidirectional/variance_mis.cpp integrators/bidirectional/bdpt.cpp integrators/bidirectional/lt.cpp
   integrators/bidirectional/vcm_mis.cpp integrators/bidirectional/vcm.cpp integrators/bidirectional/merge_choice.cpp
   integrators/photon/photon_tracer.cpp integrators/photon/photon_mapper.cpp
-  integrators/photon/pm.cpp integrators/photon/ppm.cpp integrators/photon/vpm.cpp)
+  integrators/photon/pm.cpp integrators/photon/ppm.cpp integrators/photon/vpm.cpp
+  integrators/mcmc/primary_samples.cpp integrators/mcmc/metropolis.cpp integrators/mcmc/pssmlt.cpp integrators/mcmc/mmlt.cpp)
 target_link_libraries(testbed_integrators PUBLIC testbed_core)
 
 # Integrators compiled in from folders outside the tree (integrators/README.md):

@@ -199,7 +199,10 @@ int main(int argc, char** argv) {
         std::printf("integrator   %s\n", spec.integrator.c_str());
         std::printf("scene        %s  (%s)\n", spec.scene.c_str(), r.sceneFeatures.c_str());
         std::printf("effects      %s\n", r.effects.c_str());
-        std::printf("sampler      %s\n", tb::samplerName(spec.render.sampler));
+        if (tb::partOf(tb::integratorInfo(spec.integrator), tb::PartKind::Sampler).applies)
+            std::printf("sampler      %s\n", tb::samplerName(spec.render.sampler));
+        else
+            std::printf("sampler      none (%s)\n", tb::partOf(tb::integratorInfo(spec.integrator), tb::PartKind::Sampler).note.c_str());
         std::printf("image        %dx%d, %lld spp, max bounces %d, seed %llu\n", spec.width, spec.height,
                     (long long)r.stats.spp, spec.maxBounces, (unsigned long long)spec.seed);
         std::printf("time         %.3f s, %.3g samples/s, %.3g rays/s (%llu closest + %llu shadow)\n", r.stats.seconds,

@@ -13,6 +13,8 @@
 #include "integrators/bidirectional/lt.h"
 #include "integrators/bidirectional/vcm.h"
 #include "integrators/path/pt.h"
+#include "integrators/mcmc/mmlt.h"
+#include "integrators/mcmc/pssmlt.h"
 #include "integrators/path/ptmis.h"
 #include "integrators/photon/pm.h"
 #include "integrators/photon/ppm.h"
@@ -70,6 +72,8 @@ std::string ownKey(PartKind kind) {
 std::vector<IntegratorInfo>& table() {
     using K = PartKind;
     const Part noLightPaths = notApplicable(K::LightPaths, "camera paths only, no light subpaths or photons");
+    const Part chainSampler =
+        notApplicable(K::Sampler, "numbers from the chains' primary samples (Kelemen mutations), not --sampler");
     static std::vector<IntegratorInfo> t = {
         {"bdpt", "bidirectional path tracing, all strategies, MIS", "Veach and Guibas 1995; Veach 1997, ch. 10; Grittmann et al. 2019 (vmis)",
          bdptParams(), makeBdpt, {},
@@ -124,6 +128,17 @@ std::vector<IntegratorInfo>& table() {
           lightPathsPart(), samplerPart(),
           appliesPart(K::Mis, {{"mis", {"balance", "power"}}, {"merge", {"first", "all"}}}, "merges against merges"),
           notApplicable(K::Media, "subpaths have no medium vertices")}},
+        {"pssmlt", "primary sample space MLT over pt's paths (Markov chains, bootstrap b)",
+         "Kelemen et al. 2002; Veach and Guibas 1997", pssmltParams(), makePssmlt, {.media = true},
+         {lightChoicePart(), noLightPaths, chainSampler,
+          appliesPart(K::Mis, {{"nee", {"true", "false"}}}, "pt's power heuristic within each path"),
+          appliesPart(K::Media, {{"majorant", {"grid", "global"}}}, "pt's tracking, its draws fresh per proposal")}},
+        {"mmlt", "multiplexed MLT over bdpt's strategies (Markov chains per path length)",
+         "Hachisuka, Kaplanyan and Dachsbacher 2014", mmltParams(), makeMmlt, {},
+         {lightChoicePart(), lightPathsPart(), chainSampler,
+          appliesPart(K::Mis, {{"mis", {"balance", "power"}}, {"emission", {"footprint", "veach", "camera", "light"}}},
+                      "bdpt's weights over the strategies of a length; vmis off (measured from independent samples)"),
+          notApplicable(K::Media, "bdpt's subpaths have no medium vertices")}},
     };
     return t;
 }

@@ -12,6 +12,7 @@
 #include "core/render/film.h"
 #include "core/sampling/sampler.h"
 #include "core/scene/scene.h"
+#include "core/util/stats.h"
 
 namespace tb {
 
@@ -88,6 +89,9 @@ public:
     virtual std::string effects() const = 0;
     // After the render: facts for the sidecar (see IntegratorStats).
     virtual void reportStats(IntegratorStats&) const {}
+    // Rays traced outside the driver's tiles (in beginPass, e.g. Markov
+    // chains), added to the run's counters.
+    virtual Counters ownCounters() const { return {}; }
     // Bytes this integrator will allocate for itself (photon maps, buffers) on
     // this scene, so a job can refuse before allocating; 0 = negligible.
     virtual uint64_t memoryEstimate(const RenderContext&) const { return 0; }

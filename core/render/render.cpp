@@ -134,7 +134,8 @@ RenderOutput render(const RenderContext& context, Integrator& integrator, const 
     progress.done();
     out.stats.spp = pass;
     out.stats.seconds = progress.elapsed();
-    out.stats.counters = {rays.load(), shadowRays.load(), invalid.load()};
+    const Counters own = integrator.ownCounters();
+    out.stats.counters = {rays.load() + own.rays, shadowRays.load() + own.shadowRays, invalid.load() + own.invalidSamples};
     return out;
 }
 
