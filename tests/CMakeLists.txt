@@ -1,6 +1,6 @@
 include(GoogleTest)
 # One executable per area keeps rebuilds small; all share testbed_jobs.
-foreach(t parser_test scene_files_test sampling_test integrator_test parts_test mis_test photon_test light_sampler_test experiment_config_test medium_test sampler_test pixel_classes_test repeat_stats_test)
+foreach(t parser_test scene_files_test sampling_test integrator_test parts_test mis_test photon_test light_sampler_test experiment_config_test medium_test sampler_test pixel_classes_test repeat_stats_test mcmc_test)
   add_executable(${t} ${t}.cpp)
   target_link_libraries(${t} PRIVATE testbed_jobs GTest::gtest_main)
   target_compile_definitions(${t} PRIVATE TESTBED_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
