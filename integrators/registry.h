@@ -16,6 +16,10 @@ namespace tb {
 // What an integrator renders beyond opaque surfaces in vacuum.
 struct Capabilities {
     bool media = false;  // participating media ('v' lines)
+    // Passes are not independent (Markov chains carry state from pass to
+    // pass): errors come from the integrator's independent groups of chains
+    // (integrators/mcmc/metropolis.h), not from the spread of passes.
+    bool correlatedPasses = false;
 };
 
 // The shared parts a fair comparison of methods needs each method to have

@@ -33,7 +33,7 @@ void expectBlocksNear(const BlockImage& b, double expected, double bias, const s
     if (imageBias < 0) imageBias = bias;
     int m = 0;
     for (int p : b.pixels) m += p > 0;
-    const double z = tbtest::bonferroniZ(kAlpha, m);
+    const double z = tbtest::bonferroniT(kAlpha, m, b.dof);
     for (size_t k = 0; k < b.mean.size(); ++k) {
         if (b.pixels[k] == 0) continue;
         // 1e-6 relative floor: float rounding of the accumulated samples.
@@ -41,7 +41,9 @@ void expectBlocksNear(const BlockImage& b, double expected, double bias, const s
         EXPECT_LE(std::fabs(b.mean[k] - expected), z * se + bias)
             << what << " block " << k << ": mean " << b.mean[k] << " expected " << expected << " stderr " << se << " z " << z;
     }
-    EXPECT_LE(std::fabs(b.imageMean - expected), 4 * std::max(seFactor * b.imageStderr, 1e-6 * expected) + imageBias)
+    // 4 sigma (Student's t at the same tail, 6.3e-5, for chain groups).
+    const double zImage = b.dof > 0 ? tbtest::bonferroniT(6.3e-5, 1, b.dof) : 4.0;
+    EXPECT_LE(std::fabs(b.imageMean - expected), zImage * std::max(seFactor * b.imageStderr, 1e-6 * expected) + imageBias)
         << what << ": image mean " << b.imageMean << " expected " << expected << " stderr " << b.imageStderr;
 }
 
@@ -93,7 +95,8 @@ std::vector<std::string> samplerVariants(bool photonMappers) {
     std::vector<std::string> v;
     for (const char* s : {"stratified", "sobol"})
         for (const std::string& n : tb::integratorNames())
-            if ((n == "pm" || n == "ppm" || n == "vpm") == photonMappers) {
+            if ((n == "pm" || n == "ppm" || n == "vpm") == photonMappers &&
+                tb::partOf(tb::integratorInfo(n), tb::PartKind::Sampler).applies) {  // chains draw their own numbers
                 v.push_back(n + "@" + s);
                 if (photonMappers) v.push_back(n + ":light_paths=power@" + s);
             }
@@ -254,7 +257,7 @@ class Agreement : public testing::TestWithParam<AgreementCase> {};
 void expectAgreement(const BlockImage& b, const BlockImage& ref, double f, const std::string& what, const char* refName) {
     int m = 0;
     for (int p : b.pixels) m += p > 0;
-    const double z = tbtest::bonferroniZ(kAlpha, m + 1);
+    const double z = tbtest::bonferroniT(kAlpha, m + 1, tbtest::comparisonDof(b.dof, ref.dof));
     double worst = 0;
     for (size_t k = 0; k < b.mean.size(); ++k) {
         if (b.pixels[k] == 0) continue;
@@ -375,6 +378,59 @@ INSTANTIATE_TEST_SUITE_P(VcmLights, AgreesWithBdpt,
                          testing::Values(AgreementCase{"scene8.geom", "vcm"}, AgreementCase{"scene10.geom", "vcm"},
                                          AgreementCase{"scene10.geom", "bpm"}),
                          agreementName);
+
+// The Markov chains against bdpt (1024 spp, the mask and blocks of
+// AgreesWithBdpt) on scene3 (diffuse, one fixture), scene4 (its 0.1 m
+// fixture) and scene5 (the glass sphere's caustic; the floor seen through it
+// is left out by the mask as for vcm), seeds 13 (pssmlt) and 17 (mmlt), 5120
+// passes of one mutation per pixel. The errors come from 32 independent
+// groups of chains (test_util.h), each with its own bootstrap and b, so the
+// t-test (31 degrees of freedom) holds at any budget: a chain that has not
+// mixed (stuck in one mode, or a start-up transient) shows as a group spread
+// or as a bias. Power: the median block known to 2% (tests/README), so a
+// bias of 10% fails; and the error falls as the mutations grow (below).
+class ChainsAgreeWithBdpt : public testing::TestWithParam<std::string> {};
+TEST_P(ChainsAgreeWithBdpt, PerBlock) {
+    const auto scene = tbtest::loadScene(GetParam());
+    RenderSpec rs;
+    rs.block = 12;
+    rs.spp = 1024;
+    rs.integrator = "bdpt";
+    std::vector<char> mask = tbtest::nonDeltaFirstHitMask(*scene, rs.width, rs.height);
+    rs.mask = &mask;
+    const BlockImage ref = tbtest::renderBlocks(*scene, rs);
+    ASSERT_LT(medianRelativeStderr(ref), 0.01) << "reference too noisy";
+    for (const char* method : {"pssmlt", "mmlt"}) {
+        rs.integrator = method;
+        rs.seed = std::string(method) == "pssmlt" ? 13 : 17;
+        rs.spp = 1280;
+        const BlockImage early = tbtest::renderBlocks(*scene, rs);
+        rs.spp = 5120;
+        const BlockImage b = tbtest::renderBlocks(*scene, rs);
+        ASSERT_LT(medianRelativeStderr(b), 0.02) << method << " too noisy: " << medianRelativeStderr(b);
+        expectAgreement(b, ref, 1.0, GetParam() + " " + method, "bdpt");
+        // The error falls with mutations: the blocks' variances summed, at 1280
+        // and at 5120 passes. Each block's variance estimate has 31 degrees of
+        // freedom (relative sd 25%), so the sum over m blocks has sd 0.25 /
+        // sqrt(m) of it and the ratio about sqrt(2) times that (sd). A chain that
+        // does not move keeps its error: ratio 1, rejected above 1 + 4 sd. The
+        // asymptotic ratio is 4; before it, while chains still find rare bright
+        // paths (and b still improves), it is less (measured 2.2-4.5 on these
+        // scenes), so that is not required; above 4 (1 + 4 sd) would be an error
+        // estimate that is wrong.
+        double v1 = 0, v4 = 0;
+        int m = 0;
+        for (size_t k = 0; k < b.mean.size(); ++k)
+            if (b.pixels[k] > 0) v1 += early.stderr_[k] * early.stderr_[k], v4 += b.stderr_[k] * b.stderr_[k], ++m;
+        const double ratio = v1 / v4, sd = std::sqrt(2.0) * std::sqrt(2.0 / 31) / std::sqrt(double(m));
+        std::printf("%s %s: variance ratio 1280 -> 5120 passes %.2f (falls if > %.2f; at most %.2f)\n", GetParam().c_str(),
+                    method, ratio, 1 + 4 * sd, 4 * (1 + 4 * sd));
+        EXPECT_GT(ratio, 1 + 4 * sd) << method << ": the error does not fall with mutations";
+        EXPECT_LT(ratio, 4 * (1 + 4 * sd)) << method;
+    }
+}
+INSTANTIATE_TEST_SUITE_P(Scenes, ChainsAgreeWithBdpt, testing::Values("scene3.geom", "scene4.geom", "scene5.geom"),
+                         [](const auto& info) { return info.param.substr(0, info.param.find('.')); });
 
 // bpm's light subpaths by the image-driven emission against by power, per
 // block as AgreesWithBdpt, on scene8: the same merges with the same radii,

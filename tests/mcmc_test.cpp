@@ -1,6 +1,6 @@
 // The Markov-chain core of pssmlt and mmlt (integrators/mcmc/primary_samples.h,
 // metropolis.h): PrimarySamples' small, large and lazy steps with accept/reject,
-// acceptance, Kelemen's combined splat weights and metropolisStep, run exactly
+// acceptance, the expected-value splat weights and metropolisStep, run exactly
 // as MarkovChainIntegrator runs them, on integrands I(u) of one primary
 // dimension (dimension 0, dims::kFilm, which without setFilmPixels is the raw
 // value) with known integrals.
@@ -26,9 +26,8 @@
 //   acceptance inverted, min(1, Ix / Iy): StationaryOnOneDimension (chi2 up to
 //     1e5; the zero region entered), LazyCatchUp (dimension 0), SplatsAreUnbiased
 //     (z -594 on the total), AcceptanceAndWeightsByHand;
-//   denominators I / b without + pLarge: SplatsAreUnbiased (pLarge 0.3: z 671,
-//     pLarge 1: total 2.0 for 1.0), AcceptanceAndWeightsByHand;
-//   1.1 b passed to splatWeights: SplatsAreUnbiased (totals 10%, 7.7%, 5.2% high);
+//   1.1 b in the normalisation: SplatsAreUnbiased (totals 10% high; measured
+//     when b was inside the weights, Kelemen's form);
 //   a small step always positive: StationaryOnOneDimension (chi2 93.7 to 3e5),
 //     LazyCatchUp (mean displacement z 2927), SplatsAreUnbiased (z 279).
 #include <gtest/gtest.h>
@@ -157,7 +156,7 @@ tbtest::Chi2Result stationarity(const Case& c) {
         const uint64_t id = c.id << 24 | uint64_t(k);
         PrimarySamples x(kSeed, id, c.s2);
         PathSample cur = startChain(x, t, path, id);
-        for (int s = 0; s < c.steps; ++s) metropolisStep(x, cur, float(b), c.pLarge, path, noSplat);
+        for (int s = 0; s < c.steps; ++s) metropolisStep(x, cur, c.pLarge, path, noSplat);
         obs[size_t(binOf(cur.x, t.bins))] += 1;
     }
     return tbtest::chi2Test(obs, expect);
@@ -221,7 +220,7 @@ TEST(PrimarySamples, LazyCatchUpKeepsTheMarginals) {
             auto noSplat = [](const PathSample&, float) {};
             for (int s = 1; s <= kSteps; ++s) {
                 readNow = s % every == 0;
-                const bool ok = metropolisStep(x, cur, 1.0f, 0.0f, path, noSplat);
+                const bool ok = metropolisStep(x, cur, 0.0f, path, noSplat).accepted;
                 if (!(readNow && ok)) continue;
                 if (haveLast) {
                     const int64_t n = x.iteration() - lastIter;
@@ -235,7 +234,7 @@ TEST(PrimarySamples, LazyCatchUpKeepsTheMarginals) {
             obs0[size_t(binOf(cur.x, t.bins))] += 1;
             // The final value of dimension 1: read in one more (always accepted) iteration.
             readNow = true;
-            metropolisStep(x, cur, 1.0f, 0.0f, [&](PrimarySamples& xs) {
+            metropolisStep(x, cur, 0.0f, [&](PrimarySamples& xs) {
                 xs.get1D(dims::kFilm);
                 proposed1 = xs.get1D(1);
                 return PathSample{1e30f, 0, 0};  // I(y) > I(x): accepted
@@ -288,12 +287,12 @@ TEST(Metropolis, SplatsAreUnbiased) {
                 PathSample cur = startChain(x, t, path, id);
                 std::fill(est.begin(), est.end(), 0.0);
                 auto splat = [&](const PathSample& p, float w) { est[size_t(binOf(p.x, K))] += double(w) * p.f; };
-                for (int i = 0; i < kSteps; ++i) metropolisStep(x, cur, float(b), pLarge, path, splat);
+                for (int i = 0; i < kSteps; ++i) metropolisStep(x, cur, pLarge, path, splat);
                 double total = 0;
                 for (int k = 0; k < K; ++k) total += est[size_t(k)];
                 est[size_t(K)] = total;
                 for (int k = 0; k <= K; ++k) {
-                    const double e = est[size_t(k)] / kSteps;
+                    const double e = b * est[size_t(k)] / kSteps;  // b outside the splats, as the integrators have it
                     s[size_t(k)] += e, s2[size_t(k)] += e * e;
                 }
             }
@@ -448,7 +447,7 @@ TEST(PrimarySamples, SameSeedSameChainReseedDiffers) {
         x.accept();
         if (reseedAfterStart) x.reseed(kSeed, reseedStream);
         auto noSplat = [](const PathSample&, float) {};
-        for (int i = 0; i < steps; ++i) metropolisStep(x, cur, 1.0f, 0.3f, path, noSplat);
+        for (int i = 0; i < steps; ++i) metropolisStep(x, cur, 0.3f, path, noSplat);
         return seq;
     };
     PrimarySamples a(kSeed, 600, 1.0f / 64), b(kSeed, 600, 1.0f / 64), c(kSeed, 601, 1.0f / 64);
@@ -476,17 +475,13 @@ TEST(Metropolis, AcceptanceAndWeightsByHand) {
     EXPECT_EQ(acceptance(1.0f, 2.0f), 1.0f);
     EXPECT_EQ(acceptance(0.0f, 0.5f), 1.0f);
     EXPECT_EQ(acceptance(1.0f, 0.0f), 0.0f);
-    // Ix = 2, Iy = 1, a = 0.5, b = 4, pLarge = 0.5: current (1 - a) / (2/4 + 0.5) = 0.5,
-    // proposal (0.5 + 1) / (1/4 + 0.5) = 2 for a large step, 0.5 / 0.75 for a small one.
-    SplatWeights w = splatWeights(2, 1, 0.5f, 4, 0.5f, true);
-    EXPECT_FLOAT_EQ(w.current, 0.5f);
-    EXPECT_FLOAT_EQ(w.proposal, 2.0f);
-    w = splatWeights(2, 1, 0.5f, 4, 0.5f, false);
-    EXPECT_FLOAT_EQ(w.proposal, 0.5f / 0.75f);
-    // pLarge = 0: b / I (pbrt's expected-value splats).
-    w = splatWeights(2, 1, 0.5f, 4, 0.0f, false);
-    EXPECT_FLOAT_EQ(w.current, 0.5f * 4 / 2);
-    EXPECT_FLOAT_EQ(w.proposal, 0.5f * 4 / 1);
+    // Ix = 2, Iy = 1, a = 0.5: current (1 - a) / Ix = 0.25, proposal a / Iy = 0.5.
+    SplatWeights w = splatWeights(2, 1, 0.5f);
+    EXPECT_FLOAT_EQ(w.current, 0.25f);
+    EXPECT_FLOAT_EQ(w.proposal, 0.5f);
+    w = splatWeights(0, 1, 1.0f);  // a path of no contribution gets no splat
+    EXPECT_EQ(w.current, 0.0f);
+    EXPECT_FLOAT_EQ(w.proposal, 1.0f);
 }
 
 }  // namespace

@@ -1,6 +1,11 @@
 // Shared helpers for the integrator tests: render a scene and summarise the
 // image as block means with standard errors estimated from the per-pass values
 // (each pass is one independent sample per pixel, so pass values are i.i.d.).
+// Markov-chain integrators (Capabilities::correlatedPasses) have correlated
+// passes: their errors come from their independent chain groups instead
+// (kChainGroups of them, each a whole estimate with its own b), with
+// kChainGroups - 1 degrees of freedom (BlockImage::dof; thresholds by
+// criticalValue, Student's t).
 #pragma once
 
 #include <cmath>
@@ -38,7 +43,10 @@ struct BlockImage {
     double imageMean = 0, imageStderr = 0;
     std::vector<float> image;
     tb::RenderStats stats;
+    int dof = 0;  // degrees of freedom of the standard errors; 0: many (normal)
 };
+
+inline constexpr int kChainGroups = 32;
 
 struct RenderSpec {
     std::string integrator = "pt";
@@ -53,7 +61,16 @@ struct RenderSpec {
 inline BlockImage renderBlocks(const tb::Scene& scene, const RenderSpec& rs) {
     const tb::Camera camera(tb::CameraParams{}, rs.width, rs.height);
     tb::RenderContext ctx{scene, camera, rs.maxBounces, rs.forced, rs.seed};
-    auto integrator = tb::makeIntegrator(rs.integrator, tb::ParamMap::fromStrings(rs.params));
+    const bool chains = tb::integratorInfo(rs.integrator).caps.correlatedPasses;
+    std::vector<std::string> params = rs.params;
+    if (chains) {
+        bool groupsGiven = false;
+        for (const std::string& p : params) groupsGiven |= p.rfind("groups=", 0) == 0;
+        if (!groupsGiven) params.push_back("groups=" + std::to_string(kChainGroups));
+
+        params.push_back("group_images=true");
+    }
+    auto integrator = tb::makeIntegrator(rs.integrator, tb::ParamMap::fromStrings(params));
     BlockImage b;
     b.bx = (rs.width + rs.block - 1) / rs.block;
     b.by = (rs.height + rs.block - 1) / rs.block;
@@ -95,8 +112,60 @@ inline BlockImage renderBlocks(const tb::Scene& scene, const RenderSpec& rs) {
     b.mean.resize(nb), b.stderr_.resize(nb);
     for (int k = 0; k < nb; ++k) finish(k, b.mean[k], b.stderr_[k]);
     finish(nb, b.imageMean, b.imageStderr);
+    if (chains) {
+        // Block means of each group's own image; their spread over the groups.
+        const int G = out.film.layers() - 1;
+        std::vector<double> g1(nb + 1, 0.0), g2(nb + 1, 0.0);
+        for (int g = 0; g < G; ++g) {
+            const std::vector<float> img = out.film.image(1 + g, out.stats.spp);
+            std::vector<double> cur(nb + 1, 0.0);
+            int total = 0;
+            for (int y = 0; y < rs.height; ++y)
+                for (int x = 0; x < rs.width; ++x) {
+                    const int i = y * rs.width + x;
+                    if (rs.mask && !(*rs.mask)[i]) continue;
+                    cur[(y / rs.block) * b.bx + x / rs.block] += img[i];
+                    cur[nb] += img[i], ++total;
+                }
+            for (int k = 0; k <= nb; ++k) {
+                const int count = k < nb ? b.pixels[k] : total;
+                const double v = count > 0 ? cur[k] / count : 0.0;
+                g1[k] += v, g2[k] += v * v;
+            }
+        }
+        auto groupStats = [&](int k, double& m, double& se) {
+            m = g1[k] / G;
+            se = std::sqrt(std::max(0.0, (g2[k] - G * m * m) / (G - 1)) / G);
+        };
+        for (int k = 0; k < nb; ++k) groupStats(k, b.mean[k], b.stderr_[k]);
+        groupStats(nb, b.imageMean, b.imageStderr);
+        b.dof = G - 1;
+    }
     return b;
 }
+
+// Two-sided tail of Student's t with nu degrees of freedom, P(|T| > t) =
+// I_{nu / (nu + t^2)}(nu / 2, 1 / 2), the regularised incomplete beta by its
+// continued fraction (modified Lentz; Abramowitz and Stegun 26.5.8).
+inline double incompleteBeta(double a, double b, double x) {
+    if (x <= 0) return 0;
+    if (x >= 1) return 1;
+    if (x > (a + 1) / (a + b + 2)) return 1 - incompleteBeta(b, a, 1 - x);
+    const double front = std::exp(std::lgamma(a + b) - std::lgamma(a) - std::lgamma(b) + a * std::log(x) + b * std::log1p(-x)) / a;
+    auto guard = [](double v) { return std::fabs(v) < 1e-300 ? 1e-300 : v; };
+    double c = 1, d = 1 / guard(1 - (a + b) * x / (a + 1)), h = d;
+    for (int m = 1; m <= 300; ++m) {
+        const double even = m * (b - m) * x / ((a + 2 * m - 1) * (a + 2 * m));
+        d = 1 / guard(1 + even * d), c = guard(1 + even / c), h *= d * c;
+        const double odd = -(a + m) * (a + b + m) * x / ((a + 2 * m) * (a + 2 * m + 1));
+        d = 1 / guard(1 + odd * d), c = guard(1 + odd / c);
+        const double step = d * c;
+        h *= step;
+        if (std::fabs(step - 1) < 1e-14) break;
+    }
+    return front * h;
+}
+inline double studentTwoSidedTail(double t, int nu) { return incompleteBeta(nu / 2.0, 0.5, nu / (nu + t * t)); }
 
 // Two-sided z threshold for family-wise false-alarm rate alpha over m tests
 // (Bonferroni): Phi^-1(1 - alpha / (2 m)), by bisection on erfc.
@@ -109,6 +178,21 @@ inline double bonferroniZ(double alpha, int m) {
     }
     return 0.5 * (lo + hi);
 }
+
+// The same threshold from Student's t with nu degrees of freedom (nu = 0: the normal's).
+inline double bonferroniT(double alpha, int m, int nu) {
+    if (nu <= 0) return bonferroniZ(alpha, m);
+    const double target = alpha / m;
+    double lo = 0, hi = 1e4;
+    for (int i = 0; i < 200; ++i) {
+        const double mid = 0.5 * (lo + hi);
+        (studentTwoSidedTail(mid, nu) > target ? lo : hi) = mid;
+    }
+    return 0.5 * (lo + hi);
+}
+// For a comparison of two estimates: the fewer degrees of freedom of the two
+// (conservative for the difference's error).
+inline int comparisonDof(int a, int b) { return a == 0 ? b : b == 0 ? a : std::min(a, b); }
 
 // Pixels whose first camera hit (centre and four corners) is a non-delta
 // surface: the only pixels the light tracer can estimate (t = 1 strategies

@@ -30,6 +30,10 @@ public:
     int height() const { return height_; }
     int layers() const { return static_cast<int>(sum_.size()); }
     void add(int layer, int pixel, double v) { sum_[layer][pixel] += v; }
+    // The layer's image after `passes` passes is `values` (the sums become passes x values).
+    void setLayer(int layer, const std::vector<double>& values, int64_t passes) {
+        for (size_t i = 0; i < values.size(); ++i) sum_[layer][i] = values[i] * double(passes);
+    }
     void addSplats(const std::vector<Splat>& s);
     // Pixel values for `spp` samples per pixel (camera sums and splats alike
     // are per-sample-per-pixel estimates).

@@ -82,6 +82,10 @@ public:
     // estimate stays unbiased: what a pass uses is fixed before it starts).
     virtual size_t statSlots(const RenderContext&) const { return 0; }
     virtual void endPass(const RenderContext&, const std::vector<double>& /*stats*/, int64_t /*passesDone*/) {}
+    // After each pass's samples are in the film, before endPass and the
+    // snapshot: integrators whose image is not an average of passes (Markov
+    // chains, rescaled as their normalisation improves) set it here.
+    virtual void finishPass(Film&, int64_t /*passesDone*/) const {}
     // One camera sample through pixel (px, py); returns its layer-0 estimate.
     // Draws come from `sampler` at the dimensions of core/sampling/sampler.h's layout.
     virtual float sample(const RenderContext& ctx, int px, int py, Sampler& sampler, SampleSink& sink) const = 0;

@@ -128,6 +128,7 @@ RenderOutput render(const RenderContext& context, Integrator& integrator, const 
             });
         });
         for (const auto& s : tileSplats) out.film.addSplats(s);  // tile order: deterministic
+        integrator.finishPass(out.film, pass + 1);
         integrator.endPass(ctx, out.film.stats(), pass + 1);
         if (onPass) onPass(out.film, pass + 1, progress.elapsed());
     }

@@ -15,7 +15,7 @@ namespace tb {
 std::vector<ParamSpec> metropolisParams() {
     return {{"large_step", "0.3", "probability of a large step (a fresh uniform vector) per mutation"},
             {"chains", "1024", "Markov chains (a multiple of groups), started by resampling the bootstrap"},
-            {"bootstrap", "65536", "independent vectors that estimate b = E[I] and seed the chains' starts"},
+            {"bootstrap", "1", "bootstrap vectors per pixel in each group (film positions stratified by pixel): b = E[I] and the chains' starts"},
             {"mutations", "1", "mutations per pixel per pass, over all chains"},
             {"small_step", "0.015625", "s2 of Kelemen's exponential perturbation (s1 = s2 / 16)"},
             {"groups", "8", "independent groups of chains, each with its own bootstrap and b (their spread is the error)"},
@@ -35,7 +35,7 @@ MetropolisParams metropolisFrom(const ParamMap& p) {
     if (m.groups < 1 || m.groups > 64) throw ParamError("parameter 'groups': expected 1..64");
     if (m.chains < 1 || m.chains % m.groups != 0)
         throw ParamError("parameter 'chains': expected a positive multiple of groups (" + std::to_string(m.groups) + ")");
-    if (m.bootstrap < m.groups) throw ParamError("parameter 'bootstrap': expected at least one vector per group");
+    if (m.bootstrap < 1 || m.bootstrap > 4096) throw ParamError("parameter 'bootstrap': expected 1..4096 vectors per pixel");
     if (!(m.mutations > 0)) throw ParamError("parameter 'mutations': expected > 0");
     if (!(m.smallStep > 0 && m.smallStep <= 0.5f)) throw ParamError("parameter 'small_step': expected in (0, 0.5]");
     return m;
@@ -46,13 +46,10 @@ float acceptance(float Ix, float Iy) {
     return std::min(1.0f, Iy / Ix);
 }
 
-SplatWeights splatWeights(float Ix, float Iy, float a, float b, float pLarge, bool largeStep) {
+SplatWeights splatWeights(float Ix, float Iy, float a) {
     SplatWeights w;
-    if (!(b > 0)) return w;
-    // Kelemen et al. 2002, sec. 5: the chain's state (density I / b) and the
-    // large step (density 1, pLarge of the iterations) by the balance heuristic.
-    if (Ix > 0) w.current = (1 - a) / (Ix / b + pLarge);
-    if (Iy > 0) w.proposal = (a + (largeStep ? 1.0f : 0.0f)) / (Iy / b + pLarge);
+    if (Ix > 0) w.current = (1 - a) / Ix;
+    if (Iy > 0) w.proposal = a / Iy;
     return w;
 }
 
@@ -66,13 +63,14 @@ std::vector<std::string> MarkovChainIntegrator::extraLayers() const {
 void MarkovChainIntegrator::prepare(const RenderContext& ctx) {
     prepareMethod(ctx);
     depths_ = depthCount(ctx);
+    seed_ = ctx.seed;
     if (params_.chains / params_.groups < depths_)
         throw ParamError(name() + ": parameter 'chains': expected at least " + std::to_string(depths_) +
                          " per group (one per path length), got " + std::to_string(params_.chains / params_.groups));
     width_ = ctx.camera.width(), height_ = ctx.camera.height();
     const double pixels = double(width_) * height_;
     perChainPerPass_ = std::max<int64_t>(1, std::llround(params_.mutations * pixels / params_.chains));
-    perGroupBootstrap_ = params_.bootstrap / params_.groups;
+    perGroupBootstrap_ = params_.bootstrap * int64_t(width_) * height_;
     chains_.clear();
     passes_ = iterations_ = accepted_ = largeSteps_ = largeAccepted_ = startMismatches_ = zeroGroups_ = 0;
     counters_ = {};
@@ -81,6 +79,22 @@ void MarkovChainIntegrator::prepare(const RenderContext& ctx) {
 PrimarySamples MarkovChainIntegrator::freshSamples(const RenderContext& ctx, uint64_t stream) const {
     PrimarySamples x(ctx.seed, stream, params_.smallStep);
     return x;
+}
+
+// Bootstrap vector i (of group i / n): one large step with its film
+// position in the pixel the stratification gives it. Each group's vectors
+// visit every pixel `bootstrap` times, in a permuted order per round, so b
+// does not miss a few bright pixels (a luminaire seen directly).
+size_t MarkovChainIntegrator::bootstrapPixel(int64_t i) const {
+    const int64_t pixels = int64_t(width_) * height_;
+    const int64_t round = i / pixels;  // rounds of all groups in turn
+    return lowdisc::permute(uint32_t(i % pixels), uint32_t(pixels), uint32_t(mix64(mix64(seed_) ^ uint64_t(round))));
+}
+
+void MarkovChainIntegrator::startBootstrap(PrimarySamples& x, int64_t i) const {
+    const uint32_t p = uint32_t(bootstrapPixel(i));
+    x.startIteration(true);
+    x.placeFilm(int(p % uint32_t(width_)), int(p / uint32_t(width_)), width_, height_);
 }
 
 void MarkovChainIntegrator::bootstrap(const RenderContext& ctx) {
@@ -93,7 +107,7 @@ void MarkovChainIntegrator::bootstrap(const RenderContext& ctx) {
         for (int64_t i = r.begin(); i < r.end(); ++i)
             for (int d = 0; d < D; ++d) {
                 PrimarySamples x = freshSamples(ctx, uint64_t(i * D + d));
-                x.startIteration(true);
+                startBootstrap(x, i);
                 const float f = path(ctx, x, d).f;
                 w[size_t(i * D + d)] = std::isfinite(f) && f > 0 ? f : 0.0f;
             }
@@ -105,7 +119,11 @@ void MarkovChainIntegrator::bootstrap(const RenderContext& ctx) {
     // the share need not be exact. pbrt-v3 instead resamples the depth with the
     // start and scales all chains by one b, which holds for b f / I splats only.
     const int C = params_.chains, perGroup = C / G;
-    b_.assign(size_t(G), 0.0);
+    bootMean_.assign(size_t(G * D), 0.0), bootVar_.assign(size_t(G * D), 0.0);
+    lSum_.assign(size_t(G * D), 0.0), lSq_.assign(size_t(G * D), 0.0), lCount_.assign(size_t(G * D), 0.0);
+    iterationsAt_.assign(size_t(G * D), 0);
+    splats_.assign(size_t(G * D), std::vector<double>(size_t(width_) * height_, 0.0));
+    std::vector<double> bGroup(size_t(G), 0.0);
     double s1 = 0, s2 = 0;
     std::vector<std::vector<double>> cdf(static_cast<size_t>(G * D));
     std::vector<int> firstChain(size_t(G * D + 1), 0), chainsAt(size_t(G * D), 0);
@@ -117,7 +135,22 @@ void MarkovChainIntegrator::bootstrap(const RenderContext& ctx) {
             double acc = 0;
             for (int64_t i = g * n; i < (g + 1) * n; ++i) c[size_t(i - g * n)] = acc += w[size_t(i * D + d)];
             bd[size_t(d)] = acc / double(n);
-            b_[size_t(g)] += bd[size_t(d)];
+            bootMean_[size_t(g * D + d)] = acc / double(n);
+            // The variance of a mean stratified by pixel, from horizontal
+            // neighbours' differences (each pair of strata: (I_a - I_b)^2 / 2
+            // per stratum): V = sum over pairs (I_a - I_b)^2 / n^2.
+            std::vector<float> byPixel(size_t(width_) * height_);
+            double v = 0;
+            for (int64_t r0 = g * n; r0 < (g + 1) * n; r0 += int64_t(byPixel.size())) {
+                for (int64_t i = r0; i < r0 + int64_t(byPixel.size()); ++i) byPixel[bootstrapPixel(i)] = w[size_t(i * D + d)];
+                for (int y = 0; y < height_; ++y)
+                    for (int x = 0; x + 1 < width_; x += 2) {
+                        const double dI = double(byPixel[size_t(y * width_ + x)]) - byPixel[size_t(y * width_ + x + 1)];
+                        v += dI * dI;
+                    }
+            }
+            bootVar_[size_t(g * D + d)] = v / (double(n) * double(n));
+            bGroup[size_t(g)] += bd[size_t(d)];
         }
         for (int64_t i = g * n; i < (g + 1) * n; ++i) {
             double Ii = 0;
@@ -128,7 +161,7 @@ void MarkovChainIntegrator::bootstrap(const RenderContext& ctx) {
         std::vector<double> remainder(size_t(D), -1.0);
         for (int d = 0; d < D; ++d)
             if (bd[size_t(d)] > 0) {
-                const double share = double(perGroup) * bd[size_t(d)] / b_[size_t(g)];
+                const double share = double(perGroup) * bd[size_t(d)] / bGroup[size_t(g)];
                 const int k = std::max(1, int(share));
                 chainsAt[size_t(g * D + d)] = k, given += k;
                 remainder[size_t(d)] = share - k;
@@ -137,21 +170,19 @@ void MarkovChainIntegrator::bootstrap(const RenderContext& ctx) {
             const int d = int(std::max_element(chainsAt.begin() + g * D, chainsAt.begin() + (g + 1) * D) - (chainsAt.begin() + g * D));
             --chainsAt[size_t(g * D + d)], --given;
         }
-        while (given < perGroup && b_[size_t(g)] > 0) {
+        while (given < perGroup && bGroup[size_t(g)] > 0) {
             const int d = int(std::max_element(remainder.begin(), remainder.end()) - remainder.begin());
             ++chainsAt[size_t(g * D + d)], ++given;
             remainder[size_t(d)] -= 1;
         }
     }
     for (int k = 0; k < G * D; ++k) firstChain[size_t(k + 1)] = firstChain[size_t(k)] + chainsAt[size_t(k)];
-    bMean_ = s1 / double(total);
-    bStderr_ = total > 1 ? std::sqrt(std::max(0.0, (s2 / double(total) - bMean_ * bMean_) / double(total - 1))) : 0.0;
+    bBootstrap_ = s1 / double(total);
 
     // Chain starts: vector i of the chain's group and depth with probability I_i / sum I.
-    const double pixels = double(width_) * height_;
     chains_.clear();
     chains_.reserve(size_t(C));
-    for (int c = 0; c < C; ++c) chains_.push_back({freshSamples(ctx, 0), {}, 0, 0, 0, 0, false});
+    for (int c = 0; c < C; ++c) chains_.push_back({freshSamples(ctx, 0), {}, 0, 0, false});
     std::vector<int64_t> mismatches(size_t(C), 0);
     tbb::parallel_for(tbb::blocked_range<int>(0, C, 8), [&](const tbb::blocked_range<int>& r) {
         for (int c = r.begin(); c < r.end(); ++c) {
@@ -167,12 +198,8 @@ void MarkovChainIntegrator::bootstrap(const RenderContext& ctx) {
             Chain& ch = chains_[size_t(c)];
             ch.depth = d;
             ch.group = g;
-            ch.norm = float(cdfGD.back() / double(n));
-            // This depth's image from its own chains; the group's image is the
-            // sum over depths, the pass's image the mean over groups.
-            ch.scale = float(pixels / (double(G) * chainsAt[size_t(gd)] * double(perChainPerPass_)));
             ch.x = freshSamples(ctx, uint64_t(stream));
-            ch.x.startIteration(true);
+            startBootstrap(ch.x, i);
             ch.current = path(ctx, ch.x, ch.depth);  // the bootstrap's path again
             ch.x.accept();
             if (ch.current.f != w[size_t(stream)]) ++mismatches[size_t(c)];
@@ -182,71 +209,128 @@ void MarkovChainIntegrator::bootstrap(const RenderContext& ctx) {
     });
     for (int64_t m : mismatches) startMismatches_ += m;
     zeroGroups_ = 0;
-    for (int g = 0; g < G; ++g) zeroGroups_ += !(b_[size_t(g)] > 0);
+    for (int g = 0; g < G; ++g) zeroGroups_ += !(bGroup[size_t(g)] > 0);
     bootstrapSeconds_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
 void MarkovChainIntegrator::beginPass(const RenderContext& ctx, int pass) {
     beginMethodPass(ctx, pass);
     if (pass == 0) bootstrap(ctx);  // inside the first pass, so that its time counts
-    const int G = params_.groups, C = params_.chains;
-    const size_t pixels = size_t(width_) * height_;
-    passImage_.assign(pixels, 0.0);
-    if (params_.groupImages) groupImage_.assign(size_t(G), std::vector<double>(pixels, 0.0));
+    const int C = params_.chains, GD = params_.groups * depths_;
     constexpr int kChunk = 4;
     const int chunks = (C + kChunk - 1) / kChunk;
-    std::vector<std::vector<Splat>> splats(static_cast<size_t>(chunks));
-    std::vector<std::array<int64_t, 6>> counts(static_cast<size_t>(chunks), {0, 0, 0, 0, 0, 0});
+    struct ChunkOut {
+        std::vector<Splat> splats;  // layer: the chain's (group, depth)
+        std::vector<double> bSum, bSq, bCount;
+        std::array<int64_t, 7> n{};  // iterations, accepted, large, large accepted, rays, shadow rays, invalid
+    };
+    std::vector<ChunkOut> outs(static_cast<size_t>(chunks));
     tbb::parallel_for(tbb::blocked_range<int>(0, chunks, 1), [&](const tbb::blocked_range<int>& r) {
         for (int k = r.begin(); k < r.end(); ++k) {
             const Counters before = threadCounters();
-            auto& out = splats[size_t(k)];
-            out.reserve(size_t(kChunk * perChainPerPass_ * 2));
+            ChunkOut& out = outs[size_t(k)];
+            out.splats.reserve(size_t(kChunk * perChainPerPass_ * 2));
+            out.bSum.assign(size_t(GD), 0.0), out.bSq.assign(size_t(GD), 0.0), out.bCount.assign(size_t(GD), 0.0);
             for (int c = k * kChunk; c < std::min(C, (k + 1) * kChunk); ++c) {
                 Chain& ch = chains_[size_t(c)];
                 if (!ch.live) continue;
-                const uint32_t group = uint32_t(ch.group);
-                auto pathFn = [&](PrimarySamples& x) { return path(ctx, x, ch.depth); };
+                const int gd = ch.group * depths_ + ch.depth;
+                auto pathFn = [&](PrimarySamples& x) {
+                    PathSample p = path(ctx, x, ch.depth);
+                    // Caught where born: a NaN would be accepted, an Inf trap the chain, a negative bias the weights.
+                    if (!(std::isfinite(p.f) && p.f >= 0)) {
+                        ++threadCounters().invalidSamples;
+                        p.f = 0;
+                    }
+                    return p;
+                };
                 auto splatFn = [&](const PathSample& p, float weight) {
                     const int px = std::clamp(int(p.x), 0, width_ - 1), py = std::clamp(int(p.y), 0, height_ - 1);
-                    out.push_back({group, uint32_t(py * width_ + px), weight * p.f * ch.scale});
+                    out.splats.push_back({uint32_t(gd), uint32_t(py * width_ + px), weight * p.f});
                 };
                 for (int64_t m = 0; m < perChainPerPass_; ++m) {
-                    const bool ok = metropolisStep(ch.x, ch.current, ch.norm, params_.largeStep, pathFn, splatFn);
-                    auto& n = counts[size_t(k)];
-                    ++n[0], n[1] += ok;
-                    if (ch.x.largeStep()) ++n[2], n[3] += ok;
+                    const StepResult s = metropolisStep(ch.x, ch.current, params_.largeStep, pathFn, splatFn);
+                    ++out.n[0], out.n[1] += s.accepted;
+                    if (s.large) {
+                        ++out.n[2], out.n[3] += s.accepted;
+                        out.bSum[size_t(gd)] += s.proposalI, out.bCount[size_t(gd)] += 1;
+                        out.bSq[size_t(gd)] += double(s.proposalI) * s.proposalI;
+                    }
                 }
             }
             const Counters d = threadCounters() - before;
-            counts[size_t(k)][4] = int64_t(d.rays), counts[size_t(k)][5] = int64_t(d.shadowRays);
+            out.n[4] = int64_t(d.rays), out.n[5] = int64_t(d.shadowRays), out.n[6] = int64_t(d.invalidSamples);
         }
     });
-    for (size_t k = 0; k < splats.size(); ++k) {
-        for (const Splat& s : splats[k]) {
-            if (!std::isfinite(s.value)) continue;
-            passImage_[s.pixel] += s.value;
-            if (params_.groupImages) groupImage_[s.layer][s.pixel] += double(G) * s.value;
-        }
-        iterations_ += counts[k][0], accepted_ += counts[k][1], largeSteps_ += counts[k][2], largeAccepted_ += counts[k][3];
-        counters_.rays += uint64_t(counts[k][4]), counters_.shadowRays += uint64_t(counts[k][5]);
+    for (const ChunkOut& out : outs) {  // chunk order: deterministic
+        for (const Splat& s : out.splats) splats_[s.layer][s.pixel] += s.value;
+        for (int gd = 0; gd < GD; ++gd)
+            lSum_[size_t(gd)] += out.bSum[size_t(gd)], lSq_[size_t(gd)] += out.bSq[size_t(gd)], lCount_[size_t(gd)] += out.bCount[size_t(gd)];
+        iterations_ += out.n[0], accepted_ += out.n[1], largeSteps_ += out.n[2], largeAccepted_ += out.n[3];
+        counters_.rays += uint64_t(out.n[4]), counters_.shadowRays += uint64_t(out.n[5]);
+        counters_.invalidSamples += uint64_t(out.n[6]);
     }
+    for (const Chain& ch : chains_)
+        if (ch.live) iterationsAt_[size_t(ch.group * depths_ + ch.depth)] += perChainPerPass_;
     ++passes_;
 }
 
-float MarkovChainIntegrator::sample(const RenderContext&, int px, int py, Sampler&, SampleSink& sink) const {
-    const size_t i = size_t(py) * width_ + px;
-    if (params_.groupImages)
-        for (int g = 0; g < params_.groups; ++g) sink.addPixel(1 + g, float(groupImage_[size_t(g)][i]));
-    return float(passImage_[i]);
+// b of (group, depth): the stratified bootstrap's mean and the large steps'
+// mean, each weighed by the inverse of its estimated variance (the large
+// steps are i.i.d.: s^2 / n). Where the image's variance is in a few bright
+// pixels (a luminaire seen directly) the stratified bootstrap knows b far
+// better than as many uniform vectors; elsewhere the large steps, ever more
+// of them, take over.
+double MarkovChainIntegrator::bOf(size_t gd) const {
+    const double b1 = bootMean_[gd], v1 = bootVar_[gd], n2 = lCount_[gd];
+    if (n2 < 2) return b1;
+    const double b2 = lSum_[gd] / n2, v2 = std::max(0.0, (lSq_[gd] / n2 - b2 * b2) / (n2 - 1));
+    if (!(v1 > 0)) return v2 > 0 ? b1 : 0.5 * (b1 + b2);
+    if (!(v2 > 0)) return b2;
+    return (b1 / v1 + b2 / v2) / (1 / v1 + 1 / v2);
+}
+
+double MarkovChainIntegrator::groupB(int g) const {
+    double b = 0;
+    for (int d = 0; d < depths_; ++d) b += bOf(size_t(g * depths_ + d));
+    return b;
+}
+
+void MarkovChainIntegrator::finishPass(Film& film, int64_t passesDone) const {
+    const int G = params_.groups;
+    const size_t pixels = size_t(width_) * height_;
+    std::vector<double> image(pixels, 0.0), group(pixels);
+    for (int g = 0; g < G; ++g) {
+        std::fill(group.begin(), group.end(), 0.0);
+        for (int d = 0; d < depths_; ++d) {
+            const size_t gd = size_t(g * depths_ + d);
+            if (iterationsAt_[gd] == 0) continue;
+            const double scale = bOf(gd) * double(pixels) / double(iterationsAt_[gd]);
+            const std::vector<double>& s = splats_[gd];
+            for (size_t i = 0; i < pixels; ++i) group[i] += scale * s[i];
+        }
+        for (size_t i = 0; i < pixels; ++i) image[i] += group[i] / G;
+        if (params_.groupImages) film.setLayer(1 + g, group, passesDone);
+    }
+    film.setLayer(0, image, passesDone);
+}
+
+float MarkovChainIntegrator::sample(const RenderContext&, int, int, Sampler&, SampleSink&) const {
+    return 0;  // the image comes from the chains' splats (finishPass)
 }
 
 void MarkovChainIntegrator::reportStats(IntegratorStats& st) const {
     reportMethodStats(st);
     const double pixels = double(width_) * height_;
-    st.numbers["b"] = bMean_;
-    st.numbers["b_stderr"] = bStderr_;
-    st.numbers["bootstrap"] = double(params_.bootstrap);
+    // b over the image, and its error from the groups' spread (each group's b is independent).
+    double s1 = 0, s2 = 0;
+    const int G = params_.groups;
+    for (int g = 0; g < G && !bootMean_.empty(); ++g) s1 += groupB(g), s2 += groupB(g) * groupB(g);
+    const double b = s1 / G;
+    st.numbers["b"] = b;
+    st.numbers["b_stderr"] = G > 1 ? std::sqrt(std::max(0.0, (s2 / G - b * b) / (G - 1))) : 0.0;
+    st.numbers["b_bootstrap"] = bBootstrap_;
+    st.numbers["bootstrap_vectors"] = double(perGroupBootstrap_ * params_.groups);
     st.numbers["bootstrap_seconds"] = bootstrapSeconds_;
     st.numbers["chains"] = params_.chains;
     st.numbers["groups"] = params_.groups;
@@ -265,8 +349,8 @@ uint64_t MarkovChainIntegrator::memoryEstimate(const RenderContext& ctx) const {
     const uint64_t perChain = std::max<uint64_t>(1, uint64_t(std::llround(params_.mutations * double(pixels) / params_.chains)));
     const uint64_t slots = 2 * uint64_t(2 + dims::kPerBounce * (ctx.maxBounces + 2)) + 1;
     return uint64_t(params_.chains) * (sizeof(Chain) + slots * 40 + perChain * 2 * sizeof(Splat)) +
-           uint64_t(params_.bootstrap) * uint64_t(ctx.maxBounces + 1) * 12 +
-           pixels * 8 * (1 + (params_.groupImages ? uint64_t(params_.groups) : 0));
+           uint64_t(params_.bootstrap) * params_.groups * pixels * uint64_t(ctx.maxBounces + 1) * 12 +
+           pixels * 8 * uint64_t(params_.groups) * uint64_t(ctx.maxBounces + 1);  // splats per (group, depth)
 }
 
 }  // namespace tb

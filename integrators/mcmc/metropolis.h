@@ -6,16 +6,21 @@
 // step with probability pLarge, else a small step (primary_samples.h); both
 // are symmetric, so the acceptance is a = min(1, I(y) / I(x)).
 //
-// Estimate (Kelemen et al. 2002, sec. 5): every iteration adds, to the pixels
-// of x and y,
-//   x: (1 - a) / (I(x) / b + pLarge) f(x)       y: (a + [large]) / (I(y) / b + pLarge) f(y)
-// which combines, by the balance heuristic, the chain's states (density I / b,
-// one per iteration, as the expected value over accept and reject) with the
-// large steps' own uniform samples (density 1, a fraction pLarge of the
-// iterations). With pLarge = 0 it is pbrt's b f / I expected-value splatting.
-// b = E[I] over the unit cube, estimated by a bootstrap of independent
-// uniform vectors; each chain starts from a bootstrap vector resampled in
-// proportion to its I (no start-up bias from one seed path).
+// Estimate: expected-value splatting (Veach 1997, sec. 11.5; pbrt-v3's
+// MLTIntegrator): every iteration adds (1 - a) f(x) / I(x) to the pixel of
+// x and a f(y) / I(y) to that of y, and a pixel's value is b times its splats
+// over the iterations. b = E[I] over the unit cube, first from a bootstrap of
+// independent vectors whose film positions are stratified by pixel (every
+// pixel `bootstrap` times per group), then from the bootstrap and every large
+// step so far (large steps are independent uniform vectors too; the two
+// means weighed by their estimated variances): b stays
+// outside the splats, so the image is rescaled as b improves, and b's error,
+// which no number of small steps reduces, falls with the render. (Kelemen's
+// combination of the large steps' own samples puts b inside the weights, so
+// that b could not improve after the bootstrap: measured, b's error then held
+// the image's error still from 1024 to 4096 passes in the chains' tests.)
+// Each chain starts from a bootstrap vector resampled in proportion to its I
+// (no start-up bias from one seed path).
 //
 // Units of work: `chains` chains in `groups` independent groups. A group has
 // its own share of the bootstrap, its b and its chains, so each group is a
@@ -24,9 +29,9 @@
 // Methods with several depths (mmlt: path lengths) target each depth's I_d
 // with its own chains and b_d. Every pass moves each chain m = round(mutations
 // x pixels / chains) steps; chains run in parallel, their splats merged in
-// chain order, so images are bit-identical for any thread count. A chain's
-// splats are scaled by pixels / (groups x chains of its depth and group x m),
-// and the driver averages the passes.
+// chain order, so images are bit-identical for any thread count. After each
+// pass a pixel is (1 / groups) sum over groups and depths of
+// b_gd x pixels / (iterations of the gd chains) x splats_gd (finishPass sets it).
 #pragma once
 
 #include <cstdint>
@@ -42,7 +47,7 @@ namespace tb {
 struct MetropolisParams {
     float largeStep = 0.3f;    // pLarge
     int chains = 1024;
-    int64_t bootstrap = 65536;  // independent vectors (each evaluated at every depth the method has)
+    int64_t bootstrap = 1;  // vectors per pixel per group (each evaluated at every depth the method has)
     float mutations = 1;        // per pixel per pass, over all chains
     float smallStep = 1.0f / 64;  // s2 (s1 = s2 / 16)
     int groups = 8;
@@ -58,31 +63,38 @@ struct PathSample {
 
 // Acceptance of a symmetric proposal, min(1, I(y) / I(x)) (I(x) = 0: 1).
 float acceptance(float Ix, float Iy);
-// The two splat weights above; multiply f(x) and f(y).
+// The two splat weights above, (1 - a) / I(x) and a / I(y); multiply f(x) and f(y), then b.
 struct SplatWeights {
     float current = 0, proposal = 0;
 };
-SplatWeights splatWeights(float Ix, float Iy, float a, float b, float pLarge, bool largeStep);
+SplatWeights splatWeights(float Ix, float Iy, float a);
 
 // One iteration of a chain whose current path is `current`: proposes with
 // `x`, evaluates through `path(x)`, splats both weighted paths through
-// `splat(PathSample, weight)`, accepts or rejects. Returns whether it accepted.
+// `splat(PathSample, weight)`, accepts or rejects.
+struct StepResult {
+    bool accepted = false, large = false;
+    float proposalI = 0;  // a large step's I: an independent sample for b
+};
 template <class PathFn, class SplatFn>
-bool metropolisStep(PrimarySamples& x, PathSample& current, float b, float pLarge, PathFn&& path, SplatFn&& splat) {
-    const bool large = x.uniform() < pLarge;
-    x.startIteration(large);
+StepResult metropolisStep(PrimarySamples& x, PathSample& current, float pLarge, PathFn&& path, SplatFn&& splat) {
+    StepResult r;
+    r.large = x.uniform() < pLarge;
+    x.startIteration(r.large);
     const PathSample proposal = path(x);
+    r.proposalI = proposal.f;
     const float a = acceptance(current.f, proposal.f);
-    const SplatWeights w = splatWeights(current.f, proposal.f, a, b, pLarge, large);
+    const SplatWeights w = splatWeights(current.f, proposal.f, a);
     if (w.current > 0) splat(current, w.current);
     if (w.proposal > 0) splat(proposal, w.proposal);
     if (x.uniform() < a) {
         x.accept();
         current = proposal;
-        return true;
+        r.accepted = true;
+        return r;
     }
     x.reject();
-    return false;
+    return r;
 }
 
 // The driver of the chains: bootstrap, starts, passes, the image of a pass.
@@ -95,6 +107,7 @@ public:
     void prepare(const RenderContext& ctx) final;
     void beginPass(const RenderContext& ctx, int pass) final;
     float sample(const RenderContext& ctx, int px, int py, Sampler& sampler, SampleSink& sink) const final;
+    void finishPass(Film& film, int64_t passesDone) const final;
     void reportStats(IntegratorStats& st) const final;
     uint64_t memoryEstimate(const RenderContext& ctx) const override;
     Counters ownCounters() const final { return counters_; }
@@ -112,22 +125,27 @@ private:
         PrimarySamples x;
         PathSample current;
         int depth = 0, group = 0;
-        float norm = 0, scale = 0;  // b of the chain's depth in its group; its splats' factor
         bool live = false;
     };
     void bootstrap(const RenderContext& ctx);
     PrimarySamples freshSamples(const RenderContext& ctx, uint64_t stream) const;
+    void startBootstrap(PrimarySamples& x, int64_t i) const;
 
     MetropolisParams params_;
     int depths_ = 1, width_ = 0, height_ = 0;
+    uint64_t seed_ = 1;
     int64_t perChainPerPass_ = 1, perGroupBootstrap_ = 0;
-    std::vector<double> b_;  // per group
-    double bMean_ = 0, bStderr_ = 0, bootstrapSeconds_ = 0;
+    double bBootstrap_ = 0, bootstrapSeconds_ = 0;
+    // per (group, depth): the bootstrap's mean and its variance; the large steps' sums
+    std::vector<double> bootMean_, bootVar_, lSum_, lSq_, lCount_;
+    std::vector<int64_t> iterationsAt_;            // per (group, depth): iterations of its chains
+    std::vector<std::vector<double>> splats_;      // per (group, depth): splats per pixel, all passes
     std::vector<Chain> chains_;
-    std::vector<double> passImage_;                // this pass, all groups
-    std::vector<std::vector<double>> groupImage_;  // this pass, each group's own estimate
     int64_t passes_ = 0, iterations_ = 0, accepted_ = 0, largeSteps_ = 0, largeAccepted_ = 0, startMismatches_ = 0;
     int64_t zeroGroups_ = 0;
+    double bOf(size_t gd) const;
+    double groupB(int g) const;
+    size_t bootstrapPixel(int64_t i) const;
     Counters counters_;
 };
 

@@ -76,6 +76,15 @@ void PrimarySamples::ensureReady(Slot& s, int index) {
     touched_.push_back(index);
 }
 
+void PrimarySamples::placeFilm(int px, int py, int width, int height) {
+    const int i = slotIndex(dims::kFilm);
+    if (size_t(i) >= slots_.size()) slots_.resize(size_t(i) + 1);
+    Slot& s = slots_[size_t(i)];
+    ensureReady(s, i);
+    s.value = {std::min((float(px) + s.value.x) / float(width), 0x1.fffffep-1f),
+               std::min((float(py) + s.value.y) / float(height), 0x1.fffffep-1f)};
+}
+
 Vec2 PrimarySamples::get2D(int dim) {
     const int i = slotIndex(dim);
     if (i < 0) return {rng_.uniform(), rng_.uniform()};

@@ -57,6 +57,9 @@ public:
     float get1D(int dim) { return get2D(dim).x; }
 
     void setFilmPixels(int width, int height) { width_ = width, height_ = height; }
+    // In the current proposal, the film slot's value moved into pixel (px, py)
+    // of a width x height film, keeping its offset: a bootstrap stratified by pixel.
+    void placeFilm(int px, int py, int width, int height);
     // With setFilmPixels: the pixel of the film slot (x, y), read after get2D(kFilm).
     int filmPixelX() const { return pixelX_; }
     int filmPixelY() const { return pixelY_; }
