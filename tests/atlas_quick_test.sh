@@ -13,8 +13,8 @@ trap 'rm -rf "$work"' EXIT
 start=$(date +%s)
 "$TB" --experiment "$src/experiments/configs/atlas.toml" --quick --out "$work/atlas" -q > "$work/run.log" 2>&1
 check test $? -eq 0
-# 9 labels on scene5, 3 on the cloud, 3 repeats, 3 budgets: one row each, plus the header.
-check test "$(wc -l < "$work/atlas/runs.csv")" -eq $(( (9 + 3) * 3 * 3 + 1 ))
+# 11 labels on scene5, 4 on the cloud (pssmlt too), 3 repeats, 3 budgets: one row each, plus the header.
+check test "$(wc -l < "$work/atlas/runs.csv")" -eq $(( (11 + 4) * 3 * 3 + 1 ))
 check grep -q '"integrator": "bdpt"' "$work/atlas/references/scene5.json"  # the combination's second estimator
 check test "$(ls "$work"/atlas/references/scene5-*/b*.exr | wc -l)" -eq 16  # 8 batches of each
 check grep -q '^scene5,image,432,' "$work/atlas/precision.csv"
@@ -26,7 +26,7 @@ check test -s "$work/atlas/plots/overview.png"
 # The Parts table, from the runs' sidecars: a row per label, bdpt_power's own MIS,
 # pt's media on the cloud but not on scene5, the one luminaire's light choice.
 check grep -q '^| label | integrator | light choice | light paths | sampler | MIS | media |$' "$work/atlas/report.md"
-check test "$(sed -n '/^## Parts/,/^## Who/p' "$work/atlas/report.md" | grep -c '^| [a-z]')" -eq $((11 + 1))  # 11 labels and the header
+check test "$(sed -n '/^## Parts/,/^## Who/p' "$work/atlas/report.md" | grep -c '^| [a-z]')" -eq $((13 + 1))  # 13 labels and the header
 check grep -q '^| bdpt_power | bdpt | spatial (ran power) | image (ran power) | sobol | mis=power ' "$work/atlas/report.md"
 check grep -q '^| pt | pt | .* | no (1 scene); yes majorant=grid (1 scene) |$' "$work/atlas/report.md"
 echo "atlas --quick and its report: $(( $(date +%s) - start )) s"

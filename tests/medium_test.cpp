@@ -517,6 +517,30 @@ TEST(MediumIntegrators, VpmShrinkingBeamBiasFallsBelowHalfAPercent) {
 }
 
 // vpm (its defaults, and the beam estimate with the shrinking radius)
+// pssmlt in the same furnace: pt's tracking inside a Markov chain (its
+// tracking draws are fresh per proposal: a pseudo-marginal chain, still
+// exact). Errors from the 32 independent chain groups (tests/test_util.h),
+// thresholds from Student's t with 31 degrees of freedom; 256 passes, seed 7.
+TEST(MediumIntegrators, PssmltFurnaceStaysAtHalf) {
+    const auto scene = tbtest::loadScene(kMediumFurnace, true);
+    tbtest::RenderSpec rs;
+    rs.integrator = "pssmlt";
+    rs.params = {"rr=true"};
+    rs.maxBounces = 1000;
+    rs.spp = 256;
+    const tbtest::BlockImage b = tbtest::renderBlocks(*scene, rs);
+    ASSERT_EQ(b.dof, tbtest::kChainGroups - 1);
+    int m = 0;
+    for (int p : b.pixels) m += p > 0;
+    const double t = tbtest::bonferroniT(1e-3, m, b.dof);
+    ASSERT_LT(b.imageStderr, 0.005) << "too noisy to see a 1% bias";
+    for (size_t k = 0; k < b.mean.size(); ++k)
+        EXPECT_LE(std::fabs(b.mean[k] - 0.5), t * b.stderr_[k]) << "block " << k << " mean " << b.mean[k];
+    std::printf("    pssmlt: image mean %.5f +- %.5f\n", b.imageMean, b.imageStderr);
+    EXPECT_LE(std::fabs(b.imageMean - 0.5), tbtest::bonferroniT(6.3e-5, 1, b.dof) * b.imageStderr) << b.imageMean;
+    EXPECT_EQ(b.stats.counters.invalidSamples, 0u);
+}
+
 // against pt on cloud.geom, 48 x 36 pixels in 6 x 6 blocks (seed 7): pt
 // with 512 passes is the reference. Tolerance per block: the Bonferroni z
 // (family-wise 1e-3) of the two standard errors combined, plus the density
