@@ -161,12 +161,12 @@ constexpr float toUnit(uint32_t x) { return float(x >> 8) * 0x1p-24f; }
 
 // Numbers served from outside the layout's generators: a Markov chain's
 // state in primary sample space (integrators/mcmc/primary_samples.h). A
-// Sampler built on a source asks it for every 1-D and 2-D draw (a 1-D draw is
-// the first coordinate of its dimension's 2-D value); rng() stays the
-// Sampler's own, for unbounded draws.
+// Sampler built on a source asks it for every 1-D and 2-D draw; rng() stays
+// the Sampler's own, for unbounded draws.
 class SampleSource {
 public:
     virtual Vec2 get2D(int dim) = 0;
+    virtual float get1D(int dim) = 0;
 
 protected:
     ~SampleSource() = default;
@@ -181,7 +181,7 @@ public:
 
     SamplerKind kind() const { return kind_; }
     float get1D(int dim) {
-        if (source_) [[unlikely]] return source_->get2D(dim).x;
+        if (source_) [[unlikely]] return source_->get1D(dim);
         switch (kind_) {
             case SamplerKind::Independent: return rng_.uniform();
             case SamplerKind::Sobol: return dim < dims::kTableSize ? sobol1D(dim) : rng_.uniform();

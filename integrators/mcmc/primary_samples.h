@@ -4,7 +4,8 @@
 // and a Markov chain moves that vector. PrimarySamples is one chain's vector,
 // served through the Sampler's dimension layout (core/sampling/sampler.h), so
 // that pt's and bdpt's path samplers run on it unchanged:
-//   - each layout dimension is one 2-D slot (a 1-D draw takes its x); camera
+//   - each layout dimension is one 2-D slot (a 1-D draw takes its x, and only
+//     x is moved and stored for it: each coordinate is its own entry); camera
 //     dimensions 0 .. kSlotsPerHalf - 1 and light-subpath ones kLightSubpath +
 //     0 .. kSlotsPerHalf - 1 are in the state, and so is kChoiceDim (mmlt's
 //     strategy); any other dimension is drawn fresh per proposal (unbounded
@@ -54,7 +55,7 @@ public:
     Rng proposalRng() const { return Rng(seed_, stream_ ^ 0xa0761d6478bd642full, uint64_t(iteration_)); }
 
     Vec2 get2D(int dim) override;
-    float get1D(int dim) { return get2D(dim).x; }
+    float get1D(int dim) override;  // the slot's first coordinate alone (the second stays as it was)
 
     void setFilmPixels(int width, int height) { width_ = width, height_ = height; }
     // In the current proposal, the film slot's value moved into pixel (px, py)
@@ -65,21 +66,22 @@ public:
     int filmPixelY() const { return pixelY_; }
 
 private:
-    struct Slot {
-        Vec2 value, backup;
+    // One coordinate of a slot (entry 2 slot + k), moved lazily on its own.
+    struct Entry {
+        float value = 0, backup = 0;
         int64_t modified = -1, modifiedBackup = -1;  // iteration that last set the value
     };
     int slotIndex(int dim) const;
-    void ensureReady(Slot& s, int index);
-    Vec2 smallSteps(Vec2 v, int64_t steps);
+    float entry(int index);
+    float smallSteps(float v, int64_t steps);
 
     uint64_t seed_, stream_;
     Rng rng_;
     float s2_, s1_;
     int64_t iteration_ = 0, lastLargeStep_ = 0;
     bool largeStep_ = true;
-    std::vector<Slot> slots_;
-    std::vector<int> touched_;  // slots changed by the current proposal
+    std::vector<Entry> entries_;
+    std::vector<int> touched_;  // entries changed by the current proposal
     int width_ = 0, height_ = 0, pixelX_ = 0, pixelY_ = 0;
 };
 
