@@ -409,23 +409,21 @@ TEST_P(ChainsAgreeWithBdpt, PerBlock) {
         const BlockImage b = tbtest::renderBlocks(*scene, rs);
         ASSERT_LT(medianRelativeStderr(b), 0.02) << method << " too noisy: " << medianRelativeStderr(b);
         expectAgreement(b, ref, 1.0, GetParam() + " " + method, "bdpt");
-        // The error falls with mutations: the blocks' variances summed, at 1280
-        // and at 5120 passes. Each block's variance estimate has 31 degrees of
-        // freedom (relative sd 25%), so the sum over m blocks has sd 0.25 /
-        // sqrt(m) of it and the ratio about sqrt(2) times that (sd). A chain that
-        // does not move keeps its error: ratio 1, rejected above 1 + 4 sd. The
-        // asymptotic ratio is 4; before it, while chains still find rare bright
-        // paths (and b still improves), it is less (measured 2.2-4.5 on these
-        // scenes), so that is not required; above 4 (1 + 4 sd) would be an error
-        // estimate that is wrong.
+        // The error falls with mutations as an estimate's should: the blocks'
+        // variances summed, at 1280 and at 5120 passes, in the ratio 4. Each
+        // block's variance estimate has 31 degrees of freedom (relative sd
+        // 25%), so the sum over m blocks has sd 0.25 / sqrt(m) of it and the
+        // ratio about sqrt(2) times that (sd): 4 (1 +- 4 sd) is the bound. A
+        // chain that does not mix, or a b that does not improve, keeps its error
+        // (measured with b fixed after the bootstrap: ratio 1.03-1.9).
         double v1 = 0, v4 = 0;
         int m = 0;
         for (size_t k = 0; k < b.mean.size(); ++k)
             if (b.pixels[k] > 0) v1 += early.stderr_[k] * early.stderr_[k], v4 += b.stderr_[k] * b.stderr_[k], ++m;
         const double ratio = v1 / v4, sd = std::sqrt(2.0) * std::sqrt(2.0 / 31) / std::sqrt(double(m));
-        std::printf("%s %s: variance ratio 1280 -> 5120 passes %.2f (falls if > %.2f; at most %.2f)\n", GetParam().c_str(),
-                    method, ratio, 1 + 4 * sd, 4 * (1 + 4 * sd));
-        EXPECT_GT(ratio, 1 + 4 * sd) << method << ": the error does not fall with mutations";
+        std::printf("%s %s: variance ratio 1280 -> 5120 passes %.2f (bound 4 x [%.2f, %.2f])\n", GetParam().c_str(), method,
+                    ratio, 1 - 4 * sd, 1 + 4 * sd);
+        EXPECT_GT(ratio, 4 * (1 - 4 * sd)) << method << ": the error does not fall with mutations";
         EXPECT_LT(ratio, 4 * (1 + 4 * sd)) << method;
     }
 }

@@ -72,6 +72,9 @@ void MarkovChainIntegrator::prepare(const RenderContext& ctx) {
     perChainPerPass_ = std::max<int64_t>(1, std::llround(params_.mutations * pixels / params_.chains));
     perGroupBootstrap_ = params_.bootstrap * int64_t(width_) * height_;
     chains_.clear();
+    directApart_ = directEmissionApart();
+    directSum_.assign(directApart_ ? size_t(params_.groups) : 0, std::vector<double>(size_t(width_) * height_, 0.0));
+    directPasses_.assign(size_t(params_.groups), 0);
     passes_ = iterations_ = accepted_ = largeSteps_ = largeAccepted_ = startMismatches_ = zeroGroups_ = 0;
     counters_ = {};
 }
@@ -119,8 +122,7 @@ void MarkovChainIntegrator::bootstrap(const RenderContext& ctx) {
     // the share need not be exact. pbrt-v3 instead resamples the depth with the
     // start and scales all chains by one b, which holds for b f / I splats only.
     const int C = params_.chains, perGroup = C / G;
-    bootMean_.assign(size_t(G * D), 0.0), bootVar_.assign(size_t(G * D), 0.0);
-    lSum_.assign(size_t(G * D), 0.0), lSq_.assign(size_t(G * D), 0.0), lCount_.assign(size_t(G * D), 0.0);
+    bootMean_.assign(size_t(G * D), 0.0), lSum_.assign(size_t(G * D), 0.0), lCount_.assign(size_t(G * D), 0.0);
     iterationsAt_.assign(size_t(G * D), 0);
     splats_.assign(size_t(G * D), std::vector<double>(size_t(width_) * height_, 0.0));
     std::vector<double> bGroup(size_t(G), 0.0);
@@ -136,20 +138,6 @@ void MarkovChainIntegrator::bootstrap(const RenderContext& ctx) {
             for (int64_t i = g * n; i < (g + 1) * n; ++i) c[size_t(i - g * n)] = acc += w[size_t(i * D + d)];
             bd[size_t(d)] = acc / double(n);
             bootMean_[size_t(g * D + d)] = acc / double(n);
-            // The variance of a mean stratified by pixel, from horizontal
-            // neighbours' differences (each pair of strata: (I_a - I_b)^2 / 2
-            // per stratum): V = sum over pairs (I_a - I_b)^2 / n^2.
-            std::vector<float> byPixel(size_t(width_) * height_);
-            double v = 0;
-            for (int64_t r0 = g * n; r0 < (g + 1) * n; r0 += int64_t(byPixel.size())) {
-                for (int64_t i = r0; i < r0 + int64_t(byPixel.size()); ++i) byPixel[bootstrapPixel(i)] = w[size_t(i * D + d)];
-                for (int y = 0; y < height_; ++y)
-                    for (int x = 0; x + 1 < width_; x += 2) {
-                        const double dI = double(byPixel[size_t(y * width_ + x)]) - byPixel[size_t(y * width_ + x + 1)];
-                        v += dI * dI;
-                    }
-            }
-            bootVar_[size_t(g * D + d)] = v / (double(n) * double(n));
             bGroup[size_t(g)] += bd[size_t(d)];
         }
         for (int64_t i = g * n; i < (g + 1) * n; ++i) {
@@ -216,12 +204,14 @@ void MarkovChainIntegrator::bootstrap(const RenderContext& ctx) {
 void MarkovChainIntegrator::beginPass(const RenderContext& ctx, int pass) {
     beginMethodPass(ctx, pass);
     if (pass == 0) bootstrap(ctx);  // inside the first pass, so that its time counts
+    currentPass_ = pass;
+    if (directApart_) ++directPasses_[size_t(pass % params_.groups)];
     const int C = params_.chains, GD = params_.groups * depths_;
     constexpr int kChunk = 4;
     const int chunks = (C + kChunk - 1) / kChunk;
     struct ChunkOut {
         std::vector<Splat> splats;  // layer: the chain's (group, depth)
-        std::vector<double> bSum, bSq, bCount;
+        std::vector<double> bSum, bCount;
         std::array<int64_t, 7> n{};  // iterations, accepted, large, large accepted, rays, shadow rays, invalid
     };
     std::vector<ChunkOut> outs(static_cast<size_t>(chunks));
@@ -230,7 +220,7 @@ void MarkovChainIntegrator::beginPass(const RenderContext& ctx, int pass) {
             const Counters before = threadCounters();
             ChunkOut& out = outs[size_t(k)];
             out.splats.reserve(size_t(kChunk * perChainPerPass_ * 2));
-            out.bSum.assign(size_t(GD), 0.0), out.bSq.assign(size_t(GD), 0.0), out.bCount.assign(size_t(GD), 0.0);
+            out.bSum.assign(size_t(GD), 0.0), out.bCount.assign(size_t(GD), 0.0);
             for (int c = k * kChunk; c < std::min(C, (k + 1) * kChunk); ++c) {
                 Chain& ch = chains_[size_t(c)];
                 if (!ch.live) continue;
@@ -254,7 +244,6 @@ void MarkovChainIntegrator::beginPass(const RenderContext& ctx, int pass) {
                     if (s.large) {
                         ++out.n[2], out.n[3] += s.accepted;
                         out.bSum[size_t(gd)] += s.proposalI, out.bCount[size_t(gd)] += 1;
-                        out.bSq[size_t(gd)] += double(s.proposalI) * s.proposalI;
                     }
                 }
             }
@@ -264,8 +253,7 @@ void MarkovChainIntegrator::beginPass(const RenderContext& ctx, int pass) {
     });
     for (const ChunkOut& out : outs) {  // chunk order: deterministic
         for (const Splat& s : out.splats) splats_[s.layer][s.pixel] += s.value;
-        for (int gd = 0; gd < GD; ++gd)
-            lSum_[size_t(gd)] += out.bSum[size_t(gd)], lSq_[size_t(gd)] += out.bSq[size_t(gd)], lCount_[size_t(gd)] += out.bCount[size_t(gd)];
+        for (int gd = 0; gd < GD; ++gd) lSum_[size_t(gd)] += out.bSum[size_t(gd)], lCount_[size_t(gd)] += out.bCount[size_t(gd)];
         iterations_ += out.n[0], accepted_ += out.n[1], largeSteps_ += out.n[2], largeAccepted_ += out.n[3];
         counters_.rays += uint64_t(out.n[4]), counters_.shadowRays += uint64_t(out.n[5]);
         counters_.invalidSamples += uint64_t(out.n[6]);
@@ -275,19 +263,13 @@ void MarkovChainIntegrator::beginPass(const RenderContext& ctx, int pass) {
     ++passes_;
 }
 
-// b of (group, depth): the stratified bootstrap's mean and the large steps'
-// mean, each weighed by the inverse of its estimated variance (the large
-// steps are i.i.d.: s^2 / n). Where the image's variance is in a few bright
-// pixels (a luminaire seen directly) the stratified bootstrap knows b far
-// better than as many uniform vectors; elsewhere the large steps, ever more
-// of them, take over.
+// b of (group, depth): the mean of its bootstrap vectors and of every large
+// step its chains have proposed, all independent uniform vectors, pooled with
+// equal weight. (Weighing the two means by their estimated variances instead
+// was measured to be biased, 30% low on scene4's small fixture: those
+// estimates follow the values.)
 double MarkovChainIntegrator::bOf(size_t gd) const {
-    const double b1 = bootMean_[gd], v1 = bootVar_[gd], n2 = lCount_[gd];
-    if (n2 < 2) return b1;
-    const double b2 = lSum_[gd] / n2, v2 = std::max(0.0, (lSq_[gd] / n2 - b2 * b2) / (n2 - 1));
-    if (!(v1 > 0)) return v2 > 0 ? b1 : 0.5 * (b1 + b2);
-    if (!(v2 > 0)) return b2;
-    return (b1 / v1 + b2 / v2) / (1 / v1 + 1 / v2);
+    return (bootMean_[gd] * double(perGroupBootstrap_) + lSum_[gd]) / (double(perGroupBootstrap_) + lCount_[gd]);
 }
 
 double MarkovChainIntegrator::groupB(int g) const {
@@ -309,14 +291,34 @@ void MarkovChainIntegrator::finishPass(Film& film, int64_t passesDone) const {
             const std::vector<double>& s = splats_[gd];
             for (size_t i = 0; i < pixels; ++i) group[i] += scale * s[i];
         }
+        if (directApart_) {
+            // The group's own passes (all of them while it has none yet).
+            int64_t n = directPasses_[size_t(g)];
+            for (size_t i = 0; i < pixels; ++i) {
+                double sum = directSum_[size_t(g)][i];
+                if (n == 0) {
+                    sum = 0;
+                    for (const auto& d : directSum_) sum += d[i];
+                }
+                group[i] += sum / double(n == 0 ? passesDone : n);
+            }
+        }
         for (size_t i = 0; i < pixels; ++i) image[i] += group[i] / G;
         if (params_.groupImages) film.setLayer(1 + g, group, passesDone);
     }
     film.setLayer(0, image, passesDone);
 }
 
-float MarkovChainIntegrator::sample(const RenderContext&, int, int, Sampler&, SampleSink&) const {
-    return 0;  // the image comes from the chains' splats (finishPass)
+float MarkovChainIntegrator::sample(const RenderContext& ctx, int px, int py, Sampler&, SampleSink&) const {
+    // The image comes from the chains' splats and this term (finishPass).
+    if (directApart_) {
+        const size_t pixel = size_t(py) * width_ + px;
+        Rng rng(seed_ ^ 0xd1ec7e1155ull, pixel, uint64_t(currentPass_));
+        const float u = rng.uniform(), v = rng.uniform();
+        const float Le = directEmission(ctx, float(px) + u, float(py) + v);
+        if (std::isfinite(Le) && Le > 0) directSum_[size_t(currentPass_ % params_.groups)][pixel] += Le;
+    }
+    return 0;
 }
 
 void MarkovChainIntegrator::reportStats(IntegratorStats& st) const {
@@ -350,7 +352,7 @@ uint64_t MarkovChainIntegrator::memoryEstimate(const RenderContext& ctx) const {
     const uint64_t slots = 2 * uint64_t(2 + dims::kPerBounce * (ctx.maxBounces + 2)) + 1;
     return uint64_t(params_.chains) * (sizeof(Chain) + slots * 40 + perChain * 2 * sizeof(Splat)) +
            uint64_t(params_.bootstrap) * params_.groups * pixels * uint64_t(ctx.maxBounces + 1) * 12 +
-           pixels * 8 * uint64_t(params_.groups) * uint64_t(ctx.maxBounces + 1);  // splats per (group, depth)
+           pixels * 8 * uint64_t(params_.groups) * uint64_t(ctx.maxBounces + 2);  // splats per (group, depth), direct
 }
 
 }  // namespace tb

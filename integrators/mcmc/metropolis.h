@@ -9,16 +9,13 @@
 // Estimate: expected-value splatting (Veach 1997, sec. 11.5; pbrt-v3's
 // MLTIntegrator): every iteration adds (1 - a) f(x) / I(x) to the pixel of
 // x and a f(y) / I(y) to that of y, and a pixel's value is b times its splats
-// over the iterations. b = E[I] over the unit cube, first from a bootstrap of
+// over the iterations. b = E[I] over the unit cube, from a bootstrap of
 // independent vectors whose film positions are stratified by pixel (every
-// pixel `bootstrap` times per group), then from the bootstrap and every large
-// step so far (large steps are independent uniform vectors too; the two
-// means weighed by their estimated variances): b stays
-// outside the splats, so the image is rescaled as b improves, and b's error,
-// which no number of small steps reduces, falls with the render. (Kelemen's
-// combination of the large steps' own samples puts b inside the weights, so
-// that b could not improve after the bootstrap: measured, b's error then held
-// the image's error still from 1024 to 4096 passes in the chains' tests.)
+// pixel `bootstrap` times per group), pooled with every large step so far
+// (uniform vectors too): b stays outside the splats, so the image is rescaled
+// as b improves, and b's error, which no number of small steps reduces,
+// falls with the render (measured: with b fixed after the bootstrap the
+// chains' test error held still from 1280 to 5120 passes).
 // Each chain starts from a bootstrap vector resampled in proportion to its I
 // (no start-up bias from one seed path).
 //
@@ -74,7 +71,7 @@ SplatWeights splatWeights(float Ix, float Iy, float a);
 // `splat(PathSample, weight)`, accepts or rejects.
 struct StepResult {
     bool accepted = false, large = false;
-    float proposalI = 0;  // a large step's I: an independent sample for b
+    float proposalI = 0;  // a large step's I: an independent uniform sample for b
 };
 template <class PathFn, class SplatFn>
 StepResult metropolisStep(PrimarySamples& x, PathSample& current, float pLarge, PathFn&& path, SplatFn&& splat) {
@@ -118,6 +115,16 @@ protected:
     virtual void reportMethodStats(IntegratorStats&) const {}
     virtual int depthCount(const RenderContext&) const { return 1; }
     virtual PathSample path(const RenderContext& ctx, PrimarySamples& x, int depth) const = 0;
+    // A method whose paths leave out the emission seen at the first hit
+    // (pssmlt on surfaces) says so after prepareMethod, and gives that term for
+    // a camera ray through raster point (x, y): the driver's per-pixel calls
+    // estimate it with one ray per pixel per pass (Rng(seed, pixel, pass)),
+    // pass k counting for group k mod groups, and the image adds it. A few
+    // pixels seeing a small bright luminaire would otherwise hold most of b's
+    // variance, and through b every pixel's (Mitsuba's PSSMLT renders direct
+    // light apart for the same reason, its `directSamples`).
+    virtual bool directEmissionApart() const { return false; }
+    virtual float directEmission(const RenderContext&, float /*x*/, float /*y*/) const { return 0; }
     const MetropolisParams& metropolis() const { return params_; }
 
 private:
@@ -136,11 +143,15 @@ private:
     uint64_t seed_ = 1;
     int64_t perChainPerPass_ = 1, perGroupBootstrap_ = 0;
     double bBootstrap_ = 0, bootstrapSeconds_ = 0;
-    // per (group, depth): the bootstrap's mean and its variance; the large steps' sums
-    std::vector<double> bootMean_, bootVar_, lSum_, lSq_, lCount_;
+    // per (group, depth): the bootstrap's mean; the large steps' sum and count
+    std::vector<double> bootMean_, lSum_, lCount_;
     std::vector<int64_t> iterationsAt_;            // per (group, depth): iterations of its chains
     std::vector<std::vector<double>> splats_;      // per (group, depth): splats per pixel, all passes
     std::vector<Chain> chains_;
+    bool directApart_ = false;
+    int currentPass_ = 0;
+    mutable std::vector<std::vector<double>> directSum_;  // per group: the first hit's emission, per pixel
+    std::vector<int64_t> directPasses_;                   // per group
     int64_t passes_ = 0, iterations_ = 0, accepted_ = 0, largeSteps_ = 0, largeAccepted_ = 0, startMismatches_ = 0;
     int64_t zeroGroups_ = 0;
     double bOf(size_t gd) const;

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 
+#include "core/scene/bsdf.h"
+
 #include "integrators/bidirectional/bdpt.h"
 #include "integrators/mcmc/chain_params.h"
 #include "integrators/mcmc/metropolis.h"
@@ -30,7 +32,7 @@ class Mmlt final : public MarkovChainIntegrator {
 public:
     explicit Mmlt(const ParamMap& p) : MarkovChainIntegrator(metropolisFrom(p)), bdpt_(makeBdptStrategies(bdptCoreParams(p))) {}
     std::string name() const override { return "mmlt"; }
-    std::string effects() const override { return bdpt_->effects() + " mmlt(multiplexed)"; }
+    std::string effects() const override { return bdpt_->effects() + " mmlt(multiplexed) first-hit-emission-apart"; }
     uint64_t memoryEstimate(const RenderContext& ctx) const override {
         return MarkovChainIntegrator::memoryEstimate(ctx) + bdpt_->memoryEstimate(ctx);
     }
@@ -39,11 +41,21 @@ protected:
     void prepareMethod(const RenderContext& ctx) override { bdpt_->prepare(ctx); }
     void beginMethodPass(const RenderContext& ctx, int pass) override { bdpt_->beginPass(ctx, pass); }
     void reportMethodStats(IntegratorStats& st) const override { bdpt_->reportStats(st); }
-    int depthCount(const RenderContext& ctx) const override { return ctx.maxBounces + 1; }
-    // Path length n = depth + 2; strategy s of n, chosen uniformly by the
+    // Two-vertex paths (emission seen directly) apart, as pssmlt's
+    // (metropolis.h): chains for paths of 3 .. maxBounces + 2 vertices.
+    int depthCount(const RenderContext& ctx) const override { return std::max(1, ctx.maxBounces); }
+    bool directEmissionApart() const override { return true; }
+    float directEmission(const RenderContext& ctx, float x, float y) const override {
+        const Ray ray = ctx.camera.generateRay(x, y);
+        const auto hit = ctx.scene.intersect(ray);
+        if (!hit) return 0;
+        return emittedRadiance(ctx.scene.material(hit->prim), hit->ng, -ray.d);
+    }
+    // Path length n = depth + 3; strategy s of n, chosen uniformly by the
     // chain's choice slot, so its value is weighted by n (Hachisuka et al. 2014, eq. 7).
     PathSample path(const RenderContext& ctx, PrimarySamples& x, int depth) const override {
-        const int n = depth + 2;
+        const int n = depth + 3;
+        if (n > ctx.maxBounces + 2) return {};  // --max-bounces 0: emission alone
         const int s = std::min(int(x.get1D(PrimarySamples::kChoiceDim) * float(n)), n - 1), t = n - s;
         const Vec2 uf = x.get2D(dims::kFilm);
         const float W = float(ctx.camera.width()), H = float(ctx.camera.height());

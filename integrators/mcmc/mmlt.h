@@ -1,7 +1,8 @@
 // mmlt: multiplexed Metropolis light transport (Hachisuka, Kaplanyan and
 // Dachsbacher 2014) over bdpt's strategies. Every chain keeps one path length
-// n = depth + 2 (chains are spread over lengths by resampling a bootstrap that
-// evaluates each length); its state is the primary samples of one light and
+// n = 3 .. maxBounces + 2 (chains are shared among lengths by a bootstrap that
+// evaluates each length; emission seen directly, n = 2, is estimated apart
+// by one camera ray per pixel per pass, metropolis.h); its state is the primary samples of one light and
 // one camera subpath plus a strategy number choosing (s, t), s + t = n,
 // uniformly. The target is the strategy's MIS-weighted value times n
 // (bdpt's connections and weights, integrators/bidirectional/bdpt.h), so the

@@ -1,5 +1,6 @@
 #include "integrators/mcmc/pssmlt.h"
 
+#include "core/scene/bsdf.h"
 #include "integrators/mcmc/chain_params.h"
 #include "integrators/mcmc/metropolis.h"
 #include "integrators/path/pt.h"
@@ -11,15 +12,30 @@ namespace {
 class Pssmlt final : public MarkovChainIntegrator {
 public:
     explicit Pssmlt(const ParamMap& p)
-        : MarkovChainIntegrator(metropolisFrom(p)), pt_(makePathTracer(methodParams(p, pathTracerParams()))) {}
+        : MarkovChainIntegrator(metropolisFrom(p)), ptParams_(methodParams(p, pathTracerParams())), pt_(makePathTracer(ptParams_)) {}
     std::string name() const override { return "pssmlt"; }
-    std::string effects() const override { return pt_->effects() + " pssmlt(kelemen)"; }
+    std::string effects() const override {
+        return pt_->effects() + " pssmlt(kelemen)" + (apart_ ? " first-hit-emission-apart" : "");
+    }
     uint64_t memoryEstimate(const RenderContext& ctx) const override {
         return MarkovChainIntegrator::memoryEstimate(ctx) + pt_->memoryEstimate(ctx);
     }
 
 protected:
-    void prepareMethod(const RenderContext& ctx) override { pt_->prepare(ctx); }
+    // On surfaces the emission seen at the first hit is estimated apart (metropolis.h);
+    // in media it stays in the chains (it is then attenuated on the way).
+    void prepareMethod(const RenderContext& ctx) override {
+        apart_ = !(ctx.scene.features().media || ctx.forced.media);
+        pt_ = apart_ ? makePathTracerWithoutDirectEmission(ptParams_) : makePathTracer(ptParams_);
+        pt_->prepare(ctx);
+    }
+    bool directEmissionApart() const override { return apart_; }
+    float directEmission(const RenderContext& ctx, float x, float y) const override {
+        const Ray ray = ctx.camera.generateRay(x, y);
+        const auto hit = ctx.scene.intersect(ray);
+        if (!hit) return 0;
+        return emittedRadiance(ctx.scene.material(hit->prim), hit->ng, -ray.d);
+    }
     void beginMethodPass(const RenderContext& ctx, int pass) override { pt_->beginPass(ctx, pass); }
     void reportMethodStats(IntegratorStats& st) const override { pt_->reportStats(st); }
     // One pt sample from the chain's numbers: the film slot picks the pixel
@@ -36,7 +52,9 @@ protected:
     }
 
 private:
+    ParamMap ptParams_;
     std::unique_ptr<Integrator> pt_;
+    bool apart_ = false;
 };
 
 }  // namespace

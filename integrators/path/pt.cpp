@@ -92,7 +92,9 @@ private:
             const Material& m = scene.material(hit->prim);
             const Vec3 wo = -ray.d;
             if (const float Le = emittedRadiance(m, hit->ng, wo); Le > 0) {
-                if (depth == 0 || !nee_ || (kSpecular && prevDelta)) {
+                if (depth == 0) {
+                    if (firstHitEmission_) L += beta * Le;
+                } else if (!nee_ || (kSpecular && prevDelta)) {
                     L += beta * Le;
                 } else {
                     // The light sampler could have produced this point: weigh both (eq. 9.13).
@@ -125,6 +127,10 @@ private:
         return L;
     }
 
+public:
+    bool firstHitEmission_ = true;  // off: the emission seen at the first hit is left out
+
+private:
     bool nee_, rr_;
     int rrDepth_;
     LightSamplerKind lightKind_;
@@ -145,5 +151,10 @@ std::vector<ParamSpec> pathTracerParams() {
 }
 
 std::unique_ptr<Integrator> makePathTracer(const ParamMap& params) { return std::make_unique<PathTracer>(params); }
+std::unique_ptr<Integrator> makePathTracerWithoutDirectEmission(const ParamMap& params) {
+    auto pt = std::make_unique<PathTracer>(params);
+    pt->firstHitEmission_ = false;
+    return pt;
+}
 
 }  // namespace tb

@@ -21,5 +21,8 @@ namespace tb {
 
 std::vector<ParamSpec> pathTracerParams();
 std::unique_ptr<Integrator> makePathTracer(const ParamMap& params);
+// pt without the emission seen at the first hit (surface scenes), for a method
+// that estimates that term apart (pssmlt: integrators/mcmc/pssmlt.h).
+std::unique_ptr<Integrator> makePathTracerWithoutDirectEmission(const ParamMap& params);
 
 }  // namespace tb
