@@ -9,6 +9,7 @@
 #include <tbb/parallel_for.h>
 
 #include "core/render/film.h"
+#include "core/scene/bsdf.h"
 
 namespace tb {
 
@@ -315,7 +316,9 @@ float MarkovChainIntegrator::sample(const RenderContext& ctx, int px, int py, Sa
         const size_t pixel = size_t(py) * width_ + px;
         Rng rng(seed_ ^ 0xd1ec7e1155ull, pixel, uint64_t(currentPass_));
         const float u = rng.uniform(), v = rng.uniform();
-        const float Le = directEmission(ctx, float(px) + u, float(py) + v);
+        const Ray ray = ctx.camera.generateRay(float(px) + u, float(py) + v);
+        const auto hit = ctx.scene.intersect(ray);
+        const float Le = hit ? emittedRadiance(ctx.scene.material(hit->prim), hit->ng, -ray.d) : 0.0f;
         if (std::isfinite(Le) && Le > 0) directSum_[size_t(currentPass_ % params_.groups)][pixel] += Le;
     }
     return 0;

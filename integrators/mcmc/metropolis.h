@@ -116,15 +116,14 @@ protected:
     virtual int depthCount(const RenderContext&) const { return 1; }
     virtual PathSample path(const RenderContext& ctx, PrimarySamples& x, int depth) const = 0;
     // A method whose paths leave out the emission seen at the first hit
-    // (pssmlt on surfaces) says so after prepareMethod, and gives that term for
-    // a camera ray through raster point (x, y): the driver's per-pixel calls
-    // estimate it with one ray per pixel per pass (Rng(seed, pixel, pass)),
+    // (pssmlt on surfaces, mmlt's two-vertex paths) says so after
+    // prepareMethod: the driver's per-pixel calls estimate that term with one
+    // camera ray per pixel per pass (Rng(seed, pixel, pass)),
     // pass k counting for group k mod groups, and the image adds it. A few
     // pixels seeing a small bright luminaire would otherwise hold most of b's
     // variance, and through b every pixel's (Mitsuba's PSSMLT renders direct
     // light apart for the same reason, its `directSamples`).
     virtual bool directEmissionApart() const { return false; }
-    virtual float directEmission(const RenderContext&, float /*x*/, float /*y*/) const { return 0; }
     const MetropolisParams& metropolis() const { return params_; }
 
 private:

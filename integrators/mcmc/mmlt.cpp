@@ -2,7 +2,6 @@
 
 #include <algorithm>
 
-#include "core/scene/bsdf.h"
 
 #include "integrators/bidirectional/bdpt.h"
 #include "integrators/mcmc/chain_params.h"
@@ -45,12 +44,6 @@ protected:
     // (metropolis.h): chains for paths of 3 .. maxBounces + 2 vertices.
     int depthCount(const RenderContext& ctx) const override { return std::max(1, ctx.maxBounces); }
     bool directEmissionApart() const override { return true; }
-    float directEmission(const RenderContext& ctx, float x, float y) const override {
-        const Ray ray = ctx.camera.generateRay(x, y);
-        const auto hit = ctx.scene.intersect(ray);
-        if (!hit) return 0;
-        return emittedRadiance(ctx.scene.material(hit->prim), hit->ng, -ray.d);
-    }
     // Path length n = depth + 3; strategy s of n, chosen uniformly by the
     // chain's choice slot, so its value is weighted by n (Hachisuka et al. 2014, eq. 7).
     PathSample path(const RenderContext& ctx, PrimarySamples& x, int depth) const override {

@@ -1,6 +1,5 @@
 #include "integrators/mcmc/pssmlt.h"
 
-#include "core/scene/bsdf.h"
 #include "integrators/mcmc/chain_params.h"
 #include "integrators/mcmc/metropolis.h"
 #include "integrators/path/pt.h"
@@ -30,12 +29,6 @@ protected:
         pt_->prepare(ctx);
     }
     bool directEmissionApart() const override { return apart_; }
-    float directEmission(const RenderContext& ctx, float x, float y) const override {
-        const Ray ray = ctx.camera.generateRay(x, y);
-        const auto hit = ctx.scene.intersect(ray);
-        if (!hit) return 0;
-        return emittedRadiance(ctx.scene.material(hit->prim), hit->ng, -ray.d);
-    }
     void beginMethodPass(const RenderContext& ctx, int pass) override { pt_->beginPass(ctx, pass); }
     void reportMethodStats(IntegratorStats& st) const override { pt_->reportStats(st); }
     // One pt sample from the chain's numbers: the film slot picks the pixel
