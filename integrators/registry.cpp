@@ -72,8 +72,8 @@ std::string ownKey(PartKind kind) {
 std::vector<IntegratorInfo>& table() {
     using K = PartKind;
     const Part noLightPaths = notApplicable(K::LightPaths, "camera paths only, no light subpaths or photons");
-    const Part chainSampler =
-        notApplicable(K::Sampler, "numbers from the chains' primary samples (Kelemen mutations), not --sampler");
+    Part chainSampler = samplerPart();
+    chainSampler.note = "the camera rays of the emission seen directly; the chains draw their own numbers";
     static std::vector<IntegratorInfo> t = {
         {"bdpt", "bidirectional path tracing, all strategies, MIS", "Veach and Guibas 1995; Veach 1997, ch. 10; Grittmann et al. 2019 (vmis)",
          bdptParams(), makeBdpt, {},

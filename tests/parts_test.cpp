@@ -162,8 +162,12 @@ TEST_P(Parts, Sampler) {
         EXPECT_GE(samplers.size(), 2u) << what(info, part) << ": fewer than two samplers";
     }
     std::map<std::vector<float>, std::string> images;  // image -> sampler
+    // The chains' sampler reaches only the emission seen directly, which is
+    // uniform in scene0: they are checked on scene2, whose emitting ceiling's edge it resolves.
+    static const auto scene2 = tbtest::loadScene("scene2.geom");
+    const tb::Scene& scene = info.caps.correlatedPasses ? *scene2 : scene0();
     for (const auto& s : samplers) {
-        const TinyRun r = renderTiny(scene0(), info.name, {}, tb::parseSamplerKind(s));
+        const TinyRun r = renderTiny(scene, info.name, {}, tb::parseSamplerKind(s));
         EXPECT_TRUE(std::isfinite(r.mean) && r.mean > 0) << what(info, part) << " " << s << ": image mean " << r.mean;
         const auto [it, fresh] = images.emplace(r.image, s);
         if (part.applies) {

@@ -123,9 +123,9 @@ const std::vector<Golden> kGolden = {
     {"scene8.geom", "bpm", {"light_paths=power"}, 0x4e294839967588d8ull, 0, 0x4573a17b8717f5d4ull},
     {"scene8.geom", "vcm", {}, 0xae3b544d42ee4678ull, 0, 0xa8cb2bbb3db70604ull},
     {"scene8.geom", "bpm", {}, 0x230a468b6b21e65bull, 0, 0x32248fbb86c4c2f6ull},
-    // The Markov chains (their own numbers: the sampler does not reach them), recorded when they were added.
-    {"scene5.geom", "pssmlt", {}, 0x2b1eeb9f267cf0c0ull, 0, 0xac61e677559dfc3eull},
-    {"scene5.geom", "mmlt", {}, 0xd2e6ae9008e95a82ull, 0, 0x018a048005779d98ull},
+    // The Markov chains (the sampler reaches only their camera rays of directly seen emission), recorded when they were added.
+    {"scene5.geom", "pssmlt", {}, 0xebd3fe08e310c5f1ull, 0, 0xb061e7c5f3eb91ecull},
+    {"scene5.geom", "mmlt", {}, 0x135492fd210e917eull, 0, 0x707162918b1bcbfcull},
 };
 
 // Sets an environment variable for its lifetime (restores the old value).

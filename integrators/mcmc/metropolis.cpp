@@ -310,13 +310,12 @@ void MarkovChainIntegrator::finishPass(Film& film, int64_t passesDone) const {
     film.setLayer(0, image, passesDone);
 }
 
-float MarkovChainIntegrator::sample(const RenderContext& ctx, int px, int py, Sampler&, SampleSink&) const {
+float MarkovChainIntegrator::sample(const RenderContext& ctx, int px, int py, Sampler& sampler, SampleSink&) const {
     // The image comes from the chains' splats and this term (finishPass).
     if (directApart_) {
         const size_t pixel = size_t(py) * width_ + px;
-        Rng rng(seed_ ^ 0xd1ec7e1155ull, pixel, uint64_t(currentPass_));
-        const float u = rng.uniform(), v = rng.uniform();
-        const Ray ray = ctx.camera.generateRay(float(px) + u, float(py) + v);
+        const Vec2 u = sampler.get2D(dims::kFilm);
+        const Ray ray = ctx.camera.generateRay(float(px) + u.x, float(py) + u.y);
         const auto hit = ctx.scene.intersect(ray);
         const float Le = hit ? emittedRadiance(ctx.scene.material(hit->prim), hit->ng, -ray.d) : 0.0f;
         if (std::isfinite(Le) && Le > 0) directSum_[size_t(currentPass_ % params_.groups)][pixel] += Le;

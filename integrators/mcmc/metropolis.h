@@ -118,7 +118,7 @@ protected:
     // A method whose paths leave out the emission seen at the first hit
     // (pssmlt on surfaces, mmlt's two-vertex paths) says so after
     // prepareMethod: the driver's per-pixel calls estimate that term with one
-    // camera ray per pixel per pass (Rng(seed, pixel, pass)),
+    // camera ray per pixel per pass (from the run's sampler: --sampler),
     // pass k counting for group k mod groups, and the image adds it. A few
     // pixels seeing a small bright luminaire would otherwise hold most of b's
     // variance, and through b every pixel's (Mitsuba's PSSMLT renders direct
