@@ -52,6 +52,7 @@ report photon_equal_time report.md '| pt | '
 report photon_media report.md '| pt | '
 report vcm_equal_time report.md '### vcm against the better of bdpt and ppm'
 report parts_defaults report.md '| vcm_old | vcm | power | power |'
+report mcmc_defaults report.md '| pssmlt_large0.1 |'
 report samplers_scene10 samplers_report.md '| pt | sobol |'
 report samplers samplers_report.md '## Gains of sobol over independent'
 report bdpt_emission report.md '| scene | default x best choice (whole) |' --paired ""
