@@ -48,8 +48,9 @@ add_test(NAME readme_tables COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/docs_test.s
 
 # An integrator from a folder outside the tree (TESTBED_EXTRA_INTEGRATORS, the
 # route integrators/README.md documents) joins the registry tests; a copy
-# without its cosine fails the furnace. Builds its own tree (about a minute).
-add_test(NAME extra_integrator COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/extra_integrator_test.sh ${CMAKE_SOURCE_DIR})
+# without its cosine fails the furnace. Configures its own tree, which reuses
+# this build's object files where their flags match and compiles the rest.
+add_test(NAME extra_integrator COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/extra_integrator_test.sh ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR})
 set_tests_properties(extra_integrator PROPERTIES TIMEOUT 900)
 
 # The Python module (experiments/python/) with Debian's pytest, against the CLI:

@@ -6,9 +6,9 @@
 # throughput f / pdf without |cos theta_i| (`ptnocos`), must fail it; ptext's
 # declared parts must pass parts_test. The
 # Python module built from the same tree lists both as out of tree.
-# Usage: extra_integrator_test.sh SOURCE_DIR
+# Usage: extra_integrator_test.sh SOURCE_DIR [MAIN_BUILD_DIR]
 set -euo pipefail
-src=$1
+src=$1 main=${2:-}
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 
@@ -42,9 +42,38 @@ REG
 copy ptext Ptext
 copy ptnocos Ptnocos 's|beta \*= bs->weight;|beta *= bs->weight / std::fabs(dot(hit->ng, bs->wi));|'
 
-# Unoptimised (build type None): a third faster to compile, and one furnace is small.
-cmake -S "$src" -B "$tmp/build" -DCMAKE_BUILD_TYPE=None "-DTESTBED_EXTRA_INTEGRATORS=$tmp/ptext;$tmp/ptnocos" > "$tmp/configure.log" ||
+# The separate build takes the main build's type, so that it can reuse the main
+# build's object files: a target whose compile flags (flags.make) are the same
+# byte for byte in both trees gets the main build's objects and dependency
+# files, with their times, and its flags.make and compiler_depend.ts get the
+# main's times, so make rebuilds exactly what it would rebuild in the main build
+# (a changed source or header, changed flags). The route itself is not skipped:
+# CMake configures TESTBED_EXTRA_INTEGRATORS, compiles the two folders and links
+# their objects into the programs. Without a main build (or another generator,
+# type or source), everything is compiled here, unoptimised (type None).
+type=None
+if [[ -n $main && -f $main/CMakeCache.txt ]] &&
+    grep -qxF "CMAKE_HOME_DIRECTORY:INTERNAL=$(realpath "$src")" "$main/CMakeCache.txt"; then
+    type=$(sed -n 's/^CMAKE_BUILD_TYPE:[A-Z]*=//p' "$main/CMakeCache.txt")
+fi
+cmake -S "$src" -B "$tmp/build" "-DCMAKE_BUILD_TYPE=$type" "-DTESTBED_EXTRA_INTEGRATORS=$tmp/ptext;$tmp/ptnocos" > "$tmp/configure.log" ||
     { cat "$tmp/configure.log"; exit 1; }
+reused=0
+if [[ $type != None ]]; then
+    for d in CMakeFiles/testbed_core.dir CMakeFiles/testbed_integrators.dir CMakeFiles/testbed_jobs.dir \
+             CMakeFiles/testbed_python.dir tests/CMakeFiles/integrator_test.dir tests/CMakeFiles/parts_test.dir; do
+        [[ -f $main/$d/flags.make && -f $main/$d/compiler_depend.ts ]] || continue
+        cmp -s "$main/$d/flags.make" "$tmp/build/$d/flags.make" || continue
+        while IFS= read -r -d '' o; do
+            mkdir -p "$(dirname "$tmp/build/$d/$o")"
+            cp -p "$main/$d/$o" "$tmp/build/$d/$o"
+            [[ $o == *.o ]] && reused=$((reused + 1))
+        done < <(cd "$main/$d" && find . \( -name '*.o' -o -name '*.o.d' \) -print0)
+        touch -r "$main/$d/flags.make" "$tmp/build/$d/flags.make"
+        touch -r "$main/$d/compiler_depend.ts" "$tmp/build/$d/compiler_depend.ts"
+    done
+fi
+echo "build type $type; $reused object files reused from ${main:-no main build}"
 cmake --build "$tmp/build" --target integrator_test parts_test testbed_python -j2 > "$tmp/build.log" 2>&1 || { tail -40 "$tmp/build.log"; exit 1; }
 bin=$tmp/build/tests/integrator_test
 
