@@ -241,11 +241,18 @@ INSTANTIATE_TEST_SUITE_P(Samplers, PhotonMappersWithSamplers, testing::ValuesIn(
 
 // bdpt and lt converge to pt's image: per-block z-test of the difference,
 // se = sqrt(se_a^2 + se_b^2), Bonferroni over blocks, alpha 1e-3 per pair.
+// One case per scene: pt's reference is rendered once (its seed and size are
+// the same for every pair, so it is the same image) and each estimator of the
+// scene is compared with it in turn, with its own seed, as a pair of its own.
 struct AgreementCase {
-    std::string scene, integrator;
+    std::string scene;
+    std::vector<std::string> integrators;
 };
 
-void PrintTo(const AgreementCase& c, std::ostream* os) { *os << c.scene << " " << c.integrator; }
+void PrintTo(const AgreementCase& c, std::ostream* os) {
+    *os << c.scene;
+    for (const auto& i : c.integrators) *os << " " << i;
+}
 
 class Agreement : public testing::TestWithParam<AgreementCase> {};
 
@@ -269,7 +276,9 @@ void expectAgreement(const BlockImage& b, const BlockImage& ref, double f, const
         << what << " image mean " << b.imageMean << " vs " << refName << " " << ref.imageMean;
 }
 std::string agreementName(const testing::TestParamInfo<AgreementCase>& info) {
-    return info.param.scene.substr(0, info.param.scene.find('.')) + "_" + testName(info.param.integrator);
+    std::string s = info.param.scene.substr(0, info.param.scene.find('.'));
+    if (s == "glass-lamp") s = "glassLamp";
+    return s;
 }
 
 // A luminaire inside a glass sphere, in scene3's room: light paths start in
@@ -287,6 +296,22 @@ const char* kGlassLamp =
     "s 0 1.6 0 0.6 t 1.5\n"
     "s 0 1.6 0 0.3 l 0.5 20\n";
 
+// One estimator against pt's reference (ref: every pixel; refMasked: the
+// pixels whose first hit is not a delta surface, for lt).
+void expectConvergesToPathTracer(const tb::Scene& scene, const AgreementCase& c, const std::string& integrator,
+                                 const BlockImage& ref, const BlockImage& refMasked, const std::vector<char>& mask) {
+    RenderSpec rs;
+    rs.block = 12;
+    const bool lt = baseName(integrator) == "lt";
+    if (lt) rs.mask = &mask;
+    setIntegrator(rs, integrator);
+    rs.seed = 11;
+    rs.spp = baseName(integrator) == "bdpt" ? 1024 : 2048;
+    const BlockImage b = tbtest::renderBlocks(scene, rs);
+    ASSERT_LT(medianRelativeStderr(b), 0.01) << integrator << " too noisy";
+    expectAgreement(b, lt ? refMasked : ref, samplerSeFactor(integrator), c.scene + " " + integrator, "pt");
+}
+
 TEST_P(Agreement, ConvergesToPathTracer) {
     const auto& c = GetParam();
     const bool inline_ = c.scene == "glass-lamp";
@@ -294,45 +319,40 @@ TEST_P(Agreement, ConvergesToPathTracer) {
     RenderSpec rs;
     rs.block = 12;
     rs.spp = 2048;
-    std::vector<char> mask;
-    if (baseName(c.integrator) == "lt") {
-        mask = tbtest::nonDeltaFirstHitMask(*scene, rs.width, rs.height);
-        rs.mask = &mask;
-    }
+    const std::vector<char> mask = tbtest::nonDeltaFirstHitMask(*scene, rs.width, rs.height);
     rs.integrator = "pt";
-    const BlockImage ref = tbtest::renderBlocks(*scene, rs);
-    setIntegrator(rs, c.integrator);
-    rs.seed = 11;
-    rs.spp = baseName(c.integrator) == "bdpt" ? 1024 : 2048;
-    const BlockImage b = tbtest::renderBlocks(*scene, rs);
+    const std::vector<BlockImage> refs = tbtest::renderBlocksMasks(*scene, rs, {nullptr, &mask});
     // Power: the median block must be known to 1% so that a bias of a few percent
     // fails. (The image mean itself may be noisy where a small luminaire is seen.)
-    ASSERT_LT(medianRelativeStderr(ref), 0.01) << "reference too noisy";
-    ASSERT_LT(medianRelativeStderr(b), 0.01) << c.integrator << " too noisy";
-    expectAgreement(b, ref, samplerSeFactor(c.integrator), c.scene + " " + c.integrator, "pt");
+    ASSERT_LT(medianRelativeStderr(refs[0]), 0.01) << "reference too noisy";
+    ASSERT_LT(medianRelativeStderr(refs[1]), 0.01) << "reference too noisy (lt's pixels)";
+    for (const std::string& integrator : c.integrators) {
+        SCOPED_TRACE(c.scene + " " + integrator);
+        expectConvergesToPathTracer(*scene, c, integrator, refs[0], refs[1], mask);
+    }
 }
 
+// (scene, the estimators compared with pt there.)
+// ptmis's three estimators of direct light: light sampling on the 0.1 m
+// fixture (scene4), BSDF sampling under scene2's emitting ceiling, MIS through
+// scene5's glass sphere. vcm's merges and connections with light starting
+// inside glass (merging's edge bias is below this test's resolution, as in
+// AgreesWithBdpt). The samplers against pt with the independent sampler: pt,
+// bdpt and lt on scene3 (diffuse) and scene5 (glass sphere on the floor); lt
+// with stratified is left out for time (its light paths take the same
+// dimensions as bdpt's). The emission choices where they matter: scene2's
+// ceiling seen directly and in the mirror, scene4's 0.1 m fixture seen edge-on.
 INSTANTIATE_TEST_SUITE_P(Scenes, Agreement,
-                         testing::Values(AgreementCase{"scene3.geom", "bdpt"}, AgreementCase{"scene3.geom", "lt"},
-                                         // ptmis's three estimators of direct light: light sampling on the
-                                         // 0.1 m fixture, BSDF sampling under scene2's emitting ceiling,
-                                         // MIS through scene5's glass sphere.
-                                         AgreementCase{"scene4.geom", "ptmis:strategy=light"},
-                                         AgreementCase{"scene2.geom", "ptmis:strategy=bsdf"},
-                                         AgreementCase{"scene5.geom", "ptmis"},
-                                         AgreementCase{"scene4.geom", "bdpt"}, AgreementCase{"scene4.geom", "lt"},
-                                         AgreementCase{"scene2.geom", "bdpt"}, AgreementCase{"scene2.geom", "lt"},
-                                         AgreementCase{"scene5.geom", "bdpt"}, AgreementCase{"scene5.geom", "lt"},
-                                         AgreementCase{"scene6.geom", "bdpt"}, AgreementCase{"scene6.geom", "lt"},
-                                         AgreementCase{"glass-lamp", "bdpt"}, AgreementCase{"glass-lamp", "lt"},
-                                         // vcm's merges and connections with light starting inside glass (merging's
-                                         // edge bias is below this test's resolution, as in AgreesWithBdpt).
-                                         AgreementCase{"glass-lamp", "vcm"}),
-                         [](const auto& info) {
-                             std::string s = info.param.scene.substr(0, info.param.scene.find('.'));
-                             if (s == "glass-lamp") s = "glassLamp";
-                             return s + "_" + testName(info.param.integrator);
-                         });
+                         testing::Values(AgreementCase{"scene2.geom", {"ptmis:strategy=bsdf", "bdpt", "lt", "bdpt:emission=veach",
+                                                                       "bdpt:emission=camera", "lt:emission=camera"}},
+                                         AgreementCase{"scene3.geom", {"bdpt", "lt", "bdpt@sobol", "lt@sobol", "pt@stratified",
+                                                                       "bdpt@stratified"}},
+                                         AgreementCase{"scene4.geom", {"ptmis:strategy=light", "bdpt", "lt", "bdpt:mis=power",
+                                                                       "lt:emission=footprint", "bdpt:vmis=false"}},
+                                         AgreementCase{"scene5.geom", {"ptmis", "bdpt", "lt", "pt@sobol"}},
+                                         AgreementCase{"scene6.geom", {"bdpt", "lt"}},
+                                         AgreementCase{"glass-lamp", {"bdpt", "lt", "vcm"}}),
+                         agreementName);
 // vcm's modes against a long bdpt (the default), per block as above, with no
 // allowance for bias. mode=vc is unbiased. vcm and bpm merge with a box
 // kernel whose radius shrinks from r_1 (0.06 m here; r_512 = 0.028 m): their
@@ -341,11 +361,25 @@ INSTANTIATE_TEST_SUITE_P(Scenes, Agreement,
 // below the blocks' resolution (a missing factor in a merge or its weight is
 // not). S D S light (scene5's floor seen through the sphere) bdpt barely
 // samples: pixels whose first hit is glass are left out.
+// One case per scene: bdpt's reference is rendered once and each estimator
+// of the scene is compared with it as a pair of its own (alpha 1e-3 per pair).
 class AgreesWithBdpt : public testing::TestWithParam<AgreementCase> {};
-void expectAgreesWithBdpt(const AgreementCase& c, uint64_t seed);
-TEST_P(AgreesWithBdpt, PerBlock) { expectAgreesWithBdpt(GetParam(), 13); }
-void expectAgreesWithBdpt(const AgreementCase& c, uint64_t seed) {
-    const auto scene = tbtest::loadScene(c.scene);
+void expectAgreesWithBdpt(const std::string& sceneName, const std::vector<std::string>& integrators, uint64_t seed);
+TEST_P(AgreesWithBdpt, PerBlock) { expectAgreesWithBdpt(GetParam().scene, GetParam().integrators, 13); }
+void expectAgreesWithBdptRef(const tb::Scene& scene, const std::string& sceneName, const std::string& integrator, uint64_t seed,
+                             const BlockImage& ref, const std::vector<char>& mask) {
+    RenderSpec rs;
+    rs.block = 12;
+    rs.mask = &mask;
+    setIntegrator(rs, integrator);
+    rs.seed = seed;
+    rs.spp = baseName(integrator) == "bpm" ? 1024 : 512;  // bpm: no connections, noisier
+    const BlockImage b = tbtest::renderBlocks(scene, rs);
+    ASSERT_LT(medianRelativeStderr(b), 0.01) << integrator << " too noisy";
+    expectAgreement(b, ref, 1.0, sceneName + " " + integrator, "bdpt");
+}
+void expectAgreesWithBdpt(const std::string& sceneName, const std::vector<std::string>& integrators, uint64_t seed) {
+    const auto scene = tbtest::loadScene(sceneName);
     RenderSpec rs;
     rs.block = 12;
     rs.spp = 1024;
@@ -353,27 +387,30 @@ void expectAgreesWithBdpt(const AgreementCase& c, uint64_t seed) {
     std::vector<char> mask = tbtest::nonDeltaFirstHitMask(*scene, rs.width, rs.height);
     rs.mask = &mask;
     const BlockImage ref = tbtest::renderBlocks(*scene, rs);
-    setIntegrator(rs, c.integrator);
-    rs.seed = seed;
-    rs.spp = baseName(c.integrator) == "bpm" ? 1024 : 512;  // bpm: no connections, noisier
-    const BlockImage b = tbtest::renderBlocks(*scene, rs);
     ASSERT_LT(medianRelativeStderr(ref), 0.01) << "reference too noisy";
-    ASSERT_LT(medianRelativeStderr(b), 0.01) << c.integrator << " too noisy";
-    expectAgreement(b, ref, 1.0, c.scene + " " + c.integrator, "bdpt");
+    for (const std::string& integrator : integrators) {
+        SCOPED_TRACE(sceneName + " " + integrator);
+        expectAgreesWithBdptRef(*scene, sceneName, integrator, seed, ref, mask);
+    }
 }
+// Merging switched on and off per 16 x 16 block (merge_choice.h) must not
+// bias: a fixed checkerboard (with merge=first, and with merge=all, whose
+// light-side sums differ with eta), and merging everywhere; the choice from
+// moments (vcm's default) below, at a seed where it mixes. The
+// agreement blocks (12 x 12) are finer than the choice's, so a block whose
+// flag is wrongly applied to its t = 1 splats or its merges shows.
 INSTANTIATE_TEST_SUITE_P(Vcm, AgreesWithBdpt,
-                         testing::Values(AgreementCase{"scene3.geom", "vcm:mode=vc"}, AgreementCase{"scene5.geom", "vcm:mode=vc"},
-                                         AgreementCase{"scene3.geom", "vcm"}, AgreementCase{"scene5.geom", "vcm"},
-                                         AgreementCase{"scene3.geom", "bpm"}, AgreementCase{"scene5.geom", "bpm"},
-                                         AgreementCase{"scene5.geom", "vcm:merge=all"}),
+                         testing::Values(AgreementCase{"scene3.geom", {"vcm:mode=vc", "vcm", "bpm", "vcm:merge_choice=checker"}},
+                                         AgreementCase{"scene5.geom", {"vcm:mode=vc", "vcm", "bpm", "vcm:merge=all",
+                                                                       "vcm:merge_choice=checker", "vcm:merge=all,merge_choice=checker",
+                                                                       "vcm:merge_choice=always"}}),
                          agreementName);
 // The light parts (light_sampler for s = 1, light_paths=image) where there is
 // a choice: scene8's four lights and scene10's hundred (bdpt with the same
 // defaults). bpm on scene8 is BpmLightPaths below: there its merges' bias
 // (chair legs and table edges within r) is above this test's resolution.
 INSTANTIATE_TEST_SUITE_P(VcmLights, AgreesWithBdpt,
-                         testing::Values(AgreementCase{"scene8.geom", "vcm"}, AgreementCase{"scene10.geom", "vcm"},
-                                         AgreementCase{"scene10.geom", "bpm"}),
+                         testing::Values(AgreementCase{"scene8.geom", {"vcm"}}, AgreementCase{"scene10.geom", {"vcm", "bpm"}}),
                          agreementName);
 
 // bpm's light subpaths by the image-driven emission against by power, per
@@ -401,19 +438,6 @@ TEST(BpmLightPaths, ImageAgreesWithPowerOnScene8) {
     ASSERT_LT(medianRelativeStderr(b), 0.01) << "bpm too noisy";
     expectAgreement(b, ref, 1.0, "scene8 bpm light_paths=image", "light_paths=power");
 }
-
-// Merging switched on and off per 16 x 16 block (merge_choice.h) must not
-// bias: a fixed checkerboard (with merge=first, and with merge=all, whose
-// light-side sums differ with eta), and merging everywhere; the choice from
-// moments (vcm's default) below, at a seed where it mixes. The
-// agreement blocks (12 x 12) are finer than the choice's, so a block whose
-// flag is wrongly applied to its t = 1 splats or its merges shows.
-INSTANTIATE_TEST_SUITE_P(MergeChoice, AgreesWithBdpt,
-                         testing::Values(AgreementCase{"scene5.geom", "vcm:merge_choice=checker"},
-                                         AgreementCase{"scene3.geom", "vcm:merge_choice=checker"},
-                                         AgreementCase{"scene5.geom", "vcm:merge=all,merge_choice=checker"},
-                                         AgreementCase{"scene5.geom", "vcm:merge_choice=always"}),
-                         agreementName);
 
 // A render through the registry with the integrator's own report.
 struct RunWithStats {
@@ -449,7 +473,7 @@ TEST(MergeChoice, MixesOnScene5AndAgreesWithBdpt) {
     EXPECT_GT(merging, 0.0);
     EXPECT_LT(merging, 9.0);
     std::printf("scene5 48x36 seed 3: %.0f of 9 blocks merge\n", merging);
-    expectAgreesWithBdpt({"scene5.geom", "vcm:merge_choice=moments"}, 3);
+    expectAgreesWithBdpt("scene5.geom", {"vcm:merge_choice=moments"}, 3);
 }
 
 // With the choice made (after pass 16), the same bits for any thread count:
@@ -499,25 +523,6 @@ TEST(Vcm, FlannAndGridGiveTheSameBits) {
     EXPECT_EQ(a.mean, b.mean);
     EXPECT_GT(a.imageMean, 0.0);
 }
-
-// The samplers against pt with the independent sampler: pt, bdpt and lt on
-// scene3 (diffuse) and scene5 (glass sphere on the floor); lt with stratified is
-// left out for time (its light paths take the same dimensions as bdpt's).
-INSTANTIATE_TEST_SUITE_P(Samplers, Agreement,
-                         testing::Values(AgreementCase{"scene5.geom", "pt@sobol"}, AgreementCase{"scene3.geom", "bdpt@sobol"},
-                                         AgreementCase{"scene3.geom", "lt@sobol"}, AgreementCase{"scene3.geom", "pt@stratified"},
-                                         AgreementCase{"scene3.geom", "bdpt@stratified"}),
-                         agreementName);
-// The emission choices where they matter: scene2's ceiling seen directly and in
-// the mirror, scene4's 0.1 m fixture seen edge-on.
-INSTANTIATE_TEST_SUITE_P(Emission, Agreement,
-                         testing::Values(AgreementCase{"scene2.geom", "bdpt:emission=veach"},
-                                         AgreementCase{"scene4.geom", "bdpt:mis=power"},
-                                         AgreementCase{"scene2.geom", "bdpt:emission=camera"},
-                                         AgreementCase{"scene4.geom", "lt:emission=footprint"},
-                                         AgreementCase{"scene2.geom", "lt:emission=camera"},
-                                         AgreementCase{"scene4.geom", "bdpt:vmis=false"}),
-                         agreementName);
 
 // lt with a camera ray sees luminaires through mirrors (L S E, which no splat
 // samples): with one level of reflection, a pixel whose probe rays all meet

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/input/parser.h"
@@ -50,52 +51,72 @@ struct RenderSpec {
     const std::vector<char>* mask = nullptr;  // pixels to count (nullptr = all)
 };
 
-inline BlockImage renderBlocks(const tb::Scene& scene, const RenderSpec& rs) {
+// One render summarised once per mask (nullptr = every pixel; rs.mask is not
+// read): the statistics of each are those renderBlocks gives with that mask,
+// bit for bit, since a mask only chooses the pixels counted, not what is rendered.
+inline std::vector<BlockImage> renderBlocksMasks(const tb::Scene& scene, const RenderSpec& rs,
+                                                 const std::vector<const std::vector<char>*>& masks) {
     const tb::Camera camera(tb::CameraParams{}, rs.width, rs.height);
     tb::RenderContext ctx{scene, camera, rs.maxBounces, rs.forced, rs.seed};
     auto integrator = tb::makeIntegrator(rs.integrator, tb::ParamMap::fromStrings(rs.params));
-    BlockImage b;
-    b.bx = (rs.width + rs.block - 1) / rs.block;
-    b.by = (rs.height + rs.block - 1) / rs.block;
-    const int nb = b.bx * b.by;
-    b.pixels.assign(nb, 0);
-    for (int y = 0; y < rs.height; ++y)
-        for (int x = 0; x < rs.width; ++x)
-            if (!rs.mask || (*rs.mask)[y * rs.width + x]) ++b.pixels[(y / rs.block) * b.bx + x / rs.block];
-    std::vector<double> prev(nb + 1, 0.0), s1(nb + 1, 0.0), s2(nb + 1, 0.0);
+    const size_t nm = masks.size();
+    std::vector<BlockImage> bs(nm);
+    const int bx = (rs.width + rs.block - 1) / rs.block;
+    const int by = (rs.height + rs.block - 1) / rs.block;
+    const int nb = bx * by;
+    for (size_t j = 0; j < nm; ++j) {
+        BlockImage& b = bs[j];
+        b.bx = bx, b.by = by;
+        b.pixels.assign(nb, 0);
+        for (int y = 0; y < rs.height; ++y)
+            for (int x = 0; x < rs.width; ++x)
+                if (!masks[j] || (*masks[j])[y * rs.width + x]) ++b.pixels[(y / rs.block) * b.bx + x / rs.block];
+    }
+    std::vector<std::vector<double>> prev(nm, std::vector<double>(nb + 1, 0.0)), s1 = prev, s2 = prev;
     tb::RenderSettings settings;
     settings.spp = rs.spp;
     settings.threads = rs.threads;
     settings.sampler = rs.sampler;
     auto onPass = [&](const tb::Film& film, int64_t, double) {
         const std::vector<float> sums = film.image(0, 1);  // running sums
-        std::vector<double> cur(nb + 1, 0.0);
-        for (int y = 0; y < rs.height; ++y)
-            for (int x = 0; x < rs.width; ++x) {
-                const int i = y * rs.width + x;
-                if (rs.mask && !(*rs.mask)[i]) continue;
-                cur[(y / rs.block) * b.bx + x / rs.block] += sums[i];
-                cur[nb] += sums[i];
+        for (size_t j = 0; j < nm; ++j) {
+            const std::vector<char>* mask = masks[j];
+            const BlockImage& b = bs[j];
+            std::vector<double> cur(nb + 1, 0.0);
+            for (int y = 0; y < rs.height; ++y)
+                for (int x = 0; x < rs.width; ++x) {
+                    const int i = y * rs.width + x;
+                    if (mask && !(*mask)[i]) continue;
+                    cur[(y / rs.block) * b.bx + x / rs.block] += sums[i];
+                    cur[nb] += sums[i];
+                }
+            for (int k = 0; k <= nb; ++k) {
+                const int count = k < nb ? b.pixels[k] : [&] { int c = 0; for (int p : b.pixels) c += p; return c; }();
+                const double v = count > 0 ? (cur[k] - prev[j][k]) / count : 0.0;  // this pass's block mean
+                s1[j][k] += v, s2[j][k] += v * v, prev[j][k] = cur[k];
             }
-        for (int k = 0; k <= nb; ++k) {
-            const int count = k < nb ? b.pixels[k] : [&] { int c = 0; for (int p : b.pixels) c += p; return c; }();
-            const double v = count > 0 ? (cur[k] - prev[k]) / count : 0.0;  // this pass's block mean
-            s1[k] += v, s2[k] += v * v, prev[k] = cur[k];
         }
     };
     const tb::RenderOutput out = tb::render(ctx, *integrator, settings, onPass);
-    b.stats = out.stats;
-    b.image = out.film.image(0, out.stats.spp);
     const double P = double(out.stats.spp);
-    auto finish = [&](int k, double& m, double& se) {
-        m = s1[k] / P;
-        const double var = std::max(0.0, (s2[k] - P * m * m) / (P - 1));
-        se = std::sqrt(var / P);
-    };
-    b.mean.resize(nb), b.stderr_.resize(nb);
-    for (int k = 0; k < nb; ++k) finish(k, b.mean[k], b.stderr_[k]);
-    finish(nb, b.imageMean, b.imageStderr);
-    return b;
+    for (size_t j = 0; j < nm; ++j) {
+        BlockImage& b = bs[j];
+        b.stats = out.stats;
+        b.image = out.film.image(0, out.stats.spp);
+        auto finish = [&](int k, double& m, double& se) {
+            m = s1[j][k] / P;
+            const double var = std::max(0.0, (s2[j][k] - P * m * m) / (P - 1));
+            se = std::sqrt(var / P);
+        };
+        b.mean.resize(nb), b.stderr_.resize(nb);
+        for (int k = 0; k < nb; ++k) finish(k, b.mean[k], b.stderr_[k]);
+        finish(nb, b.imageMean, b.imageStderr);
+    }
+    return bs;
+}
+
+inline BlockImage renderBlocks(const tb::Scene& scene, const RenderSpec& rs) {
+    return std::move(renderBlocksMasks(scene, rs, {rs.mask})[0]);
 }
 
 // Two-sided z threshold for family-wise false-alarm rate alpha over m tests
