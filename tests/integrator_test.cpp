@@ -87,16 +87,16 @@ double samplerSeFactor(const std::string& variant) {
     return variant.substr(at + 1) == "sobol" ? std::sqrt(2.0) : 1.0;
 }
 // Integrators with each sampler but independent (the default: the Registry
-// cases): photon mappers or the others.
-// The photon mappers also with the luminaire choice that is not their default.
+// cases): photon mappers or the others. (The photon mappers' light_paths=power
+// is the Photon variants', with the independent sampler: their photons and
+// the image-driven estimate draw from their own Rng streams, never from the
+// sampler, and their camera paths do not read light_paths, so power with
+// each sampler would run the code these two cover, nothing more.)
 std::vector<std::string> samplerVariants(bool photonMappers) {
     std::vector<std::string> v;
     for (const char* s : {"stratified", "sobol"})
         for (const std::string& n : tb::integratorNames())
-            if ((n == "pm" || n == "ppm" || n == "vpm") == photonMappers) {
-                v.push_back(n + "@" + s);
-                if (photonMappers) v.push_back(n + ":light_paths=power@" + s);
-            }
+            if ((n == "pm" || n == "ppm" || n == "vpm") == photonMappers) v.push_back(n + "@" + s);
     return v;
 }
 std::string testName(std::string variant) {
