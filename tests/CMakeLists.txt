@@ -28,14 +28,20 @@ set_tests_properties(atlas_page PROPERTIES TIMEOUT 300)
 add_test(NAME slurm COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm_test.sh ${CMAKE_SOURCE_DIR} $<TARGET_FILE:testbed>)
 set_tests_properties(slurm PROPERTIES TIMEOUT 600)
 
+# The README's commands (scripts) run beside the other tests: they only read the
+# build. The demo's set-up configures and builds it, so the demo runs alone.
 add_test(NAME scripts COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts_test.sh ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR})
-set_tests_properties(scripts PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)
+set_tests_properties(scripts PROPERTIES TIMEOUT 600)
+add_test(NAME demo COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/demo_test.sh ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR})
+set_tests_properties(demo PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)
 
 # Hostile input: input-file gate, cloud reader, EXR header checks, memory budget.
 add_executable(hostile_test hostile_test.cpp)
 target_link_libraries(hostile_test PRIVATE testbed_jobs GTest::gtest_main)
 target_compile_definitions(hostile_test PRIVATE TESTBED_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 gtest_discover_tests(hostile_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
+# After every gtest_discover_tests above: the costs of the longest discovered cases.
+set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${CMAKE_CURRENT_SOURCE_DIR}/test_costs.cmake)
 
 # libFuzzer targets (tests/fuzz, own clang build in BUILD/fuzz): a few thousand
 # executions each, so they keep building and passing; the long run is
@@ -64,5 +70,9 @@ set_tests_properties(python_example PROPERTIES TIMEOUT 120 ENVIRONMENT "TESTBED_
 
 # The longest tests first (ctest starts the highest COST first), so that on
 # two cores they overlap the many short ones instead of ending the run alone.
-set_tests_properties(fuzz_smoke extra_integrator harness slurm PROPERTIES COST 1000)
+set_tests_properties(fuzz_smoke scripts harness slurm PROPERTIES COST 1000)
+set_tests_properties(extra_integrator PROPERTIES COST 600)
+# The two that run alone (RUN_SERIAL) go first, while nothing else is running:
+# later, each would wait with one core idle for the longest running test to end.
+set_tests_properties(demo python_module PROPERTIES COST 2000)
 set_tests_properties(atlas_page cli atlas_quick PROPERTIES COST 500)

@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
 # Every command the README shows, run as shown or at a small size: the
-# testbed examples verbatim (from the README itself), the demo, the gallery,
+# testbed examples verbatim (from the README itself), the gallery,
 # the benchmark report in quick form (results/bench/README.md's tables),
 # experiments/report.py on each study config's --quick folder and on a runs.csv
 # written here (figures against hand-worked ones), and the scene generator's
-# byte-for-byte check. Usage: scripts_test.sh SOURCE_DIR BUILD_DIR
+# byte-for-byte check. (The demo, which builds BUILD_DIR, is demo_test.sh.)
+# Nothing here writes to BUILD_DIR. Usage: scripts_test.sh SOURCE_DIR BUILD_DIR
 set -u
 src=$1 build=$2
 work=$(mktemp -d)
@@ -26,8 +27,6 @@ done < <(grep -E '^build/testbed ' "$src/README.md")
 [[ $n -ge 4 ]] && pass=$((pass + 1)) || { fail=$((fail + 1)); echo "FAIL: only $n README examples found"; }
 
 export TESTBED_BUILD=$build
-check demo env DEMO_SPP=1 DEMO_OUT="$work/demo/d.exr" bash "$src/experiments/run_demo.sh" --width 32 --height 24 -q
-[[ -s $work/demo/d.exr && -s $work/demo/d.png && -s $work/demo/d.json ]] && pass=$((pass + 1)) || { fail=$((fail + 1)); echo "FAIL: demo files"; }
 check gallery bash "$src/experiments/gallery.sh" 1 16 12 "$work/gallery"
 [[ $(ls "$work/gallery"/*.png 2>/dev/null | wc -l) -eq 14 ]] && pass=$((pass + 1)) || { fail=$((fail + 1)); echo "FAIL: gallery has $(ls "$work/gallery" | wc -l) files"; }
 check bench-report "$src/experiments/bench_report.py" --quick --out "$work/bench"
