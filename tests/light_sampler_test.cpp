@@ -356,30 +356,35 @@ TEST(LightChoiceFurnace, GlassAndMirrorFurnaceWithLightSamplers) {
 
 // Per-block agreement with pt using power (today's estimator): se =
 // sqrt(se_a^2 + se_b^2), Bonferroni over blocks, family-wise 1e-3 per case.
-struct AgreeCase {
-    std::string scene;
+// One case per scene: pt's reference with `power` is rendered once (the same
+// seed, size and spp for every estimator, so the same image) and each
+// estimator is compared with it in turn, as a pair of its own (alpha 1e-3 per
+// pair, Bonferroni over blocks).
+struct AgreeEstimator {
     Config config;
     int spp;
 };
+struct AgreeCase {
+    std::string scene;
+    std::vector<AgreeEstimator> estimators;
+};
 
-void PrintTo(const AgreeCase& c, std::ostream* os) { *os << c.scene << " " << describe(c.config); }
+void PrintTo(const AgreeCase& c, std::ostream* os) {
+    *os << c.scene;
+    for (const auto& e : c.estimators) *os << ", " << describe(e.config);
+}
 
 class LightChoiceAgreement : public testing::TestWithParam<AgreeCase> {};
 
-TEST_P(LightChoiceAgreement, MatchesPathTracerWithPower) {
-    const AgreeCase& c = GetParam();
-    const auto scene = tbtest::loadScene(c.scene);
+void expectMatchesPathTracerWithPower(const tb::Scene& scene, const std::string& sceneName, const AgreeEstimator& e,
+                                      const BlockImage& ref) {
     RenderSpec rs;
     rs.width = 48, rs.height = 36, rs.block = 12;
-    rs.integrator = "pt";
-    rs.params = {"light_sampler=power"};
-    rs.spp = 1024;
-    const BlockImage ref = tbtest::renderBlocks(*scene, rs);
-    rs.integrator = c.config.integrator;
-    rs.params = c.config.params;
+    rs.integrator = e.config.integrator;
+    rs.params = e.config.params;
     rs.seed = 11;
-    rs.spp = c.spp;
-    const BlockImage b = tbtest::renderBlocks(*scene, rs);
+    rs.spp = e.spp;
+    const BlockImage b = tbtest::renderBlocks(scene, rs);
     int m = 0;
     std::vector<double> rel;
     for (size_t k = 0; k < b.mean.size(); ++k)
@@ -392,28 +397,38 @@ TEST_P(LightChoiceAgreement, MatchesPathTracerWithPower) {
         if (b.pixels[k] == 0) continue;
         const double se = std::hypot(ref.stderr_[k], b.stderr_[k]);
         EXPECT_LE(std::fabs(b.mean[k] - ref.mean[k]), z * se)
-            << c.scene << " " << describe(c.config) << " block " << k << ": " << b.mean[k] << " vs " << ref.mean[k] << " se " << se;
+            << sceneName << " " << describe(e.config) << " block " << k << ": " << b.mean[k] << " vs " << ref.mean[k] << " se " << se;
     }
     EXPECT_LE(std::fabs(b.imageMean - ref.imageMean), z * std::hypot(ref.imageStderr, b.imageStderr));
 }
 
+TEST_P(LightChoiceAgreement, MatchesPathTracerWithPower) {
+    const AgreeCase& c = GetParam();
+    const auto scene = tbtest::loadScene(c.scene);
+    RenderSpec rs;
+    rs.width = 48, rs.height = 36, rs.block = 12;
+    rs.integrator = "pt";
+    rs.params = {"light_sampler=power"};
+    rs.spp = 1024;
+    const BlockImage ref = tbtest::renderBlocks(*scene, rs);
+    for (const AgreeEstimator& e : c.estimators) {
+        SCOPED_TRACE(c.scene + " " + describe(e.config));
+        expectMatchesPathTracerWithPower(*scene, c.scene, e, ref);
+    }
+}
+
 INSTANTIATE_TEST_SUITE_P(
     Scenes, LightChoiceAgreement,
-    testing::Values(AgreeCase{"scene8.geom", {"pt", {"light_sampler=tree"}}, 512},
-                    AgreeCase{"scene9.geom", {"pt", {"light_sampler=tree"}}, 512},
-                    AgreeCase{"scene10.geom", {"pt", {"light_sampler=tree"}}, 512},
-                    AgreeCase{"scene8.geom", {"pt", {"light_sampler=spatial"}}, 512},
-                    AgreeCase{"scene9.geom", {"pt", {"light_sampler=spatial"}}, 512},
-                    AgreeCase{"scene10.geom", {"pt", {"light_sampler=spatial"}}, 512},
-                    AgreeCase{"scene8.geom", {"bdpt", {"light_sampler=spatial", "light_paths=image"}}, 256},
-                    AgreeCase{"scene8.geom", {"bdpt", {"light_sampler=tree", "light_paths=power"}}, 256},
-                    AgreeCase{"scene8.geom", {"bdpt", {"light_sampler=tree", "light_paths=image"}}, 256},
-                    AgreeCase{"scene8.geom", {"lt", {"light_paths=image"}}, 1024}),
-    [](const auto& info) {
-        std::string s = info.param.scene.substr(0, info.param.scene.find('.')) + "_" + info.param.config.integrator;
-        for (const auto& p : info.param.config.params) s += "_" + p.substr(p.find('=') + 1);
-        return s;
-    });
+    testing::Values(AgreeCase{"scene8.geom",
+                              {{{"pt", {"light_sampler=tree"}}, 512},
+                               {{"pt", {"light_sampler=spatial"}}, 512},
+                               {{"bdpt", {"light_sampler=spatial", "light_paths=image"}}, 256},
+                               {{"bdpt", {"light_sampler=tree", "light_paths=power"}}, 256},
+                               {{"bdpt", {"light_sampler=tree", "light_paths=image"}}, 256},
+                               {{"lt", {"light_paths=image"}}, 1024}}},
+                    AgreeCase{"scene9.geom", {{{"pt", {"light_sampler=tree"}}, 512}, {{"pt", {"light_sampler=spatial"}}, 512}}},
+                    AgreeCase{"scene10.geom", {{{"pt", {"light_sampler=tree"}}, 512}, {{"pt", {"light_sampler=spatial"}}, 512}}}),
+    [](const auto& info) { return info.param.scene.substr(0, info.param.scene.find('.')); });
 
 // The photon mappers' direct light (pm: light sample and cosine sample with
 // MIS; vpm: the same at surfaces) with each light sampler against the same
