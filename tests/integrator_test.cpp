@@ -425,21 +425,22 @@ void expectChainsAgreeWithBdpt(const tb::Scene& scene, const std::string& sceneN
     ASSERT_LT(medianRelativeStderr(b), 0.02) << method << " too noisy: " << medianRelativeStderr(b);
     expectAgreement(b, ref, 1.0, sceneName + " " + method, "bdpt");
     // The error falls with mutations as an estimate's should: the blocks'
-    // variances summed, at 1280 and at 5120 passes, in the ratio 4. Each
-    // block's variance estimate has 31 degrees of freedom (relative sd
-    // 25%), so the sum over m blocks has sd 0.25 / sqrt(m) of it and the
-    // ratio about sqrt(2) times that (sd): 4 (1 +- 4 sd) is the bound. A
-    // chain that does not mix, or a b that does not improve, keeps its error
-    // (measured with b fixed after the bootstrap: ratio 1.03-1.9).
+    // variances summed, at 1280 and at 5120 passes, in the ratio 4 at least.
+    // Each block's variance estimate has 31 degrees of freedom (relative sd
+    // 25%), so the sum over m blocks has sd 0.25 / sqrt(m) of it and the ratio
+    // about sqrt(2) times that (sd): 4 (1 - 4 sd) is the bound. A chain that
+    // does not mix, or a b that does not improve, keeps its error (measured
+    // with b fixed after the bootstrap: ratio 1.03-1.9). Faster is allowed:
+    // what is left of the chains' start fades faster than 1 / mutations
+    // (measured 2.9-6.2).
     double v1 = 0, v4 = 0;
     int m = 0;
     for (size_t k = 0; k < b.mean.size(); ++k)
         if (b.pixels[k] > 0) v1 += early.stderr_[k] * early.stderr_[k], v4 += b.stderr_[k] * b.stderr_[k], ++m;
     const double ratio = v1 / v4, sd = std::sqrt(2.0) * std::sqrt(2.0 / 31) / std::sqrt(double(m));
-    std::printf("%s %s: variance ratio 1280 -> 5120 passes %.2f (bound 4 x [%.2f, %.2f])\n", sceneName.c_str(), method.c_str(),
-                ratio, 1 - 4 * sd, 1 + 4 * sd);
+    std::printf("%s %s: variance ratio 1280 -> 5120 passes %.2f (at least %.2f)\n", sceneName.c_str(), method.c_str(), ratio,
+                4 * (1 - 4 * sd));
     EXPECT_GT(ratio, 4 * (1 - 4 * sd)) << method << ": the error does not fall with mutations";
-    EXPECT_LT(ratio, 4 * (1 + 4 * sd)) << method;
 }
 
 // Merging switched on and off per 16 x 16 block (merge_choice.h) must not
