@@ -404,7 +404,7 @@ void expectAgreesWithBdpt(const std::string& sceneName, const std::vector<std::s
 // The Markov chains against bdpt (the reference, mask and blocks above) on
 // scene3 (diffuse, one fixture), scene4 (its 0.1 m fixture) and scene5 (the
 // glass sphere's caustic; the floor seen through it is left out by the mask
-// as for vcm), seeds 13 (pssmlt) and 17 (mmlt), 5120 passes of one mutation
+// as for vcm), seeds 13 (pssmlt) and 17 (mmlt), 1280 passes of 4 mutations
 // per pixel. The errors come from 32 independent groups of chains
 // (test_util.h), each with its own bootstrap and b, so the t-test (31
 // degrees of freedom) holds at any budget: a chain that has not mixed (stuck
@@ -418,14 +418,14 @@ void expectChainsAgreeWithBdpt(const tb::Scene& scene, const std::string& sceneN
     rs.mask = &mask;
     setIntegrator(rs, method);
     rs.seed = baseName(method) == "pssmlt" ? 13 : 17;
-    rs.spp = 1280;
+    rs.spp = 320;
     const BlockImage early = tbtest::renderBlocks(scene, rs);
-    rs.spp = 5120;
+    rs.spp = 1280;
     const BlockImage b = tbtest::renderBlocks(scene, rs);
     ASSERT_LT(medianRelativeStderr(b), 0.02) << method << " too noisy: " << medianRelativeStderr(b);
     expectAgreement(b, ref, 1.0, sceneName + " " + method, "bdpt");
     // The error falls with mutations as an estimate's should: the blocks'
-    // variances summed, at 1280 and at 5120 passes, in the ratio 4 at least.
+    // variances summed, at 320 and at 1280 passes, in the ratio 4 at least.
     // Each block's variance estimate has 31 degrees of freedom (relative sd
     // 25%), so the sum over m blocks has sd 0.25 / sqrt(m) of it and the ratio
     // about sqrt(2) times that (sd): 4 (1 - 4 sd) is the bound. A chain that
@@ -438,7 +438,7 @@ void expectChainsAgreeWithBdpt(const tb::Scene& scene, const std::string& sceneN
     for (size_t k = 0; k < b.mean.size(); ++k)
         if (b.pixels[k] > 0) v1 += early.stderr_[k] * early.stderr_[k], v4 += b.stderr_[k] * b.stderr_[k], ++m;
     const double ratio = v1 / v4, sd = std::sqrt(2.0) * std::sqrt(2.0 / 31) / std::sqrt(double(m));
-    std::printf("%s %s: variance ratio 1280 -> 5120 passes %.2f (at least %.2f)\n", sceneName.c_str(), method.c_str(), ratio,
+    std::printf("%s %s: variance ratio 320 -> 1280 passes %.2f (at least %.2f)\n", sceneName.c_str(), method.c_str(), ratio,
                 4 * (1 - 4 * sd));
     EXPECT_GT(ratio, 4 * (1 - 4 * sd)) << method << ": the error does not fall with mutations";
 }

@@ -14,11 +14,11 @@
 namespace tb {
 
 std::vector<ParamSpec> metropolisParams() {
-    return {{"large_step", "0.3", "probability of a large step (a fresh uniform vector) per mutation"},
+    return {{"large_step", "0.6", "probability of a large step (a fresh uniform vector) per mutation"},
             {"chains", "1024", "Markov chains (a multiple of groups), started by resampling the bootstrap"},
             {"bootstrap", "1", "bootstrap vectors per pixel in each group (film positions stratified by pixel): b = E[I] and the chains' starts"},
-            {"mutations", "1", "mutations per pixel per pass, over all chains"},
-            {"small_step", "0.015625", "s2 of Kelemen's exponential perturbation (s1 = s2 / 16)"},
+            {"mutations", "4", "mutations per pixel per pass, over all chains"},
+            {"small_step", "0.0625", "s2 of Kelemen's exponential perturbation (s1 = s2 / 16)"},
             {"groups", "8", "independent groups of chains, each with its own bootstrap and b (their spread is the error)"},
             {"group_images", "false", "also write each group's own estimate as a layer NAME.group<k>.exr"}};
 }

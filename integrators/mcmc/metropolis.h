@@ -42,11 +42,11 @@
 namespace tb {
 
 struct MetropolisParams {
-    float largeStep = 0.3f;    // pLarge
+    float largeStep = 0.6f;    // pLarge
     int chains = 1024;
     int64_t bootstrap = 1;  // vectors per pixel per group (each evaluated at every depth the method has)
-    float mutations = 1;        // per pixel per pass, over all chains
-    float smallStep = 1.0f / 64;  // s2 (s1 = s2 / 16)
+    float mutations = 4;        // per pixel per pass, over all chains
+    float smallStep = 1.0f / 16;  // s2 (s1 = s2 / 16)
     int groups = 8;
     bool groupImages = false;  // write each group's image as a layer (errors in tests)
 };
