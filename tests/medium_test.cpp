@@ -339,7 +339,7 @@ TEST(MediumSyntax, IntegratorsWithoutMediaRefuse) {
     std::string supported;
     for (const IntegratorInfo& info : integratorRegistry())
         if (info.caps.media) supported += (supported.empty() ? "" : ", ") + info.name;
-    EXPECT_EQ(supported, "pt, vpm");
+    EXPECT_EQ(supported, "pt, vpm, pssmlt");
     for (const IntegratorInfo& info : integratorRegistry()) {
         std::string e;
         try {

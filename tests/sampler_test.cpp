@@ -124,8 +124,8 @@ const std::vector<Golden> kGolden = {
     {"scene8.geom", "vcm", {}, 0xae3b544d42ee4678ull, 0, 0xa8cb2bbb3db70604ull},
     {"scene8.geom", "bpm", {}, 0x230a468b6b21e65bull, 0, 0x32248fbb86c4c2f6ull},
     // The Markov chains (the sampler reaches only their camera rays of directly seen emission), recorded when they were added.
-    {"scene5.geom", "pssmlt", {}, 0xebd3fe08e310c5f1ull, 0, 0xb061e7c5f3eb91ecull},
-    {"scene5.geom", "mmlt", {}, 0x135492fd210e917eull, 0, 0x707162918b1bcbfcull},
+    {"scene5.geom", "pssmlt", {}, 0x0e7e2cab7e98b8eaull, 0, 0x34150a013b28c701ull},
+    {"scene5.geom", "mmlt", {}, 0xb8989af16dc80349ull, 0, 0x57e5f2b37ac0bac7ull},
 };
 
 // Sets an environment variable for its lifetime (restores the old value).
