@@ -317,7 +317,9 @@ float MarkovChainIntegrator::sample(const RenderContext& ctx, int px, int py, Sa
         const Vec2 u = sampler.get2D(dims::kFilm);
         const Ray ray = ctx.camera.generateRay(float(px) + u.x, float(py) + u.y);
         const auto hit = ctx.scene.intersect(ray);
-        const float Le = hit ? emittedRadiance(ctx.scene.material(hit->prim), hit->ng, -ray.d) : 0.0f;
+        float Le = hit ? emittedRadiance(ctx.scene.material(hit->prim), hit->ng, -ray.d) : 0.0f;
+        if (Le > 0 && !ctx.scene.media().empty())
+            Le *= transmittanceRatio(ctx.scene.media(), ray.o, ray.d, hit->t, sampler.rng(), directMajorant_);
         if (std::isfinite(Le) && Le > 0) directSum_[size_t(currentPass_ % params_.groups)][pixel] += Le;
     }
     return 0;

@@ -37,6 +37,7 @@
 
 #include "core/render/integrator.h"
 #include "core/render/params.h"
+#include "core/scene/medium.h"
 #include "integrators/mcmc/primary_samples.h"
 
 namespace tb {
@@ -124,6 +125,9 @@ protected:
     // variance, and through b every pixel's (Mitsuba's PSSMLT renders direct
     // light apart for the same reason, its `directSamples`).
     virtual bool directEmissionApart() const { return false; }
+    // In media the emission seen directly is attenuated: times a ratio-tracked
+    // transmittance to the first surface (one unbiased estimate per ray).
+    MajorantMode directMajorant_ = MajorantMode::Grid;
     const MetropolisParams& metropolis() const { return params_; }
 
 private:

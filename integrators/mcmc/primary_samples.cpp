@@ -10,7 +10,7 @@ PrimarySamples::PrimarySamples(uint64_t seed, uint64_t stream, float smallStep)
     : seed_(seed), stream_(stream), rng_(seed, stream, 0), s2_(smallStep), s1_(smallStep / 16) {}
 
 void PrimarySamples::startIteration(bool largeStep) {
-    ++iteration_;
+    ++iteration_, ++proposals_;
     largeStep_ = largeStep;
     touched_.clear();
 }

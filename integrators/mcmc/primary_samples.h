@@ -51,8 +51,13 @@ public:
     bool largeStep() const { return largeStep_; }
     // A uniform number of the chain's own (acceptance, step kind), not in the state.
     float uniform() { return rng_.uniform(); }
-    // The Rng for the current proposal's unbounded draws (a Sampler's rng()).
-    Rng proposalRng() const { return Rng(seed_, stream_ ^ 0xa0761d6478bd642full, uint64_t(iteration_)); }
+    // The Rng for the current proposal's unbounded draws (a Sampler's rng()),
+    // fresh for every proposal: keyed by a count of proposals, which reject()
+    // does not take back. (Keyed by the iteration, the draws of a rejected
+    // proposal came again with the next: a tracking estimate that made its
+    // path dim was proposed again and again, and b came out 5% dark in the
+    // medium furnace.)
+    Rng proposalRng() const { return Rng(seed_, stream_ ^ 0xa0761d6478bd642full, uint64_t(proposals_)); }
 
     Vec2 get2D(int dim) override;
     float get1D(int dim) override;  // the slot's first coordinate alone (the second stays as it was)
@@ -78,7 +83,7 @@ private:
     uint64_t seed_, stream_;
     Rng rng_;
     float s2_, s1_;
-    int64_t iteration_ = 0, lastLargeStep_ = 0;
+    int64_t iteration_ = 0, lastLargeStep_ = 0, proposals_ = 0;
     bool largeStep_ = true;
     std::vector<Entry> entries_;
     std::vector<int> touched_;  // entries changed by the current proposal

@@ -21,11 +21,12 @@ public:
     }
 
 protected:
-    // On surfaces the emission seen at the first hit is estimated apart (metropolis.h);
-    // in media it stays in the chains (it is then attenuated on the way).
+    // The emission seen at the first hit is estimated apart (metropolis.h),
+    // in media with a ratio-tracked transmittance.
     void prepareMethod(const RenderContext& ctx) override {
-        apart_ = !(ctx.scene.features().media || ctx.forced.media);
-        pt_ = apart_ ? makePathTracerWithoutDirectEmission(ptParams_) : makePathTracer(ptParams_);
+        apart_ = true;
+        directMajorant_ = parseMajorantMode(ptParams_.getString("majorant"));
+        pt_ = makePathTracerWithoutDirectEmission(ptParams_);
         pt_->prepare(ctx);
     }
     bool directEmissionApart() const override { return apart_; }

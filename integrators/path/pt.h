@@ -21,7 +21,7 @@ namespace tb {
 
 std::vector<ParamSpec> pathTracerParams();
 std::unique_ptr<Integrator> makePathTracer(const ParamMap& params);
-// pt without the emission seen at the first hit (surface scenes), for a method
+// pt without the emission seen at the first hit (in media: after no collision), for a method
 // that estimates that term apart (pssmlt: integrators/mcmc/pssmlt.h).
 std::unique_ptr<Integrator> makePathTracerWithoutDirectEmission(const ParamMap& params);
 
