@@ -162,6 +162,14 @@ nlohmann::json sidecarOf(const JobSpec& spec, const JobResult& res, const ParamM
     j["rays"] = c.rays;
     j["shadow_rays"] = c.shadowRays;
     j["rays_per_s"] = double(c.rays + c.shadowRays) / secs;
+    if (c.mediumCollisions + c.transmittanceEstimates > 0) {
+        // Media: medium vertices (real collisions) and ratio-tracked transmittances, per sample, and their tracking cost.
+        const double samples = std::max(1.0, double(res.stats.samples()));
+        j["media"] = {{"medium_collisions_per_sample", double(c.mediumCollisions) / samples},
+                      {"transmittance_estimates_per_sample", double(c.transmittanceEstimates) / samples},
+                      {"tracking_steps_per_sample", double(c.trackingSteps) / samples},
+                      {"tracking_steps_per_s", double(c.trackingSteps) / secs}};
+    }
     j["invalid_samples"] = c.invalidSamples;
     j["mean_radiance"] = res.meanRadiance;
     j["cancelled"] = res.stats.cancelled;

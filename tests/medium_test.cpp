@@ -339,7 +339,7 @@ TEST(MediumSyntax, IntegratorsWithoutMediaRefuse) {
     std::string supported;
     for (const IntegratorInfo& info : integratorRegistry())
         if (info.caps.media) supported += (supported.empty() ? "" : ", ") + info.name;
-    EXPECT_EQ(supported, "pt, vpm, pssmlt");
+    EXPECT_EQ(supported, "bdpt, pt, lt, vpm, pssmlt, mmlt");
     for (const IntegratorInfo& info : integratorRegistry()) {
         std::string e;
         try {
@@ -411,20 +411,29 @@ TEST(MediumIntegrators, CloudScenesValidAndThreadIndependent) {
     struct Case {
         std::string integrator;
         std::vector<std::string> params;
+        tb::SamplerKind sampler = tb::SamplerKind::Independent;
     };
     const Case cases[] = {{"pt", {}},
                           {"vpm", {"photons=4000", "volume_photons=4000"}},
-                          {"vpm", {"photons=4000", "volume_photons=4000", "estimator=march", "step=0.1"}}};
+                          {"vpm", {"photons=4000", "volume_photons=4000", "estimator=march", "step=0.1"}},
+                          {"bdpt", {}},
+                          {"bdpt", {"strategies=true", "mis=power"}, tb::SamplerKind::Sobol},
+                          {"lt", {}},
+                          {"lt", {"emission=footprint"}, tb::SamplerKind::Sobol},
+                          {"mmlt", {"chains=256"}}};
     for (const char* name : {"cloud.geom", "cloud64.geom", "cloud_small.geom"}) {
         const auto scene = tbtest::loadScene(name);
         for (const Case& c : cases) {
-            SCOPED_TRACE(std::string(name) + " " + c.integrator + (c.params.size() > 2 ? " march" : ""));
+            std::string what = std::string(name) + " " + c.integrator;
+            for (const std::string& p : c.params) what += " " + p;
+            SCOPED_TRACE(what + " " + tb::samplerName(c.sampler));
             std::vector<float> first;
             for (int threads : {1, 2, 3}) {
                 tbtest::RenderSpec rs;
                 rs.integrator = c.integrator;
                 rs.params = c.params;
                 rs.width = 24, rs.height = 18, rs.spp = 2, rs.threads = threads;
+                rs.sampler = c.sampler;
                 const auto b = tbtest::renderBlocks(*scene, rs);
                 EXPECT_EQ(b.stats.counters.invalidSamples, 0u);
                 for (float v : b.image) ASSERT_TRUE(std::isfinite(v) && v >= 0) << v;
@@ -437,6 +446,108 @@ TEST(MediumIntegrators, CloudScenesValidAndThreadIndependent) {
                 if (std::string(name) != "cloud.geom") break;  // thread counts on cloud.geom only
             }
         }
+    }
+}
+
+// bdpt and lt (medium vertices, ratio-tracked connections) in two medium
+// furnaces whose walls reflect 0.1 and emit 0.45 (0.45 / (1 - 0.1) = 0.5):
+// kMediumFurnace's box, and the half of the room x < 0 filled, whose face at
+// x = 0 stands inside the room. Their subpaths have no Russian roulette, so
+// --max-bounces 12 truncates; pt (rr=true, 24 x 18, 20000 passes) measured
+// 0.49985 and 0.49973 at 12 bounces against 0.49993 and 0.49994 at 64, so
+// the truncation is at most 4e-4 and the blocks are held to the Bonferroni z
+// (family-wise 1e-3; seed 7, 64 passes) plus that. lt with emission=light is
+// unbiased here (no delta surfaces); bdpt in its default and with the power
+// heuristic and the veach two-vertex weights.
+namespace {
+std::string dimFurnaceRoom() {
+    std::string room;
+    for (const char* q : {"q -3 0 -3  -3 0 3  3 0 3  3 0 -3", "q -3 3 -3  3 3 -3  3 3 3  -3 3 3",
+                          "q -3 0 -3  3 0 -3  3 3 -3  -3 3 -3", "q -3 0 3  -3 3 3  3 3 3  3 0 3",
+                          "q -3 0 -3  -3 3 -3  -3 3 3  -3 0 3", "q 3 0 -3  3 0 3  3 3 3  3 3 -3"})
+        room += std::string(q) + "  l 0.1 0.45\n";
+    return room;
+}
+const char* const kFullBox = "v -2 0.4 -2  2 2.6 2  const 0.6 1 0.5\n";
+const char* const kHalfBox = "v -3 0 -3  0 3 3  const 0.6 1 0.5\n";
+constexpr double kTruncationAt12 = 4e-4;
+}  // namespace
+
+TEST(MediumIntegrators, BidirectionalFurnacesStayAtHalf) {
+    const std::string room = dimFurnaceRoom();
+    const double truncation = kTruncationAt12;
+    for (const char* box : {kFullBox, kHalfBox}) {
+        const auto scene = tbtest::loadScene(room + box, true);
+        for (const std::vector<std::string>& c : {std::vector<std::string>{"bdpt"}, {"bdpt", "mis=power", "emission=veach"}, {"lt"}}) {
+            tbtest::RenderSpec rs;
+            rs.integrator = c[0];
+            rs.params.assign(c.begin() + 1, c.end());
+            rs.maxBounces = 12;
+            rs.width = 24, rs.height = 18, rs.spp = c[0] == "lt" ? 256 : 64;
+            const tbtest::BlockImage b = tbtest::renderBlocks(*scene, rs);
+            std::string what = std::string(box).substr(0, 12);
+            for (const std::string& p : c) what += " " + p;
+            int m = 0;
+            for (int p : b.pixels) m += p > 0;
+            const double z = tbtest::bonferroniZ(1e-3, m);
+            ASSERT_LT(b.imageStderr, 0.005) << what << ": too noisy to see a 1% bias";
+            double worst = 0;
+            for (size_t k = 0; k < b.mean.size(); ++k) {
+                worst = std::max(worst, std::fabs(b.mean[k] - 0.5) / b.stderr_[k]);
+                EXPECT_LE(std::fabs(b.mean[k] - 0.5), z * b.stderr_[k] + truncation) << what << " block " << k << " mean " << b.mean[k];
+            }
+            std::printf("    %s: image mean %.5f +- %.5f, worst block z %.2f (bound %.2f)\n", what.c_str(), b.imageMean,
+                        b.imageStderr, worst, z);
+            EXPECT_LE(std::fabs(b.imageMean - 0.5), 4 * b.imageStderr + truncation) << what << " image " << b.imageMean;
+            EXPECT_EQ(b.stats.counters.invalidSamples, 0u);
+        }
+    }
+}
+
+// bdpt and lt against pt on the three cloud scenes, 48 x 36 pixels in 6 x 6
+// blocks (seed 7; pt 512 passes, bdpt 64, lt 256): all three are unbiased
+// there (no delta surfaces), so every block is held to the Bonferroni z
+// (family-wise 1e-3 per comparison) of the two standard errors combined,
+// with no allowance; the image means to 4 sigma. And bdpt against lt the same way.
+TEST(MediumIntegrators, BidirectionalAgreesWithPtOnClouds) {
+    for (const char* name : {"cloud.geom", "cloud_small.geom", "cloud64.geom"}) {
+        const auto scene = tbtest::loadScene(name);
+        tbtest::RenderSpec rs;
+        rs.spp = 512;
+        const auto ref = tbtest::renderBlocks(*scene, rs);
+        tbtest::BlockImage bdpt, lt;
+        for (const char* integrator : {"bdpt", "lt"}) {
+            rs.integrator = integrator;
+            rs.spp = std::string(integrator) == "lt" ? 256 : 64;
+            const auto b = tbtest::renderBlocks(*scene, rs);
+            int m = 0;
+            for (int p : b.pixels) m += p > 0;
+            const double z = tbtest::bonferroniZ(1e-3, m);
+            double worst = 0;
+            for (size_t k = 0; k < b.mean.size(); ++k) {
+                const double se = std::hypot(b.stderr_[k], ref.stderr_[k]);
+                worst = std::max(worst, std::fabs(b.mean[k] - ref.mean[k]) / se);
+                EXPECT_LE(std::fabs(b.mean[k] - ref.mean[k]), z * se)
+                    << name << " " << integrator << " block " << k << ": " << b.mean[k] << " pt " << ref.mean[k] << " se " << se;
+            }
+            std::printf("    %s %s: %.5f +- %.5f, pt %.5f +- %.5f; worst block z %.2f (bound %.2f)\n", name, integrator,
+                        b.imageMean, b.imageStderr, ref.imageMean, ref.imageStderr, worst, z);
+            EXPECT_LE(std::fabs(b.imageMean - ref.imageMean), 4 * std::hypot(b.imageStderr, ref.imageStderr)) << name << " " << integrator;
+            EXPECT_EQ(b.stats.counters.invalidSamples, 0u);
+            if (rs.integrator == "bdpt") bdpt = b;
+            else lt = b;
+        }
+        // bdpt against lt: on cloud_small pt's error is ~50x theirs, so this is where a bias would show.
+        int m = 0;
+        for (int p : bdpt.pixels) m += p > 0;
+        const double z = tbtest::bonferroniZ(1e-3, m);
+        double worst = 0;
+        for (size_t k = 0; k < bdpt.mean.size(); ++k) {
+            const double se = std::hypot(bdpt.stderr_[k], lt.stderr_[k]);
+            worst = std::max(worst, std::fabs(bdpt.mean[k] - lt.mean[k]) / se);
+            EXPECT_LE(std::fabs(bdpt.mean[k] - lt.mean[k]), z * se) << name << " bdpt against lt, block " << k;
+        }
+        std::printf("    %s bdpt against lt: worst block z %.2f (bound %.2f)\n", name, worst, z);
     }
 }
 
@@ -516,7 +627,6 @@ TEST(MediumIntegrators, VpmShrinkingBeamBiasFallsBelowHalfAPercent) {
     }
 }
 
-// vpm (its defaults, and the beam estimate with the shrinking radius)
 // pssmlt in the same furnace: pt's tracking inside a Markov chain (its
 // tracking draws are fresh per proposal: a pseudo-marginal chain, still
 // exact). Errors from the 32 independent chain groups (tests/test_util.h),
@@ -541,6 +651,31 @@ TEST(MediumIntegrators, PssmltFurnaceStaysAtHalf) {
     EXPECT_EQ(b.stats.counters.invalidSamples, 0u);
 }
 
+// mmlt in the half-filled dim furnace above (max-bounces 12, truncation at
+// most 4e-4): bdpt's medium vertices inside a Markov chain, the tracking
+// draws fresh per proposal (pseudo-marginal, still exact). Errors from the 32
+// chain groups, thresholds from Student's t with 31 degrees of freedom
+// (Bonferroni over the blocks, family-wise 1e-3); 24 x 18 pixels, 512 passes, seed 7.
+TEST(MediumIntegrators, MmltFurnaceStaysAtHalf) {
+    const auto scene = tbtest::loadScene(dimFurnaceRoom() + kHalfBox, true);
+    tbtest::RenderSpec rs;
+    rs.integrator = "mmlt";
+    rs.maxBounces = 12;
+    rs.width = 24, rs.height = 18, rs.spp = 512;
+    const tbtest::BlockImage b = tbtest::renderBlocks(*scene, rs);
+    ASSERT_EQ(b.dof, tbtest::kChainGroups - 1);
+    int m = 0;
+    for (int p : b.pixels) m += p > 0;
+    const double t = tbtest::bonferroniT(1e-3, m, b.dof);
+    ASSERT_LT(b.imageStderr, 0.005) << "too noisy to see a 1% bias";
+    for (size_t k = 0; k < b.mean.size(); ++k)
+        EXPECT_LE(std::fabs(b.mean[k] - 0.5), t * b.stderr_[k] + kTruncationAt12) << "block " << k << " mean " << b.mean[k];
+    std::printf("    mmlt: image mean %.5f +- %.5f\n", b.imageMean, b.imageStderr);
+    EXPECT_LE(std::fabs(b.imageMean - 0.5), tbtest::bonferroniT(6.3e-5, 1, b.dof) * b.imageStderr + kTruncationAt12) << b.imageMean;
+    EXPECT_EQ(b.stats.counters.invalidSamples, 0u);
+}
+
+// vpm (its defaults, and the beam estimate with the shrinking radius)
 // against pt on cloud.geom, 48 x 36 pixels in 6 x 6 blocks (seed 7): pt
 // with 512 passes is the reference. Tolerance per block: the Bonferroni z
 // (family-wise 1e-3) of the two standard errors combined, plus the density

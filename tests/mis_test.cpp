@@ -59,10 +59,10 @@ void forEachConnection(const tb::RenderContext& ctx, bool specular, int paths, i
             for (int s = 0; s <= light.size; ++s) {
                 const int n = s + t;
                 if (n < std::max(2, minVertices) || n > maxV) continue;
-                if (s == 0 && !cam.v[t - 1].material->isEmissive()) continue;
+                if (s == 0 && (cam.v[t - 1].inMedium() || !cam.v[t - 1].material->isEmissive())) continue;
                 if (s > 0 && (light.v[s - 1].delta || (t > 1 && cam.v[t - 1].delta))) continue;  // not a strategy
-                const float value = t == 1 ? tb::connectToCamera(ctx, light, s).value
-                                           : tb::connectContribution(ctx, light, s, cam, t);
+                const float value = t == 1 ? tb::connectToCamera(ctx, light, s, &rng.rng()).value
+                                           : tb::connectContribution(ctx, light, s, cam, t, &rng.rng());
                 if (!(value > 0)) continue;
                 if (!fn(k, cam, light, s, t, rng)) return;
             }
@@ -73,7 +73,7 @@ void checkScene(const tb::Scene& scene, bool specular, int maxBounces, int paths
     const tb::Camera camera(tb::CameraParams{}, 64, 48);
     const tb::RenderContext ctx{scene, camera, maxBounces, {}, 99};
     tb::PathDensities inc, ref;
-    int checked = 0, withDelta = 0;
+    int checked = 0, withDelta = 0, withMedium = 0;
     forEachConnection(ctx, specular, paths, 2, [&](int k, const tb::Subpath& cam, const tb::Subpath& light, int s, int t,
                                                     tb::Sampler& rng) {
                 const int n = s + t;
@@ -91,6 +91,10 @@ void checkScene(const tb::Scene& scene, bool specular, int maxBounces, int paths
                         << "pC[" << i << "] of (s,t)=(" << s << "," << t << ") path " << k;
                 }
                 withDelta += anyDelta;
+                bool anyMedium = false;
+                for (int i = 0; i < s; ++i) anyMedium |= light.v[i].inMedium();
+                for (int i = 0; i < t; ++i) anyMedium |= cam.v[i].inMedium();
+                withMedium += anyMedium;
                 // Weights of all valid strategies with non-zero density sum to 1 and
                 // equal p_i^beta / sum_j p_j^beta (balance and power heuristics).
                 std::vector<double> p(n + 1, 1.0);
@@ -132,6 +136,9 @@ void checkScene(const tb::Scene& scene, bool specular, int maxBounces, int paths
     if (specular) {
         EXPECT_GT(withDelta, 100) << "too few paths through mirrors or glass";
     }
+    if (scene.features().media) {
+        EXPECT_GT(withMedium, 1000) << "too few paths with medium vertices";
+    }
 }
 
 TEST(BidirectionalDensities, DiffuseScene3) {
@@ -156,6 +163,17 @@ TEST(BidirectionalDensities, GlassAndMirrorRoom) {
 
 // A strategy that would connect at a delta vertex is never valid, and the
 // remaining weights still sum to one.
+// Medium vertices (phase functions, sigma_t and the mean-cell transmittance
+// in the densities): the seed's dense cloud under its small luminaire, and
+// the glass-and-mirror room with two boxes of medium side by side
+// (forward and backward scattering) that paths cross on their way to
+// and from the delta surfaces.
+TEST(BidirectionalDensities, MediumVerticesCloudSmall) { checkScene(*tbtest::loadScene("cloud_small.geom"), false, 6, 300); }
+TEST(BidirectionalDensities, MediumVerticesWithGlassAndMirror) {
+    const std::string room = glassMirrorRoom() + "v -2 0.2 -2  0 2.6 2  const 0.8 0.9 0.6\nv 0 0.2 -2  2 2.6 2  const 1.5 0.8 -0.3\n";
+    checkScene(*tbtest::loadScene(room, true), true, 7, 300);
+}
+
 TEST(MisWeight, DeltaVerticesExcludeTheirConnections) {
     tb::PathDensities d;
     d.n = 5;

@@ -68,7 +68,8 @@ RenderOutput render(const RenderContext& context, Integrator& integrator, const 
     const int tilesX = (W + ts - 1) / ts, tilesY = (H + ts - 1) / ts;
     const int tiles = tilesX * tilesY;
     std::vector<std::vector<Splat>> tileSplats(tiles);
-    std::atomic<uint64_t> rays{0}, shadowRays{0}, invalid{0};
+    Counters counted;  // summed per tile under countedMutex
+    std::mutex countedMutex;
     std::atomic<int> tilesDone{0};
     std::atomic<int> invalidLogged{0};
 
@@ -118,7 +119,10 @@ RenderOutput render(const RenderContext& context, Integrator& integrator, const 
                         s.value = s.layer >= kMomentsLayer ? (std::isfinite(s.value) ? s.value : 0.0f)
                                                          : checked(s.value, int(s.pixel % W), int(s.pixel / W), pass);
                     const Counters d = threadCounters() - before;
-                    rays += d.rays, shadowRays += d.shadowRays, invalid += d.invalidSamples;
+                    {
+                        const std::lock_guard<std::mutex> lock(countedMutex);
+                        counted += d;
+                    }
                     const int done = ++tilesDone;
                     if (settings.timeLimit > 0)
                         progress.update(std::min(1.0, progress.elapsed() / settings.timeLimit));
@@ -135,8 +139,8 @@ RenderOutput render(const RenderContext& context, Integrator& integrator, const 
     progress.done();
     out.stats.spp = pass;
     out.stats.seconds = progress.elapsed();
-    const Counters own = integrator.ownCounters();
-    out.stats.counters = {rays.load() + own.rays, shadowRays.load() + own.shadowRays, invalid.load() + own.invalidSamples};
+    out.stats.counters = counted;
+    out.stats.counters += integrator.ownCounters();
     return out;
 }
 

@@ -1,9 +1,12 @@
 #include "core/scene/medium.h"
 
+#include "core/util/stats.h"
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
+#include <tuple>
 
 namespace tb {
 
@@ -37,6 +40,18 @@ Medium::Medium(const MediumDesc& d, int cellVoxels)
                         for (int x = x0; x <= x1; ++x) m = std::max(m, sigma_[(size_t(z) * n_[1] + y) * n_[0] + x]);
                 maj_[(size_t(cz) * mres_[1] + cy) * mres_[0] + cx] = m;
             }
+    // Mean grid: voxel v's centre, at coordinate v + 0.5, lies in cell floor((v + 0.5) m / n).
+    mean_.assign(maj_.size(), 0.0f);
+    std::vector<int> count(maj_.size(), 0);
+    auto cellOf = [&](int a, int v) { return std::min(mres_[a] - 1, int((v + 0.5) * mres_[a] / n_[a])); };
+    for (int z = 0; z < n_[2]; ++z)
+        for (int y = 0; y < n_[1]; ++y)
+            for (int x = 0; x < n_[0]; ++x) {
+                const size_t c = (size_t(cellOf(2, z)) * mres_[1] + cellOf(1, y)) * mres_[0] + cellOf(0, x);
+                mean_[c] += sigma_[(size_t(z) * n_[1] + y) * n_[0] + x];
+                ++count[c];
+            }
+    for (size_t c = 0; c < mean_.size(); ++c) mean_[c] = count[c] ? mean_[c] / float(count[c]) : 0.0f;
 }
 
 float Medium::sigmaT(Vec3 p) const {
@@ -104,6 +119,7 @@ std::optional<MediumInteraction> sampleCollision(const std::vector<Medium>& medi
                                                  MajorantMode mode) {
     thread_local std::vector<Span> sp;
     spans(media, ray.o, ray.d, tMax, sp);
+    uint64_t steps = 0;
     for (const Span& s : sp) {
         std::optional<MediumInteraction> hit;
         s.m->forEachMajorant(ray.o, ray.d, s.t0, s.t1, mode, [&](float a, float b, float maj) {
@@ -113,14 +129,20 @@ std::optional<MediumInteraction> sampleCollision(const std::vector<Medium>& medi
                 t -= std::log1p(-rng.uniform()) / maj;
                 if (t >= b) return true;
                 const Vec3 p = ray.o + ray.d * t;
+                ++steps;
                 if (rng.uniform() * maj < s.m->sigmaT(p)) {
                     hit = MediumInteraction{p, t, s.m};
                     return false;
                 }
             }
         });
-        if (hit) return hit;
+        if (hit) {
+            threadCounters().trackingSteps += steps;
+            ++threadCounters().mediumCollisions;
+            return hit;
+        }
     }
+    threadCounters().trackingSteps += steps;
     return std::nullopt;
 }
 
@@ -132,13 +154,16 @@ float transmittanceImpl(const std::vector<Medium>& media, Vec3 o, Vec3 d, float 
     const Vec3 u = d * (1 / len);
     thread_local std::vector<Span> sp;
     spans(media, o, u, tMax * len, sp);
+    if (sp.empty()) return 1;
     float T = 1;
+    uint64_t steps = 0;
     for (const Span& s : sp) {
         s.m->forEachMajorant(o, u, s.t0, s.t1, mode, [&](float a, float b, float maj) {
             if (maj <= 0) return true;
             for (float t = a;;) {
                 t -= std::log1p(-rng.uniform()) / maj;
                 if (t >= b) return true;
+                ++steps;
                 const float ratio = s.m->sigmaT(o + u * t) / maj;
                 if constexpr (kRatio) {
                     T *= std::max(0.0f, 1 - ratio);
@@ -149,11 +174,33 @@ float transmittanceImpl(const std::vector<Medium>& media, Vec3 o, Vec3 d, float 
                 }
             }
         });
-        if (T <= 0) return 0;
+        if (T <= 0) break;
     }
-    return T;
+    Counters& c = threadCounters();
+    c.trackingSteps += steps;
+    ++c.transmittanceEstimates;
+    return T <= 0 ? 0.0f : T;
 }
 }  // namespace
+
+float transmittanceApprox(const std::vector<Medium>& media, Vec3 a, Vec3 b) {
+    // Traced from the lexicographically smaller end, so that (a, b) and (b, a) give the same bits.
+    if (std::tie(b.x, b.y, b.z) < std::tie(a.x, a.y, a.z)) std::swap(a, b);
+    const Vec3 d = b - a;
+    const float len = length(d);
+    if (!(len > 0)) return 1;
+    const Vec3 u = d * (1 / len);
+    double tau = 0;
+    for (const Medium& m : media) {
+        float t0, t1;
+        if (!m.clip(a, u, len, &t0, &t1)) continue;
+        m.forEachCell(a, u, t0, t1, [&](float ta, float tb, size_t cell) {
+            tau += double(tb - ta) * m.meanCell(cell);
+            return true;
+        });
+    }
+    return float(std::exp(-tau));
+}
 
 float transmittanceRatio(const std::vector<Medium>& media, Vec3 o, Vec3 d, float tMax, Rng& rng, MajorantMode mode) {
     return transmittanceImpl<true>(media, o, d, tMax, rng, mode);

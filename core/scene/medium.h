@@ -12,7 +12,9 @@
 // holding the largest sigma_t of the voxels its trilinear support reaches (so
 // it bounds sigma_t everywhere in the cell), traversed by a 3-D DDA (Amanatides
 // and Woo 1987). MajorantMode::Global uses the box's one largest sigma_t
-// instead, for comparison.
+// instead, for comparison. The same cells also hold their mean sigma_t, for
+// transmittanceApprox: a deterministic stand-in for the transmittance in the
+// densities of bidirectional MIS, never in an estimate.
 #pragma once
 
 #include <cstdint>
@@ -41,6 +43,7 @@ public:
     float globalMajorant() const { return global_; }
     int majorantRes(int axis) const { return mres_[axis]; }
     float majorantCell(int x, int y, int z) const { return maj_[(size_t(z) * mres_[1] + y) * mres_[0] + x]; }
+    float meanCell(size_t index) const { return mean_[index]; }
 
     // Parametric range of the ray (d unit) inside the box, clipped to [0, tMax].
     bool clip(Vec3 o, Vec3 d, float tMax, float* t0, float* t1) const;
@@ -49,6 +52,9 @@ public:
     // (d unit) until f returns false.
     template <class F>
     void forEachMajorant(Vec3 o, Vec3 d, float t0, float t1, MajorantMode mode, F&& f) const;
+    // The same over the cells of the majorant grid: f(tA, tB, cell index).
+    template <class F>
+    void forEachCell(Vec3 o, Vec3 d, float t0, float t1, F&& f) const;
 
 private:
     Vec3 lo_, hi_, invExtent_;
@@ -57,6 +63,7 @@ private:
     std::vector<float> sigma_;  // per voxel, x fastest
     int mres_[3] = {1, 1, 1};
     std::vector<float> maj_;
+    std::vector<float> mean_;  // per cell: the mean sigma_t of the voxels whose centres it holds
     float global_ = 0;
 };
 
@@ -80,6 +87,12 @@ float transmittanceRatio(const std::vector<Medium>& media, Vec3 o, Vec3 d, float
 float transmittanceDelta(const std::vector<Medium>& media, Vec3 o, Vec3 d, float tMax, Rng& rng,
                          MajorantMode mode = MajorantMode::Grid);
 
+// exp(-tau) with tau the optical depth from a to b through the cells' mean
+// sigma_t: deterministic and symmetric in a and b, for the densities of MIS
+// weights (every strategy of a path sees the same value, so the weights still
+// sum to one), close to the transmittance where the density is smooth over a cell.
+float transmittanceApprox(const std::vector<Medium>& media, Vec3 a, Vec3 b);
+
 MajorantMode parseMajorantMode(const std::string& s);  // "grid" | "global"; throws std::invalid_argument
 
 template <class F>
@@ -89,6 +102,12 @@ void Medium::forEachMajorant(Vec3 o, Vec3 d, float t0, float t1, MajorantMode mo
         f(t0, t1, global_);
         return;
     }
+    forEachCell(o, d, t0, t1, [&](float a, float b, size_t cell) { return f(a, b, maj_[cell]); });
+}
+
+template <class F>
+void Medium::forEachCell(Vec3 o, Vec3 d, float t0, float t1, F&& f) const {
+    if (!(t1 > t0)) return;
     // Grid space: the box is [0, mres]^3, t unchanged.
     float pos[3], dir[3], nextT[3], deltaT[3];
     int cell[3], step[3], stop[3];
@@ -111,7 +130,7 @@ void Medium::forEachMajorant(Vec3 o, Vec3 d, float t0, float t1, MajorantMode mo
     for (;;) {
         const int a = nextT[0] < nextT[1] ? (nextT[0] < nextT[2] ? 0 : 2) : (nextT[1] < nextT[2] ? 1 : 2);
         const float tEnd = std::max(t, std::min(t1, nextT[a]));
-        if (!f(t, tEnd, majorantCell(cell[0], cell[1], cell[2]))) return;
+        if (!f(t, tEnd, (size_t(cell[2]) * mres_[1] + cell[1]) * mres_[0] + cell[0])) return;
         if (tEnd >= t1) return;
         t = tEnd;
         cell[a] += step[a];

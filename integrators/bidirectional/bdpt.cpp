@@ -48,6 +48,7 @@ public:
     void prepare(const RenderContext& ctx) override {
         if (ctx.maxBounces + 2 > kMaxPathVertices) throw ParamError("bdpt supports --max-bounces up to 64");
         specular_ = ctx.scene.features().specular() || ctx.forced.specular;
+        media_ = !ctx.scene.media().empty();
         lights_ = std::make_unique<LightSampler>(ctx.scene, lightKind_);
         emission_ = std::make_unique<EmissionDistribution>(ctx.scene);
         // Strategy s = 1 gets its own light point whenever its light choice
@@ -77,6 +78,7 @@ public:
         e += std::string(" emission(") + emissionModeName(emissionMode_) + ")";
         if (vmis_) e += " variance-aware-mis";
         if (strategies_) e += " strategy-images";
+        if (media_) e += " media(medium-vertices, delta+ratio-tracking)";
         if (resample_)
             e += lights_->effect() + " light-paths(" + emissionName(emissionKind_) + ")";
         return e;
@@ -192,7 +194,7 @@ private:
         thread_local Subpath light1;
         thread_local PathDensities dens;
         const int n = s + t;
-        if (s == 0 && !camera.v[t - 1].material->isEmissive()) return {};
+        if (s == 0 && (camera.v[t - 1].inMedium() || !camera.v[t - 1].material->isEmissive())) return {};
         const Subpath* lightPath = &light;
         if (resample_ && s == 1 && t >= 2) {
             // s = 1 with its own light point, chosen by the light sampler at the camera vertex.
@@ -213,7 +215,7 @@ private:
             // Nor where the footprint model gives it weight 0 (kappa = inf).
             if (n == 2 && emissionMode_ == EmissionMode::Footprint && !strategies_ && footprint_.cameraOnlyAt(ctx.camera, light.v[0].p))
                 return {};
-            const CameraSplat c = connectToCamera(ctx, light, s);
+            const CameraSplat c = connectToCamera(ctx, light, s, &sampler.rng());
             if (c.value <= 0) return {};
             float w;
             if (n == 2) {
@@ -226,7 +228,7 @@ private:
             }
             return {c.value, w, c.x, c.y};
         }
-        const float value = connectContribution(ctx, *lightPath, s, camera, t);
+        const float value = connectContribution(ctx, *lightPath, s, camera, t, &sampler.rng());
         if (value <= 0) return {};
         float w;
         if (n == 2) {
@@ -271,6 +273,7 @@ private:
     bool vmis_ = false;
     VarianceMis variance_;
     bool specular_ = true;
+    bool media_ = false;
     std::vector<std::string> layers_;
     int layerIndex_[13][13] = {};
 };

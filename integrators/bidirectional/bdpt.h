@@ -16,6 +16,8 @@
 // (core/lights/image_emission.h). One-light scenes skip both
 // choices. Strategy images (Veach's fig. 10.3) are extra layers
 // NAME.s1_t2_w.exr (weighted) and NAME.s1_t2_u.exr (unweighted).
+// In participating media the subpaths have medium vertices and every
+// connection a ratio-tracked transmittance (integrators/bidirectional/subpath.h).
 // Parameters and defaults: bdptParams() (`testbed --list`).
 // --max-bounces N: paths of at most N scattering events.
 #pragma once

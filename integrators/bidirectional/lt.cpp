@@ -23,6 +23,7 @@ public:
         // A light subpath holds at most kMaxPathVertices vertices (integrators/bidirectional/subpath.h).
         if (ctx.maxBounces + 2 > kMaxPathVertices) throw ParamError("lt supports --max-bounces up to 64");
         specular_ = ctx.scene.features().specular() || ctx.forced.specular;
+        media_ = !ctx.scene.media().empty();
         emission_ = std::make_unique<EmissionDistribution>(ctx.scene);
         multipleLights_ = ctx.scene.lightCount() > 1;
     }
@@ -44,6 +45,7 @@ public:
         std::string e = std::string("light-paths-to-camera") + (specular_ ? " specular-paths" : " diffuse-only-paths");
         if (emissionMode_ != EmissionMode::Light) e += " camera-ray";
         if (multipleLights_) e += std::string(" light-paths(") + emissionName(emissionKind_) + ")";
+        if (media_) e += " media(medium-vertices, delta+ratio-tracking)";
         return e + " emission(" + emissionModeName(emissionMode_) + ")";
     }
     void reportStats(IntegratorStats& st) const override {
@@ -68,7 +70,7 @@ public:
         for (int s = 1; s <= light.size; ++s) {
             // Not traced where the footprint model gives the (1, 1) splat weight 0 (kappa = inf).
             if (s == 1 && emissionMode_ == EmissionMode::Footprint && footprint_.cameraOnlyAt(ctx.camera, light.v[0].p)) continue;
-            const CameraSplat c = connectToCamera(ctx, light, s);
+            const CameraSplat c = connectToCamera(ctx, light, s, &sampler.rng());
             if (!(c.value > 0)) continue;
             float w = 1;
             if (s == 1 && cameraRay) w = twoVertexMis(ctx, light, 1, camera, c.x, c.y, dens);
@@ -94,10 +96,13 @@ private:
 
     // The camera strategy s = 0 for emission seen directly (weighted against
     // the (1, 1) splat) or through mirrors and glass (L S+ E: no other strategy
-    // of lt or bdpt samples it, weight 1).
+    // of lt or bdpt samples it, weight 1). In media the camera subpath's first
+    // segment was delta-tracked (a collision there ends this strategy) and
+    // the specular chain's segments take ratio-tracked transmittances.
     float cameraEmission(const RenderContext& ctx, float x, float y, Sampler& sampler, const Subpath& camera,
                          PathDensities& dens) const {
         const PathVertex& v = camera.v[1];
+        if (v.inMedium()) return 0;
         if (!v.delta) {
             const float Le = emittedRadiance(*v.material, v.ng, v.wo);
             if (!(Le > 0)) return 0;
@@ -116,6 +121,7 @@ private:
             const Ray ray = spawnRay(p, ng, bs->wi);
             const auto hit = ctx.scene.intersect(ray);
             if (!hit) return 0;
+            if (media_) beta *= transmittanceRatio(ctx.scene.media(), ray.o, ray.d, hit->t, sampler.rng());
             m = &ctx.scene.material(hit->prim);
             p = hit->p, ng = hit->ng, wo = -ray.d;
             if (!m->isDelta()) return beta * emittedRadiance(*m, ng, wo);
@@ -128,6 +134,7 @@ private:
     bool multipleLights_ = false;
     EmissionMode emissionMode_;
     bool specular_ = true;
+    bool media_ = false;
     EmissionFootprint footprint_;
 };
 

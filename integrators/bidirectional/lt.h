@@ -4,6 +4,8 @@
 // (a luminaire seen in a mirror, L S+ E) are reachable only with a camera
 // ray for directly seen emission (emission != light), weighted against the
 // (1, 1) splat as in integrators/bidirectional/emission_mis.h.
+// In media: medium vertices on the light path, each connected to the eye
+// through a ratio-tracked transmittance (integrators/bidirectional/subpath.h).
 // Parameters and defaults: lightTracerParams() (`testbed --list`).
 // --max-bounces N as for pt.
 #pragma once

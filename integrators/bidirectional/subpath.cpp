@@ -4,6 +4,7 @@
 
 #include "core/lights/emitted_ray.h"
 #include "core/render/random_walk.h"
+#include "core/scene/phase.h"
 
 namespace tb {
 
@@ -29,20 +30,29 @@ struct SubpathDraws {
     float roulette(int bounce) { return sampler.get1D(dim(bounce, dims::kRoulette)); }
 };
 
-// Appends a vertex per surface hit, up to maxVertices. Densities are
-// evaluated from vertex positions (pdfArea), not from the sampled
-// directions, so the MIS weight of a path is one function of its vertices
-// whichever strategy produced it.
-template <bool kSpecular>
+// Appends a vertex per surface hit and, with kMedia, per real collision in a
+// medium, up to maxVertices. Densities are evaluated from vertex positions
+// (pdfArea), not from the sampled directions, so the MIS weight of a path is
+// one function of its vertices whichever strategy produced it.
+template <bool kSpecular, bool kMedia>
 struct SubpathVisitor {
     const RenderContext& ctx;
     Subpath& path;
     int maxVertices;
+    SubpathDraws& draws;
+
+    // The densities of the new last vertex k and the reverse density of k - 2.
+    void link(int k) {
+        PathVertex& v = path.v[k];
+        PathVertex& prev = path.v[k - 1];
+        v.pdfFwd = pdfArea(ctx, prev, k >= 2 ? &path.v[k - 2] : nullptr, v);
+        v.pdfRev = 0;
+        if (k >= 2) path.v[k - 2].pdfRev = pdfArea(ctx, prev, &v, path.v[k - 2]);
+    }
 
     bool surface(const SurfaceHit& hit, const Material& m, Vec3 wo, int, float beta) {
         const int k = path.size++;
         PathVertex& v = path.v[k];
-        PathVertex& prev = path.v[k - 1];
         v.type = PathVertex::Type::Surface;
         v.p = hit.p;
         v.ng = hit.ng;
@@ -50,25 +60,58 @@ struct SubpathVisitor {
         v.beta = beta;
         v.prim = hit.prim;
         v.material = &m;
+        v.medium = nullptr;
         v.delta = kSpecular && m.isDelta();
-        v.pdfFwd = pdfArea(ctx, prev, k >= 2 ? &path.v[k - 2] : nullptr, v);
-        v.pdfRev = 0;
-        if (k >= 2) path.v[k - 2].pdfRev = pdfArea(ctx, prev, &v, path.v[k - 2]);
+        link(k);
         return path.size < maxVertices;
     }
+
+    // Delta tracking up to the surface hit; a real collision is a medium
+    // vertex, where beta takes the albedo and the phase function (weight 1)
+    // gives the next direction, at the bounce's direction slot.
+    MediumStep medium(Ray& ray, float tHit, int bounce, float& beta) {
+        const auto mi = sampleCollision(ctx.scene.media(), ray, tHit, draws.sampler.rng());
+        if (!mi) return MediumStep::Passed;
+        beta *= mi->medium->albedo();
+        const int k = path.size++;
+        PathVertex& v = path.v[k];
+        v.type = PathVertex::Type::Medium;
+        v.p = mi->p;
+        v.ng = Vec3{0, 0, 0};
+        v.wo = -ray.d;
+        v.beta = beta;
+        v.prim = -1;
+        v.material = nullptr;
+        v.medium = mi->medium;
+        v.sigmaT = mi->medium->sigmaT(mi->p);
+        v.delta = false;
+        link(k);
+        if (path.size >= maxVertices || !(beta > 0)) return MediumStep::Ended;
+        const Vec2 u = draws.sampler.get2D(draws.dim(bounce, dims::kDirection));
+        ray = {mi->p, samplePhase(mi->medium->g(), v.wo, u).wi, INFINITY};
+        return MediumStep::Scattered;
+    }
 };
+
+template <bool kSpecular, bool kMedia>
+void walk(const RenderContext& ctx, Ray ray, SubpathDraws& draws, float beta, int maxVertices, TransportMode mode,
+          Subpath& path) {
+    SubpathVisitor<kSpecular, kMedia> visit{ctx, path, maxVertices, draws};
+    randomWalk<kSpecular, kMedia>(ctx.scene, ray, beta, mode, Roulette::None, draws, visit);
+}
 
 // The walk after the endpoint (path.size == 1), without Russian roulette.
 void subpathWalk(const RenderContext& ctx, Ray ray, Sampler& sampler, float beta, int maxVertices, TransportMode mode,
                  bool specular, Subpath& path) {
     if (path.size >= maxVertices) return;
     SubpathDraws draws{sampler, mode};
-    if (specular) {
-        SubpathVisitor<true> visit{ctx, path, maxVertices};
-        randomWalk<true, false>(ctx.scene, ray, beta, mode, Roulette::None, draws, visit);
+    if (!ctx.scene.media().empty()) {
+        if (specular) walk<true, true>(ctx, ray, draws, beta, maxVertices, mode, path);
+        else walk<false, true>(ctx, ray, draws, beta, maxVertices, mode, path);
+    } else if (specular) {
+        walk<true, false>(ctx, ray, draws, beta, maxVertices, mode, path);
     } else {
-        SubpathVisitor<false> visit{ctx, path, maxVertices};
-        randomWalk<false, false>(ctx.scene, ray, beta, mode, Roulette::None, draws, visit);
+        walk<false, false>(ctx, ray, draws, beta, maxVertices, mode, path);
     }
 }
 
@@ -123,11 +166,22 @@ float pdfArea(const RenderContext& ctx, const PathVertex& v, const PathVertex* p
         pdfW = ctx.camera.pdfW(w);
     } else if (v.type == PathVertex::Type::Light || vIsLightEndpoint) {
         pdfW = std::max(0.0f, dot(v.ng, w)) * kInvPi;  // cosine emission
+    } else if (v.inMedium()) {
+        pdfW = phaseEval(v.medium->g(), normalize(prev->p - v.p), w);  // sampled exactly: pdf = p
     } else {
         const Vec3 wo = normalize(prev->p - v.p);
         pdfW = v.material->isDelta() ? deltaLobeProb(*v.material, v.ng, wo, w) : bsdfPdf(*v.material, v.ng, wo, w);
     }
-    return pdfW * std::fabs(dot(next.ng, w)) / (dist * dist);
+    // Area to solid angle: |cos| at a surface, the collision density sigma_t at a medium vertex.
+    const float toNext = next.inMedium() ? next.sigmaT : std::fabs(dot(next.ng, w));
+    const float pdf = pdfW * toNext / (dist * dist);
+    return ctx.scene.media().empty() ? pdf : pdf * transmittanceApprox(ctx.scene.media(), v.p, next.p);
+}
+
+float vertexScatter(const PathVertex& v, Vec3 w, TransportMode mode, bool isLightEndpoint) {
+    if (isLightEndpoint) return dot(v.ng, w) > 0 ? 1.0f : 0.0f;  // Le is in beta: cosine emission's directional factor
+    if (v.inMedium()) return phaseEval(v.medium->g(), v.wo, w);
+    return bsdfEval(*v.material, v.ng, v.wo, w, mode);
 }
 
 void connectionDensities(const RenderContext& ctx, const Subpath& light, int s, const Subpath& camera, int t,
@@ -203,24 +257,25 @@ float misWeight(const PathDensities& d, int s, float exponent, const float* scal
     return float(1 / sum);
 }
 
-float connectContribution(const RenderContext& ctx, const Subpath& light, int s, const Subpath& camera, int t) {
+float connectContribution(const RenderContext& ctx, const Subpath& light, int s, const Subpath& camera, int t, Rng* rng) {
     const PathVertex& pt = camera.v[t - 1];
-    if (s == 0) return pt.beta * emittedRadiance(*pt.material, pt.ng, pt.wo);
+    if (s == 0) return pt.inMedium() ? 0.0f : pt.beta * emittedRadiance(*pt.material, pt.ng, pt.wo);
     const PathVertex& qs = light.v[s - 1];
     if (pt.delta || qs.delta) return 0;
     const Vec3 d = pt.p - qs.p;
     const float dist2 = lengthSquared(d);
     if (!(dist2 > 0)) return 0;
     const Vec3 w = d / std::sqrt(dist2);  // qs -> pt
-    const float fq = s == 1 ? (dot(qs.ng, w) > 0 ? 1.0f : 0.0f)
-                            : bsdfEval(*qs.material, qs.ng, qs.wo, w, TransportMode::Importance);
+    const float fq = vertexScatter(qs, w, TransportMode::Importance, s == 1);
     if (fq <= 0) return 0;
-    const float fp = bsdfEval(*pt.material, pt.ng, pt.wo, -w, TransportMode::Radiance);
+    const float fp = vertexScatter(pt, -w, TransportMode::Radiance, false);
     if (fp <= 0) return 0;
-    const float G = std::fabs(dot(qs.ng, w)) * std::fabs(dot(pt.ng, w)) / dist2;
-    const float value = qs.beta * fq * G * fp * pt.beta;
+    const float G = vertexCos(qs, w) * vertexCos(pt, w) / dist2;
+    float value = qs.beta * fq * G * fp * pt.beta;
     if (value <= 0) return 0;
-    if (ctx.scene.occluded(spawnRayTo(qs.p, qs.ng, pt.p, pt.ng))) return 0;
+    const Ray shadow = spawnRayTo(qs.p, qs.ng, pt.p, pt.ng);  // a medium vertex (ng = 0) is not offset
+    if (ctx.scene.occluded(shadow)) return 0;
+    if (!ctx.scene.media().empty()) value *= transmittanceRatio(ctx.scene.media(), shadow.o, shadow.d, shadow.tMax, *rng);
     return value;
 }
 
@@ -236,19 +291,23 @@ void lightVertexFromSampler(const RenderContext& ctx, const LightPoint& lp, floa
     out.size = 1;
 }
 
-CameraSplat connectToCamera(const RenderContext& ctx, const Subpath& light, int s) {
+CameraSplat connectToCamera(const RenderContext& ctx, const Subpath& light, int s, Rng* rng) {
     const PathVertex& qs = light.v[s - 1];
     if (qs.delta) return {};
     const auto cc = ctx.camera.connect(qs.p);
     if (!cc) return {};
     const Vec3 w = cc->wi;  // toward the eye
-    const float fq = s == 1 ? (dot(qs.ng, w) > 0 ? 1.0f : 0.0f)
-                            : bsdfEval(*qs.material, qs.ng, qs.wo, w, TransportMode::Importance);
+    const float fq = vertexScatter(qs, w, TransportMode::Importance, s == 1);
     if (fq <= 0) return {};
-    const float value = qs.beta * fq * std::fabs(dot(qs.ng, w)) / (cc->dist * cc->dist) * cc->We;
+    float value = qs.beta * fq * vertexCos(qs, w) / (cc->dist * cc->dist) * cc->We;
     if (!(value > 0)) return {};
     const Vec3 o = offsetRayOrigin(qs.p, qs.ng, w);
-    if (ctx.scene.occluded({o, ctx.camera.position() - o, 1.0f - 1e-4f})) return {};
+    const Ray shadow{o, ctx.camera.position() - o, 1.0f - 1e-4f};
+    if (ctx.scene.occluded(shadow)) return {};
+    if (!ctx.scene.media().empty()) {
+        value *= transmittanceRatio(ctx.scene.media(), shadow.o, shadow.d, shadow.tMax, *rng);
+        if (!(value > 0)) return {};
+    }
     return {cc->rasterX, cc->rasterY, value};
 }
 

@@ -11,6 +11,17 @@
 // implicit Dirac factors cancel in every ratio between valid strategies, and
 // strategies that would connect at a delta vertex are excluded.
 //
+// Media (Veach 1997, sec. 8.3's path integral with volume vertices; pbrt-v3's
+// bdpt): a subpath flies each segment by delta tracking (core/scene/medium.h)
+// and may scatter at a medium vertex (no normal, Henyey-Greenstein phase);
+// its beta takes the albedo there (the collision density T sigma_t against
+// the path's T sigma_s). In the densities, generating a medium vertex costs
+// sigma_t(x) where a surface has |cos|, and every segment through a medium
+// is multiplied by transmittanceApprox, the deterministic mean-cell
+// transmittance (the true T is unknown in a heterogeneous medium; the
+// weights need one function of the vertices, and every strategy then sums
+// to one). Connections multiply by a ratio-tracked transmittance estimate.
+//
 // A full path of n vertices is indexed 0 (on a luminaire) .. n-1 (the eye).
 // Strategy s takes vertices 0..s-1 from the light subpath and s..n-1 from the
 // camera subpath (t = n - s); p_{s+1} / p_s = pL[s] / pC[s].
@@ -28,8 +39,8 @@ namespace tb {
 inline constexpr int kMaxPathVertices = 66;  // --max-bounces up to 64
 
 struct PathVertex {
-    enum class Type : uint8_t { Camera, Light, Surface } type = Type::Surface;
-    Vec3 p, ng;
+    enum class Type : uint8_t { Camera, Light, Surface, Medium } type = Type::Surface;
+    Vec3 p, ng;         // ng = 0 at a medium vertex
     Vec3 wo;            // unit direction toward the previous vertex (surfaces)
     float beta = 0;     // throughput of the subpath up to, not including, this vertex's scattering
     float pdfFwd = 0;   // area density from its own subpath
@@ -39,7 +50,10 @@ struct PathVertex {
     // Light endpoints where a light sampler chooses strategy s = 1's vertex 0
     // (vcm): its area density from the path's vertex 1; -1: s = 1 uses pdfFwd.
     float pdfS1 = -1;
-    const Material* material = nullptr;
+    const Material* material = nullptr;  // surfaces and luminaires
+    const Medium* medium = nullptr;      // medium vertices: the medium, and sigma_t at p
+    float sigmaT = 0;
+    bool inMedium() const { return type == Type::Medium; }
 };
 
 struct Subpath {
@@ -85,8 +99,10 @@ float misWeight(const PathDensities& d, int s, float exponent, const float* scal
 bool strategyValid(const PathDensities& d, int i);
 
 // Unweighted contribution of strategy (s, t), t >= 2; the caller has checked
-// validity. Includes the visibility test for s >= 1.
-float connectContribution(const RenderContext& ctx, const Subpath& light, int s, const Subpath& camera, int t);
+// validity. Includes the visibility test for s >= 1 and, in scenes with
+// media, the connection's ratio-tracked transmittance, drawn from `rng`.
+float connectContribution(const RenderContext& ctx, const Subpath& light, int s, const Subpath& camera, int t,
+                          Rng* rng = nullptr);
 
 // Strategy s = 1 with a luminaire point of its own, `lp`, chosen by a light
 // sampler at the camera vertex (bdpt and vcm with light_sampler): `out`
@@ -98,6 +114,13 @@ void lightVertexFromSampler(const RenderContext& ctx, const LightPoint& lp, floa
 struct CameraSplat {
     float x = 0, y = 0, value = 0;
 };
-CameraSplat connectToCamera(const RenderContext& ctx, const Subpath& light, int s);
+CameraSplat connectToCamera(const RenderContext& ctx, const Subpath& light, int s, Rng* rng = nullptr);
+
+// The scattering density of vertex v toward unit direction w (v reached from
+// prev): f of its BSDF or phase function, with no cosine (importance or
+// radiance by mode). Luminaire endpoints: 1 on their front side.
+float vertexScatter(const PathVertex& v, Vec3 w, TransportMode mode, bool isLightEndpoint);
+// |cos| at a surface vertex toward w; 1 at a medium vertex.
+inline float vertexCos(const PathVertex& v, Vec3 w) { return v.inMedium() ? 1.0f : std::fabs(dot(v.ng, w)); }
 
 }  // namespace tb

@@ -213,7 +213,8 @@ void MarkovChainIntegrator::beginPass(const RenderContext& ctx, int pass) {
     struct ChunkOut {
         std::vector<Splat> splats;  // layer: the chain's (group, depth)
         std::vector<double> bSum, bCount;
-        std::array<int64_t, 7> n{};  // iterations, accepted, large, large accepted, rays, shadow rays, invalid
+        std::array<int64_t, 4> n{};  // iterations, accepted, large, large accepted
+        Counters counters;
     };
     std::vector<ChunkOut> outs(static_cast<size_t>(chunks));
     tbb::parallel_for(tbb::blocked_range<int>(0, chunks, 1), [&](const tbb::blocked_range<int>& r) {
@@ -248,16 +249,14 @@ void MarkovChainIntegrator::beginPass(const RenderContext& ctx, int pass) {
                     }
                 }
             }
-            const Counters d = threadCounters() - before;
-            out.n[4] = int64_t(d.rays), out.n[5] = int64_t(d.shadowRays), out.n[6] = int64_t(d.invalidSamples);
+            out.counters += threadCounters() - before;
         }
     });
     for (const ChunkOut& out : outs) {  // chunk order: deterministic
         for (const Splat& s : out.splats) splats_[s.layer][s.pixel] += s.value;
         for (int gd = 0; gd < GD; ++gd) lSum_[size_t(gd)] += out.bSum[size_t(gd)], lCount_[size_t(gd)] += out.bCount[size_t(gd)];
         iterations_ += out.n[0], accepted_ += out.n[1], largeSteps_ += out.n[2], largeAccepted_ += out.n[3];
-        counters_.rays += uint64_t(out.n[4]), counters_.shadowRays += uint64_t(out.n[5]);
-        counters_.invalidSamples += uint64_t(out.n[6]);
+        counters_ += out.counters;
     }
     for (const Chain& ch : chains_)
         if (ch.live) iterationsAt_[size_t(ch.group * depths_ + ch.depth)] += perChainPerPass_;
