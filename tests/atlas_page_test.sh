@@ -80,7 +80,7 @@ chrome=(chromium --headless --no-sandbox --disable-gpu --virtual-time-budget=100
 "${chrome[@]}" --dump-dom "$url" > "$work/dom.html" 2> "$work/chromium.log"
 check test -s "$work/dom.html"
 check grep -q '^status ok' "$work/dom.html"
-check grep -q '^images loaded 21 of 21 (failed 0)' "$work/dom.html"  # 2 references, 11 + 8 labels
+check grep -q '^images loaded 23 of 23 (failed 0)' "$work/dom.html"  # 2 references, 11 + 10 labels
 while read -r line; do
   check grep -qF "$line" "$work/dom.html"
 done < <(grep -E '^(scenes|labels) ' "$work/expected.txt" | sed 's/^labels .*/& (decoded: /')

@@ -14,7 +14,7 @@ start=$(date +%s)
 "$TB" --experiment "$src/experiments/configs/atlas.toml" --quick --out "$work/atlas" -q > "$work/run.log" 2>&1
 check test $? -eq 0
 # 11 labels on scene5, 4 on the cloud (pssmlt too), 3 repeats, 3 budgets: one row each, plus the header.
-check test "$(wc -l < "$work/atlas/runs.csv")" -eq $(( (11 + 8) * 3 * 3 + 1 ))
+check test "$(wc -l < "$work/atlas/runs.csv")" -eq $(( (11 + 10) * 3 * 3 + 1 ))
 check grep -q '"integrator": "bdpt"' "$work/atlas/references/scene5.json"  # the combination's second estimator
 check test "$(ls "$work"/atlas/references/scene5-*/b*.exr | wc -l)" -eq 16  # 8 batches of each
 check grep -q '^scene5,image,432,' "$work/atlas/precision.csv"

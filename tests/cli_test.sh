@@ -27,7 +27,7 @@ expect_error unknown-flag 'Valid flags:.*--integrator' --scene scene3.geom --bog
 expect_error missing-scene 'nope.geom:0: no such scene file' --scene nope.geom -o out/x.exr
 expect_error parse-error 'bad.geom:3: reflectance must be in \[0, 1\]' --scene bad.geom -o out/x.exr
 # Participating media: refused by integrators without media support; a truncated cloud file.
-expect_error media-refused "integrator 'vcm' does not handle participating media.*integrators that do: bdpt, pt, lt, vpm, pssmlt, mmlt" --integrator vcm --scene cloud.geom -o out/x.exr
+expect_error media-refused "integrator 'ppm' does not handle participating media.*integrators that do: bdpt, pt, lt, vpm, vcm, bpm, pssmlt, mmlt" --integrator ppm --scene cloud.geom -o out/x.exr
 mkdir -p vol && printf '\x40\0\0\0\x40\0\0\0\x40\0\0\0' > vol/c.64 && head -c 988 /dev/zero >> vol/c.64
 printf 'q -3 0 -3  -3 0 3  3 0 3  3 0 -3  d 0.5\nv -1 0 -1 1 1 1 vol/c.64 1 1 0\n' > cloudbad.geom
 expect_error cloud-truncated 'cloudbad.geom:2: volume grid: .*1000 bytes, expected 12 \+ 64 x 64 x 64 bytes \(it is truncated\)' --integrator pt --scene cloudbad.geom -o out/x.exr

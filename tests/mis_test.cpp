@@ -462,7 +462,7 @@ void checkVcmWeights(const tb::Scene& scene, bool specular, int maxBounces, int 
         ASSERT_EQ(emission->kind(), tb::EmissionKind::Image);
     }
     tb::PathDensities ref, dd;
-    int checked = 0, merges = 0, withDelta = 0, s1Differs = 0;
+    int checked = 0, merges = 0, withDelta = 0, s1Differs = 0, volumeMerges = 0;
     double worst = 0;  // largest |recursive - explicit product| seen
     forEachConnection(ctx, specular, paths, 3, [&](int k, const tb::Subpath& cam, const tb::Subpath& light, int s, int t,
                                                     tb::Sampler& rng) {
@@ -495,6 +495,9 @@ void checkVcmWeights(const tb::Scene& scene, bool specular, int maxBounces, int 
                             if (eta == 0 && variant != 0) continue;
                             tb::VcmMis mis;
                             mis.exponent = beta, mis.eta = eta, mis.connect = connect, mis.firstHitOnly = firstHit;
+                            // Medium vertices merge in 3-D balls, with an eta of their own.
+                            mis.etaVolume = 0.37f * eta;
+                            auto etaOf = [&](int i) { return double(mis.etaAt(ref.medium[i])); };
                             mis.lights = connect ? lights.get() : nullptr;  // bpm has no strategy s = 1
                             mis.emission = emission.get();
                             auto vcValid = [&](int i) { return tb::strategyValid(ref, i) && (connect || i == 0); };
@@ -507,7 +510,7 @@ void checkVcmWeights(const tb::Scene& scene, bool specular, int maxBounces, int 
                             double denom = 0;
                             for (int i = 0; i < n; ++i) {
                                 if (vcValid(i)) denom += std::pow(pc[i], beta);
-                                if (vmValid(i)) denom += std::pow(p[i] * ref.pL[i] * eta, beta);
+                                if (vmValid(i)) denom += std::pow(p[i] * ref.pL[i] * etaOf(i), beta);
                             }
                             double sum = 0;
                             float DL[tb::kMaxPathVertices], DC[tb::kMaxPathVertices];
@@ -552,9 +555,9 @@ void checkVcmWeights(const tb::Scene& scene, bool specular, int maxBounces, int 
                                     const int j = n - 1 - i;  // the merge vertex in the camera subpath
                                     const double w = tb::mergeMisWeight(L.v[i - 1], L.v[i], DL[i - 1], C.v[j - 1], C.v[j],
                                                                         DC[j - 1], ctx, mis);
-                                    EXPECT_NEAR(w, std::pow(p[i] * ref.pL[i] * eta, beta) / denom, kWeightTol)
+                                    EXPECT_NEAR(w, std::pow(p[i] * ref.pL[i] * etaOf(i), beta) / denom, kWeightTol)
                                         << "merge at " << i << " of " << what;
-                                    worst = std::max(worst, std::fabs(w - std::pow(p[i] * ref.pL[i] * eta, beta) / denom));
+                                    worst = std::max(worst, std::fabs(w - std::pow(p[i] * ref.pL[i] * etaOf(i), beta) / denom));
                                     // The explicit form on the densities the merge assembles.
                                     tb::PathDensities md;
                                     tb::mergeDensities(ctx, L.v.data(), i, C, j, md);
@@ -562,10 +565,11 @@ void checkVcmWeights(const tb::Scene& scene, bool specular, int maxBounces, int 
                                         EXPECT_NEAR(md.pL[q], ref.pL[q], 1e-5f * std::fabs(ref.pL[q])) << "merge pL[" << q << "] " << what;
                                         EXPECT_NEAR(md.pC[q], ref.pC[q], 1e-5f * std::fabs(ref.pC[q])) << "merge pC[" << q << "] " << what;
                                     }
-                                    EXPECT_NEAR(tb::explicitMisWeight(md, true, i, mis, nullptr), std::pow(p[i] * ref.pL[i] * eta, beta) / denom, kWeightTol)
+                                    EXPECT_NEAR(tb::explicitMisWeight(md, true, i, mis, nullptr), std::pow(p[i] * ref.pL[i] * etaOf(i), beta) / denom, kWeightTol)
                                         << "explicit merge at " << i << " of " << what;
                                     sum += w;
                                     ++merges;
+                                    volumeMerges += ref.medium[i];
                                 }
                             }
                             EXPECT_NEAR(sum, 1.0, kWeightTol) << what;
@@ -575,7 +579,7 @@ void checkVcmWeights(const tb::Scene& scene, bool specular, int maxBounces, int 
                             double cden = 0, csum = 0;
                             for (int i = 0; i < n; ++i) {
                                 if (vcValid(i)) cden += std::pow(pc[i] * c[i], beta);
-                                if (vmValid(i)) cden += std::pow(p[i] * ref.pL[i] * eta, beta);
+                                if (vmValid(i)) cden += std::pow(p[i] * ref.pL[i] * etaOf(i), beta);
                             }
                             for (int i = 0; i < n; ++i) {
                                 if (vcValid(i) && pc[i] > 0) {
@@ -593,6 +597,9 @@ void checkVcmWeights(const tb::Scene& scene, bool specular, int maxBounces, int 
     if (::testing::Test::HasFailure()) return;
     EXPECT_GT(checked, 500) << "too few paths exercised";
     EXPECT_GT(merges, 1000) << "too few merges exercised";
+    if (scene.features().media) {
+        EXPECT_GT(volumeMerges, 300) << "too few merges at medium vertices";
+    }
     if (specular) {
         EXPECT_GT(withDelta, 50) << "too few paths through mirrors or glass";
     }
@@ -609,6 +616,14 @@ void checkVcmWeights(const tb::Scene& scene, bool specular, int maxBounces, int 
 TEST(VcmMisWeights, DiffuseScene3) { checkVcmWeights(*tbtest::loadScene("scene3.geom"), false, 5, 200); }
 TEST(VcmMisWeights, MirrorFloorScene2) { checkVcmWeights(*tbtest::loadScene("scene2.geom"), true, 5, 200); }
 TEST(VcmMisWeights, GlassSphereScene5) { checkVcmWeights(*tbtest::loadScene("scene5.geom"), true, 6, 300); }
+// Medium vertices: connections through and merges in 3-D inside the medium
+// (eta of their own), the cloud under its small luminaire and two boxes of
+// medium in the glass-and-mirror room.
+TEST(VcmMisWeights, MediumVerticesCloudSmall) { checkVcmWeights(*tbtest::loadScene("cloud_small.geom"), false, 6, 200); }
+TEST(VcmMisWeights, MediumVerticesWithGlassAndMirror) {
+    const std::string room = glassMirrorRoom() + "v -2 0.2 -2  0 2.6 2  const 0.8 0.9 0.6\nv 0 0.2 -2  2 2.6 2  const 1.5 0.8 -0.3\n";
+    checkVcmWeights(*tbtest::loadScene(room, true), true, 7, 300);
+}
 TEST(VcmMisWeights, GlassAndMirrorRoom) { checkVcmWeights(*tbtest::loadScene(glassMirrorRoom(), true), true, 7, 300); }
 // vcm's light parts (vcm_mis.h): strategy s = 1 chooses its luminaire point by
 // the spatial light sampler at x_1, every other strategy and merge takes x_0

@@ -585,6 +585,30 @@ TEST(Convergence, VcmThroughSphereErrorSlopeMatchesTheory) {
     }
 }
 
+// vcm and bpm in the cloud: point-point merges in 3-D at medium vertices,
+// r_v,i^3 = r_1^3 i^(alpha - 1), so a volume merge's variance per pass grows
+// as 1 / r_v^3 and its bias falls as r_v^2 ~ i^(2 (alpha - 1) / 3): on its own
+// its RMSE falls as N^-alpha/2 = N^-0.375 (variance) or N^-1/6 (bias), and
+// under MIS with the connections (vcm) or the camera reaching the luminaire
+// (bpm) as fast as N^-1 (the argument above); so the slope lies in
+// [-1.1, -0.1] with the five-point fit's noise, the upper bound saying the
+// error keeps falling (consistency). cloud_small, merges everywhere
+// (merge=all; vcm with merge_choice=always and vmis=false, so its passes are
+// i.i.d.), against bdpt at 1024 spp (seed 1000), the pixels that see no
+// luminaire, the MSE averaged over seeds 5 and 6.
+TEST(Convergence, VcmAndBpmInTheCloudErrorSlope) {
+    const auto scene = tbtest::loadScene("cloud_small.geom");
+    const std::vector<float> ref = renderImage(*scene, "bdpt", 1024, {}, 1000);
+    const std::vector<char> mask = indirectPixels(*scene);
+    for (const char* integrator : {"vcm", "bpm"}) {
+        std::vector<std::string> params = {"merge=all"};
+        if (std::string(integrator) == "vcm") params.insert(params.end(), {"merge_choice=always", "vmis=false"});
+        const double slope = fittedSlope(*scene, integrator, params, ref, mask, std::string("cloud_small ") + integrator, {5, 6});
+        EXPECT_LT(slope, -0.1) << integrator;
+        EXPECT_GT(slope, -1.1) << integrator;
+    }
+}
+
 // Every block of `b` within the Bonferroni z (alpha 1e-3) of `ref` plus the
 // edge-darkening bound (below) as a fraction of the block's value, and at
 // least half the blocks known to 5% (so that the test has power).

@@ -126,9 +126,11 @@ const std::vector<Golden> kGolden = {
     // The Markov chains (the sampler reaches only their camera rays of directly seen emission), recorded when they were added.
     {"scene5.geom", "pssmlt", {}, 0x0e7e2cab7e98b8eaull, 0, 0x34150a013b28c701ull},
     {"scene5.geom", "mmlt", {}, 0xb8989af16dc80349ull, 0, 0x57e5f2b37ac0bac7ull},
-    // bdpt and lt with medium vertices, recorded when they were added.
+    // bdpt, lt, vcm and bpm with medium vertices (vcm and bpm with volume merges), recorded when they were added.
     {"cloud_small.geom", "bdpt", {}, 0xcc682de1c1c2a742ull, 0, 0x586d6c73c61bb31cull},
     {"cloud_small.geom", "lt", {}, 0x1b4f9224dc2897a3ull, 0, 0x0c50e03b3bd011a2ull},
+    {"cloud_small.geom", "vcm", {"merge=all", "merge_choice=always"}, 0xe18a6eb441bf5672ull, 0, 0xbcdd85351aced671ull},
+    {"cloud_small.geom", "bpm", {"merge=all"}, 0xb32184f9bfbaef1full, 0, 0xa5dc4d5a15272637ull},
 };
 
 // Sets an environment variable for its lifetime (restores the old value).

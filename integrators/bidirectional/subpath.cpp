@@ -191,11 +191,11 @@ void connectionDensities(const RenderContext& ctx, const Subpath& light, int s, 
     d.pL0s1 = -1;
     for (int i = 0; i < s; ++i) {
         const PathVertex& q = light.v[i];
-        d.pL[i] = q.pdfFwd, d.pC[i] = q.pdfRev, d.delta[i] = q.delta;
+        d.pL[i] = q.pdfFwd, d.pC[i] = q.pdfRev, d.delta[i] = q.delta, d.medium[i] = q.inMedium();
     }
     for (int i = s; i < n; ++i) {
         const PathVertex& p = camera.v[n - 1 - i];
-        d.pC[i] = p.pdfFwd, d.pL[i] = p.pdfRev, d.delta[i] = p.delta;
+        d.pC[i] = p.pdfFwd, d.pL[i] = p.pdfRev, d.delta[i] = p.delta, d.medium[i] = p.inMedium();
     }
     d.pL[n - 1] = 0;  // the eye
     const PathVertex& pt = camera.v[t - 1];
@@ -219,7 +219,10 @@ void recomputeDensities(const RenderContext& ctx, const Subpath& light, int s, c
     d.pL0s1 = -1;
     std::array<const PathVertex*, kMaxPathVertices> x{};
     for (int i = 0; i < n; ++i) x[i] = i < s ? &light.v[i] : &camera.v[n - 1 - i];
-    for (int i = 0; i < n; ++i) d.delta[i] = x[i]->type == PathVertex::Type::Surface && x[i]->material->isDelta();
+    for (int i = 0; i < n; ++i) {
+        d.delta[i] = x[i]->type == PathVertex::Type::Surface && x[i]->material->isDelta();
+        d.medium[i] = x[i]->inMedium();
+    }
     d.pL[0] = ctx.scene.lightPdfA(x[0]->prim);
     for (int i = 1; i < n; ++i) d.pL[i] = pdfArea(ctx, *x[i - 1], i >= 2 ? x[i - 2] : nullptr, *x[i], i == 1);
     d.pC[n - 1] = 1;

@@ -80,6 +80,7 @@ float pdfArea(const RenderContext& ctx, const PathVertex& v, const PathVertex* p
 struct PathDensities {
     std::array<float, kMaxPathVertices> pL{}, pC{};
     std::array<bool, kMaxPathVertices> delta{};
+    std::array<bool, kMaxPathVertices> medium{};  // vertex i is a medium vertex (vcm: its merges' eta)
     int n = 0;
     // Density of vertex 0 under strategy s = 1 where a light sampler chooses
     // it from vertex 1 (BDPT with a spatial light sampler); pL[0] stays the

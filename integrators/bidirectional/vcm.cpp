@@ -13,6 +13,7 @@
 #include "core/lights/light_cache.h"
 #include "core/lights/light_sampler.h"
 #include "core/photon_map/photon_map.h"
+#include "core/scene/phase.h"
 #include "integrators/bidirectional/emission_mis.h"
 #include "core/lights/image_emission.h"
 #include "integrators/bidirectional/merge_choice.h"
@@ -95,6 +96,7 @@ public:
     void prepare(const RenderContext& ctx) override {
         if (ctx.maxBounces + 2 > kMaxPathVertices) throw ParamError(name() + " supports --max-bounces up to 64");
         specular_ = ctx.scene.features().specular() || ctx.forced.specular;
+        media_ = !ctx.scene.media().empty();
         paths_ = int64_t(ctx.camera.width()) * ctx.camera.height();
         r1_ = initialRadius(ctx.scene, initialRadius_);
         // bpm has no strategy s = 1, so no light sampler beside the luminaire
@@ -145,14 +147,17 @@ public:
         if (mis_.connect) e += footprint_ ? " emission(footprint)" : " emission(veach)";
         if (vmis_) e += " variance-aware-mis";
         if (strategies_) e += " strategy-images";
+        if (media_) e += mode_ == VcmMode::Vc ? " media(medium-vertices)" : " media(medium-vertices, point-point-merges)";
         // As bdpt (vcm: where s = 1 has its own light point) and lt (bpm: wherever there is a choice).
         if (resample_) e += lights_->effect();
         if (resample_ || (!mis_.connect && multipleLights_)) e += std::string(" light-paths(") + emissionName(emissionKind_) + ")";
         return e;
     }
 
-    // r_i = r_1 i^((alpha - 1) / 2) for pass i = pass + 1.
+    // r_i = r_1 i^((alpha - 1) / 2) for pass i = pass + 1; in media r_v,i = r_1 i^((alpha - 1) / 3),
+    // so that the volume kernel's (4/3) pi r_v^3 falls as the surface one's pi r_i^2 does.
     float radiusOfPass(int pass) const { return r1_ * std::pow(float(pass + 1), (alpha_ - 1) / 2); }
+    float volumeRadiusOfPass(int pass) const { return r1_ * std::pow(float(pass + 1), (alpha_ - 1) / 3); }
 
     void beginPass(const RenderContext& ctx, int pass) override {
         // The emission estimate runs inside the first pass, so its time counts (as bdpt's).
@@ -167,6 +172,10 @@ public:
         if (mode_ != VcmMode::Vc) {
             radius_ = radiusOfPass(pass);
             mis_.eta = float(double(paths_) * kPi * double(radius_) * radius_);
+            if (media_) {
+                radiusVolume_ = volumeRadiusOfPass(pass);
+                mis_.etaVolume = float(double(paths_) * (4.0 / 3.0) * kPi * std::pow(double(radiusVolume_), 3));
+            }
         }
         // Light subpaths in chunks, concatenated in chunk order (bit-identical for any thread count).
         const int64_t chunks = (paths_ + kChunk - 1) / kChunk;
@@ -219,27 +228,41 @@ public:
         traceSeconds_ += std::chrono::duration<double>(t1 - t0).count();
         if (mode_ == VcmMode::Vc) return;
         map_ = PhotonMap(index_);
+        volumeMap_ = PhotonMap(index_);
         mergeVertex_.clear();
+        volumeMergeVertex_.clear();
         if (!choice_.any()) return;  // no block merges: no map, no queries (vcm costs what vc costs)
         // The range search over the light vertices a merge can use: after the
         // luminaire, not delta. Vertex j of a subpath has j - 1 events before it.
-        std::vector<Photon> photons;
-        std::vector<uint32_t> vertexOf;
+        // Medium vertices go to a map of their own, searched in 3-D balls.
+        std::vector<Photon> photons, volumePhotons;
+        std::vector<uint32_t> vertexOf, volumeVertexOf;
         photons.reserve(vertices_.size());
         vertexOf.reserve(vertices_.size());
         for (int64_t k = 0; k < paths_; ++k)
             for (uint32_t i = start_[size_t(k)] + 1; i < start_[size_t(k) + 1]; ++i) {
                 const PathVertex& v = vertices_[i];
                 if (v.delta) continue;
-                photons.push_back(surfacePhoton(v.p, v.ng, v.wo, v.beta, int(i - start_[size_t(k)]) - 1));
+                const int bounces = int(i - start_[size_t(k)]) - 1;
+                if (v.inMedium()) {
+                    volumePhotons.push_back(volumePhoton(v.p, -v.wo, v.beta, bounces));
+                    volumeVertexOf.push_back(i);
+                    continue;
+                }
+                photons.push_back(surfacePhoton(v.p, v.ng, v.wo, v.beta, bounces));
                 vertexOf.push_back(i);
             }
         std::vector<uint32_t> source;
         map_.build(std::move(photons), radius_, &source);
         mergeVertex_.resize(source.size());
         for (size_t i = 0; i < source.size(); ++i) mergeVertex_[i] = vertexOf[source[i]];
+        if (!volumePhotons.empty()) {
+            volumeMap_.build(std::move(volumePhotons), radiusVolume_, &source);
+            volumeMergeVertex_.resize(source.size());
+            for (size_t i = 0; i < source.size(); ++i) volumeMergeVertex_[i] = volumeVertexOf[source[i]];
+        }
         buildSeconds_ += secondsSince(t1);
-        stored_ += int64_t(map_.size());
+        stored_ += int64_t(map_.size() + volumeMap_.size());
     }
 
     float sample(const RenderContext& ctx, int px, int py, Sampler& sampler, SampleSink& sink) const override {
@@ -274,7 +297,7 @@ public:
         double mergeSeconds = 0;
         for (int t = 1; t <= camera.size; ++t) {
             const PathVertex& pv = camera.v[t - 1];
-            if (t >= 2 && pv.material->isEmissive()) {  // s = 0
+            if (t >= 2 && !pv.inMedium() && pv.material->isEmissive()) {  // s = 0
                 const float value = connectContribution(ctx, light, 0, camera, t);
                 if (value > 0) {
                     const bool two = t == 2;
@@ -291,7 +314,7 @@ public:
                     if (t == 1) {
                         // Where the footprint model gives the (1, 1) splat weight 0 it is not traced.
                         if (s == 1 && footprint_ && !strategies_ && emission_.cameraOnlyAt(ctx.camera, light.v[0].p)) continue;
-                        const CameraSplat c = connectToCamera(ctx, light, s);
+                        const CameraSplat c = connectToCamera(ctx, light, s, &sampler.rng());
                         if (!(c.value > 0)) continue;
                         // The landing pixel's flag: its camera paths would (or would not) merge this path.
                         const VcmMis misL = misForPixel(c.x, c.y);
@@ -319,7 +342,7 @@ public:
                             lightVertexFromSampler(ctx, lp, lightPaths_->pdfA(lp.prim), light1);
                             lightPath = &light1;
                         }
-                        const float value = connectContribution(ctx, *lightPath, s, camera, t);
+                        const float value = connectContribution(ctx, *lightPath, s, camera, t, &sampler.rng());
                         if (!(value > 0)) continue;
                         const float w = connectionWeight(ctx, *lightPath, misC.merge() ? DL : DL0, s, camera, DC, t, cx, cy, misC);
                         if (collect && s + t >= 3) collectMoments(sink, cx, cy, s + t, s, value);
@@ -335,7 +358,11 @@ public:
                 // Merging time is sampled: the clock is read in one pixel of every 8 (the sidecar's estimate).
                 const bool timed = (px + py) % kTimedEvery == 0;
                 const auto m0 = timed ? Clock::now() : Clock::time_point{};
-                photonsWithinRadius(map_, pv.p, radius_ * radius_, nb);
+                // A medium vertex merges with the light's medium vertices within r_v (a 3-D ball).
+                const bool volume = pv.inMedium();
+                const PhotonMap& map = volume ? volumeMap_ : map_;
+                const float r = volume ? radiusVolume_ : radius_;
+                photonsWithinRadius(map, pv.p, r * r, nb);
                 ++queries;
                 visited += int64_t(nb.size());
                 // Light vertex j (j - 1 events before it) at camera vertex t - 1: a path of j + t <= maxVertices vertices.
@@ -344,11 +371,12 @@ public:
                 float byLength[2][kMaxPathVertices + 1];  // strategy images: weighted and unweighted merges by path length
                 if (strategies_) std::fill(&byLength[0][0], &byLength[0][0] + 2 * (kMaxPathVertices + 1), 0.0f);
                 for (const PhotonNeighbor& q : nb) {
-                    const Photon& ph = map_.photons()[q.index];
-                    if (!photonAccepted(ph, query)) continue;
-                    const uint32_t i = mergeVertex_[q.index];
+                    const Photon& ph = map.photons()[q.index];
+                    if (volume ? int(ph.bounces) > query.maxBounces : !photonAccepted(ph, query)) continue;
+                    const uint32_t i = (volume ? volumeMergeVertex_ : mergeVertex_)[q.index];
                     const PathVertex& lv = vertices_[i];
-                    const float f = bsdfEval(*pv.material, pv.ng, pv.wo, lv.wo, TransportMode::Radiance);
+                    const float f = volume ? phaseEval(pv.medium->g(), pv.wo, lv.wo)
+                                           : bsdfEval(*pv.material, pv.ng, pv.wo, lv.wo, TransportMode::Radiance);
                     if (!(f > 0)) continue;
                     const int j = int(ph.bounces) + 1;  // lv's index in its subpath
                     const int n = j + t;
@@ -368,11 +396,14 @@ public:
                         byLength[1][n] += f * lv.beta;
                     }
                 }
-                L += pv.beta * sum / mis_.eta;  // eta = N pi r^2: the box kernel over N light paths
+                // eta = N pi r^2: the box kernel over N light paths. In a medium eta = N (4/3) pi r_v^3, and
+                // sigma_s at the merged vertex is in the light vertex's beta already: the camera's is divided out.
+                const float beta = volume ? pv.beta / (pv.medium->albedo() * pv.sigmaT) : pv.beta;
+                const float eta = volume ? mis_.etaVolume : mis_.eta;
+                L += beta * sum / eta;
                 if (strategies_)  // the merge of light vertex k with camera vertex t - 1: path of n = k + t vertices
                     for (int n = t + 1; n <= std::min(maxVertices, strategiesMax_); ++n)
-                        addStrategy(sink, mergeLayer_[n][t], pv.beta * byLength[0][n] / mis_.eta,
-                                    pv.beta * byLength[1][n] / mis_.eta);
+                        addStrategy(sink, mergeLayer_[n][t], beta * byLength[0][n] / eta, beta * byLength[1][n] / eta);
                 if (timed) mergeSeconds += kTimedEvery * secondsSince(m0);
             }
         }
@@ -451,6 +482,10 @@ public:
         st.numbers["radius_initial"] = r1_;
         st.numbers["radius_alpha"] = alpha_;
         st.numbers["radius_final"] = radius_;
+        if (media_) {
+            st.numbers["radius_volume_final"] = radiusVolume_;
+            st.text["radius_volume_schedule"] = "r_v,i = r_1 i^((alpha - 1) / 3)";
+        }
         st.numbers["light_vertices_stored"] = double(stored_);  // over all passes
         st.numbers["merges"] = double(merges_.load());
         st.numbers["seconds_build"] = buildSeconds_;
@@ -541,8 +576,10 @@ private:
     std::vector<PathVertex> vertices_;
     std::vector<float> D_, D0_;  // D0_: the sums with eta = 0 (merge=all with a merge choice; else empty)
     std::vector<uint32_t> start_;
-    PhotonMap map_;
-    std::vector<uint32_t> mergeVertex_;  // map photon -> index in vertices_
+    PhotonMap map_, volumeMap_;          // surface and medium light vertices
+    std::vector<uint32_t> mergeVertex_, volumeMergeVertex_;  // map photon -> index in vertices_
+    bool media_ = false;
+    float radiusVolume_ = 0;
     double traceSeconds_ = 0, buildSeconds_ = 0;
     int64_t stored_ = 0;
     uint64_t lightRays_ = 0;

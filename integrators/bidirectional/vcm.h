@@ -21,6 +21,13 @@
 //     by default (merge=first) only at its first non-delta vertex, the
 //     visible point as photon mapping gathers (behind mirrors and glass),
 //     with merge=all at every non-delta vertex;
+// In participating media (the subpaths' medium vertices, subpath.h) the
+// connections are bdpt's, and a camera medium vertex merges with the light
+// subpaths' medium vertices within r_v in 3-D (Krivanek et al. 2014's
+// point-point estimator): beta_C / sigma_s(x) p beta_L / (N (4/3) pi r_v^3),
+// p the phase function, sigma_s divided out once (both betas carry it), with
+// r_v,i = r_1 i^((alpha - 1) / 3) so that its kernel volume shrinks as the
+// disc's area does; surface vertices merge only with surface ones.
 // and all of them are combined by one MIS over connections and merges
 // (vcm_mis.h, O(1) per vertex; vertex 0 with two densities there, the light
 // sampler's for s = 1 and the emission's for the rest). The radius shrinks per pass,

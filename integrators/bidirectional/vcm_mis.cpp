@@ -25,11 +25,12 @@ float connectionTerm(const Subpath& path, bool lightSide, int k, const VcmMis& m
     return lightSide && k == 1 ? strategy1Factor(path.v[0], mis) : 1.0f;
 }
 
-// One step of the recursion: D_k from D_{k-1}, b[k-1] and f[k] (raw densities).
-float misStep(float vc, float bPrev, float Dprev, float f, bool vm, const VcmMis& mis) {
+// One step of the recursion: D_k from D_{k-1}, b[k-1] and f[k] (raw densities);
+// vmEta: the merge's eta at vertex k, 0 where it is no strategy.
+float misStep(float vc, float bPrev, float Dprev, float f, float vmEta, const VcmMis& mis) {
     const float pf = mis.pw(f);
     const float sum = pf > 0 ? (vc + mis.pw(bPrev) * Dprev) / pf : 0.0f;
-    return sum + (vm ? mis.pw(mis.eta) : 0.0f);
+    return sum + (vmEta > 0 ? mis.pw(vmEta) : 0.0f);
 }
 
 }  // namespace
@@ -50,7 +51,7 @@ void subpathMisSums(const Subpath& path, bool lightSide, const VcmMis& mis, floa
                         (mis.firstHitOnly ? !lightSide && allDelta : true);
         if (k >= 1) allDelta = allDelta && v.delta;
         D[k] = misStep(connectionTerm(path, lightSide, k, mis), k >= 1 ? path.v[k - 1].pdfRev : 0.0f,
-                       k >= 1 ? D[k - 1] : 0.0f, v.pdfFwd, vm, mis);
+                       k >= 1 ? D[k - 1] : 0.0f, v.pdfFwd, vm ? mis.etaAt(v.inMedium()) : 0.0f, mis);
     }
 }
 
@@ -69,7 +70,8 @@ float connectionMisWeight(const RenderContext& ctx, const Subpath& light, const 
         const float vc = connectionTerm(light, true, s - 1, mis);
         // With firstHitOnly, q merges only as the eye's first hit (t = 1).
         const bool vm = mis.merge() && (!mis.firstHitOnly || t == 1) && s >= 2 && !q.delta;
-        lightSide = mis.pw(pCq) * misStep(vc, pCqPrev, qPrev ? DL[s - 2] : 0.0f, s1Chosen ? q.pdfS1 : q.pdfFwd, vm, mis);
+        lightSide = mis.pw(pCq) * misStep(vc, pCqPrev, qPrev ? DL[s - 2] : 0.0f, s1Chosen ? q.pdfS1 : q.pdfFwd,
+                                          vm ? mis.etaAt(q.inMedium()) : 0.0f, mis);
     }
     if (t >= 2) {
         // pL[s] and pL[s+1]; s = 0: p is the luminaire point (the emission densities).
@@ -82,7 +84,7 @@ float connectionMisWeight(const RenderContext& ctx, const Subpath& light, const 
         if (s == 0 && t >= 3 && vc > 0 && mis.lights && pLp > 0)
             vc = mis.pw(mis.lights->pdfA(pPrev->p, pPrev->ng, p.prim) / pLp);
         const bool vm = s >= 1 && cameraMergeStrategy(camera, t - 1, mis);  // not at the luminaire (s = 0)
-        cameraSide = mis.pw(pLp) * misStep(vc, pLpPrev, DC[t - 2], p.pdfFwd, vm, mis);
+        cameraSide = mis.pw(pLp) * misStep(vc, pLpPrev, DC[t - 2], p.pdfFwd, vm ? mis.etaAt(p.inMedium()) : 0.0f, mis);
         if (s1Chosen) cameraSide *= mis.pw(light.v[0].pdfFwd / light.v[0].pdfS1);
     }
     return 1.0f / (1.0f + lightSide + cameraSide);
@@ -91,7 +93,7 @@ float connectionMisWeight(const RenderContext& ctx, const Subpath& light, const 
 float mergeMisWeight(const PathVertex& lightPrev, const PathVertex& lightVertex, float DLprev,
                      const PathVertex& cameraPrev, const PathVertex& cameraVertex, float DCprev,
                      const RenderContext& ctx, const VcmMis& mis) {
-    const float etaPw = mis.pw(mis.eta);
+    const float etaPw = mis.pw(mis.etaAt(lightVertex.inMedium()));
     const float pCprev = pdfArea(ctx, cameraVertex, &cameraPrev, lightPrev);  // pC[k-1]: camera's incoming direction
     const float pLprev = pdfArea(ctx, lightVertex, &lightPrev, cameraPrev);   // pL[k+1]: light's incoming direction
     // The merge vertex is never delta; at light vertex 1, vc_1 carries strategy 1's c^beta.
@@ -119,10 +121,10 @@ float explicitMisWeight(const PathDensities& d, bool merge, int index, const Vcm
     for (int i = n - 1; i >= 0; --i) {
         if (strategyValid(d, i) && (mis.connect || i == 0)) den += pw(c(i) * r[i]);
         const bool vm = mis.merge() && i >= 1 && i <= n - 2 && !d.delta[i] && !(mis.firstHitOnly && deltaAfter);
-        if (vm) den += pw(r[i] * d.pL[i] * double(mis.eta));
+        if (vm) den += pw(r[i] * d.pL[i] * double(mis.etaAt(d.medium[i])));
         if (i <= n - 2 && i >= 1 && !d.delta[i]) deltaAfter = true;
     }
-    const double num = merge ? pw(double(d.pL[index]) * mis.eta) : pw(c(index));
+    const double num = merge ? pw(double(d.pL[index]) * mis.etaAt(d.medium[index])) : pw(c(index));
     return den > 0 ? float(num / den) : 0.0f;
 }
 
@@ -143,10 +145,11 @@ void mergeDensities(const RenderContext& ctx, const PathVertex* light, int k, co
     const int n = k + j + 1;
     d.n = n;
     d.pL0s1 = light[0].pdfS1;
-    for (int i = 0; i <= k; ++i) d.pL[i] = light[i].pdfFwd, d.pC[i] = light[i].pdfRev, d.delta[i] = light[i].delta;
+    for (int i = 0; i <= k; ++i)
+        d.pL[i] = light[i].pdfFwd, d.pC[i] = light[i].pdfRev, d.delta[i] = light[i].delta, d.medium[i] = light[i].inMedium();
     for (int i = k + 1; i < n; ++i) {
         const PathVertex& p = camera.v[n - 1 - i];
-        d.pC[i] = p.pdfFwd, d.pL[i] = p.pdfRev, d.delta[i] = p.delta;
+        d.pC[i] = p.pdfFwd, d.pL[i] = p.pdfRev, d.delta[i] = p.delta, d.medium[i] = p.inMedium();
     }
     d.pC[k] = camera.v[j].pdfFwd;
     d.pC[k - 1] = pdfArea(ctx, camera.v[j], &camera.v[j - 1], light[k - 1]);

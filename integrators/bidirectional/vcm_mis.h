@@ -10,7 +10,10 @@
 // and a merge VM_i at every interior non-delta vertex (1 <= i <= n - 2): the
 // light subpath to x_i and the camera subpath to x_i meet within radius r,
 //   p_VM,i = p_i pL[i] eta,   eta = N_VM pi r^2 / N_VC,
-// with N_VM light paths per pass and N_VC = 1 (Georgiev et al., eq. 11).
+// with N_VM light paths per pass and N_VC = 1 (Georgiev et al., eq. 11); at
+// a medium vertex, where pL[i] is a volume density (sigma_t T pdfW / d^2),
+// the merge is a point-point one in 3-D and eta = N_VM (4/3) pi r_v^3 (Krivanek
+// et al. 2014's point-point estimator), so eta below is the merge vertex's own.
 // A strategy's weight is p^beta / sum over all strategies of p^beta
 // (balance beta = 1, power beta = 2).
 //
@@ -91,6 +94,10 @@ class LightSampler;
 struct VcmMis {
     float exponent = 1;    // 1 balance, 2 power
     float eta = 0;         // N_VM pi r^2 (merging off: 0)
+    // At medium vertices a merge is a point-point merge in 3-D: eta = N_VM (4/3) pi r_v^3
+    // (the volume the light vertex must fall in), with its own radius r_v.
+    float etaVolume = 0;
+    float etaAt(bool inMedium) const { return inMedium ? etaVolume : eta; }
     bool connect = true;   // the connection strategies beside s = 0 (bpm: false)
     // Strategy s = 1 (paths of n >= 3 vertices) chooses its luminaire point by
     // this light sampler at x_1 (null: s = 1 uses the light subpath's x_0).
