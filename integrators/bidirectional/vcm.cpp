@@ -263,6 +263,7 @@ public:
         }
         buildSeconds_ += secondsSince(t1);
         stored_ += int64_t(map_.size() + volumeMap_.size());
+        volumeStored_ += int64_t(volumeMap_.size());
     }
 
     float sample(const RenderContext& ctx, int px, int py, Sampler& sampler, SampleSink& sink) const override {
@@ -293,7 +294,7 @@ public:
         const float* DL = D_.data() + b;
         const float* DL0 = D0_.empty() ? DL : D0_.data() + b;  // the light side's sums with eta = 0
         float L = 0, Lvc = 0;  // Lvc: F_vc, the connections under vc's weights (measured passes only)
-        int64_t connections = 0, merges = 0, visited = 0, queries = 0;
+        int64_t connections = 0, merges = 0, volumeMerges = 0, visited = 0, queries = 0;
         double mergeSeconds = 0;
         for (int t = 1; t <= camera.size; ++t) {
             const PathVertex& pv = camera.v[t - 1];
@@ -391,6 +392,7 @@ public:
                     }
                     sum += w * f * lv.beta;
                     ++merges;
+                    volumeMerges += volume;
                     if (strategies_) {
                         byLength[0][n] += w * f * lv.beta;
                         byLength[1][n] += f * lv.beta;
@@ -417,6 +419,7 @@ public:
         }
         connections_.fetch_add(connections, std::memory_order_relaxed);
         merges_.fetch_add(merges, std::memory_order_relaxed);
+        volumeMerges_.fetch_add(volumeMerges, std::memory_order_relaxed);
         mergeNs_.fetch_add(int64_t(mergeSeconds * 1e9), std::memory_order_relaxed);
         sampleNs_.fetch_add(int64_t(secondsSince(t0) * 1e9), std::memory_order_relaxed);
         return L;
@@ -484,6 +487,8 @@ public:
         st.numbers["radius_final"] = radius_;
         if (media_) {
             st.numbers["radius_volume_final"] = radiusVolume_;
+            st.numbers["merges_in_volume"] = double(volumeMerges_.load());  // of "merges"
+            st.numbers["light_vertices_stored_in_volume"] = double(volumeStored_);
             st.text["radius_volume_schedule"] = "r_v,i = r_1 i^((alpha - 1) / 3)";
         }
         st.numbers["light_vertices_stored"] = double(stored_);  // over all passes
@@ -583,7 +588,8 @@ private:
     double traceSeconds_ = 0, buildSeconds_ = 0;
     int64_t stored_ = 0;
     uint64_t lightRays_ = 0;
-    mutable std::atomic<int64_t> connections_{0}, merges_{0}, mergeNs_{0}, sampleNs_{0};
+    mutable std::atomic<int64_t> connections_{0}, merges_{0}, volumeMerges_{0}, mergeNs_{0}, sampleNs_{0};
+    int64_t volumeStored_ = 0;
 };
 
 std::vector<ParamSpec> mergingParams() {
