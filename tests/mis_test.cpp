@@ -422,8 +422,8 @@ namespace {
 
 constexpr double kWeightTol = 1e-5;
 
-tb::Subpath splitSubpath(const std::vector<const tb::PathVertex*>& x, const tb::PathDensities& d, int from, int to,
-                         bool lightSide) {
+tb::Subpath splitSubpath(const tb::RenderContext& ctx, const std::vector<const tb::PathVertex*>& x, const tb::PathDensities& d,
+                         int from, int to, bool lightSide) {
     tb::Subpath sp;
     const int step = from <= to ? 1 : -1;
     for (int i = from;; i += step) {
@@ -435,6 +435,7 @@ tb::Subpath splitSubpath(const std::vector<const tb::PathVertex*>& x, const tb::
         if (i == 0) v.type = tb::PathVertex::Type::Light;  // the camera path's luminaire hit, as a light endpoint
         v.pdfS1 = i == 0 && lightSide ? d.pL0s1 : -1.0f;  // strategy 1's own density of x_0 (vcm's light sampler)
         if (k >= 1) v.wo = tb::normalize(x[i - step]->p - v.p);
+        v.Tprev = k >= 1 ? tb::segmentT(ctx, *x[i - step], v) : 1.0f;  // to this subpath's previous vertex (the densities reuse it)
         sp.v[k] = v;
         ++sp.size;
         if (i == to) break;
@@ -520,8 +521,8 @@ void checkVcmWeights(const tb::Scene& scene, bool specular, int maxBounces, int 
                                                      " path " + std::to_string(k);
                             for (int i = 0; i < n; ++i) {
                                 if (vcValid(i) && pc[i] > 0) {
-                                    tb::Subpath L = i > 0 ? splitSubpath(xs, ref, 0, i - 1, true) : tb::Subpath{};
-                                    tb::Subpath C = splitSubpath(xs, ref, n - 1, i, false);
+                                    tb::Subpath L = i > 0 ? splitSubpath(ctx, xs, ref, 0, i - 1, true) : tb::Subpath{};
+                                    tb::Subpath C = splitSubpath(ctx, xs, ref, n - 1, i, false);
                                     forgetAcrossTheJoin(L), forgetAcrossTheJoin(C);
                                     tb::subpathMisSums(L, true, mis, DL);
                                     tb::subpathMisSums(C, false, mis, DC);
@@ -547,8 +548,8 @@ void checkVcmWeights(const tb::Scene& scene, bool specular, int maxBounces, int 
                                     sum += w;
                                 }
                                 if (vmValid(i) && p[i] > 0) {
-                                    tb::Subpath L = splitSubpath(xs, ref, 0, i, true);
-                                    tb::Subpath C = splitSubpath(xs, ref, n - 1, i, false);
+                                    tb::Subpath L = splitSubpath(ctx, xs, ref, 0, i, true);
+                                    tb::Subpath C = splitSubpath(ctx, xs, ref, n - 1, i, false);
                                     forgetAcrossTheJoin(L), forgetAcrossTheJoin(C);
                                     tb::subpathMisSums(L, true, mis, DL);
                                     tb::subpathMisSums(C, false, mis, DC);

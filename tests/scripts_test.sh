@@ -116,11 +116,11 @@ for k in ("name", "width", "height", "threads", "budget"):
     a.pop(k), b.pop(k)
 assert a == b, "atlas_640.toml differs from atlas.toml beyond name, size, threads and ladder"' "$src"
 # Its cost from the pilot: the runs of a seconds ladder cost repeats x (largest
-# budget + a pass) x threads each; 580 runs of the atlas at 4 s on 2 threads
-# are 1.29 CPU-hours plus the last passes, and the 640 x 480 atlas's 44.4x that.
+# budget + a pass) x threads each; 604 runs of the atlas at 4 s on 2 threads
+# are 1.34 CPU-hours plus the last passes, and the 640 x 480 atlas's 44.4x that.
 est() { /usr/bin/python3 "$src/experiments/cluster.py" estimate "$src/experiments/configs/$1.toml" --pilot "$src/results/atlas/pilot.md" | sed -n 's/^total: .*(\([0-9.]*\) runs.*/\1/p'; }
 r96=$(est atlas) r640=$(est atlas_640)
-check estimate-runs awk -v a="$r96" -v b="$r640" 'BEGIN { exit !(a >= 1.28 && a <= 1.32 && b / a > 43.5 && b / a < 45.5) }'
+check estimate-runs awk -v a="$r96" -v b="$r640" 'BEGIN { exit !(a >= 1.33 && a <= 1.37 && b / a > 43.5 && b / a < 45.5) }'
 
 echo "$pass passed, $fail failed"
 [[ $fail -eq 0 ]]

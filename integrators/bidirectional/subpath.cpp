@@ -41,13 +41,15 @@ struct SubpathVisitor {
     int maxVertices;
     SubpathDraws& draws;
 
-    // The densities of the new last vertex k and the reverse density of k - 2.
+    // The densities of the new last vertex k and the reverse density of k - 2
+    // (its segment's transmittance, kept by k - 1, reused).
     void link(int k) {
         PathVertex& v = path.v[k];
         PathVertex& prev = path.v[k - 1];
-        v.pdfFwd = pdfArea(ctx, prev, k >= 2 ? &path.v[k - 2] : nullptr, v);
+        v.Tprev = kMedia ? segmentT(ctx, prev, v) : 1.0f;
+        v.pdfFwd = pdfArea(ctx, prev, k >= 2 ? &path.v[k - 2] : nullptr, v, false, v.Tprev);
         v.pdfRev = 0;
-        if (k >= 2) path.v[k - 2].pdfRev = pdfArea(ctx, prev, &v, path.v[k - 2]);
+        if (k >= 2) path.v[k - 2].pdfRev = pdfArea(ctx, prev, &v, path.v[k - 2], false, prev.Tprev);
     }
 
     bool surface(const SurfaceHit& hit, const Material& m, Vec3 wo, int, float beta) {
@@ -154,8 +156,12 @@ void lightSubpath(const RenderContext& ctx, Sampler& sampler, int maxVertices, b
                 specular, out);
 }
 
+float segmentT(const RenderContext& ctx, const PathVertex& a, const PathVertex& b) {
+    return ctx.scene.media().empty() ? 1.0f : transmittanceApprox(ctx.scene.media(), a.p, b.p);
+}
+
 float pdfArea(const RenderContext& ctx, const PathVertex& v, const PathVertex* prev, const PathVertex& next,
-              bool vIsLightEndpoint) {
+              bool vIsLightEndpoint, float T) {
     if (next.type == PathVertex::Type::Camera) return 0;  // nothing hits a pinhole
     const Vec3 d = next.p - v.p;
     const float dist = length(d);
@@ -175,7 +181,8 @@ float pdfArea(const RenderContext& ctx, const PathVertex& v, const PathVertex* p
     // Area to solid angle: |cos| at a surface, the collision density sigma_t at a medium vertex.
     const float toNext = next.inMedium() ? next.sigmaT : std::fabs(dot(next.ng, w));
     const float pdf = pdfW * toNext / (dist * dist);
-    return ctx.scene.media().empty() ? pdf : pdf * transmittanceApprox(ctx.scene.media(), v.p, next.p);
+    if (ctx.scene.media().empty()) return pdf;
+    return pdf * (T >= 0 ? T : transmittanceApprox(ctx.scene.media(), v.p, next.p));
 }
 
 float vertexScatter(const PathVertex& v, Vec3 w, TransportMode mode, bool isLightEndpoint) {
@@ -202,14 +209,15 @@ void connectionDensities(const RenderContext& ctx, const Subpath& light, int s, 
     if (s == 0) {
         // The camera path's last vertex acts as the light endpoint.
         d.pL[0] = ctx.scene.lightPdfA(pt.prim);
-        if (t >= 2) d.pL[1] = pdfArea(ctx, pt, nullptr, camera.v[t - 2], true);
+        if (t >= 2) d.pL[1] = pdfArea(ctx, pt, nullptr, camera.v[t - 2], true, pt.Tprev);
         return;
     }
     const PathVertex& qs = light.v[s - 1];
-    d.pL[s] = pdfArea(ctx, qs, s >= 2 ? &light.v[s - 2] : nullptr, pt);
-    d.pC[s - 1] = pdfArea(ctx, pt, t >= 2 ? &camera.v[t - 2] : nullptr, qs);
-    if (t >= 2) d.pL[s + 1] = pdfArea(ctx, pt, &qs, camera.v[t - 2]);
-    if (s >= 2) d.pC[s - 2] = pdfArea(ctx, qs, &pt, light.v[s - 2]);
+    const float Tc = segmentT(ctx, qs, pt);  // the connection's; the other two segments' are stored
+    d.pL[s] = pdfArea(ctx, qs, s >= 2 ? &light.v[s - 2] : nullptr, pt, false, Tc);
+    d.pC[s - 1] = pdfArea(ctx, pt, t >= 2 ? &camera.v[t - 2] : nullptr, qs, false, Tc);
+    if (t >= 2) d.pL[s + 1] = pdfArea(ctx, pt, &qs, camera.v[t - 2], false, pt.Tprev);
+    if (s >= 2) d.pC[s - 2] = pdfArea(ctx, qs, &pt, light.v[s - 2], false, qs.Tprev);
 }
 
 void recomputeDensities(const RenderContext& ctx, const Subpath& light, int s, const Subpath& camera, int t,

@@ -53,6 +53,9 @@ struct PathVertex {
     const Material* material = nullptr;  // surfaces and luminaires
     const Medium* medium = nullptr;      // medium vertices: the medium, and sigma_t at p
     float sigmaT = 0;
+    // Scenes with media: transmittanceApprox between this vertex and the one
+    // before it in its own subpath, kept so that the densities reuse it.
+    float Tprev = 1;
     bool inMedium() const { return type == Type::Medium; }
 };
 
@@ -72,8 +75,12 @@ void lightSubpath(const RenderContext& ctx, Sampler& sampler, int maxVertices, b
 // Area density with which vertex `v` (reached from `prev`, which may be null
 // for endpoints) generates `next`. Endpoints: the camera's image pdf, a
 // luminaire's cosine emission. Delta surfaces: the discrete lobe probability.
+// `T`: the segment's transmittanceApprox where the caller has it (a stored
+// Tprev, or one connection's), -1: computed here.
 float pdfArea(const RenderContext& ctx, const PathVertex& v, const PathVertex* prev, const PathVertex& next,
-              bool vIsLightEndpoint = false);
+              bool vIsLightEndpoint = false, float T = -1);
+// transmittanceApprox between two vertices (1 without media).
+float segmentT(const RenderContext& ctx, const PathVertex& a, const PathVertex& b);
 
 // Densities of a full path formed by strategy (s, t), from the stored subpath
 // values with the four entries around the connection recomputed.

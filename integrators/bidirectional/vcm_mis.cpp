@@ -62,11 +62,13 @@ float connectionMisWeight(const RenderContext& ctx, const Subpath& light, const 
     float lightSide = 0, cameraSide = 0;
     // VC_1 with its own light point (n >= 3): its x_0 has density pS (vcm_mis.h).
     const bool s1Chosen = s == 1 && t >= 2 && light.v[0].pdfS1 >= 0;
+    // Media: the connection's transmittance once; the subpaths' segments keep theirs (Tprev).
+    const float Tc = s >= 1 ? segmentT(ctx, light.v[s - 1], p) : 1.0f;
     if (s >= 1) {
         const PathVertex& q = light.v[s - 1];
         const PathVertex* qPrev = s >= 2 ? &light.v[s - 2] : nullptr;
-        const float pCq = pdfArea(ctx, p, pPrev, q);                           // pC[s-1]
-        const float pCqPrev = qPrev ? pdfArea(ctx, q, &p, *qPrev) : 0.0f;      // pC[s-2]
+        const float pCq = pdfArea(ctx, p, pPrev, q, false, Tc);                          // pC[s-1]
+        const float pCqPrev = qPrev ? pdfArea(ctx, q, &p, *qPrev, false, q.Tprev) : 0.0f;  // pC[s-2]
         const float vc = connectionTerm(light, true, s - 1, mis);
         // With firstHitOnly, q merges only as the eye's first hit (t = 1).
         const bool vm = mis.merge() && (!mis.firstHitOnly || t == 1) && s >= 2 && !q.delta;
@@ -75,10 +77,11 @@ float connectionMisWeight(const RenderContext& ctx, const Subpath& light, const 
     }
     if (t >= 2) {
         // pL[s] and pL[s+1]; s = 0: p is the luminaire point (the emission densities).
-        const float pLp = s >= 1       ? pdfArea(ctx, light.v[s - 1], s >= 2 ? &light.v[s - 2] : nullptr, p)
+        const float pLp = s >= 1       ? pdfArea(ctx, light.v[s - 1], s >= 2 ? &light.v[s - 2] : nullptr, p, false, Tc)
                           : mis.emission ? mis.emission->pdfA(p.prim)
                                          : ctx.scene.lightPdfA(p.prim);
-        const float pLpPrev = s >= 1 ? pdfArea(ctx, p, &light.v[s - 1], *pPrev) : pdfArea(ctx, p, nullptr, *pPrev, true);
+        const float pLpPrev = s >= 1 ? pdfArea(ctx, p, &light.v[s - 1], *pPrev, false, p.Tprev)
+                                     : pdfArea(ctx, p, nullptr, *pPrev, true, p.Tprev);
         float vc = connectionStrategy(camera, false, t - 1, mis) ? 1.0f : 0.0f;
         // s = 0: strategy 1 would choose x_0 by the light sampler at camera vertex t - 2.
         if (s == 0 && t >= 3 && vc > 0 && mis.lights && pLp > 0)
