@@ -459,7 +459,7 @@ TEST(MediumIntegrators, CloudScenesValidAndThreadIndependent) {
 // --max-bounces 12 truncates; pt (rr=true, 24 x 18, 20000 passes) measured
 // 0.49985 and 0.49973 at 12 bounces against 0.49993 and 0.49994 at 64, so
 // the truncation is at most 4e-4 and the blocks are held to the Bonferroni z
-// (family-wise 1e-3; seed 7, 64 passes) plus that. lt with emission=light is
+// (family-wise 1e-3; seed 7, 64 passes, lt 256) plus that. lt with emission=light is
 // unbiased here (no delta surfaces); bdpt in its default and with the power
 // heuristic and the veach two-vertex weights.
 namespace {
@@ -474,37 +474,65 @@ std::string dimFurnaceRoom() {
 const char* const kFullBox = "v -2 0.4 -2  2 2.6 2  const 0.6 1 0.5\n";
 const char* const kHalfBox = "v -3 0 -3  0 3 3  const 0.6 1 0.5\n";
 constexpr double kTruncationAt12 = 4e-4;
+
+// The dim furnace with `box` rendered by each of `cases` (integrator, then
+// --param values) at max-bounces 12, 24 x 18 pixels, seed 7: every block
+// within the Bonferroni z (family-wise 1e-3) of 0.5 plus `allowance` (bias
+// bound and truncation), the image within 4 sigma plus the same.
+void expectDimFurnace(const char* box, const std::vector<std::vector<std::string>>& cases, const std::vector<std::string>& extra,
+                      int block, int spp, int ltSpp, double allowance) {
+    const auto scene = tbtest::loadScene(dimFurnaceRoom() + box, true);
+    for (const std::vector<std::string>& c : cases) {
+        tbtest::RenderSpec rs;
+        rs.integrator = c[0];
+        rs.params.assign(c.begin() + 1, c.end());
+        rs.params.insert(rs.params.end(), extra.begin(), extra.end());
+        rs.maxBounces = 12;
+        rs.width = 24, rs.height = 18, rs.block = block, rs.spp = c[0] == "lt" ? ltSpp : spp;
+        const tbtest::BlockImage b = tbtest::renderBlocks(*scene, rs);
+        std::string what = std::string(box).substr(0, 12);
+        for (const std::string& p : c) what += " " + p;
+        int m = 0;
+        for (int p : b.pixels) m += p > 0;
+        const double z = tbtest::bonferroniZ(1e-3, m);
+        ASSERT_LT(b.imageStderr, 0.005) << what << ": too noisy to see a 1% bias";
+        double worst = 0;
+        for (size_t k = 0; k < b.mean.size(); ++k) {
+            worst = std::max(worst, std::fabs(b.mean[k] - 0.5) / b.stderr_[k]);
+            EXPECT_LE(std::fabs(b.mean[k] - 0.5), z * b.stderr_[k] + allowance) << what << " block " << k << " mean " << b.mean[k];
+        }
+        std::printf("    %s: image mean %.5f +- %.5f, worst block z %.2f (bound %.2f + %.4f)\n", what.c_str(), b.imageMean,
+                    b.imageStderr, worst, z, allowance);
+        EXPECT_LE(std::fabs(b.imageMean - 0.5), 4 * b.imageStderr + allowance) << what << " image " << b.imageMean;
+        EXPECT_EQ(b.stats.counters.invalidSamples, 0u);
+    }
+}
+
+// Every block of `b` within the Bonferroni z (family-wise 1e-3) of the two
+// standard errors combined of `ref`'s, plus relAllow x ref's block + absAllow;
+// the image means within 4 sigma + imageRelAllow x ref's. Prints the worst block.
+void expectBlocksAgree(const tbtest::BlockImage& b, const tbtest::BlockImage& ref, double relAllow, double absAllow,
+                       double imageRelAllow, const std::string& what) {
+    int m = 0;
+    for (int p : b.pixels) m += p > 0;
+    const double z = tbtest::bonferroniZ(1e-3, m);
+    double worst = 0;
+    for (size_t k = 0; k < b.mean.size(); ++k) {
+        const double se = std::hypot(b.stderr_[k], ref.stderr_[k]);
+        worst = std::max(worst, std::fabs(b.mean[k] - ref.mean[k]) / se);
+        EXPECT_LE(std::fabs(b.mean[k] - ref.mean[k]), z * se + relAllow * ref.mean[k] + absAllow)
+            << what << " block " << k << ": " << b.mean[k] << " against " << ref.mean[k] << " se " << se;
+    }
+    std::printf("    %s: %.5f +- %.5f against %.5f +- %.5f; worst block z %.2f (bound %.2f + %.3g of the block + %.3g)\n",
+                what.c_str(), b.imageMean, b.imageStderr, ref.imageMean, ref.imageStderr, worst, z, relAllow, absAllow);
+    EXPECT_LE(std::fabs(b.imageMean - ref.imageMean), 4 * std::hypot(b.imageStderr, ref.imageStderr) + imageRelAllow * ref.imageMean)
+        << what;
+}
 }  // namespace
 
 TEST(MediumIntegrators, BidirectionalFurnacesStayAtHalf) {
-    const std::string room = dimFurnaceRoom();
-    const double truncation = kTruncationAt12;
-    for (const char* box : {kFullBox, kHalfBox}) {
-        const auto scene = tbtest::loadScene(room + box, true);
-        for (const std::vector<std::string>& c : {std::vector<std::string>{"bdpt"}, {"bdpt", "mis=power", "emission=veach"}, {"lt"}}) {
-            tbtest::RenderSpec rs;
-            rs.integrator = c[0];
-            rs.params.assign(c.begin() + 1, c.end());
-            rs.maxBounces = 12;
-            rs.width = 24, rs.height = 18, rs.spp = c[0] == "lt" ? 256 : 64;
-            const tbtest::BlockImage b = tbtest::renderBlocks(*scene, rs);
-            std::string what = std::string(box).substr(0, 12);
-            for (const std::string& p : c) what += " " + p;
-            int m = 0;
-            for (int p : b.pixels) m += p > 0;
-            const double z = tbtest::bonferroniZ(1e-3, m);
-            ASSERT_LT(b.imageStderr, 0.005) << what << ": too noisy to see a 1% bias";
-            double worst = 0;
-            for (size_t k = 0; k < b.mean.size(); ++k) {
-                worst = std::max(worst, std::fabs(b.mean[k] - 0.5) / b.stderr_[k]);
-                EXPECT_LE(std::fabs(b.mean[k] - 0.5), z * b.stderr_[k] + truncation) << what << " block " << k << " mean " << b.mean[k];
-            }
-            std::printf("    %s: image mean %.5f +- %.5f, worst block z %.2f (bound %.2f)\n", what.c_str(), b.imageMean,
-                        b.imageStderr, worst, z);
-            EXPECT_LE(std::fabs(b.imageMean - 0.5), 4 * b.imageStderr + truncation) << what << " image " << b.imageMean;
-            EXPECT_EQ(b.stats.counters.invalidSamples, 0u);
-        }
-    }
+    for (const char* box : {kFullBox, kHalfBox})
+        expectDimFurnace(box, {{"bdpt"}, {"bdpt", "mis=power", "emission=veach"}, {"lt"}}, {}, 6, 64, 256, kTruncationAt12);
 }
 
 // bdpt and lt against pt on the three cloud scenes, 48 x 36 pixels in 6 x 6
@@ -523,34 +551,12 @@ TEST(MediumIntegrators, BidirectionalAgreesWithPtOnClouds) {
             rs.integrator = integrator;
             rs.spp = std::string(integrator) == "lt" ? 256 : 64;
             const auto b = tbtest::renderBlocks(*scene, rs);
-            int m = 0;
-            for (int p : b.pixels) m += p > 0;
-            const double z = tbtest::bonferroniZ(1e-3, m);
-            double worst = 0;
-            for (size_t k = 0; k < b.mean.size(); ++k) {
-                const double se = std::hypot(b.stderr_[k], ref.stderr_[k]);
-                worst = std::max(worst, std::fabs(b.mean[k] - ref.mean[k]) / se);
-                EXPECT_LE(std::fabs(b.mean[k] - ref.mean[k]), z * se)
-                    << name << " " << integrator << " block " << k << ": " << b.mean[k] << " pt " << ref.mean[k] << " se " << se;
-            }
-            std::printf("    %s %s: %.5f +- %.5f, pt %.5f +- %.5f; worst block z %.2f (bound %.2f)\n", name, integrator,
-                        b.imageMean, b.imageStderr, ref.imageMean, ref.imageStderr, worst, z);
-            EXPECT_LE(std::fabs(b.imageMean - ref.imageMean), 4 * std::hypot(b.imageStderr, ref.imageStderr)) << name << " " << integrator;
+            expectBlocksAgree(b, ref, 0, 0, 0, std::string(name) + " " + integrator + " against pt");
             EXPECT_EQ(b.stats.counters.invalidSamples, 0u);
-            if (rs.integrator == "bdpt") bdpt = b;
-            else lt = b;
+            (rs.integrator == "bdpt" ? bdpt : lt) = b;
         }
         // bdpt against lt: on cloud_small pt's error is ~50x theirs, so this is where a bias would show.
-        int m = 0;
-        for (int p : bdpt.pixels) m += p > 0;
-        const double z = tbtest::bonferroniZ(1e-3, m);
-        double worst = 0;
-        for (size_t k = 0; k < bdpt.mean.size(); ++k) {
-            const double se = std::hypot(bdpt.stderr_[k], lt.stderr_[k]);
-            worst = std::max(worst, std::fabs(bdpt.mean[k] - lt.mean[k]) / se);
-            EXPECT_LE(std::fabs(bdpt.mean[k] - lt.mean[k]), z * se) << name << " bdpt against lt, block " << k;
-        }
-        std::printf("    %s bdpt against lt: worst block z %.2f (bound %.2f)\n", name, worst, z);
+        expectBlocksAgree(bdpt, lt, 0, 0, 0, std::string(name) + " bdpt against lt");
     }
 }
 
@@ -630,6 +636,24 @@ TEST(MediumIntegrators, VpmShrinkingBeamBiasFallsBelowHalfAPercent) {
     }
 }
 
+namespace {
+// A chain's furnace image (errors from its 32 groups): every block within
+// the Bonferroni t (31 degrees of freedom, family-wise 1e-3) of 0.5 plus
+// `allowance`, the image within t(6.3e-5) (4 sigma's two-sided tail) plus it.
+void expectChainAtHalf(const tbtest::BlockImage& b, double allowance, const char* what) {
+    ASSERT_EQ(b.dof, tbtest::kChainGroups - 1);
+    int m = 0;
+    for (int p : b.pixels) m += p > 0;
+    const double t = tbtest::bonferroniT(1e-3, m, b.dof);
+    ASSERT_LT(b.imageStderr, 0.005) << what << ": too noisy to see a 1% bias";
+    for (size_t k = 0; k < b.mean.size(); ++k)
+        EXPECT_LE(std::fabs(b.mean[k] - 0.5), t * b.stderr_[k] + allowance) << what << " block " << k << " mean " << b.mean[k];
+    std::printf("    %s: image mean %.5f +- %.5f\n", what, b.imageMean, b.imageStderr);
+    EXPECT_LE(std::fabs(b.imageMean - 0.5), tbtest::bonferroniT(6.3e-5, 1, b.dof) * b.imageStderr + allowance) << what << " " << b.imageMean;
+    EXPECT_EQ(b.stats.counters.invalidSamples, 0u);
+}
+}  // namespace
+
 // pssmlt in the same furnace: pt's tracking inside a Markov chain (its
 // tracking draws are fresh per proposal: a pseudo-marginal chain, still
 // exact). Errors from the 32 independent chain groups (tests/test_util.h),
@@ -641,17 +665,7 @@ TEST(MediumIntegrators, PssmltFurnaceStaysAtHalf) {
     rs.params = {"rr=true"};
     rs.maxBounces = 1000;
     rs.spp = 256;
-    const tbtest::BlockImage b = tbtest::renderBlocks(*scene, rs);
-    ASSERT_EQ(b.dof, tbtest::kChainGroups - 1);
-    int m = 0;
-    for (int p : b.pixels) m += p > 0;
-    const double t = tbtest::bonferroniT(1e-3, m, b.dof);
-    ASSERT_LT(b.imageStderr, 0.005) << "too noisy to see a 1% bias";
-    for (size_t k = 0; k < b.mean.size(); ++k)
-        EXPECT_LE(std::fabs(b.mean[k] - 0.5), t * b.stderr_[k]) << "block " << k << " mean " << b.mean[k];
-    std::printf("    pssmlt: image mean %.5f +- %.5f\n", b.imageMean, b.imageStderr);
-    EXPECT_LE(std::fabs(b.imageMean - 0.5), tbtest::bonferroniT(6.3e-5, 1, b.dof) * b.imageStderr) << b.imageMean;
-    EXPECT_EQ(b.stats.counters.invalidSamples, 0u);
+    expectChainAtHalf(tbtest::renderBlocks(*scene, rs), 0, "pssmlt");
 }
 
 // vcm and bpm in the dim furnaces (max-bounces 12, truncation at most 4e-4)
@@ -668,36 +682,10 @@ TEST(MediumIntegrators, PssmltFurnaceStaysAtHalf) {
 // (the band is 0.02 m of quads metres wide): 0.0094. Blocks within z se +
 // 0.0154 + the truncation, the image within 4 se + 0.0154.
 TEST(MediumIntegrators, VcmAndBpmFurnacesWithinTheirBiasBound) {
-    const std::string room = dimFurnaceRoom();
     const double bound = 0.006 + 0.0094;
-    for (const char* box : {kFullBox, kHalfBox}) {
-        const auto scene = tbtest::loadScene(room + box, true);
-        for (const std::vector<std::string>& c : {std::vector<std::string>{"vcm", "merge=all", "merge_choice=always"},
-                                                  {"vcm"}, {"bpm", "merge=all"}}) {
-            tbtest::RenderSpec rs;
-            rs.integrator = c[0];
-            rs.params.assign(c.begin() + 1, c.end());
-            rs.params.push_back("initial_radius=0.02");
-            rs.maxBounces = 12;
-            rs.width = 24, rs.height = 18, rs.block = 4, rs.spp = 64;
-            const tbtest::BlockImage b = tbtest::renderBlocks(*scene, rs);
-            std::string what = std::string(box).substr(0, 12);
-            for (const std::string& p : c) what += " " + p;
-            int m = 0;
-            for (int p : b.pixels) m += p > 0;
-            const double z = tbtest::bonferroniZ(1e-3, m);
-            ASSERT_LT(b.imageStderr, 0.005) << what << ": too noisy";
-            double worst = 0;
-            for (size_t k = 0; k < b.mean.size(); ++k) {
-                worst = std::max(worst, std::fabs(b.mean[k] - 0.5) - z * b.stderr_[k]);
-                EXPECT_LE(std::fabs(b.mean[k] - 0.5), z * b.stderr_[k] + bound + kTruncationAt12) << what << " block " << k << " mean " << b.mean[k];
-            }
-            std::printf("    %s: image mean %.5f +- %.5f, worst block excess over z se %.4f (bound %.4f)\n", what.c_str(),
-                        b.imageMean, b.imageStderr, worst, bound + kTruncationAt12);
-            EXPECT_LE(std::fabs(b.imageMean - 0.5), 4 * b.imageStderr + bound + kTruncationAt12) << what << " image " << b.imageMean;
-            EXPECT_EQ(b.stats.counters.invalidSamples, 0u);
-        }
-    }
+    for (const char* box : {kFullBox, kHalfBox})
+        expectDimFurnace(box, {{"vcm", "merge=all", "merge_choice=always"}, {"vcm"}, {"bpm", "merge=all"}}, {"initial_radius=0.02"}, 4,
+                         64, 64, bound + kTruncationAt12);
 }
 
 // mmlt in the half-filled dim furnace above (max-bounces 12, truncation at
@@ -711,17 +699,7 @@ TEST(MediumIntegrators, MmltFurnaceStaysAtHalf) {
     rs.integrator = "mmlt";
     rs.maxBounces = 12;
     rs.width = 24, rs.height = 18, rs.spp = 512;
-    const tbtest::BlockImage b = tbtest::renderBlocks(*scene, rs);
-    ASSERT_EQ(b.dof, tbtest::kChainGroups - 1);
-    int m = 0;
-    for (int p : b.pixels) m += p > 0;
-    const double t = tbtest::bonferroniT(1e-3, m, b.dof);
-    ASSERT_LT(b.imageStderr, 0.005) << "too noisy to see a 1% bias";
-    for (size_t k = 0; k < b.mean.size(); ++k)
-        EXPECT_LE(std::fabs(b.mean[k] - 0.5), t * b.stderr_[k] + kTruncationAt12) << "block " << k << " mean " << b.mean[k];
-    std::printf("    mmlt: image mean %.5f +- %.5f\n", b.imageMean, b.imageStderr);
-    EXPECT_LE(std::fabs(b.imageMean - 0.5), tbtest::bonferroniT(6.3e-5, 1, b.dof) * b.imageStderr + kTruncationAt12) << b.imageMean;
-    EXPECT_EQ(b.stats.counters.invalidSamples, 0u);
+    expectChainAtHalf(tbtest::renderBlocks(*scene, rs), kTruncationAt12, "mmlt");
 }
 
 // vcm and bpm against bdpt on the three clouds (48 x 36 pixels in 6 x 6
@@ -749,20 +727,7 @@ TEST(MediumIntegrators, VcmAndBpmAgreeWithBdptOnClouds) {
             rs.integrator = c[0], rs.spp = 64, rs.seed = 7;
             rs.params.assign(c.begin() + 1, c.end());
             const auto b = tbtest::renderBlocks(*scene, rs);
-            int m = 0;
-            for (int p : b.pixels) m += p > 0;
-            const double z = tbtest::bonferroniZ(1e-3, m);
-            double worst = 0;
-            for (size_t k = 0; k < b.mean.size(); ++k) {
-                const double se = std::hypot(b.stderr_[k], ref.stderr_[k]);
-                worst = std::max(worst, (std::fabs(b.mean[k] - ref.mean[k]) - z * se) / (ref.mean[k] + 1e-9));
-                EXPECT_LE(std::fabs(b.mean[k] - ref.mean[k]), z * se + 0.05 * ref.mean[k] + 0.003)
-                    << name << " " << c[0] << " block " << k << ": " << b.mean[k] << " bdpt " << ref.mean[k] << " se " << se;
-            }
-            std::printf("    %s %s: %.5f +- %.5f, bdpt %.5f +- %.5f; worst block excess over z se: %.4f of bdpt's mean\n", name,
-                        c[0].c_str(), b.imageMean, b.imageStderr, ref.imageMean, ref.imageStderr, worst);
-            EXPECT_LE(std::fabs(b.imageMean - ref.imageMean), 4 * std::hypot(b.imageStderr, ref.imageStderr) + 0.03 * ref.imageMean)
-                << name << " " << c[0];
+            expectBlocksAgree(b, ref, 0.05, 0.003, 0.03, std::string(name) + " " + c[0] + " against bdpt");
             EXPECT_EQ(b.stats.counters.invalidSamples, 0u);
         }
     }
@@ -788,20 +753,6 @@ TEST(MediumIntegrators, VpmAgreesWithPtOnCloud) {
         rs.spp = 32;
         const auto b = tbtest::renderBlocks(*scene, rs);
         const std::string what = variant.empty() ? "defaults" : "radius=shrinking estimator=beam";
-        int m = 0;
-        for (int p : b.pixels) m += p > 0;
-        const double z = tbtest::bonferroniZ(1e-3, m);
-        double worst = 0;
-        for (size_t k = 0; k < b.mean.size(); ++k) {
-            const double se = std::hypot(b.stderr_[k], ref.stderr_[k]);
-            const double excess = std::fabs(b.mean[k] - ref.mean[k]) - z * se;
-            worst = std::max(worst, excess / (ref.mean[k] + 1e-9));
-            EXPECT_LE(std::fabs(b.mean[k] - ref.mean[k]), z * se + 0.05 * ref.mean[k] + 0.003)
-                << what << " block " << k << ": vpm " << b.mean[k] << " pt " << ref.mean[k] << " se " << se;
-        }
-        std::printf("    cloud.geom vpm %s: %.5f +- %.5f, pt %.5f +- %.5f; worst block excess over z se: %.3f of pt's mean\n",
-                    what.c_str(), b.imageMean, b.imageStderr, ref.imageMean, ref.imageStderr, worst);
-        EXPECT_LE(std::fabs(b.imageMean - ref.imageMean), 4 * std::hypot(b.imageStderr, ref.imageStderr) + 0.03 * ref.imageMean)
-            << what;
+        expectBlocksAgree(b, ref, 0.05, 0.003, 0.03, "cloud.geom vpm " + what + " against pt");
     }
 }
