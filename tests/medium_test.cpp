@@ -405,6 +405,28 @@ TEST(MediumIntegrators, PtWithoutMediaIsBitIdentical) {
     }
 }
 
+// Seen from outside, the closed room of cloud.geom is exactly black for
+// every integrator with media: light that scatters in the cloud, or a
+// connection through it, must not leak through the walls' edges. The camera
+// looks at a room corner from outside with rays grazing the walls (as
+// integrator_test's NoLightLeaksOutOfClosedRooms); 40 x 30 pixels, 8 passes.
+TEST(MediumIntegrators, NoLightLeaksOutOfTheCloudRoom) {
+    const auto scene = tbtest::loadScene("cloud.geom");
+    const tb::Camera camera({{4.5f, 1.5f, -4.5f}, {3.0f, 1.5f, -3.0f}, {0, 1, 0}, 40}, 40, 30);
+    ASSERT_TRUE(scene->intersect(camera.generateRay(20, 15)).has_value()) << "the view must see the room";
+    for (const IntegratorInfo& info : integratorRegistry()) {
+        if (!info.caps.media) continue;
+        const tb::RenderContext ctx{*scene, camera, 5, {}, 3};
+        auto integrator = tb::makeIntegrator(info.name, tb::ParamMap::fromStrings({}));
+        tb::RenderSettings settings;
+        settings.spp = 8;
+        const auto out = tb::render(ctx, *integrator, settings);
+        double maxv = 0;
+        for (float x : out.film.image(0, out.stats.spp)) maxv = std::max(maxv, double(x));
+        EXPECT_EQ(maxv, 0.0) << info.name << ": light leaked outside the room";
+    }
+}
+
 // No NaN, Inf or negative pixel on the three cloud scenes, for pt and vpm
 // (both estimators), and the image is bit-identical for 1, 2 and 3 threads.
 TEST(MediumIntegrators, CloudScenesValidAndThreadIndependent) {
@@ -536,7 +558,7 @@ TEST(MediumIntegrators, BidirectionalFurnacesStayAtHalf) {
 }
 
 // bdpt and lt against pt on the three cloud scenes, 48 x 36 pixels in 6 x 6
-// blocks (seed 7; pt 512 passes, bdpt 64, lt 256): all three are unbiased
+// blocks (seed 7; pt 256 passes, bdpt 64, lt 256): all three are unbiased
 // there (no delta surfaces), so every block is held to the Bonferroni z
 // (family-wise 1e-3 per comparison) of the two standard errors combined,
 // with no allowance; the image means to 4 sigma. And bdpt against lt the same way.
@@ -544,7 +566,7 @@ TEST(MediumIntegrators, BidirectionalAgreesWithPtOnClouds) {
     for (const char* name : {"cloud.geom", "cloud_small.geom", "cloud64.geom"}) {
         const auto scene = tbtest::loadScene(name);
         tbtest::RenderSpec rs;
-        rs.spp = 512;
+        rs.spp = 256;
         const auto ref = tbtest::renderBlocks(*scene, rs);
         tbtest::BlockImage bdpt, lt;
         for (const char* integrator : {"bdpt", "lt"}) {

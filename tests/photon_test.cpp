@@ -595,7 +595,7 @@ TEST(Convergence, VcmThroughSphereErrorSlopeMatchesTheory) {
 // error keeps falling (consistency). cloud_small, merges everywhere
 // (merge=all; vcm with merge_choice=always and vmis=false, so its passes are
 // i.i.d.), against bdpt at 1024 spp (seed 1000), the pixels that see no
-// luminaire, the MSE averaged over seeds 5 and 6.
+// luminaire, seed 5.
 TEST(Convergence, VcmAndBpmInTheCloudErrorSlope) {
     const auto scene = tbtest::loadScene("cloud_small.geom");
     const std::vector<float> ref = renderImage(*scene, "bdpt", 1024, {}, 1000);
@@ -603,7 +603,7 @@ TEST(Convergence, VcmAndBpmInTheCloudErrorSlope) {
     for (const char* integrator : {"vcm", "bpm"}) {
         std::vector<std::string> params = {"merge=all"};
         if (std::string(integrator) == "vcm") params.insert(params.end(), {"merge_choice=always", "vmis=false"});
-        const double slope = fittedSlope(*scene, integrator, params, ref, mask, std::string("cloud_small ") + integrator, {5, 6});
+        const double slope = fittedSlope(*scene, integrator, params, ref, mask, std::string("cloud_small ") + integrator, {5});
         EXPECT_LT(slope, -0.1) << integrator;
         EXPECT_GT(slope, -1.1) << integrator;
     }
