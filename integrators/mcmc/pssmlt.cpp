@@ -10,26 +10,22 @@ namespace {
 
 class Pssmlt final : public MarkovChainIntegrator {
 public:
+    // pt without the emission seen at the first hit: the driver estimates it
+    // apart (metropolis.h), in media with a ratio-tracked transmittance.
     explicit Pssmlt(const ParamMap& p)
-        : MarkovChainIntegrator(metropolisFrom(p)), ptParams_(methodParams(p, pathTracerParams())), pt_(makePathTracer(ptParams_)) {}
-    std::string name() const override { return "pssmlt"; }
-    std::string effects() const override {
-        return pt_->effects() + " pssmlt(kelemen)" + (apart_ ? " first-hit-emission-apart" : "");
+        : MarkovChainIntegrator(metropolisFrom(p)), ptParams_(methodParams(p, pathTracerParams())),
+          pt_(makePathTracerWithoutDirectEmission(ptParams_)) {
+        directMajorant_ = parseMajorantMode(ptParams_.getString("majorant"));  // pt's constructor has checked it
     }
+    std::string name() const override { return "pssmlt"; }
+    std::string effects() const override { return pt_->effects() + " pssmlt(kelemen) first-hit-emission-apart"; }
     uint64_t memoryEstimate(const RenderContext& ctx) const override {
         return MarkovChainIntegrator::memoryEstimate(ctx) + pt_->memoryEstimate(ctx);
     }
 
 protected:
-    // The emission seen at the first hit is estimated apart (metropolis.h),
-    // in media with a ratio-tracked transmittance.
-    void prepareMethod(const RenderContext& ctx) override {
-        apart_ = true;
-        directMajorant_ = parseMajorantMode(ptParams_.getString("majorant"));
-        pt_ = makePathTracerWithoutDirectEmission(ptParams_);
-        pt_->prepare(ctx);
-    }
-    bool directEmissionApart() const override { return apart_; }
+    void prepareMethod(const RenderContext& ctx) override { pt_->prepare(ctx); }
+    bool directEmissionApart() const override { return true; }
     void beginMethodPass(const RenderContext& ctx, int pass) override { pt_->beginPass(ctx, pass); }
     void reportMethodStats(IntegratorStats& st) const override { pt_->reportStats(st); }
     // One pt sample from the chain's numbers: the film slot picks the pixel
@@ -48,7 +44,6 @@ protected:
 private:
     ParamMap ptParams_;
     std::unique_ptr<Integrator> pt_;
-    bool apart_ = false;
 };
 
 }  // namespace

@@ -10,8 +10,10 @@ namespace {
 
 class PathTracer final : public Integrator {
 public:
-    explicit PathTracer(const ParamMap& p)
-        : nee_(p.getBool("nee")), rr_(p.getBool("rr")), rrDepth_(p.getInt("rr_depth")),
+    // firstHitEmission = false leaves out the emission seen at the first hit
+    // (a method that estimates it apart: pssmlt).
+    explicit PathTracer(const ParamMap& p, bool firstHitEmission = true)
+        : firstHitEmission_(firstHitEmission), nee_(p.getBool("nee")), rr_(p.getBool("rr")), rrDepth_(p.getInt("rr_depth")),
           lightKind_(lightSamplerFrom(p)) {
         try {
             majorant_ = parseMajorantMode(p.getString("majorant"));
@@ -127,10 +129,7 @@ private:
         return L;
     }
 
-public:
-    bool firstHitEmission_ = true;  // off: the emission seen at the first hit is left out
-
-private:
+    bool firstHitEmission_;
     bool nee_, rr_;
     int rrDepth_;
     LightSamplerKind lightKind_;
@@ -152,9 +151,7 @@ std::vector<ParamSpec> pathTracerParams() {
 
 std::unique_ptr<Integrator> makePathTracer(const ParamMap& params) { return std::make_unique<PathTracer>(params); }
 std::unique_ptr<Integrator> makePathTracerWithoutDirectEmission(const ParamMap& params) {
-    auto pt = std::make_unique<PathTracer>(params);
-    pt->firstHitEmission_ = false;
-    return pt;
+    return std::make_unique<PathTracer>(params, false);
 }
 
 }  // namespace tb
