@@ -11,6 +11,8 @@
 // unweighted contribution) are checked. Seeds: RNG streams 0..N-1 of seed 99.
 #include <gtest/gtest.h>
 
+#include <limits>
+
 #include "core/lights/emission.h"
 #include "core/lights/light_sampler.h"
 #include "integrators/bidirectional/emission_mis.h"
@@ -194,6 +196,38 @@ TEST(MisWeight, DeltaVerticesExcludeTheirConnections) {
     double denom = 0;
     for (int s : {0, 1, 4}) denom += p[s] * p[s];
     for (int s : {0, 1, 4}) EXPECT_NEAR(tb::misWeight(d, s, 2), p[s] * p[s] / denom, 1e-6) << s;
+}
+
+// A path with two coincident medium vertices (a free flight shorter than
+// float spacing: bdpt on cloud.geom at 96 x 72 met one at pixel (49, 46),
+// sample 45) has densities 0 / 0 (NaN) and 1 / 0 (inf) where its segment has
+// no direction. Every weight must stay a number in [0, 1] (weightFinite):
+// the densities of that path's camera vertex 0 and light vertex 3 were NaN,
+// and inf, here with finite neighbours, for every strategy and both weight forms.
+TEST(MisWeight, NonFiniteDensitiesGiveFiniteWeights) {
+    const float nan = std::numeric_limits<float>::quiet_NaN(), inf = std::numeric_limits<float>::infinity();
+    for (const float bad : {nan, inf}) {
+        tb::PathDensities d;
+        d.n = 7;
+        const float pL[7] = {1.0f, 0.11f, 0.7f, bad, 15.1f, 0.058f, 0.0f}, pC[7] = {bad, 0.4f, 8.8f, 154.3f, 0.39f, 0.011f, 1.0f};
+        for (int i = 0; i < 7; ++i) d.pL[i] = pL[i], d.pC[i] = pC[i], d.medium[i] = i >= 1 && i <= 4;
+        tb::VcmMis mis;
+        mis.eta = 0.3f, mis.etaVolume = 0.02f;
+        for (int s = 0; s < 7; ++s)
+            for (float exponent : {1.0f, 2.0f}) {
+                const float w = tb::misWeight(d, s, exponent);
+                EXPECT_TRUE(w >= 0 && w <= 1) << "misWeight s=" << s << " exponent " << exponent << " bad " << bad << ": " << w;
+                mis.exponent = exponent;
+                const float we = tb::explicitMisWeight(d, false, s, mis, nullptr);
+                EXPECT_TRUE(we >= 0 && we <= 1) << "explicit s=" << s << " bad " << bad << ": " << we;
+                if (s >= 1 && s <= 5) {
+                    const float wm = tb::explicitMisWeight(d, true, s, mis, nullptr);
+                    EXPECT_TRUE(wm >= 0 && wm <= 1) << "explicit merge " << s << " bad " << bad << ": " << wm;
+                }
+            }
+    }
+    EXPECT_EQ(tb::weightFinite(std::numeric_limits<float>::quiet_NaN()), 0.0f);
+    EXPECT_EQ(tb::weightFinite(0.25f), 0.25f);
 }
 
 // Directly seen emission (integrators/bidirectional/emission_mis.h). For every two-vertex path

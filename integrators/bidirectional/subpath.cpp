@@ -253,19 +253,24 @@ float misWeight(const PathDensities& d, int s, float exponent, const float* scal
         const double q = i == 1 ? r * c1 : (s == 1 ? r / c1 : r);
         return scale ? q * (i < d.n ? scale[i] : 1.0f) / scaleS : q;
     };
+    // A density that is not finite (coincident vertices: a free flight in a
+    // medium shorter than float spacing, whose segment has no direction) gives
+    // weight 0 to the strategies that meet it (weightFinite).
     double sum = 1, r = 1;
     for (int i = s + 1; i <= d.n; ++i) {
         r *= d.pC[i - 1] > 0 ? double(d.pL[i - 1]) / d.pC[i - 1] : 0.0;
         if (r == 0) break;  // every further strategy has density 0 too
+        if (!(r < HUGE_VAL)) return 0.0f;
         if (strategyValid(d, i)) sum += pw(float(ratio(i, r)));
     }
     r = 1;
     for (int i = s - 1; i >= 0; --i) {
         r *= d.pL[i] > 0 ? double(d.pC[i]) / d.pL[i] : 0.0;
         if (r == 0) break;
+        if (!(r < HUGE_VAL)) return 0.0f;
         if (strategyValid(d, i)) sum += pw(float(ratio(i, r)));
     }
-    return float(1 / sum);
+    return weightFinite(float(1 / sum));
 }
 
 float connectContribution(const RenderContext& ctx, const Subpath& light, int s, const Subpath& camera, int t, Rng* rng) {

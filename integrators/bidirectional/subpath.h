@@ -28,6 +28,7 @@
 #pragma once
 
 #include <array>
+#include <cmath>
 
 #include "core/scene/bsdf.h"
 #include "core/scene/camera.h"
@@ -104,6 +105,12 @@ void recomputeDensities(const RenderContext& ctx, const Subpath& light, int s, c
 // (exponent 1) or power (exponent 2) heuristic, Veach 1997 eq. 10.9 / 9.13.
 // `scale` (variance_mis.h), if given, multiplies strategy i's density by scale[i].
 float misWeight(const PathDensities& d, int s, float exponent, const float* scale = nullptr);
+// A weight that is not finite becomes 0. A path with two coincident vertices
+// (a medium collision closer to the last vertex than float spacing resolves:
+// about one in 1e7 collisions) has densities 0 / 0 and 1 / 0 where its
+// segment has no direction; its strategies that meet them get weight 0, so
+// such a path is dropped rather than a NaN reaching the image.
+inline float weightFinite(float w) { return std::isfinite(w) ? w : 0.0f; }
 bool strategyValid(const PathDensities& d, int i);
 
 // Unweighted contribution of strategy (s, t), t >= 2; the caller has checked

@@ -90,7 +90,7 @@ float connectionMisWeight(const RenderContext& ctx, const Subpath& light, const 
         cameraSide = mis.pw(pLp) * misStep(vc, pLpPrev, DC[t - 2], p.pdfFwd, vm ? mis.etaAt(p.inMedium()) : 0.0f, mis);
         if (s1Chosen) cameraSide *= mis.pw(light.v[0].pdfFwd / light.v[0].pdfS1);
     }
-    return 1.0f / (1.0f + lightSide + cameraSide);
+    return weightFinite(1.0f / (1.0f + lightSide + cameraSide));
 }
 
 float mergeMisWeight(const PathVertex& lightPrev, const PathVertex& lightVertex, float DLprev,
@@ -105,7 +105,7 @@ float mergeMisWeight(const PathVertex& lightPrev, const PathVertex& lightVertex,
     const float fL = mis.pw(lightVertex.pdfFwd) * etaPw, fC = mis.pw(cameraVertex.pdfFwd) * etaPw;
     const float lightSide = fL > 0 ? (vcL + mis.pw(pCprev) * DLprev) / fL : 0.0f;
     const float cameraSide = fC > 0 ? (vcC + mis.pw(pLprev) * DCprev) / fC : 0.0f;
-    return 1.0f / (1.0f + lightSide + cameraSide);
+    return weightFinite(1.0f / (1.0f + lightSide + cameraSide));
 }
 
 float explicitMisWeight(const PathDensities& d, bool merge, int index, const VcmMis& mis, const float* scale) {
@@ -128,7 +128,7 @@ float explicitMisWeight(const PathDensities& d, bool merge, int index, const Vcm
         if (i <= n - 2 && i >= 1 && !d.delta[i]) deltaAfter = true;
     }
     const double num = merge ? pw(double(d.pL[index]) * mis.etaAt(d.medium[index])) : pw(c(index));
-    return den > 0 ? float(num / den) : 0.0f;
+    return den > 0 ? weightFinite(float(num / den)) : 0.0f;
 }
 
 void vertex0Densities(const Subpath& light, int s, const Subpath& camera, int t, const VcmMis& mis, PathDensities& d) {
