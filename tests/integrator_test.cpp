@@ -496,10 +496,10 @@ struct RunWithStats {
     tb::IntegratorStats stats;
 };
 RunWithStats renderWithStats(const tb::Scene& scene, const std::vector<std::string>& params, int width, int height,
-                             int spp, int threads, uint64_t seed) {
+                             int spp, int threads, uint64_t seed, const char* name = "vcm") {
     const tb::Camera camera(tb::CameraParams{}, width, height);
     tb::RenderContext ctx{scene, camera, 5, {}, seed};
-    auto integrator = tb::makeIntegrator("vcm", tb::ParamMap::fromStrings(params));
+    auto integrator = tb::makeIntegrator(name, tb::ParamMap::fromStrings(params));
     tb::RenderSettings settings;
     settings.spp = spp;
     settings.threads = threads;
@@ -525,6 +525,29 @@ TEST(MergeChoice, MixesOnScene5AndAgreesWithBdpt) {
     EXPECT_LT(merging, 9.0);
     std::printf("scene5 48x36 seed 3: %.0f of 9 blocks merge\n", merging);
     expectAgreesWithBdpt("scene5.geom", {"vcm:merge_choice=moments"}, 3);
+}
+
+// Where no pixel merges (passes 0-7, and every later pass when the choice
+// finds no block) vcm's estimator is bdpt's with the same parts, and bdpt's
+// code renders it: at 8 passes vcm's image is bdpt's bit for bit, with the
+// light choices shared (scene8: four luminaires, its image-driven light
+// paths; cloud_small: medium vertices). On scene1 no block merges: every
+// pass after the measured ones is bdpt's too (sample 1's seed 2).
+TEST(MergeChoice, UnmergedPassesAreBdptBitForBit) {
+    for (const char* name : {"scene8.geom", "cloud_small.geom"}) {
+        const auto scene = tbtest::loadScene(name);
+        const RunWithStats vcm = renderWithStats(*scene, {}, 32, 24, 8, 0, 2);
+        const RunWithStats bdpt = renderWithStats(*scene, {}, 32, 24, 8, 0, 2, "bdpt");
+        ASSERT_EQ(vcm.image.size(), bdpt.image.size());
+        EXPECT_EQ(0, std::memcmp(vcm.image.data(), bdpt.image.data(), vcm.image.size() * sizeof(float))) << name;
+        EXPECT_EQ(vcm.stats.numbers.at("passes_by_bdpt"), 8.0) << name;
+        EXPECT_EQ(vcm.stats.text.at("light_paths"), bdpt.stats.text.at("light_paths")) << name;
+    }
+    const auto scene1 = tbtest::loadScene("scene1.geom");
+    const RunWithStats r = renderWithStats(*scene1, {}, 32, 24, 24, 0, 2);
+    EXPECT_EQ(r.stats.numbers.at("merge_choice_blocks_merging"), 0.0);
+    EXPECT_EQ(r.stats.numbers.at("passes_by_bdpt"), 16.0);  // passes 0-7 and 16-23
+    EXPECT_EQ(r.stats.numbers.at("merge_choice_passes_measured"), 8.0);
 }
 
 // With the choice made (after pass 16), the same bits for any thread count:

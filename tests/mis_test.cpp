@@ -677,8 +677,8 @@ TEST(VcmMisWeights, LightSamplerAndImageEmissionScene10) {
 // on synthetic film statistics: a block merges iff V_vcm C_vcm < V_vc C_vc,
 // V the mean over its pixels of the variance of the pass's pixel estimate T
 // (camera value + splats, from the sums' growth) over m_p^2 + 0.01, C
-// counted; every block merges until pass kFirst + kPasses, then the choice
-// is frozen. Three 16 x 16 blocks of a 48 x 16 image, slots after 5 others;
+// counted; no block merges before pass kFirst, every block in the measured
+// passes kFirst .. kFirst + kPasses - 1, then the choice is frozen. Three 16 x 16 blocks of a 48 x 16 image, slots after 5 others;
 // every pixel has mean 0.5 and costs 10 rays + 5 per light path (+ 1 query
 // and 2 photons for vcm); T alternates mean +- d over the measured passes:
 //   0: camera d = 0.5 (vcm) and 1.118 (vc): V ratio 5, cost 15 vs ~19: merges;
@@ -705,13 +705,15 @@ TEST(MergeChoice, ChoosesFromVarianceTimesCost) {
             }
     };
     auto run = [&](MC& m, double stored) {
+        EXPECT_EQ(m.blocksMerging(), 0) << "merging before pass " << MC::kFirst;
         std::vector<double> st(stats.size(), 0.0);
         for (int pass = 1; pass <= MC::kFirst + MC::kPasses; ++pass) {
             EXPECT_EQ(m.collecting(), pass - 1 >= MC::kFirst) << "pass " << pass - 1;
             if (m.collecting()) addPass(st, pass - 1);
             m.update(st, pass, 5, stored);
+            // No block merges before the measured passes, every block in them.
             if (pass < MC::kFirst + MC::kPasses) {
-                EXPECT_EQ(m.blocksMerging(), 3) << "chosen before pass " << pass;
+                EXPECT_EQ(m.blocksMerging(), pass < MC::kFirst ? 0 : 3) << "chosen before pass " << pass;
             }
         }
         return st;

@@ -114,14 +114,15 @@ const std::vector<Golden> kGolden = {
     {"cloud_small.geom", "vpm", {"photons=2000", "volume_photons=2000", "radius=shrinking", "estimator=beam"}, 0xd15067d4d0ba0fbfull, 0x39334903e064843eull, 0xddf7d4f05dd04ab2ull},
     // vcm (connections, merges at the first hit, vmis) and bpm, recorded when they were added.
     // (AVX2 column by TESTBED_EMBREE_CONFIG=isa=avx2 on an AVX-512 machine, which reproduces the AVX2 column of every other row.)
-    {"scene5.geom", "vcm", {}, 0x900756ad937c450cull, 0x329aa694f3a5a124ull, 0xa633fa0c3fc379d0ull},
+    // (merge_choice=always since vcm's default merges nowhere in its first 8 passes: at 2 spp these are its old default's images.)
+    {"scene5.geom", "vcm", {"merge_choice=always"}, 0x900756ad937c450cull, 0x329aa694f3a5a124ull, 0xa633fa0c3fc379d0ull},
     {"scene5.geom", "bpm", {}, 0xd6d84b0fbb8d96d8ull, 0x3d42a2e94c1597eaull, 0x2fa87d85e37ddf75ull},
     // vcm and bpm with their luminaires by power on four lights: rendered by the code before their
     // light_sampler and light_paths (commit 8f45abd, whose defaults these were), and their new
     // defaults (spatial light sampler for s = 1, image-driven light paths), recorded when they were added.
-    {"scene8.geom", "vcm", {"light_sampler=power", "light_paths=power"}, 0x9b3fb11732dd36c5ull, 0, 0x18efb8f754c3c0b0ull},
+    {"scene8.geom", "vcm", {"light_sampler=power", "light_paths=power", "merge_choice=always"}, 0x9b3fb11732dd36c5ull, 0, 0x18efb8f754c3c0b0ull},
     {"scene8.geom", "bpm", {"light_paths=power"}, 0x4e294839967588d8ull, 0, 0x4573a17b8717f5d4ull},
-    {"scene8.geom", "vcm", {}, 0xae3b544d42ee4678ull, 0, 0xa8cb2bbb3db70604ull},
+    {"scene8.geom", "vcm", {"merge_choice=always"}, 0xae3b544d42ee4678ull, 0, 0xa8cb2bbb3db70604ull},
     {"scene8.geom", "bpm", {}, 0x230a468b6b21e65bull, 0, 0x32248fbb86c4c2f6ull},
     // The Markov chains (the sampler reaches only their camera rays of directly seen emission), recorded when they were added.
     {"scene5.geom", "pssmlt", {}, 0x0e7e2cab7e98b8eaull, 0, 0x34150a013b28c701ull},

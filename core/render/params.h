@@ -40,4 +40,14 @@ private:
     std::map<std::string, std::string> values_;
 };
 
+// The keys of `method` picked out of another integrator's validated
+// parameters: the method it runs on (pssmlt on pt, mmlt on bdpt, vcm's
+// unmerged passes on bdpt).
+inline ParamMap methodParams(const ParamMap& all, const std::vector<ParamSpec>& method) {
+    ParamMap m;
+    for (const ParamSpec& s : method)
+        if (const auto it = all.values().find(s.name); it != all.values().end()) m.set(s.name, it->second);
+    return m;
+}
+
 }  // namespace tb

@@ -183,6 +183,8 @@ public:
         return {c.w * c.value, c.x, c.y};
     }
 
+    const EmissionDistribution& lightPaths() const override { return *emission_; }
+
 private:
     // Strategy (s, t) of the current subpaths: its unweighted value, its MIS
     // weight and the raster point it belongs to (t = 1: where it splats).

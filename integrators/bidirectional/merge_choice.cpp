@@ -36,7 +36,8 @@ void MergeChoice::init(Mode mode, int width, int height, size_t firstSlot) {
     blocks_ = blocksX_ * ((height + kBlock - 1) / kBlock);
     firstSlot_ = firstSlot;
     passesDone_ = 0;
-    merge_.assign(size_t(blocks_), 1);
+    // moments: no block merges until the measured passes (update()), where every one does.
+    merge_.assign(size_t(blocks_), mode == Mode::Moments ? 0 : 1);
     if (mode == Mode::Checker)
         for (int b = 0; b < blocks_; ++b) merge_[size_t(b)] = ((b % blocksX_) + (b / blocksX_)) % 2 == 0;
     merging_ = int(std::count(merge_.begin(), merge_.end(), uint8_t(1)));
@@ -63,6 +64,8 @@ void MergeChoice::update(const std::vector<double>& stats, int64_t passesDone, d
                          double storedPerPass) {
     if (mode_ != Mode::Moments || passesDone_ >= kFirst + kPasses || stats.size() < firstSlot_ + slots()) return;  // frozen
     passesDone_ = passesDone;
+    if (passesDone >= kFirst && passesDone < kFirst + kPasses) std::fill(merge_.begin(), merge_.end(), uint8_t(1));  // the measured passes merge everywhere
+    merging_ = int(std::count(merge_.begin(), merge_.end(), uint8_t(1)));
     if (passesDone <= kFirst) return;  // nothing measured yet
     // The pass just rendered: its pixel estimates T, from the sums' growth.
     for (size_t p = 0; p < lastVcm_.size(); ++p) {

@@ -5,13 +5,16 @@
 // for bidirectional rendering algorithms", ACM TOG 41(4)), who choose per
 // pixel whether to merge; here per 16 x 16 block, as variance_mis.h measures.
 //
-// Measurement: in passes kFirst .. kFirst + kPasses - 1 (after vmis's
-// scales are frozen) every block merges, and each camera sample adds, from
-// the same paths, two estimates of its pixel:
+// Passes 0 .. kFirst - 1 merge nowhere (vcm renders them as bdpt, with
+// bdpt's code, vcm.h). Measurement: in passes kFirst .. kFirst + kPasses - 1
+// (after vmis's scales are frozen) every block merges, and each camera
+// sample adds, from the same paths, two estimates of its pixel:
 //   F_vcm = the camera-side value (t >= 2 connections, s = 0, merges) with vcm's weights,
 //   F_vc  = the same connections weighted with eta = 0 (mode=vc's weights),
 // to per-pixel film sums, and every t = 1 splat adds its value under both
-// weights to its landing pixel's. After each measured pass the sums' growth
+// weights to its landing pixel's. The image of a measured pass is F_vc and
+// the vc splats: until the choice is made vcm's image is vc's, unbiased, so
+// that a scene where merges do not pay loses nothing to their bias. After each measured pass the sums' growth
 // is that pass's pixel estimate T = F + (the pass's splats), whose square is
 // accumulated: pixel p's variance per pass is
 //   V_p = (mean T^2 - (mean T)^2) n / (n - 1)
@@ -53,7 +56,7 @@
 // (where merges behind diffuse vertices are correlated across pixels) is
 // where it would be measured first.
 //
-// Modes: always (every block merges: vcm as before), moments (the choice
+// Modes: always (every block merges from the first pass), moments (the choice
 // above), checker (blocks merge in a fixed checkerboard from the first pass:
 // a test of the per-pixel MIS, not a rendering choice).
 #pragma once
@@ -86,7 +89,8 @@ public:
     bool collecting() const { return mode_ == Mode::Moments && passesDone_ >= kFirst && passesDone_ < kFirst + kPasses; }
     // Film statistics slot `k` (Slot) of the pixel containing raster point (x, y).
     uint32_t slot(float x, float y, int k) const { return uint32_t(firstSlot_ + size_t(pixel(x, y)) * kPerPixel + k); }
-    // Whether the pixel containing raster point (x, y) merges in the pass now starting.
+    // Whether the pixel containing raster point (x, y) merges in the pass now
+    // starting (in the measured passes: its vcm estimate, beside the image's vc one).
     bool merges(float x, float y) const { return merge_[size_t(block(x, y))] != 0; }
     // Whether any block merges (else no map is built and no query made).
     bool any() const { return merging_ > 0; }

@@ -14,6 +14,7 @@
 #include "core/lights/light_sampler.h"
 #include "core/photon_map/photon_map.h"
 #include "core/scene/phase.h"
+#include "integrators/bidirectional/bdpt.h"
 #include "integrators/bidirectional/emission_mis.h"
 #include "core/lights/image_emission.h"
 #include "integrators/bidirectional/merge_choice.h"
@@ -87,6 +88,11 @@ public:
             else if (m != "all") throw ParamError(owner + ": merge '" + m + "' (valid: all, first)");
         }
         if (strategies_) addStrategyLayers();
+        // The passes where no pixel merges are bdpt's estimator with the same
+        // parts (eta = 0 in every weight): bdpt renders them (strategy images
+        // need vcm's own layers, so not with strategies=true).
+        if (mode_ == VcmMode::Vcm && choiceMode_ == MergeChoice::Mode::Moments && !strategies_)
+            bdpt_ = makeBdptStrategies(methodParams(p, bdptParams()));
     }
 
     std::vector<std::string> extraLayers() const override { return layers_; }
@@ -102,16 +108,19 @@ public:
         // bpm has no strategy s = 1, so no light sampler beside the luminaire
         // choice of its light paths (whose estimate uses the tree, as lt's).
         lights_ = std::make_unique<LightSampler>(ctx.scene, mode_ == VcmMode::Bpm ? LightSamplerKind::Tree : lightKind_);
-        lightPaths_ = std::make_unique<EmissionDistribution>(ctx.scene);
+        ownLightPaths_ = std::make_unique<EmissionDistribution>(ctx.scene);
+        lightPaths_ = ownLightPaths_.get();
         // Strategy s = 1 gets its own light point whenever its light choice
         // differs from the light subpath's (one-light scenes: never), as in bdpt.
         multipleLights_ = ctx.scene.lightCount() > 1;
         resample_ = mis_.connect && multipleLights_ &&
                     (lights_->kind() != LightSamplerKind::Power || emissionKind_ != EmissionKind::Power);
         mis_.lights = resample_ ? lights_.get() : nullptr;
-        mis_.emission = lightPaths_.get();
+        mis_.emission = lightPaths_;
         if (vmis_) variance_.init(ctx.camera.width(), ctx.camera.height(), ctx.maxBounces + 2);
         choice_.init(choiceMode_, ctx.camera.width(), ctx.camera.height(), vmis_ ? variance_.slots() : 0);
+        if (bdpt_) bdpt_->prepare(ctx);
+        bdptPasses_ = tracedPasses_ = builtPasses_ = 0;
     }
 
     uint64_t memoryEstimate(const RenderContext& ctx) const override {
@@ -148,6 +157,7 @@ public:
         if (vmis_) e += " variance-aware-mis";
         if (strategies_) e += " strategy-images";
         if (media_) e += mode_ == VcmMode::Vc ? " media(medium-vertices)" : " media(medium-vertices, point-point-merges)";
+        if (bdpt_) e += " unmerged-passes-by-bdpt";
         // As bdpt (vcm: where s = 1 has its own light point) and lt (bpm: wherever there is a choice).
         if (resample_) e += lights_->effect();
         if (resample_ || (!mis_.connect && multipleLights_)) e += std::string(" light-paths(") + emissionName(emissionKind_) + ")";
@@ -160,14 +170,31 @@ public:
     float volumeRadiusOfPass(int pass) const { return r1_ * std::pow(float(pass + 1), (alpha_ - 1) / 3); }
 
     void beginPass(const RenderContext& ctx, int pass) override {
-        // The emission estimate runs inside the first pass, so its time counts (as bdpt's).
+        // A pass where no pixel merges (before the measured passes, or after a
+        // choice of none) is bdpt's: its light subpaths are traced per sample.
+        // bdpt sees every pass, so that its emission estimate (pass 0) and
+        // footprint table are built.
+        if (bdpt_) bdpt_->beginPass(ctx, pass);
+        // The emission estimate runs inside the first pass, so its time counts
+        // (as bdpt's); where bdpt renders passes, its estimate (the same one) is vcm's.
         if (pass == 0 && emissionKind_ == EmissionKind::Image && ctx.scene.lightCount() > 1) {
-            lightPaths_ = imageDrivenEmission(ctx, *lights_, kEmissionPaths, kEmissionPowerFloor);
-            mis_.emission = lightPaths_.get();
+            if (bdpt_) {
+                lightPaths_ = &bdpt_->lightPaths();
+            } else {
+                ownLightPaths_ = imageDrivenEmission(ctx, *lights_, kEmissionPaths, kEmissionPowerFloor);
+                lightPaths_ = ownLightPaths_.get();
+            }
+            mis_.emission = lightPaths_;
         }
-        const EmissionDistribution* emission = lightPaths_->kind() == EmissionKind::Power ? nullptr : lightPaths_.get();
+        delegating_ = bdpt_ && !choice_.collecting() && !choice_.any();
+        if (delegating_) {
+            ++bdptPasses_;
+            return;
+        }
+        ++tracedPasses_;
+        const EmissionDistribution* emission = lightPaths_->kind() == EmissionKind::Power ? nullptr : lightPaths_;
         const auto t0 = Clock::now();
-        if (footprint_ && mis_.connect && (pass == 0 || !emission_.builtFor(ctx.camera))) emission_.build(ctx.scene, ctx.camera);
+        if (footprint_ && mis_.connect && (tracedPasses_ == 1 || !emission_.builtFor(ctx.camera))) emission_.build(ctx.scene, ctx.camera);
         const int maxVertices = ctx.maxBounces + 2;
         if (mode_ != VcmMode::Vc) {
             radius_ = radiusOfPass(pass);
@@ -262,11 +289,13 @@ public:
             for (size_t i = 0; i < source.size(); ++i) volumeMergeVertex_[i] = volumeVertexOf[source[i]];
         }
         buildSeconds_ += secondsSince(t1);
+        ++builtPasses_;
         stored_ += int64_t(map_.size() + volumeMap_.size());
         volumeStored_ += int64_t(volumeMap_.size());
     }
 
     float sample(const RenderContext& ctx, int px, int py, Sampler& sampler, SampleSink& sink) const override {
+        if (delegating_) return bdpt_->sample(ctx, px, py, sampler, sink);
         thread_local Subpath camera, light, light1;
         thread_local float DC[kMaxPathVertices], DC0[kMaxPathVertices];
         thread_local std::vector<PhotonNeighbor> nb;
@@ -279,7 +308,8 @@ public:
         const bool collect = vmis_ && variance_.collecting();
         // Per-pixel merging (merge_choice.h): a path's weights take eta from the
         // pixel its film point lies in, eta = 0 where that pixel does not merge.
-        // misC is this camera pixel's; mis0 is vc's, for the measured F_vc.
+        // misC is this camera pixel's; mis0 is vc's, for the measured F_vc,
+        // which is also what a measured pass adds to the image (merge_choice.h).
         const bool measure = choice_.collecting();
         const VcmMis misC = misForPixel(cx, cy);
         VcmMis mis0 = mis_;
@@ -293,7 +323,7 @@ public:
         std::copy(vertices_.begin() + b, vertices_.begin() + b + light.size, light.v.begin());
         const float* DL = D_.data() + b;
         const float* DL0 = D0_.empty() ? DL : D0_.data() + b;  // the light side's sums with eta = 0
-        float L = 0, Lvc = 0;  // Lvc: F_vc, the connections under vc's weights (measured passes only)
+        float L = 0, Lvc = 0;  // Lvc: F_vc, the connections under vc's weights (measured passes only: the image's)
         int64_t connections = 0, merges = 0, volumeMerges = 0, visited = 0, queries = 0;
         double mergeSeconds = 0;
         for (int t = 1; t <= camera.size; ++t) {
@@ -307,7 +337,7 @@ public:
                     if (collect && t >= 3) collectMoments(sink, cx, cy, t, 0, value);
                     L += w * value;
                     if (measure) Lvc += (two ? w : connectionWeight(ctx, light, DL0, 0, camera, DC0, t, cx, cy, mis0)) * value;
-                    addStrategy(sink, layerOf(0, t), w * value, value);
+                    else addStrategy(sink, layerOf(0, t), w * value, value);
                 }
             }
             if (mis_.connect && !pv.delta)
@@ -321,12 +351,14 @@ public:
                         const VcmMis misL = misForPixel(c.x, c.y);
                         const float w = s == 1 ? twoVertexMis(ctx, light, 1, camera, c.x, c.y)
                                                : connectionWeight(ctx, light, misL.merge() ? DL : DL0, s, camera, DC, 1, c.x, c.y, misL);
-                        sink.splat(0, c.x, c.y, w * c.value);
                         if (measure) {
                             const float w0 = s == 1 ? w : connectionWeight(ctx, light, DL0, s, camera, DC0, 1, c.x, c.y, mis0);
+                            sink.splat(0, c.x, c.y, w0 * c.value);
                             sink.stat(choice_.slot(c.x, c.y, MergeChoice::kSplatVcm), w * c.value);
                             sink.stat(choice_.slot(c.x, c.y, MergeChoice::kSplatVc), w0 * c.value);
+                            continue;
                         }
+                        sink.splat(0, c.x, c.y, w * c.value);
                         if (const int li = layerOf(s, 1)) {
                             sink.splat(li, c.x, c.y, w * c.value);
                             sink.splat(li + 1, c.x, c.y, c.value);
@@ -349,7 +381,7 @@ public:
                         if (collect && s + t >= 3) collectMoments(sink, cx, cy, s + t, s, value);
                         L += w * value;
                         if (measure) Lvc += connectionWeight(ctx, *lightPath, DL0, s, camera, DC0, t, cx, cy, mis0) * value;
-                        addStrategy(sink, layerOf(s, t), w * value, value);
+                        else addStrategy(sink, layerOf(s, t), w * value, value);
                     }
                     ++connections;
                 }
@@ -403,7 +435,7 @@ public:
                 const float beta = volume ? pv.beta / (pv.medium->albedo() * pv.sigmaT) : pv.beta;
                 const float eta = volume ? mis_.etaVolume : mis_.eta;
                 L += beta * sum / eta;
-                if (strategies_)  // the merge of light vertex k with camera vertex t - 1: path of n = k + t vertices
+                if (strategies_ && !measure)  // the merge of light vertex k with camera vertex t - 1: path of n = k + t vertices
                     for (int n = t + 1; n <= std::min(maxVertices, strategiesMax_); ++n)
                         addStrategy(sink, mergeLayer_[n][t], beta * byLength[0][n] / eta, beta * byLength[1][n] / eta);
                 if (timed) mergeSeconds += kTimedEvery * secondsSince(m0);
@@ -422,7 +454,7 @@ public:
         volumeMerges_.fetch_add(volumeMerges, std::memory_order_relaxed);
         mergeNs_.fetch_add(int64_t(mergeSeconds * 1e9), std::memory_order_relaxed);
         sampleNs_.fetch_add(int64_t(secondsSince(t0) * 1e9), std::memory_order_relaxed);
-        return L;
+        return measure ? Lvc : L;
     }
 
     // The MIS of paths whose film point is raster (x, y): eta = 0 where that pixel does not merge.
@@ -449,10 +481,13 @@ public:
     }
     // The film's statistics: variance_mis's slots, then merge_choice's.
     size_t statSlots(const RenderContext&) const override { return (vmis_ ? variance_.slots() : 0) + choice_.slots(); }
-    void endPass(const RenderContext&, const std::vector<double>& stats, int64_t passesDone) override {
+    void endPass(const RenderContext& ctx, const std::vector<double>& stats, int64_t passesDone) override {
         if (vmis_) variance_.update(stats, passesDone);
-        choice_.update(stats, passesDone, double(lightRays_) / (double(paths_) * double(passesDone)),
-                       double(stored_) / double(passesDone));
+        // bdpt's scales from the same film statistics (its slots are vmis's, first), so they stay vcm's.
+        if (bdpt_) bdpt_->endPass(ctx, stats, passesDone);
+        // Per pass that traced light subpaths, and per pass that built a map.
+        choice_.update(stats, passesDone, double(lightRays_) / (double(paths_) * double(std::max<int64_t>(tracedPasses_, 1))),
+                       double(stored_) / double(std::max<int64_t>(builtPasses_, 1)));
     }
 
     // Two-vertex paths (directly seen emission) have no merges: bdpt's
@@ -474,6 +509,7 @@ public:
             st.numbers["vmis_passes_measured"] = double(variance_.passesUsed());
             st.numbers["vmis_blocks_adapted"] = variance_.blocksAdapted();
         }
+        if (bdpt_) st.numbers["passes_by_bdpt"] = double(bdptPasses_);  // no pixel merging: bdpt's estimator and code
         st.numbers["light_paths_per_pass"] = double(paths_);
         st.numbers["light_vertices_traced"] = double(vertices_.size());  // the last pass
         st.numbers["light_path_rays"] = double(lightRays_);  // beside the driver's camera and shadow rays
@@ -552,7 +588,8 @@ private:
     LightSamplerKind lightKind_ = LightSamplerKind::Power;  // vcm's light_sampler (bpm: none)
     EmissionKind emissionKind_;
     std::unique_ptr<LightSampler> lights_;                 // s = 1's (bpm: the estimate's)
-    std::unique_ptr<EmissionDistribution> lightPaths_;     // the light subpaths' luminaire choice
+    std::unique_ptr<EmissionDistribution> ownLightPaths_;
+    const EmissionDistribution* lightPaths_ = nullptr;     // the light subpaths' luminaire choice (own or bdpt_'s)
     bool multipleLights_ = false, resample_ = false;
     bool footprint_ = false;
     EmissionFootprint emission_;
@@ -565,6 +602,10 @@ private:
     std::vector<std::string> layers_;
     int connectionLayer_[13][13] = {}, mergeLayer_[13][13] = {};
     VcmMis mis_;
+    // vcm (merge_choice=moments): bdpt with vcm's parts, for the passes where no pixel merges.
+    std::unique_ptr<BdptStrategies> bdpt_;
+    bool delegating_ = false;  // the pass under way is bdpt's
+    int64_t bdptPasses_ = 0, tracedPasses_ = 0, builtPasses_ = 0;
     float alpha_ = 0, initialRadius_ = 0, r1_ = 0, radius_ = 0;  // alpha_, initialRadius_, index_: the ParamSpecs'
     PhotonIndexKind index_{};
     bool specular_ = true;

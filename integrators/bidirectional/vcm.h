@@ -35,7 +35,8 @@
 // (Georgiev et al., sec. 5), so the merges' bias vanishes and vcm is
 // consistent; the connections alone are unbiased.
 // Modes: vcm (default); vc (`mode=vc`): merging off, the connections alone
-// under the same MIS, with directly seen emission weighted as vcm weighs it
+// under the same MIS in vcm's own code (its light pass; the estimator of a
+// block that does not merge), with directly seen emission weighted as vcm weighs it
 // (emission=footprint by default, as bdpt) and variance-aware MIS
 // (vmis=true by default), and the merging keys (alpha, initial_radius,
 // index, merge) are not read; and `bpm`: merging and the camera reaching a
@@ -44,11 +45,18 @@
 // light_sampler: without s = 1 no strategy samples a luminaire point from a
 // surface, and its light_paths=image estimate uses the light tree, as lt's).
 // Where vcm merges (merge_choice; merge_choice.h): by default (moments) per
-// 16 x 16 block, from moments measured in passes 8-15 with every block
-// merging: a block merges iff its relative variance times a counted cost
+// 16 x 16 block, from moments measured in passes 8-15 (every block's merges
+// computed beside vc's estimate, which is what those passes add to the
+// image): a block merges iff its relative variance times a counted cost
 // beats the connections' alone (results/parts_defaults: on the diffuse
-// rooms no block merges, on scene5 those around the sphere do); always
-// merges everywhere, checker in a fixed pattern (for tests). A path's weights take eta
+// rooms and in the clouds no block merges, on scene5 those around the
+// sphere do); always merges everywhere, checker in a fixed pattern (for
+// tests). A pass where no pixel merges (passes 0-7, and every later one when
+// no block does) is bdpt's estimator with vcm's parts (eta = 0 in every
+// weight), and bdpt's code renders it (bdpt.h: a light subpath per sample,
+// no light pass, no map, its luminaire choice shared), so that where merges
+// do not pay vcm costs what bdpt costs; strategy images (strategies=true)
+// keep vcm's own code in every pass. A path's weights take eta
 // from the pixel its film point lies in: the camera pixel for t >= 2
 // connections and merges, the landing pixel for t = 1 splats; where that
 // pixel does not merge, eta = 0 in every weight of the path, so each pixel is

@@ -3,7 +3,6 @@
 #include <algorithm>
 
 #include "integrators/bidirectional/bdpt.h"
-#include "integrators/mcmc/chain_params.h"
 #include "integrators/mcmc/metropolis.h"
 
 namespace tb {

@@ -1,6 +1,5 @@
 #include "integrators/mcmc/pssmlt.h"
 
-#include "integrators/mcmc/chain_params.h"
 #include "integrators/mcmc/metropolis.h"
 #include "integrators/path/pt.h"
 
