@@ -510,21 +510,21 @@ RunWithStats renderWithStats(const tb::Scene& scene, const std::vector<std::stri
     return r;
 }
 
-// The moments choice on scene5 at the agreement tests' size (48 x 36, seed 3,
+// The moments choice on scene5 at the agreement tests' size (48 x 36, seed 4,
 // independent sampler; the choice after pass 16 does not depend on the spp):
 // some blocks merge and some do not (at seed 13, none: the Vcm cases above
-// then test a switch from merging everywhere to nowhere after pass 16), and
-// the image still agrees with bdpt per block.
+// then test vc's measured passes between bdpt's), and the image still
+// agrees with bdpt per block.
 TEST(MergeChoice, MixesOnScene5AndAgreesWithBdpt) {
     const auto scene = tbtest::loadScene("scene5.geom");
-    const RunWithStats r = renderWithStats(*scene, {"merge_choice=moments"}, 48, 36, 17, 0, 3);
+    const RunWithStats r = renderWithStats(*scene, {"merge_choice=moments"}, 48, 36, 17, 0, 4);
     EXPECT_EQ(r.stats.numbers.at("merge_choice_passes_measured"), 8.0);
     EXPECT_EQ(r.stats.numbers.at("merge_choice_blocks"), 9.0);
     const double merging = r.stats.numbers.at("merge_choice_blocks_merging");
     EXPECT_GT(merging, 0.0);
     EXPECT_LT(merging, 9.0);
-    std::printf("scene5 48x36 seed 3: %.0f of 9 blocks merge\n", merging);
-    expectAgreesWithBdpt("scene5.geom", {"vcm:merge_choice=moments"}, 3);
+    std::printf("scene5 48x36 seed 4: %.0f of 9 blocks merge\n", merging);
+    expectAgreesWithBdpt("scene5.geom", {"vcm:merge_choice=moments"}, 4);
 }
 
 // Where no pixel merges (passes 0-7, and every later pass when the choice
@@ -556,8 +556,9 @@ TEST(MergeChoice, BitIdenticalAcrossThreadCounts) {
     const auto scene = tbtest::loadScene("scene5.geom");
     std::vector<float> first;
     for (int threads : {1, 2, 3}) {
-        const RunWithStats r = renderWithStats(*scene, {"merge_choice=moments"}, 40, 30, 20, threads, 5);
+        const RunWithStats r = renderWithStats(*scene, {"merge_choice=moments"}, 40, 30, 20, threads, 4);
         EXPECT_EQ(r.stats.numbers.at("merge_choice_passes_measured"), 8.0);
+        EXPECT_EQ(r.stats.numbers.at("merge_choice_blocks_merging"), 1.0);  // at seed 4 one block merges
         if (first.empty()) first = r.image;
         else ASSERT_EQ(0, std::memcmp(first.data(), r.image.data(), first.size() * sizeof(float))) << threads << " threads";
     }

@@ -678,7 +678,8 @@ TEST(VcmMisWeights, LightSamplerAndImageEmissionScene10) {
 // V the mean over its pixels of the variance of the pass's pixel estimate T
 // (camera value + splats, from the sums' growth) over m_p^2 + 0.01, C
 // counted; no block merges before pass kFirst, every block in the measured
-// passes kFirst .. kFirst + kPasses - 1, then the choice is frozen. Three 16 x 16 blocks of a 48 x 16 image, slots after 5 others;
+// passes kFirst .. kFirst + kPasses - 1, then the choice is frozen; and it is
+// kept only where the whole image gains, vcm's own code's cost counted. Three 16 x 16 blocks of a 48 x 16 image, slots after 5 others;
 // every pixel has mean 0.5 and costs 10 rays + 5 per light path (+ 1 query
 // and 2 photons for vcm); T alternates mean +- d over the measured passes:
 //   0: camera d = 0.5 (vcm) and 1.118 (vc): V ratio 5, cost 15 vs ~19: merges;
@@ -691,7 +692,7 @@ TEST(MergeChoice, ChoosesFromVarianceTimesCost) {
     ASSERT_EQ(mc.slots(), size_t(48 * 16 * MC::kPerPixel));
     EXPECT_EQ(mc.slot(17, 1, 2), uint32_t(5 + (48 + 17) * MC::kPerPixel + 2));
     std::vector<double> stats(5 + mc.slots(), 0.0);
-    const double dVcm[3] = {0.5, 0.5, 0.5}, dVc[3] = {1.118, 0.5, 0.0}, dSplatVc[3] = {0, 0, 1};
+    double dVcm[3] = {0.5, 0.5, 0.5}, dVc[3] = {1.118, 0.5, 0.0}, dSplatVc[3] = {0, 0, 1};
     auto addPass = [&](std::vector<double>& st, int j) {  // measured pass j: every pixel's contributions
         const double sign = j % 2 == 0 ? 1 : -1;
         for (int y = 0; y < 16; ++y)
@@ -742,6 +743,15 @@ TEST(MergeChoice, ChoosesFromVarianceTimesCost) {
     black.init(MC::Mode::Moments, 48, 16, 5);
     for (int pass = 1; pass <= MC::kFirst + MC::kPasses; ++pass) black.update(zero, pass, 5, 100);
     EXPECT_EQ(black.blocksMerging(), 0);
+    // The image as a whole: block 0 alone gains (V ratio 1.4 against a cost
+    // ratio of 18.9 / 15 = 1.26) and would merge, but over the image (V 0.25
+    // against 0.283, cost 16.3 against 15) that pays only without vcm's own
+    // code's cost (x 1.2): 4.89 >= 4.25, so no block merges (4.08 < 4.25 would).
+    dVc[0] = 0.5 * std::sqrt(1.4), dVc[2] = 0.5, dSplatVc[2] = 0;
+    MC marginal;
+    marginal.init(MC::Mode::Moments, 48, 16, 5);
+    run(marginal, 100);
+    EXPECT_EQ(marginal.blocksMerging(), 0) << marginal.map();
 }
 
 TEST(MergeChoice, CheckerAndAlwaysAndBadInput) {

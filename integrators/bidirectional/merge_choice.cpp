@@ -17,6 +17,11 @@ namespace tb {
 const double MergeChoice::kQueryCost = 1.0;
 const double MergeChoice::kPhotonCost = 1.4;
 const double MergeChoice::kBuildCost = 0.25;
+// vcm's own code against bdpt's at equal spp without merges (mode=vc, 96 x 72,
+// 96 spp, wall time: 1.20x bdpt's on scene5, 1.24x on scene1; 1.05x on
+// cloud.geom, where tracking dominates; its light pass, the per-pixel copy of
+// its light subpath and the recursion's sums): 0.2 of a pass.
+const double MergeChoice::kOwnCodeCost = 0.2;
 
 MergeChoice::Mode MergeChoice::parse(const std::string& s) {
     if (s == "always") return Mode::Always;
@@ -114,6 +119,21 @@ void MergeChoice::update(const std::vector<double>& stats, int64_t passesDone, d
         }
         if (!changed) break;
     }
+    // The image as a whole: merging anywhere puts every pixel on vcm's own
+    // code (its light pass; kOwnCodeCost), where no merging leaves them all to
+    // bdpt's. Keep the blocks' choice only if it beats no merging in relMSE
+    // over the image times its cost (pixel-weighted means of the blocks').
+    double vChoice = 0, cChoice = 0, vNone = 0, cNone = 0, all = 0, mergingPixels = 0;
+    for (size_t b = 0; b < nb; ++b) mergingPixels += merge_[b] ? pixels[b] : 0.0;
+    for (size_t b = 0; b < nb; ++b) {
+        vChoice += pixels[b] * (merge_[b] ? vVcm[b] : vVc[b]);
+        cChoice += pixels[b] * (merge_[b] ? cVcm[b] + build / mergingPixels : cVc[b]);
+        vNone += pixels[b] * vVc[b];
+        cNone += pixels[b] * cVc[b];
+        all += pixels[b];
+    }
+    if (mergingPixels > 0 && (vChoice / all) * (cChoice / all) * (1 + kOwnCodeCost) >= (vNone / all) * (cNone / all))
+        std::fill(merge_.begin(), merge_.end(), uint8_t(0));
     merging_ = int(std::count(merge_.begin(), merge_.end(), uint8_t(1)));
 }
 

@@ -34,7 +34,16 @@
 //   C_vc  = c_ray (camera and shadow rays of the sample + light-path rays per path)
 //   C_vcm = C_vc + c_query queries + c_photon photons visited + c_build stored / merging pixels
 // (the map build amortised over the pixels that merge, so the choice is a
-// fixed point found in a few sweeps). A block merges iff V_vcm C_vcm < V_vc C_vc.
+// fixed point found in a few sweeps). A block merges iff V_vcm C_vcm < V_vc C_vc,
+// and the blocks' choice is kept only if the whole image gains by it:
+//   mean_p V (choice) x mean_p C (choice) x (1 + kOwnCodeCost) < mean_p V_vc x mean_p C_vc,
+// since merging in any block puts every pixel on vcm's own code (its light
+// pass for all pixels), where without merges bdpt's renders them (vcm.h).
+// The merges are measured at the radius of pass kHorizon, not at the
+// measured passes' own: a merge's
+// variance grows as 1 / r_i^2, and the choice must hold for the run's late
+// passes (measured at their own radius, scene2's mirror floor chose 12-14
+// blocks of 30 and lost 0.5x to bdpt).
 // The per-operation costs are in units of one ray (merge_choice.cpp: how
 // they were measured).
 //
@@ -75,6 +84,10 @@ public:
     static constexpr int kBlock = 16;   // pixels per block side (variance_mis.h's)
     static constexpr int kFirst = 8;    // first pass that measures (vmis's scales are frozen by then)
     static constexpr int kPasses = 8;   // passes that measure (2048 samples per block)
+    // The measured merges use the radius of pass kHorizon (a 4 s atlas run at
+    // 96 x 72 renders 190-480 passes), whatever the run's spp: the choice is the
+    // same for any budget (and for a short run on the safe side).
+    static constexpr int kHorizon = 256;
     // Per pixel: sums of F_vcm, F_vc, the vcm splats, the vc splats; then
     // rays, range queries and photons visited.
     enum Slot { kCamVcm = 0, kCamVc = 1, kSplatVcm = 2, kSplatVc = 3, kRays = 4, kQueries = 5, kPhotons = 6, kPerPixel = 7 };
@@ -110,6 +123,8 @@ public:
 
     // Cost of one operation in units of one ray (merge_choice.cpp).
     static const double kQueryCost, kPhotonCost, kBuildCost;
+    // What merging anywhere adds to every pixel's cost, as a fraction (merge_choice.cpp).
+    static const double kOwnCodeCost;
 
 private:
     int block(float x, float y) const;

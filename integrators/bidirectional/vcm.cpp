@@ -197,10 +197,14 @@ public:
         if (footprint_ && mis_.connect && (tracedPasses_ == 1 || !emission_.builtFor(ctx.camera))) emission_.build(ctx.scene, ctx.camera);
         const int maxVertices = ctx.maxBounces + 2;
         if (mode_ != VcmMode::Vc) {
-            radius_ = radiusOfPass(pass);
+            // The measured passes' merges reach only the choice's statistics, and
+            // they merge at the radius of a late pass (MergeChoice::kHorizon), the one
+            // the choice must live with: a merge's variance grows as 1 / r_i^2.
+            const int at = choice_.collecting() ? MergeChoice::kHorizon - 1 : pass;
+            radius_ = radiusOfPass(at);
             mis_.eta = float(double(paths_) * kPi * double(radius_) * radius_);
             if (media_) {
-                radiusVolume_ = volumeRadiusOfPass(pass);
+                radiusVolume_ = volumeRadiusOfPass(at);
                 mis_.etaVolume = float(double(paths_) * (4.0 / 3.0) * kPi * std::pow(double(radiusVolume_), 3));
             }
         }
@@ -651,7 +655,7 @@ std::vector<ParamSpec> vcmParams() {
                                 lightPathsParam(),
                                 {"emission", "footprint", "directly seen emission (two-vertex paths): footprint or veach, as in bdpt"},
                                 {"vmis", "true", "variance-aware MIS as in bdpt: connections' densities scaled by m2 / (m2 - mu^2), measured (explicit O(n) weights)"},
-                                {"merge_choice", "moments", "where to merge: moments (per 16x16 block, iff relative variance x counted cost beats vc's, measured in passes 8-15), always, or checker (a fixed checkerboard of blocks: a test of the per-pixel MIS)"}};
+                                {"merge_choice", "moments", "where to merge: moments (per 16x16 block, iff relative variance x counted cost beats vc's, measured in passes 8-15; passes without merges rendered by bdpt), always, or checker (a fixed checkerboard of blocks: a test of the per-pixel MIS)"}};
     for (auto& s : mergingParams()) p.push_back(s);
     return p;
 }
