@@ -47,10 +47,11 @@
 // Where vcm merges (merge_choice; merge_choice.h): by default (moments) per
 // 16 x 16 block, from moments measured in passes 8-15 (every block's merges
 // computed beside vc's estimate, which is what those passes add to the
-// image): a block merges iff its relative variance times a counted cost
-// beats the connections' alone (results/parts_defaults: on the diffuse
-// rooms and in the clouds no block merges, on scene5 those around the
-// sphere do); always merges everywhere, checker in a fixed pattern (for
+// image, their merges at a late pass's radius): a block merges iff its
+// relative variance times a counted cost beats the connections' alone, and
+// the blocks merge only if the whole image gains, vcm's own code's cost
+// counted (results/atlas: on the rooms and in the clouds no block merges,
+// on scene5 0-3 of 30 around the sphere do); always merges everywhere, checker in a fixed pattern (for
 // tests). A pass where no pixel merges (passes 0-7, and every later one when
 // no block does) is bdpt's estimator with vcm's parts (eta = 0 in every
 // weight), and bdpt's code renders it (bdpt.h: a light subpath per sample,
