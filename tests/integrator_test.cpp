@@ -128,8 +128,11 @@ const std::vector<std::string> kPhotonVariants = {"ppm:estimate=nee",   "ppm:est
 // vmis=true, emission=footprint, light_sampler=spatial, light_paths=image, merge_choice=moments;
 // bpm has no light_sampler): the light choices one at a time and both by power (s = 1 reusing the
 // light subpath's vertex 0). vcm's merge_choice=moments decides after pass 16: the furnaces' 32
-// and 64 spp see both phases; checker with merge=all needs the light side's eta = 0 sums.
-const std::vector<std::string> kMergingVariants = {"vcm:mode=vc",      "vcm:mis=power", "vcm:index=flann", "vcm:merge=all",
+// and 64 spp see both phases; checker with merge=all needs the light side's eta = 0 sums. The
+// merging keys (mis=power's merge weights, index, merge=all) with merge_choice=always: under
+// moments no pass of a furnace merges into the image.
+const std::vector<std::string> kMergingVariants = {"vcm:mode=vc",      "vcm:mis=power,merge_choice=always", "vcm:index=flann,merge_choice=always",
+                                                   "vcm:merge=all,merge_choice=always",
                                                    "vcm:vmis=false",   "vcm:emission=veach", "bpm:index=flann", "bpm:merge=all",
                                                    "vcm:light_sampler=power", "vcm:light_paths=power",
                                                    "vcm:light_sampler=power,light_paths=power", "bpm:light_paths=power",
@@ -452,7 +455,7 @@ void expectChainsAgreeWithBdpt(const tb::Scene& scene, const std::string& sceneN
 INSTANTIATE_TEST_SUITE_P(Vcm, AgreesWithBdpt,
                          testing::Values(AgreementCase{"scene3.geom", {"vcm:mode=vc", "vcm", "bpm", "vcm:merge_choice=checker", "pssmlt", "mmlt"}},
                                          AgreementCase{"scene4.geom", {"pssmlt", "mmlt"}},
-                                         AgreementCase{"scene5.geom", {"vcm:mode=vc", "vcm", "bpm", "vcm:merge=all",
+                                         AgreementCase{"scene5.geom", {"vcm:mode=vc", "vcm", "bpm", "vcm:merge=all,merge_choice=always",
                                                                        "vcm:merge_choice=checker", "vcm:merge=all,merge_choice=checker",
                                                                        "vcm:merge_choice=always", "pssmlt", "mmlt"}}),
                          agreementName);
@@ -591,9 +594,9 @@ TEST(Vcm, FlannAndGridGiveTheSameBits) {
     RenderSpec rs;
     rs.integrator = "vcm";
     rs.spp = 4;
-    rs.params = {"index=grid"};
+    rs.params = {"index=grid", "merge_choice=always"};  // merging in every pass
     const BlockImage a = tbtest::renderBlocks(*scene, rs);
-    rs.params = {"index=flann"};
+    rs.params = {"index=flann", "merge_choice=always"};
     const BlockImage b = tbtest::renderBlocks(*scene, rs);
     EXPECT_EQ(a.mean, b.mean);
     EXPECT_GT(a.imageMean, 0.0);

@@ -575,8 +575,9 @@ TEST(Convergence, VcmThroughSphereErrorSlopeMatchesTheory) {
     for (char& m : mask) m = !m, n += m;
     ASSERT_GT(n, 20) << "too few pixels see the sphere";
     for (const char* integrator : {"vcm", "bpm"}) {
-        // vcm with vmis=false: the variance-aware scales are learnt over the first 8 passes, so its passes are not i.i.d.
-        const std::vector<std::string> params = std::string(integrator) == "vcm" ? std::vector<std::string>{"vmis=false"}
+        // vcm with vmis=false: the variance-aware scales are learnt over the first 8 passes, so its passes are not
+        // i.i.d.; and merge_choice=always, so that every pass merges (under moments none would here).
+        const std::vector<std::string> params = std::string(integrator) == "vcm" ? std::vector<std::string>{"vmis=false", "merge_choice=always"}
                                                                                  : std::vector<std::string>{};
         const double slope =
             fittedSlope(*scene, integrator, params, ref, mask, std::string("scene5 through the sphere ") + integrator, {5, 6, 7});
