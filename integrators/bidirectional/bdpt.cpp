@@ -184,6 +184,7 @@ public:
     }
 
     const EmissionDistribution& lightPaths() const override { return *emission_; }
+    const LightSampler& lightSampler() const override { return *lights_; }
 
 private:
     // Strategy (s, t) of the current subpaths: its unweighted value, its MIS

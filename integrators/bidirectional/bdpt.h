@@ -43,12 +43,15 @@ struct StrategySample {
     float value = 0, x = 0, y = 0;
 };
 class EmissionDistribution;
+class LightSampler;
 class BdptStrategies : public Integrator {
 public:
     virtual StrategySample strategy(const RenderContext& ctx, Sampler& sampler, float cx, float cy, int s, int t) const = 0;
     // The light subpaths' luminaire choice (by power, or with light_paths=image
-    // the estimate made in pass 0): vcm's passes share the one its bdpt made.
+    // the estimate made in pass 0) and the light sampler of s = 1 (built in
+    // prepare, its spatial cells on first use): vcm's passes share its bdpt's.
     virtual const EmissionDistribution& lightPaths() const = 0;
+    virtual const LightSampler& lightSampler() const = 0;
 };
 std::unique_ptr<BdptStrategies> makeBdptStrategies(const ParamMap& params);
 

@@ -107,7 +107,16 @@ public:
         r1_ = initialRadius(ctx.scene, initialRadius_);
         // bpm has no strategy s = 1, so no light sampler beside the luminaire
         // choice of its light paths (whose estimate uses the tree, as lt's).
-        lights_ = std::make_unique<LightSampler>(ctx.scene, mode_ == VcmMode::Bpm ? LightSamplerKind::Tree : lightKind_);
+        // Where bdpt renders the passes without merges, its light sampler (the
+        // same kind: vcm's light_sampler) serves vcm's own passes too, so that
+        // its spatial cells are built once (78 ms on scene10 at 96 x 72).
+        if (bdpt_) {
+            bdpt_->prepare(ctx);
+            lights_ = &bdpt_->lightSampler();
+        } else {
+            ownLights_ = std::make_unique<LightSampler>(ctx.scene, mode_ == VcmMode::Bpm ? LightSamplerKind::Tree : lightKind_);
+            lights_ = ownLights_.get();
+        }
         ownLightPaths_ = std::make_unique<EmissionDistribution>(ctx.scene);
         lightPaths_ = ownLightPaths_.get();
         // Strategy s = 1 gets its own light point whenever its light choice
@@ -115,11 +124,10 @@ public:
         multipleLights_ = ctx.scene.lightCount() > 1;
         resample_ = mis_.connect && multipleLights_ &&
                     (lights_->kind() != LightSamplerKind::Power || emissionKind_ != EmissionKind::Power);
-        mis_.lights = resample_ ? lights_.get() : nullptr;
+        mis_.lights = resample_ ? lights_ : nullptr;
         mis_.emission = lightPaths_;
         if (vmis_) variance_.init(ctx.camera.width(), ctx.camera.height(), ctx.maxBounces + 2);
         choice_.init(choiceMode_, ctx.camera.width(), ctx.camera.height(), vmis_ ? variance_.slots() : 0);
-        if (bdpt_) bdpt_->prepare(ctx);
         bdptPasses_ = tracedPasses_ = builtPasses_ = 0;
     }
 
@@ -591,7 +599,8 @@ private:
     VcmMode mode_;
     LightSamplerKind lightKind_ = LightSamplerKind::Power;  // vcm's light_sampler (bpm: none)
     EmissionKind emissionKind_;
-    std::unique_ptr<LightSampler> lights_;                 // s = 1's (bpm: the estimate's)
+    std::unique_ptr<LightSampler> ownLights_;
+    const LightSampler* lights_ = nullptr;                 // s = 1's (bpm: the estimate's): own or bdpt_'s
     std::unique_ptr<EmissionDistribution> ownLightPaths_;
     const EmissionDistribution* lightPaths_ = nullptr;     // the light subpaths' luminaire choice (own or bdpt_'s)
     bool multipleLights_ = false, resample_ = false;
