@@ -126,8 +126,8 @@ const std::vector<std::string> kPhotonVariants = {"ppm:estimate=nee",   "ppm:est
                                                   "vpm:light_paths=power"};
 // vcm's and bpm's variants beside their defaults (mode=vcm, mis=balance, index=grid, merge=first,
 // vmis=true, emission=footprint, light_sampler=spatial, light_paths=image, merge_choice=moments;
-// bpm has no light_sampler): the light choices one at a time and both by power (s = 1 reusing the
-// light subpath's vertex 0). vcm's merge_choice=moments decides after pass 16: the furnaces' 32
+// bpm's nee=true, light_sampler=spatial, light_paths=image): the light choices one at a time and
+// both by power (s = 1 reusing the light subpath's vertex 0), and bpm without next-event estimation. vcm's merge_choice=moments decides after pass 16: the furnaces' 32
 // and 64 spp see both phases; checker with merge=all needs the light side's eta = 0 sums. The
 // merging keys (mis=power's merge weights, index, merge=all) with merge_choice=always: under
 // moments no pass of a furnace merges into the image.
@@ -135,7 +135,7 @@ const std::vector<std::string> kMergingVariants = {"vcm:mode=vc",      "vcm:mis=
                                                    "vcm:merge=all,merge_choice=always",
                                                    "vcm:vmis=false",   "vcm:emission=veach", "bpm:index=flann", "bpm:merge=all",
                                                    "vcm:light_sampler=power", "vcm:light_paths=power",
-                                                   "vcm:light_sampler=power,light_paths=power", "bpm:light_paths=power",
+                                                   "vcm:light_sampler=power,light_paths=power", "bpm:light_paths=power", "bpm:light_sampler=power", "bpm:nee=false",
                                                    "vcm:merge_choice=always", "vcm:merge_choice=checker,merge=all"};
 
 class AllIntegrators : public testing::TestWithParam<std::string> {};
@@ -384,7 +384,7 @@ void expectAgreesWithBdptRef(const tb::Scene& scene, const std::string& sceneNam
     rs.mask = &mask;
     setIntegrator(rs, integrator);
     rs.seed = seed;
-    rs.spp = baseName(integrator) == "bpm" ? 1024 : 512;  // bpm: no connections, noisier
+    rs.spp = baseName(integrator) == "bpm" ? 1024 : 512;  // bpm: no connections beside s = 0 and 1, noisier
     const BlockImage b = tbtest::renderBlocks(scene, rs);
     ASSERT_LT(medianRelativeStderr(b), 0.01) << integrator << " too noisy";
     expectAgreement(b, ref, 1.0, sceneName + " " + integrator, "bdpt");
@@ -461,37 +461,15 @@ INSTANTIATE_TEST_SUITE_P(Vcm, AgreesWithBdpt,
                          agreementName);
 // The light parts (light_sampler for s = 1, light_paths=image) where there is
 // a choice: scene8's four lights and scene10's hundred (bdpt with the same
-// defaults). bpm on scene8 is BpmLightPaths below: there its merges' bias
-// (chair legs and table edges within r) is above this test's resolution.
+// defaults). bpm with next-event estimation (its default) agrees on both:
+// without it (nee=false) its merges' bias on scene8 (chair legs and table
+// edges within r) was above this test's resolution, and bpm was compared
+// with itself there (light paths by the image against by power). A light
+// pmf left out of the fresh s = 1 vertex's pL[0] (mutation: its pdfFwd the
+// light sampler's) fails bpm here: worst block z 25 on scene8, 4.7 on scene10.
 INSTANTIATE_TEST_SUITE_P(VcmLights, AgreesWithBdpt,
-                         testing::Values(AgreementCase{"scene8.geom", {"vcm"}}, AgreementCase{"scene10.geom", {"vcm", "bpm"}}),
+                         testing::Values(AgreementCase{"scene8.geom", {"vcm", "bpm"}}, AgreementCase{"scene10.geom", {"vcm", "bpm"}}),
                          agreementName);
-
-// bpm's light subpaths by the image-driven emission against by power, per
-// block as AgreesWithBdpt, on scene8: the same merges with the same radii,
-// so the kernel's bias is common to both (bdpt is not the reference here:
-// at 2048 spp bpm's bias is above the blocks' resolution with either choice,
-// worst block z -4.2 with image and -3.0 with power, same block, same sign).
-// A wrong emission density in a light vertex's beta or in the weights (pL[0])
-// is not common. Seeds 13 and 17.
-TEST(BpmLightPaths, ImageAgreesWithPowerOnScene8) {
-    const auto scene = tbtest::loadScene("scene8.geom");
-    RenderSpec rs;
-    rs.block = 12;
-    rs.spp = 2048;
-    rs.integrator = "bpm";
-    std::vector<char> mask = tbtest::nonDeltaFirstHitMask(*scene, rs.width, rs.height);
-    rs.mask = &mask;
-    rs.params = {"light_paths=power"};
-    rs.seed = 17;
-    const BlockImage ref = tbtest::renderBlocks(*scene, rs);
-    rs.params = {"light_paths=image"};
-    rs.seed = 13;
-    const BlockImage b = tbtest::renderBlocks(*scene, rs);
-    ASSERT_LT(medianRelativeStderr(ref), 0.01) << "reference too noisy";
-    ASSERT_LT(medianRelativeStderr(b), 0.01) << "bpm too noisy";
-    expectAgreement(b, ref, 1.0, "scene8 bpm light_paths=image", "light_paths=power");
-}
 
 // A render through the registry with the integrator's own report.
 struct RunWithStats {
@@ -765,7 +743,7 @@ TEST(Effects, IntegratorsReportWhatTheSceneCallsFor) {
 
 // vcm and bpm name their light choices in the effects and the sidecar as
 // bdpt and lt do, where a scene has a choice (scene8: four lights), and not
-// on one light (scene5); bpm has no light_sampler (no strategy s = 1).
+// on one light (scene5); bpm with nee=false has no light sampler (no strategy s = 1).
 TEST(Effects, VcmAndBpmNameTheirLightChoices) {
     const auto four = tbtest::loadScene("scene8.geom");
     const auto one = tbtest::loadScene("scene5.geom");
@@ -781,9 +759,12 @@ TEST(Effects, VcmAndBpmNameTheirLightChoices) {
     EXPECT_GT(st.numbers["light_paths_estimate_paths"], 0.0);
     auto bpm = tb::makeIntegrator("bpm", {});
     bpm->prepare(tb::RenderContext{*four, cam, 5, {}, 1});
-    EXPECT_NE(bpm->effects().find("light-paths(image)"), std::string::npos) << bpm->effects();
-    EXPECT_EQ(bpm->effects().find("light-sampler"), std::string::npos) << bpm->effects();
-    EXPECT_THROW(tb::makeIntegrator("bpm", tb::ParamMap::fromStrings({"light_sampler=tree"})), tb::ParamError);
+    EXPECT_NE(bpm->effects().find("merging+next-event"), std::string::npos) << bpm->effects();
+    EXPECT_NE(bpm->effects().find("light-sampler(spatial) light-paths(image)"), std::string::npos) << bpm->effects();
+    auto bpmMerges = tb::makeIntegrator("bpm", tb::ParamMap::fromStrings({"nee=false"}));
+    bpmMerges->prepare(tb::RenderContext{*four, cam, 5, {}, 1});
+    EXPECT_NE(bpmMerges->effects().find("light-paths(image)"), std::string::npos) << bpmMerges->effects();
+    EXPECT_EQ(bpmMerges->effects().find("light-sampler"), std::string::npos) << bpmMerges->effects();
     auto old = tb::makeIntegrator("vcm", tb::ParamMap::fromStrings({"light_sampler=power", "light_paths=power"}));
     old->prepare(tb::RenderContext{*four, cam, 5, {}, 1});
     EXPECT_EQ(old->effects().find("light-"), std::string::npos) << old->effects();

@@ -732,11 +732,14 @@ TEST(MediumIntegrators, MmltFurnaceStaysAtHalf) {
 // within the Bonferroni z (family-wise 1e-3) of the two standard errors plus
 // that, the image mean within 4 sigma + 3%. (Their error falling with passes:
 // photon_test's Convergence.VcmAndBpmInTheCloudErrorSlope.) Not bpm on
-// cloud_small: without connections, its paths to the 0.1 m luminaire come
-// from camera paths that hit it and from merges in the cloud's top, and at 64
-// passes its estimate is heavy-tailed (measured 0.190 +- 0.028 against
-// bdpt's 0.258: a spread estimated from passes that rarely see the tail);
-// the slope test covers it there.
+// cloud_small: the two pixels that see its 0.1 m luminaire get their value
+// from the camera ray alone (bpm has no t = 1 splat to weigh it against), a
+// coverage of the pixel and a delta-tracked transmittance through the
+// medium that are 0 or 1 per sample, so at 64 passes they are as noisy as
+// pt's (seed 7: 112.6 and 84.5 against bdpt's 103.2 and 103.1, pt the same
+// to 4 digits) while the block's spread, estimated from passes that rarely
+// see the tail, is not (worst block z 465, with nee=true as with nee=false);
+// the slope test covers bpm there.
 TEST(MediumIntegrators, VcmAndBpmAgreeWithBdptOnClouds) {
     for (const char* name : {"cloud.geom", "cloud_small.geom", "cloud64.geom"}) {
         const auto scene = tbtest::loadScene(name);

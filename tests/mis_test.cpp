@@ -524,18 +524,21 @@ void checkVcmWeights(const tb::Scene& scene, bool specular, int maxBounces, int 
                     }
                 for (float beta : {1.0f, 2.0f})
                     for (float eta : {0.0f, 0.05f, 3.0f, 400.0f})
-                        for (int variant = 0; variant < 3; ++variant) {
-                            // 0 vcm, 1 bpm (no connections), 2 vcm merging at the first non-delta camera vertex only
-                            const bool connect = variant != 1, firstHit = variant == 2;
+                        for (int variant = 0; variant < 4; ++variant) {
+                            // 0 vcm, 1 bpm (nee=false: no connections), 2 vcm merging at the first non-delta
+                            // camera vertex only, 3 bpm with next-event estimation (s = 1, t >= 2, its own x_0)
+                            const bool connect = variant == 0 || variant == 2, firstHit = variant == 2, nee = variant != 1;
                             if (eta == 0 && variant != 0) continue;
                             tb::VcmMis mis;
-                            mis.exponent = beta, mis.eta = eta, mis.connect = connect, mis.firstHitOnly = firstHit;
+                            mis.exponent = beta, mis.eta = eta, mis.connect = connect, mis.nee = nee, mis.firstHitOnly = firstHit;
                             // Medium vertices merge in 3-D balls, with an eta of their own.
                             mis.etaVolume = 0.37f * eta;
                             auto etaOf = [&](int i) { return double(mis.etaAt(ref.medium[i])); };
-                            mis.lights = connect ? lights.get() : nullptr;  // bpm has no strategy s = 1
+                            mis.lights = nee ? lights.get() : nullptr;  // bpm with nee=false has no strategy s = 1
                             mis.emission = emission.get();
-                            auto vcValid = [&](int i) { return tb::strategyValid(ref, i) && (connect || i == 0); };
+                            auto vcValid = [&](int i) {
+                                return tb::strategyValid(ref, i) && (connect || i == 0 || (nee && i == 1 && n >= 3));
+                            };
                             auto vmValid = [&](int i) {
                                 if (!(eta > 0 && i >= 1 && i <= n - 2 && !ref.delta[i])) return false;
                                 for (int j = i + 1; firstHit && j <= n - 2; ++j)
@@ -551,7 +554,7 @@ void checkVcmWeights(const tb::Scene& scene, bool specular, int maxBounces, int 
                             float DL[tb::kMaxPathVertices], DC[tb::kMaxPathVertices];
                             const std::string what = "(s,t)=(" + std::to_string(s) + "," + std::to_string(t) + ") beta " +
                                                      std::to_string(beta) + " eta " + std::to_string(eta) +
-                                                     (connect ? "" : " bpm") + (firstHit ? " first-hit" : "") +
+                                                     (connect ? "" : nee ? " bpm+nee" : " bpm") + (firstHit ? " first-hit" : "") +
                                                      " path " + std::to_string(k);
                             for (int i = 0; i < n; ++i) {
                                 if (vcValid(i) && pc[i] > 0) {

@@ -554,14 +554,14 @@ TEST(Convergence, VpmErrorSlopeMatchesTheory) {
 // own its RMSE falls as N^-alpha/2 = N^-0.375 (variance) or N^(alpha-1) =
 // N^-0.25 (bias), whichever dominates (Georgiev et al. 2012, sec. 5; Knaus and
 // Zwicker 2011). Combined with connections (vcm) or with the camera reaching
-// the luminaire (bpm) under MIS, a pass's variance V_i is not stationary: eta
+// the luminaire and next-event estimation (bpm) under MIS, a pass's variance V_i is not stationary: eta
 // shrinks with r_i^2, weight moves from merges to the other strategies, and V_i
 // may fall as i^-g (0 <= g <= 1), which makes the average's RMSE fall as fast as
 // N^-(1+g)/2 before the merges' N^-0.375 takes over. So the fitted slope lies
 // between -1 and -0.25; with 0.1 either side for the noise of a five-point fit,
 // in [-1.1, -0.15]: the upper bound is what says the error keeps falling
-// (consistency). Measured: vcm -0.66, bpm -0.54 (16..256 passes), vcm -0.61,
-// bpm -0.51 (64..1024). The MSE at 16, 32, ..., 256 passes is averaged over
+// (consistency). Measured: vcm -0.66, bpm -0.66 (16..256 passes; -0.54
+// with nee=false), vcm -0.61, bpm -0.51 with nee=false (64..1024). The MSE at 16, 32, ..., 256 passes is averaged over
 // seeds 5, 6 and 7 (one run's is dominated by a few S D S outliers); vcm with
 // vmis=false (its scales are learnt in the first passes). Reference: pt at
 // 16384 spp (seed 1000), unbiased for these paths (its BSDF samples reach the
@@ -591,7 +591,7 @@ TEST(Convergence, VcmThroughSphereErrorSlopeMatchesTheory) {
 // as 1 / r_v^3 and its bias falls as r_v^2 ~ i^(2 (alpha - 1) / 3): on its own
 // its RMSE falls as N^-alpha/2 = N^-0.375 (variance) or N^-1/6 (bias), and
 // under MIS with the connections (vcm) or the camera reaching the luminaire
-// (bpm) as fast as N^-1 (the argument above); so the slope lies in
+// and next-event estimation (bpm) as fast as N^-1 (the argument above); so the slope lies in
 // [-1.1, -0.1] with the five-point fit's noise, the upper bound saying the
 // error keeps falling (consistency). cloud_small, merges everywhere
 // (merge=all; vcm with merge_choice=always and vmis=false, so its passes are

@@ -116,14 +116,18 @@ const std::vector<Golden> kGolden = {
     // (AVX2 column by TESTBED_EMBREE_CONFIG=isa=avx2 on an AVX-512 machine, which reproduces the AVX2 column of every other row.)
     // (merge_choice=always since vcm's default merges nowhere in its first 8 passes: at 2 spp these are its old default's images.)
     {"scene5.geom", "vcm", {"merge_choice=always"}, 0x900756ad937c450cull, 0x329aa694f3a5a124ull, 0xa633fa0c3fc379d0ull},
-    {"scene5.geom", "bpm", {}, 0xd6d84b0fbb8d96d8ull, 0x3d42a2e94c1597eaull, 0x2fa87d85e37ddf75ull},
+    // (bpm with nee=false: its default then, merges and s = 0 alone.)
+    {"scene5.geom", "bpm", {"nee=false"}, 0xd6d84b0fbb8d96d8ull, 0x3d42a2e94c1597eaull, 0x2fa87d85e37ddf75ull},
     // vcm and bpm with their luminaires by power on four lights: rendered by the code before their
     // light_sampler and light_paths (commit 8f45abd, whose defaults these were), and their new
     // defaults (spatial light sampler for s = 1, image-driven light paths), recorded when they were added.
     {"scene8.geom", "vcm", {"light_sampler=power", "light_paths=power", "merge_choice=always"}, 0x9b3fb11732dd36c5ull, 0, 0x18efb8f754c3c0b0ull},
-    {"scene8.geom", "bpm", {"light_paths=power"}, 0x4e294839967588d8ull, 0, 0x4573a17b8717f5d4ull},
+    {"scene8.geom", "bpm", {"light_paths=power", "nee=false"}, 0x4e294839967588d8ull, 0, 0x4573a17b8717f5d4ull},
     {"scene8.geom", "vcm", {"merge_choice=always"}, 0xae3b544d42ee4678ull, 0, 0xa8cb2bbb3db70604ull},
-    {"scene8.geom", "bpm", {}, 0x230a468b6b21e65bull, 0, 0x32248fbb86c4c2f6ull},
+    {"scene8.geom", "bpm", {"nee=false"}, 0x230a468b6b21e65bull, 0, 0x32248fbb86c4c2f6ull},
+    // bpm's default with next-event estimation (s = 1 by the spatial light sampler), recorded when it was added.
+    {"scene5.geom", "bpm", {}, 0x1d1c79f2c0fb334aull, 0, 0xd914dc12343ba36cull},
+    {"scene8.geom", "bpm", {}, 0x5ff121da0ce4a9cbull, 0, 0xbdbf83fc1ffcdca9ull},
     // The Markov chains (the sampler reaches only their camera rays of directly seen emission), recorded when they were added.
     {"scene5.geom", "pssmlt", {}, 0x0e7e2cab7e98b8eaull, 0, 0x34150a013b28c701ull},
     {"scene5.geom", "mmlt", {}, 0xb8989af16dc80349ull, 0, 0x57e5f2b37ac0bac7ull},
@@ -131,7 +135,7 @@ const std::vector<Golden> kGolden = {
     {"cloud_small.geom", "bdpt", {}, 0xcc682de1c1c2a742ull, 0, 0x586d6c73c61bb31cull},
     {"cloud_small.geom", "lt", {}, 0x1b4f9224dc2897a3ull, 0, 0x0c50e03b3bd011a2ull},
     {"cloud_small.geom", "vcm", {"merge=all", "merge_choice=always"}, 0xe18a6eb441bf5672ull, 0, 0xbcdd85351aced671ull},
-    {"cloud_small.geom", "bpm", {"merge=all"}, 0xb32184f9bfbaef1full, 0, 0xa5dc4d5a15272637ull},
+    {"cloud_small.geom", "bpm", {"merge=all", "nee=false"}, 0xb32184f9bfbaef1full, 0, 0xa5dc4d5a15272637ull},
 };
 
 // Sets an environment variable for its lifetime (restores the old value).

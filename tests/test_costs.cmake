@@ -18,7 +18,6 @@ set_tests_properties(
 set_tests_properties(
   Convergence.VpmErrorSlopeMatchesTheory
   Convergence.VcmThroughSphereErrorSlopeMatchesTheory
-  BpmLightPaths.ImageAgreesWithPowerOnScene8
   MediumIntegrators.VpmAgreesWithPtOnCloud
   Agreement.LongPpmAgreesWithBdpt
   PROPERTIES COST 700)

@@ -52,8 +52,8 @@ public:
             if (m == "vc") mode_ = VcmMode::Vc;
             else if (m != "vcm") throw ParamError("vcm: mode '" + m + "' (valid: vcm, vc)");
         }
+        lightKind_ = lightSamplerFrom(p);
         if (mode != VcmMode::Bpm) {
-            lightKind_ = lightSamplerFrom(p);
             vmis_ = p.getBool("vmis");
             const std::string e = p.getString("emission");
             if (e != "footprint" && e != "veach") throw ParamError("vcm: emission '" + e + "' (valid: footprint, veach)");
@@ -63,6 +63,7 @@ public:
         if (mis == "power") mis_.exponent = 2;
         else if (mis != "balance") throw ParamError(owner + ": mis '" + mis + "' (valid: balance, power)");
         mis_.connect = mode_ != VcmMode::Bpm;
+        mis_.nee = mode_ != VcmMode::Bpm || p.getBool("nee");
         if (mode_ != VcmMode::Vc) {
             alpha_ = p.getFloat("alpha");
             if (!(alpha_ > 0 && alpha_ < 1)) throw ParamError(owner + ": alpha must be in (0, 1)");
@@ -105,16 +106,16 @@ public:
         media_ = !ctx.scene.media().empty();
         paths_ = int64_t(ctx.camera.width()) * ctx.camera.height();
         r1_ = initialRadius(ctx.scene, initialRadius_);
-        // bpm has no strategy s = 1, so no light sampler beside the luminaire
-        // choice of its light paths (whose estimate uses the tree, as lt's).
-        // Where bdpt renders the passes without merges, its light sampler (the
+        // bpm with nee=false has no strategy s = 1, so no light sampler beside
+        // the luminaire choice of its light paths (whose estimate uses the
+        // tree, as lt's). Where bdpt renders the passes without merges, its light sampler (the
         // same kind: vcm's light_sampler) serves vcm's own passes too, so that
         // its spatial cells are built once (78 ms on scene10 at 96 x 72).
         if (bdpt_) {
             bdpt_->prepare(ctx);
             lights_ = &bdpt_->lightSampler();
         } else {
-            ownLights_ = std::make_unique<LightSampler>(ctx.scene, mode_ == VcmMode::Bpm ? LightSamplerKind::Tree : lightKind_);
+            ownLights_ = std::make_unique<LightSampler>(ctx.scene, mis_.connects() ? lightKind_ : LightSamplerKind::Tree);
             lights_ = ownLights_.get();
         }
         ownLightPaths_ = std::make_unique<EmissionDistribution>(ctx.scene);
@@ -122,7 +123,7 @@ public:
         // Strategy s = 1 gets its own light point whenever its light choice
         // differs from the light subpath's (one-light scenes: never), as in bdpt.
         multipleLights_ = ctx.scene.lightCount() > 1;
-        resample_ = mis_.connect && multipleLights_ &&
+        resample_ = mis_.connects() && multipleLights_ &&
                     (lights_->kind() != LightSamplerKind::Power || emissionKind_ != EmissionKind::Power);
         mis_.lights = resample_ ? lights_ : nullptr;
         mis_.emission = lightPaths_;
@@ -151,7 +152,10 @@ public:
     }
 
     std::string effects() const override {
-        std::string e = mode_ == VcmMode::Vcm ? "connections+merging" : mode_ == VcmMode::Vc ? "connections" : "merging";
+        std::string e = mode_ == VcmMode::Vcm ? "connections+merging"
+                        : mode_ == VcmMode::Vc ? "connections"
+                        : mis_.nee             ? "merging+next-event"
+                                               : "merging";
         e += std::string(" mis(") + (mis_.exponent == 2 ? "power" : "balance") + ")";
         if (mode_ != VcmMode::Vc) {
             char buf[96];
@@ -168,7 +172,7 @@ public:
         if (bdpt_) e += " unmerged-passes-by-bdpt";
         // As bdpt (vcm: where s = 1 has its own light point) and lt (bpm: wherever there is a choice).
         if (resample_) e += lights_->effect();
-        if (resample_ || (!mis_.connect && multipleLights_)) e += std::string(" light-paths(") + emissionName(emissionKind_) + ")";
+        if (resample_ || (!mis_.connects() && multipleLights_)) e += std::string(" light-paths(") + emissionName(emissionKind_) + ")";
         return e;
     }
 
@@ -352,8 +356,9 @@ public:
                     else addStrategy(sink, layerOf(0, t), w * value, value);
                 }
             }
-            if (mis_.connect && !pv.delta)
-                for (int s = 1; s <= light.size && s + t <= maxVertices; ++s) {
+            // bpm: with nee only s = 1, t >= 2 (next-event estimation), else no connection.
+            if ((mis_.connect || (mis_.nee && t >= 2)) && !pv.delta)
+                for (int s = 1; s <= (mis_.connect ? light.size : std::min(light.size, 1)) && s + t <= maxVertices; ++s) {
                     if (t == 1) {
                         // Where the footprint model gives the (1, 1) splat weight 0 it is not traced.
                         if (s == 1 && footprint_ && !strategies_ && emission_.cameraOnlyAt(ctx.camera, light.v[0].p)) continue;
@@ -515,7 +520,7 @@ public:
 
     void reportStats(IntegratorStats& st) const override {
         if (footprint_ && mis_.connect) emission_.report(st);
-        if (lights_ && mis_.connect) reportLightSampler(*lights_, st);
+        if (lights_ && mis_.connects()) reportLightSampler(*lights_, st);
         if (lightPaths_) reportLightPaths(*lightPaths_, st);
         if (vmis_) {
             st.numbers["vmis_passes_measured"] = double(variance_.passesUsed());
@@ -572,7 +577,7 @@ private:
         };
         for (int n = 2; n <= strategiesMax_; ++n) {
             for (int s = 0; s < n; ++s)
-                if (mis_.connect || s == 0) {
+                if (mis_.connect || s == 0 || (mis_.nee && s == 1 && n >= 3)) {
                     std::string id = "s";  // appended piecewise (GCC 12's false -Wrestrict, bug 105329)
                     id += std::to_string(s);
                     id += "_t";
@@ -597,10 +602,10 @@ private:
     }
 
     VcmMode mode_;
-    LightSamplerKind lightKind_ = LightSamplerKind::Power;  // vcm's light_sampler (bpm: none)
+    LightSamplerKind lightKind_ = LightSamplerKind::Power;  // light_sampler (bpm with nee=false: not used)
     EmissionKind emissionKind_;
     std::unique_ptr<LightSampler> ownLights_;
-    const LightSampler* lights_ = nullptr;                 // s = 1's (bpm: the estimate's): own or bdpt_'s
+    const LightSampler* lights_ = nullptr;                 // s = 1's (bpm with nee=false: the estimate's): own or bdpt_'s
     std::unique_ptr<EmissionDistribution> ownLightPaths_;
     const EmissionDistribution* lightPaths_ = nullptr;     // the light subpaths' luminaire choice (own or bdpt_'s)
     bool multipleLights_ = false, resample_ = false;
@@ -671,7 +676,10 @@ std::vector<ParamSpec> vcmParams() {
 std::unique_ptr<Integrator> makeVcm(const ParamMap& params) { return std::make_unique<Vcm>(params, VcmMode::Vcm); }
 
 std::vector<ParamSpec> bpmParams() {
-    std::vector<ParamSpec> p = {{"mis", "balance", "MIS heuristic: balance or power (beta = 2)"}, lightPathsParam()};
+    std::vector<ParamSpec> p = {{"mis", "balance", "MIS heuristic: balance or power (beta = 2)"},
+                                {"nee", "true", "next-event estimation: strategy s = 1 at every camera vertex (t >= 2), a luminaire point by the light sampler, weighed against the merges and s = 0 (false: merges and s = 0 alone)"},
+                                lightSamplerParam(),
+                                lightPathsParam()};
     for (auto& s : mergingParams()) p.push_back(s);
     return p;
 }

@@ -39,11 +39,15 @@
 // block that does not merge), with directly seen emission weighted as vcm weighs it
 // (emission=footprint by default, as bdpt) and variance-aware MIS
 // (vmis=true by default), and the merging keys (alpha, initial_radius,
-// index, merge) are not read; and `bpm`: merging and the camera reaching a
-// luminaire (s = 0), no other connections, no footprint or variance-aware
-// weights (its own keys are mis, light_paths and the merging ones; no
-// light_sampler: without s = 1 no strategy samples a luminaire point from a
-// surface, and its light_paths=image estimate uses the light tree, as lt's).
+// index, merge) are not read; and `bpm`: merging, the camera reaching a
+// luminaire (s = 0) and, with nee=true (default), next-event estimation:
+// strategy s = 1 at every camera vertex t >= 2, a luminaire point chosen by
+// light_sampler (spatial) as vcm's and bdpt's, so that bpm's direct light is
+// sampled as every other method's is (ppm's included); no other connections,
+// no footprint or variance-aware weights (its own keys are mis, nee,
+// light_sampler, light_paths and the merging ones; with nee=false no
+// strategy samples a luminaire point from a surface, and its
+// light_paths=image estimate uses the light tree, as lt's).
 // Where vcm merges (merge_choice; merge_choice.h): by default (moments) per
 // 16 x 16 block, from moments measured in passes 8-15 (every block's merges
 // computed beside vc's estimate, which is what those passes add to the

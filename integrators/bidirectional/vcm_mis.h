@@ -58,7 +58,11 @@
 // recursion divided by eta, which the merge weight above applies once
 // ((vc_k + pC[k-1] D_{k-1}) / (pL[k] eta) is eq. 38's sum of its dVCM and dVM
 // terms); the flags vc_k and vm_k do what the report's zero weight factors
-// do for bpm (no connections) and vc (no merges).
+// do for bpm (no connections) and vc (no merges). bpm with next-event
+// estimation (nee) keeps of the connections s = 1 with t >= 2 alone: on the
+// light side vc_1 (the only light-side flag a sum ever reads with s' = 1 has
+// t' >= 2), in a merge at light vertex 1 its vc_k, and for VC_0 its s' = 1
+// term vc'_{t-1}; every other camera-side flag is a strategy s' >= 2.
 //
 // A light sampler for s = 1 (bdpt's: VcmMis::lights). Strategy VC_1 of a path
 // of n >= 3 vertices then takes a fresh x_0, chosen by the light sampler at
@@ -98,7 +102,10 @@ struct VcmMis {
     // (the volume the light vertex must fall in), with its own radius r_v.
     float etaVolume = 0;
     float etaAt(bool inMedium) const { return inMedium ? etaVolume : eta; }
-    bool connect = true;   // the connection strategies beside s = 0 (bpm: false)
+    bool connect = true;   // the connection strategies beside s = 0 and s = 1 (t >= 2) (bpm: false)
+    // Strategy s = 1 with t >= 2, next-event estimation (bpm: its nee key; with connect, always).
+    bool nee = true;
+    bool connects() const { return connect || nee; }
     // Strategy s = 1 (paths of n >= 3 vertices) chooses its luminaire point by
     // this light sampler at x_1 (null: s = 1 uses the light subpath's x_0).
     const LightSampler* lights = nullptr;
