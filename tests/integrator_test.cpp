@@ -13,6 +13,8 @@
 #include <algorithm>
 #include <cctype>
 #include <cstring>
+#include <fstream>
+#include <sstream>
 
 #include "core/scene/bsdf.h"
 #include "core/scene/camera.h"
@@ -389,19 +391,24 @@ void expectAgreesWithBdptRef(const tb::Scene& scene, const std::string& sceneNam
     ASSERT_LT(medianRelativeStderr(b), 0.01) << integrator << " too noisy";
     expectAgreement(b, ref, 1.0, sceneName + " " + integrator, "bdpt");
 }
+void expectAgreesWithBdptOn(const tb::Scene& scene, const std::string& sceneName, const std::vector<std::string>& integrators,
+                            uint64_t seed);
 void expectAgreesWithBdpt(const std::string& sceneName, const std::vector<std::string>& integrators, uint64_t seed) {
-    const auto scene = tbtest::loadScene(sceneName);
+    expectAgreesWithBdptOn(*tbtest::loadScene(sceneName), sceneName, integrators, seed);
+}
+void expectAgreesWithBdptOn(const tb::Scene& scene, const std::string& sceneName, const std::vector<std::string>& integrators,
+                            uint64_t seed) {
     RenderSpec rs;
     rs.block = 12;
     rs.spp = 1024;
     rs.integrator = "bdpt";
-    std::vector<char> mask = tbtest::nonDeltaFirstHitMask(*scene, rs.width, rs.height);
+    std::vector<char> mask = tbtest::nonDeltaFirstHitMask(scene, rs.width, rs.height);
     rs.mask = &mask;
-    const BlockImage ref = tbtest::renderBlocks(*scene, rs);
+    const BlockImage ref = tbtest::renderBlocks(scene, rs);
     ASSERT_LT(medianRelativeStderr(ref), 0.01) << "reference too noisy";
     for (const std::string& integrator : integrators) {
         SCOPED_TRACE(sceneName + " " + integrator);
-        expectAgreesWithBdptRef(*scene, sceneName, integrator, seed, ref, mask);
+        expectAgreesWithBdptRef(scene, sceneName, integrator, seed, ref, mask);
     }
 }
 // The Markov chains against bdpt (the reference, mask and blocks above) on
@@ -449,7 +456,7 @@ void expectChainsAgreeWithBdpt(const tb::Scene& scene, const std::string& sceneN
 // Merging switched on and off per 16 x 16 block (merge_choice.h) must not
 // bias: a fixed checkerboard (with merge=first, and with merge=all, whose
 // light-side sums differ with eta), and merging everywhere; the choice from
-// moments (vcm's default) below, at a seed where it mixes. The
+// moments (vcm's default) below, where merges pay (MergeChoice tests). The
 // agreement blocks (12 x 12) are finer than the choice's, so a block whose
 // flag is wrongly applied to its t = 1 splats or its merges shows.
 INSTANTIATE_TEST_SUITE_P(Vcm, AgreesWithBdpt,
@@ -491,21 +498,42 @@ RunWithStats renderWithStats(const tb::Scene& scene, const std::vector<std::stri
     return r;
 }
 
-// The moments choice on scene5 at the agreement tests' size (48 x 36, seed 4,
-// independent sampler; the choice after pass 16 does not depend on the spp):
-// some blocks merge and some do not (at seed 13, none: the Vcm cases above
-// then test vc's measured passes between bdpt's), and the image still
-// agrees with bdpt per block.
-TEST(MergeChoice, MixesOnScene5AndAgreesWithBdpt) {
-    const auto scene = tbtest::loadScene("scene5.geom");
-    const RunWithStats r = renderWithStats(*scene, {"merge_choice=moments"}, 48, 36, 17, 0, 4);
+// scene5 with its glass sphere moved toward the camera, filling most of the
+// view (centre 1.3 1 -1.4, radius 1): the floor and the caustic seen through
+// it are S D S paths for the eye, where merges pay (96 x 72, 4 s, seeds 2-5:
+// vcm with merges everywhere 1.74x bdpt's relMSE efficiency, by the pixels'
+// variance over the seeds). On scene5 itself the moments choice merges
+// nowhere (its folds' gains 0.78-0.87 at 96 x 72, merge_choice.h).
+std::string scene5BigSphere() {
+    std::ifstream in(tb::resolveScenePath("scene5.geom"));
+    std::stringstream text;
+    text << in.rdbuf();
+    std::string s = text.str();
+    const std::string sphere = "s 0 1 0 1  t 1.5", moved = "s 1.3 1 -1.4 1  t 1.5";
+    const size_t at = s.find(sphere);
+    if (at == std::string::npos) return "";
+    return s.replace(at, sphere.size(), moved);
+}
+
+// The moments choice where merges pay (scene5BigSphere) at the agreement
+// tests' size (48 x 36, seed 2, independent sampler; the choice after pass 16
+// does not depend on the spp): some blocks merge and some do not, the folds
+// agree (each one's choice gains on the other), and the image still agrees
+// with bdpt per block.
+TEST(MergeChoice, MixesWhereMergesPayAndAgreesWithBdpt) {
+    const std::string text = scene5BigSphere();
+    ASSERT_FALSE(text.empty()) << "scene5.geom's sphere line changed";
+    const auto scene = tbtest::loadScene(text, true);
+    const RunWithStats r = renderWithStats(*scene, {"merge_choice=moments"}, 48, 36, 17, 0, 2);
     EXPECT_EQ(r.stats.numbers.at("merge_choice_passes_measured"), 8.0);
     EXPECT_EQ(r.stats.numbers.at("merge_choice_blocks"), 9.0);
     const double merging = r.stats.numbers.at("merge_choice_blocks_merging");
     EXPECT_GT(merging, 0.0);
     EXPECT_LT(merging, 9.0);
-    std::printf("scene5 48x36 seed 4: %.0f of 9 blocks merge\n", merging);
-    expectAgreesWithBdpt("scene5.geom", {"vcm:merge_choice=moments"}, 4);
+    EXPECT_GT(r.stats.numbers.at("merge_choice_cross_gain_first"), 1.0);
+    EXPECT_GT(r.stats.numbers.at("merge_choice_cross_gain_second"), 1.0);
+    std::printf("scene5, big sphere, 48x36 seed 2: %.0f of 9 blocks merge\n", merging);
+    expectAgreesWithBdptOn(*scene, "scene5 big sphere", {"vcm:merge_choice=moments"}, 2);
 }
 
 // Where no pixel merges (passes 0-7, and every later pass when the choice
@@ -534,12 +562,12 @@ TEST(MergeChoice, UnmergedPassesAreBdptBitForBit) {
 // With the choice made (after pass 16), the same bits for any thread count:
 // the decision comes from film statistics merged in tile order.
 TEST(MergeChoice, BitIdenticalAcrossThreadCounts) {
-    const auto scene = tbtest::loadScene("scene5.geom");
+    const auto scene = tbtest::loadScene(scene5BigSphere(), true);
     std::vector<float> first;
     for (int threads : {1, 2, 3}) {
-        const RunWithStats r = renderWithStats(*scene, {"merge_choice=moments"}, 40, 30, 20, threads, 4);
+        const RunWithStats r = renderWithStats(*scene, {"merge_choice=moments"}, 40, 30, 20, threads, 6);
         EXPECT_EQ(r.stats.numbers.at("merge_choice_passes_measured"), 8.0);
-        EXPECT_EQ(r.stats.numbers.at("merge_choice_blocks_merging"), 1.0);  // at seed 4 one block merges
+        EXPECT_EQ(r.stats.numbers.at("merge_choice_blocks_merging"), 1.0);  // at seed 6 one block of 6 merges
         if (first.empty()) first = r.image;
         else ASSERT_EQ(0, std::memcmp(first.data(), r.image.data(), first.size() * sizeof(float))) << threads << " threads";
     }

@@ -696,13 +696,14 @@ TEST(MergeChoice, ChoosesFromVarianceTimesCost) {
     EXPECT_EQ(mc.slot(17, 1, 2), uint32_t(5 + (48 + 17) * MC::kPerPixel + 2));
     std::vector<double> stats(5 + mc.slots(), 0.0);
     double dVcm[3] = {0.5, 0.5, 0.5}, dVc[3] = {1.118, 0.5, 0.0}, dSplatVc[3] = {0, 0, 1};
+    double dVcmLate[3] = {0.5, 0.5, 0.5};  // vcm's d in the second fold (measured passes 4-7)
     auto addPass = [&](std::vector<double>& st, int j) {  // measured pass j: every pixel's contributions
         const double sign = j % 2 == 0 ? 1 : -1;
         for (int y = 0; y < 16; ++y)
             for (int x = 0; x < 48; ++x) {
                 const int b = x / 16;
                 auto at = [&](int k) -> double& { return st[mc.slot(float(x), float(y), k)]; };
-                at(MC::kCamVcm) += 0.5 + sign * dVcm[b];
+                at(MC::kCamVcm) += 0.5 + sign * (j - MC::kFirst < MC::kPasses / 2 ? dVcm[b] : dVcmLate[b]);
                 at(MC::kCamVc) += 0.5 + sign * dVc[b];
                 at(MC::kSplatVc) += sign * dSplatVc[b];
                 at(MC::kRays) += 10, at(MC::kQueries) += 1, at(MC::kPhotons) += 2;
@@ -755,6 +756,31 @@ TEST(MergeChoice, ChoosesFromVarianceTimesCost) {
     marginal.init(MC::Mode::Moments, 48, 16, 5);
     run(marginal, 100);
     EXPECT_EQ(marginal.blocksMerging(), 0) << marginal.map();
+    // Chosen from the passes it is judged by: block 0's vcm has d = 0.2 in
+    // measured passes 0-3 and 0.9 in 4-7 (vc: d = 1; blocks 1 and 2 d = 0.5
+    // both, so they do not merge). From all 8 passes its V ratio is 0.425 (the
+    // mean of 0.04 and 0.81) against a cost ratio of 1.26: it merges, and over
+    // the image (V 0.308 against 0.5, cost 16.3 x 1.2 against 15) the gain is
+    // 1.24. But the first fold's choice (block 0: V 0.04) judged by the second
+    // fold's moments (0.81) loses, 0.88, and the second fold's chooses
+    // nothing: no block merges. (Mutation: with the folds' check dropped, the
+    // block merges and this fails.)
+    dVc[0] = 1.0, dVc[2] = 0.5, dSplatVc[2] = 0, dVcm[0] = 0.2, dVcmLate[0] = 0.9;
+    MC selected;
+    selected.init(MC::Mode::Moments, 48, 16, 5);
+    run(selected, 100);
+    EXPECT_EQ(selected.blocksMerging(), 0) << selected.map();
+    EXPECT_NEAR(selected.gain(), 1.24, 0.01);
+    EXPECT_NEAR(selected.crossGain(0), 0.88, 0.01);
+    EXPECT_EQ(selected.crossGain(1), 0.0);
+    // Both folds alike (d = 0.2 in each): the choice holds out of sample too.
+    dVcmLate[0] = 0.2;
+    MC consistent;
+    consistent.init(MC::Mode::Moments, 48, 16, 5);
+    run(consistent, 100);
+    EXPECT_EQ(consistent.map(), "100");
+    EXPECT_GT(consistent.crossGain(0), 1.0);
+    EXPECT_GT(consistent.crossGain(1), 1.0);
 }
 
 TEST(MergeChoice, CheckerAndAlwaysAndBadInput) {

@@ -38,7 +38,16 @@
 // and the blocks' choice is kept only if the whole image gains by it:
 //   mean_p V (choice) x mean_p C (choice) x (1 + kOwnCodeCost) < mean_p V_vc x mean_p C_vc,
 // since merging in any block puts every pixel on vcm's own code (its light
-// pass for all pixels), where without merges bdpt's renders them (vcm.h).
+// pass for all pixels), where without merges bdpt's renders them (vcm.h),
+// and only if it gains on passes it was not chosen from: two-fold cross-
+// validation, the measured passes 0-3 and 4-7, each fold's own choice of
+// blocks judged by the other fold's moments, both gains above 1. Judged by
+// the moments it was chosen from, a choice is biased toward a gain (the
+// blocks whose merges' variance came out low are the ones it picks): on
+// scene5 at 96 x 72 it chose 2-3 blocks in 2 of 4 atlas repeats predicting
+// gains of 1.06 and 1.15, where those runs lost 0.83x against bdpt; the
+// folds' gains were 0.78-0.96 on all four seeds (the sidecar's
+// merge_choice_gain and merge_choice_cross_gain_first and _second).
 // The merges are measured at the radius of pass kHorizon, not at the
 // measured passes' own: a merge's
 // variance grows as 1 / r_i^2, and the choice must hold for the run's late
@@ -120,6 +129,11 @@ public:
     // The flags row by row ('1' merges), blocksX() per row.
     std::string map() const;
     int blocksX() const { return blocksX_; }
+    // The choice's predicted gain (efficiency over the image against no
+    // merging; 0: nothing to merge): from every measured pass, and each
+    // fold's choice judged by the other fold (update()).
+    double gain() const { return fullGain_; }
+    double crossGain(int fold) const { return crossGain_[fold]; }
 
     // Cost of one operation in units of one ray (merge_choice.cpp).
     static const double kQueryCost, kPhotonCost, kBuildCost;
@@ -135,8 +149,14 @@ private:
     int64_t passesDone_ = 0;
     int merging_ = 0;
     std::vector<uint8_t> merge_;  // per block
-    // Per pixel: the vcm and vc sums after the last pass, and sum T^2 of each.
-    std::vector<double> lastVcm_, lastVc_, squaresVcm_, squaresVc_;
+    // Per pixel: the vcm and vc sums after the last pass; per fold (measured
+    // passes 0-3 and 4-7) sum T and sum T^2 of each.
+    std::vector<double> lastVcm_, lastVc_;
+    struct Fold {
+        std::vector<double> sumVcm, sumVc, squaresVcm, squaresVc;
+    };
+    Fold fold_[2];
+    double crossGain_[2] = {0, 0}, fullGain_ = 0;
 };
 
 }  // namespace tb

@@ -556,6 +556,10 @@ public:
             st.numbers["merge_choice_passes_measured"] = double(choice_.passesUsed());
             st.numbers["merge_choice_blocks_x"] = choice_.blocksX();
             st.text["merge_choice_map"] = choice_.map();  // row by row, '1': the block merges
+            // The predicted gain of the blocks' choice, and of each fold's on the other fold (all three > 1: it merges).
+            st.numbers["merge_choice_gain"] = choice_.gain();
+            st.numbers["merge_choice_cross_gain_first"] = choice_.crossGain(0);
+            st.numbers["merge_choice_cross_gain_second"] = choice_.crossGain(1);
         }
         st.text["radius_schedule"] = "r_i = r_1 i^((alpha - 1) / 2)";
     }

@@ -54,9 +54,11 @@
 // image, their merges at a late pass's radius): a block merges iff its
 // relative variance times a counted cost beats the connections' alone, and
 // the blocks merge only if the whole image gains, vcm's own code's cost
-// counted (results/atlas: on the rooms and in the clouds no block merges,
-// on scene5 0-3 of 30 around the sphere do); always merges everywhere, checker in a fixed pattern (for
-// tests). A pass where no pixel merges (passes 0-7, and every later one when
+// counted, and so it does on passes the choice was not made from (two
+// folds of the measured passes; results/atlas: on every seed scene and in
+// the clouds no block merges at 96 x 72; with scene5's sphere filling the
+// view some blocks do, tests/integrator_test.cpp); always merges
+// everywhere, checker in a fixed pattern (for tests). A pass where no pixel merges (passes 0-7, and every later one when
 // no block does) is bdpt's estimator with vcm's parts (eta = 0 in every
 // weight), and bdpt's code renders it (bdpt.h: a light subpath per sample,
 // no light pass, no map, its luminaire choice shared), so that where merges
