@@ -468,14 +468,20 @@ INSTANTIATE_TEST_SUITE_P(Vcm, AgreesWithBdpt,
                          agreementName);
 // The light parts (light_sampler for s = 1, light_paths=image) where there is
 // a choice: scene8's four lights and scene10's hundred (bdpt with the same
-// defaults). bpm with next-event estimation (its default) agrees on both:
+// defaults), and on scene8 vcm's own code in every pass (merge_choice=always:
+// under its default, bdpt's code renders all but the 8 measured passes,
+// which dilutes a fault of vcm's own 64x). bpm with next-event estimation
+// (its default) agrees on both:
 // without it (nee=false) its merges' bias on scene8 (chair legs and table
 // edges within r) was above this test's resolution, and bpm was compared
 // with itself there (light paths by the image against by power). A light
 // pmf left out of the fresh s = 1 vertex's pL[0] (mutation: its pdfFwd the
-// light sampler's) fails bpm here: worst block z 25 on scene8, 4.7 on scene10.
+// light sampler's) fails bpm here (worst block z 25 on scene8, 4.7 on
+// scene10) and vcm with merge_choice=always (z 107 on scene8); the default
+// vcm and the furnaces (six luminaires of one size) do not see it.
 INSTANTIATE_TEST_SUITE_P(VcmLights, AgreesWithBdpt,
-                         testing::Values(AgreementCase{"scene8.geom", {"vcm", "bpm"}}, AgreementCase{"scene10.geom", {"vcm", "bpm"}}),
+                         testing::Values(AgreementCase{"scene8.geom", {"vcm", "vcm:merge_choice=always", "bpm"}},
+                                         AgreementCase{"scene10.geom", {"vcm", "bpm"}}),
                          agreementName);
 
 // A render through the registry with the integrator's own report.
