@@ -115,7 +115,7 @@ public:
             bdpt_->prepare(ctx);
             lights_ = &bdpt_->lightSampler();
         } else {
-            ownLights_ = std::make_unique<LightSampler>(ctx.scene, mis_.connects() ? lightKind_ : LightSamplerKind::Tree);
+            ownLights_ = std::make_unique<LightSampler>(ctx.scene, mis_.anyConnection() ? lightKind_ : LightSamplerKind::Tree);
             lights_ = ownLights_.get();
         }
         ownLightPaths_ = std::make_unique<EmissionDistribution>(ctx.scene);
@@ -123,7 +123,7 @@ public:
         // Strategy s = 1 gets its own light point whenever its light choice
         // differs from the light subpath's (one-light scenes: never), as in bdpt.
         multipleLights_ = ctx.scene.lightCount() > 1;
-        resample_ = mis_.connects() && multipleLights_ &&
+        resample_ = mis_.anyConnection() && multipleLights_ &&
                     (lights_->kind() != LightSamplerKind::Power || emissionKind_ != EmissionKind::Power);
         mis_.lights = resample_ ? lights_ : nullptr;
         mis_.emission = lightPaths_;
@@ -172,7 +172,7 @@ public:
         if (bdpt_) e += " unmerged-passes-by-bdpt";
         // As bdpt (vcm: where s = 1 has its own light point) and lt (bpm: wherever there is a choice).
         if (resample_) e += lights_->effect();
-        if (resample_ || (!mis_.connects() && multipleLights_)) e += std::string(" light-paths(") + emissionName(emissionKind_) + ")";
+        if (resample_ || (!mis_.anyConnection() && multipleLights_)) e += std::string(" light-paths(") + emissionName(emissionKind_) + ")";
         return e;
     }
 
@@ -357,8 +357,8 @@ public:
                 }
             }
             // bpm: with nee only s = 1, t >= 2 (next-event estimation), else no connection.
-            if ((mis_.connect || (mis_.nee && t >= 2)) && !pv.delta)
-                for (int s = 1; s <= (mis_.connect ? light.size : std::min(light.size, 1)) && s + t <= maxVertices; ++s) {
+            if (!pv.delta)
+                for (int s = 1; s <= light.size && s + t <= maxVertices && mis_.connects(s, t); ++s) {
                     if (t == 1) {
                         // Where the footprint model gives the (1, 1) splat weight 0 it is not traced.
                         if (s == 1 && footprint_ && !strategies_ && emission_.cameraOnlyAt(ctx.camera, light.v[0].p)) continue;
@@ -520,7 +520,7 @@ public:
 
     void reportStats(IntegratorStats& st) const override {
         if (footprint_ && mis_.connect) emission_.report(st);
-        if (lights_ && mis_.connects()) reportLightSampler(*lights_, st);
+        if (lights_ && mis_.anyConnection()) reportLightSampler(*lights_, st);
         if (lightPaths_) reportLightPaths(*lightPaths_, st);
         if (vmis_) {
             st.numbers["vmis_passes_measured"] = double(variance_.passesUsed());
@@ -581,7 +581,7 @@ private:
         };
         for (int n = 2; n <= strategiesMax_; ++n) {
             for (int s = 0; s < n; ++s)
-                if (mis_.connect || s == 0 || (mis_.nee && s == 1 && n >= 3)) {
+                if (s == 0 || mis_.connects(s, n - s)) {
                     std::string id = "s";  // appended piecewise (GCC 12's false -Wrestrict, bug 105329)
                     id += std::to_string(s);
                     id += "_t";

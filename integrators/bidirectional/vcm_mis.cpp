@@ -10,8 +10,9 @@ namespace {
 // vc_k: the connection between subpath vertices k - 1 and k is a strategy.
 bool connectionStrategy(const Subpath& path, bool lightSide, int k, const VcmMis& mis) {
     if (k == 0) return lightSide;  // the camera path reaching the luminaire (t = 0 never: a pinhole)
-    // Light side k = 1 is strategy s' = 1, and with t' >= 2 wherever a sum reads it.
-    const bool used = mis.connect || (mis.nee && lightSide && k == 1);
+    // Light side: strategy s' = k, with t' >= 2 wherever a sum reads it; camera
+    // side: s' = n - k >= 2 for every k a sum reads (vcm_mis.h), so 2 stands for it.
+    const bool used = lightSide ? mis.connects(k, 2) : mis.connects(2, k);
     return used && !path.v[k - 1].delta && !path.v[k].delta;
 }
 
@@ -84,9 +85,8 @@ float connectionMisWeight(const RenderContext& ctx, const Subpath& light, const 
                                          : ctx.scene.lightPdfA(p.prim);
         const float pLpPrev = s >= 1 ? pdfArea(ctx, p, &light.v[s - 1], *pPrev, false, p.Tprev)
                                      : pdfArea(ctx, p, nullptr, *pPrev, true, p.Tprev);
-        // vc'_{t-1} is strategy s + 1 with t - 1 camera vertices: next-event estimation for s = 0, t >= 3.
-        const bool used = mis.connect || (mis.nee && s == 0 && t >= 3);
-        float vc = used && !camera.v[t - 2].delta && !p.delta ? 1.0f : 0.0f;
+        // vc'_{t-1} is strategy (s + 1, t - 1): next-event estimation for s = 0, t >= 3.
+        float vc = mis.connects(s + 1, t - 1) && !camera.v[t - 2].delta && !p.delta ? 1.0f : 0.0f;
         // s = 0: strategy 1 would choose x_0 by the light sampler at camera vertex t - 2.
         if (s == 0 && t >= 3 && vc > 0 && mis.lights && pLp > 0)
             vc = mis.pw(mis.lights->pdfA(pPrev->p, pPrev->ng, p.prim) / pLp);
@@ -104,10 +104,10 @@ float mergeMisWeight(const PathVertex& lightPrev, const PathVertex& lightVertex,
     const float pCprev = pdfArea(ctx, cameraVertex, &cameraPrev, lightPrev);  // pC[k-1]: camera's incoming direction
     const float pLprev = pdfArea(ctx, lightVertex, &lightPrev, cameraPrev);   // pL[k+1]: light's incoming direction
     // The merge vertex is never delta; at light vertex 1, vc_1 carries strategy 1's c^beta.
-    // vc_k is strategy s' = k: at k = 1 (lightPrev the luminaire) next-event estimation.
-    const bool vcLUsed = mis.connect || (mis.nee && lightPrev.type == PathVertex::Type::Light);
-    const float vcL = vcLUsed && !lightPrev.delta ? strategy1Factor(lightPrev, mis) : 0.0f;
-    const float vcC = mis.connect && !cameraPrev.delta ? 1.0f : 0.0f;
+    // vc_k is strategy s' = k (k = 1 where lightPrev is the luminaire) with t' >= 2.
+    const int sL = lightPrev.type == PathVertex::Type::Light ? 1 : 2;
+    const float vcL = mis.connects(sL, 2) && !lightPrev.delta ? strategy1Factor(lightPrev, mis) : 0.0f;
+    const float vcC = mis.connects(2, 2) && !cameraPrev.delta ? 1.0f : 0.0f;  // strategy s' = k + 1 >= 2
     const float fL = mis.pw(lightVertex.pdfFwd) * etaPw, fC = mis.pw(cameraVertex.pdfFwd) * etaPw;
     const float lightSide = fL > 0 ? (vcL + mis.pw(pCprev) * DLprev) / fL : 0.0f;
     const float cameraSide = fC > 0 ? (vcC + mis.pw(pLprev) * DCprev) / fC : 0.0f;
@@ -128,7 +128,7 @@ float explicitMisWeight(const PathDensities& d, bool merge, int index, const Vcm
     bool deltaAfter = false;  // some vertex of x_{i+1} .. x_{n-2} is not delta
     double den = 0;
     for (int i = n - 1; i >= 0; --i) {
-        if (strategyValid(d, i) && (mis.connect || i == 0 || (mis.nee && i == 1 && n >= 3))) den += pw(c(i) * r[i]);
+        if (strategyValid(d, i) && (i == 0 || mis.connects(i, n - i))) den += pw(c(i) * r[i]);
         const bool vm = mis.merge() && i >= 1 && i <= n - 2 && !d.delta[i] && !(mis.firstHitOnly && deltaAfter);
         if (vm) den += pw(r[i] * d.pL[i] * double(mis.etaAt(d.medium[i])));
         if (i <= n - 2 && i >= 1 && !d.delta[i]) deltaAfter = true;

@@ -62,7 +62,8 @@
 // estimation (nee) keeps of the connections s = 1 with t >= 2 alone: on the
 // light side vc_1 (the only light-side flag a sum ever reads with s' = 1 has
 // t' >= 2), in a merge at light vertex 1 its vc_k, and for VC_0 its s' = 1
-// term vc'_{t-1}; every other camera-side flag is a strategy s' >= 2.
+// term vc'_{t-1}; every other camera-side flag is a strategy s' >= 2. One
+// rule says which connections are strategies: VcmMis::connects(s, t).
 //
 // A light sampler for s = 1 (bdpt's: VcmMis::lights). Strategy VC_1 of a path
 // of n >= 3 vertices then takes a fresh x_0, chosen by the light sampler at
@@ -105,7 +106,11 @@ struct VcmMis {
     bool connect = true;   // the connection strategies beside s = 0 and s = 1 (t >= 2) (bpm: false)
     // Strategy s = 1 with t >= 2, next-event estimation (bpm: its nee key; with connect, always).
     bool nee = true;
-    bool connects() const { return connect || nee; }
+    // Whether connection (s, t), s >= 1, is a strategy (before the delta test):
+    // the one rule every weight, the camera walk and the strategy images read.
+    bool connects(int s, int t) const { return connect || (nee && s == 1 && t >= 2); }
+    // Whether any strategy connects to a luminaire point from a surface (a light sampler is used).
+    bool anyConnection() const { return connect || nee; }
     // Strategy s = 1 (paths of n >= 3 vertices) chooses its luminaire point by
     // this light sampler at x_1 (null: s = 1 uses the light subpath's x_0).
     const LightSampler* lights = nullptr;
