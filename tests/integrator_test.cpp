@@ -132,9 +132,11 @@ const std::vector<std::string> kPhotonVariants = {"ppm:estimate=nee",   "ppm:est
 // both by power (s = 1 reusing the light subpath's vertex 0), and bpm without next-event estimation. vcm's merge_choice=moments decides after pass 16: the furnaces' 32
 // and 64 spp see both phases; checker with merge=all needs the light side's eta = 0 sums. The
 // merging keys (mis=power's merge weights, index, merge=all) with merge_choice=always: under
-// moments no pass of a furnace merges into the image.
+// moments no pass of a furnace merges into the image. camis (correlation-aware merges) with
+// merge=all, where its c_i moves merges behind the visible point.
 const std::vector<std::string> kMergingVariants = {"vcm:mode=vc",      "vcm:mis=power,merge_choice=always", "vcm:index=flann,merge_choice=always",
-                                                   "vcm:merge=all,merge_choice=always",
+                                                   "vcm:merge=all,merge_choice=always", "vcm:merge=all,merge_choice=always,camis=true",
+                                                   "bpm:merge=all,camis=true",
                                                    "vcm:vmis=false",   "vcm:emission=veach", "bpm:index=flann", "bpm:merge=all",
                                                    "vcm:light_sampler=power", "vcm:light_paths=power",
                                                    "vcm:light_sampler=power,light_paths=power", "bpm:light_paths=power", "bpm:light_sampler=power", "bpm:nee=false",
@@ -458,9 +460,11 @@ void expectChainsAgreeWithBdpt(const tb::Scene& scene, const std::string& sceneN
 // light-side sums differ with eta), and merging everywhere; the choice from
 // moments (vcm's default) below, where merges pay (MergeChoice tests). The
 // agreement blocks (12 x 12) are finer than the choice's, so a block whose
-// flag is wrongly applied to its t = 1 splats or its merges shows.
+// flag is wrongly applied to its t = 1 splats or its merges shows. And camis
+// with merge=all on scene3: every weight in the explicit form with its c_i.
 INSTANTIATE_TEST_SUITE_P(Vcm, AgreesWithBdpt,
-                         testing::Values(AgreementCase{"scene3.geom", {"vcm:mode=vc", "vcm", "bpm", "vcm:merge_choice=checker", "pssmlt", "mmlt"}},
+                         testing::Values(AgreementCase{"scene3.geom", {"vcm:mode=vc", "vcm", "bpm", "vcm:merge_choice=checker",
+                                                                       "vcm:merge=all,merge_choice=always,camis=true", "pssmlt", "mmlt"}},
                                          AgreementCase{"scene4.geom", {"pssmlt", "mmlt"}},
                                          AgreementCase{"scene5.geom", {"vcm:mode=vc", "vcm", "bpm", "vcm:merge=all,merge_choice=always",
                                                                        "vcm:merge_choice=checker", "vcm:merge=all,merge_choice=checker",

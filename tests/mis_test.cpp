@@ -497,7 +497,7 @@ void checkVcmWeights(const tb::Scene& scene, bool specular, int maxBounces, int 
         ASSERT_EQ(emission->kind(), tb::EmissionKind::Image);
     }
     tb::PathDensities ref, dd;
-    int checked = 0, merges = 0, withDelta = 0, s1Differs = 0, volumeMerges = 0;
+    int checked = 0, merges = 0, withDelta = 0, s1Differs = 0, volumeMerges = 0, correlated = 0;
     double worst = 0;  // largest |recursive - explicit product| seen
     forEachConnection(ctx, specular, paths, 3, [&](int k, const tb::Subpath& cam, const tb::Subpath& light, int s, int t,
                                                     tb::Sampler& rng) {
@@ -628,6 +628,41 @@ void checkVcmWeights(const tb::Scene& scene, bool specular, int maxBounces, int 
                                 if (vmValid(i) && p[i] > 0) csum += tb::explicitMisWeight(ref, true, i, mis, c.data());
                             }
                             EXPECT_NEAR(csum, 1.0, kWeightTol) << "scaled " << what;
+                            if (!(eta > 0)) continue;
+                            // Correlation-aware merges (camis, vcm_mis.h): each merge's term times c_i,
+                            // worked out here from its definition with N = 1000 light paths (so the
+                            // kernel's area eta / N runs from 5e-5 to 0.4 over the etas above).
+                            tb::VcmMis cm = mis;
+                            cm.correlationPaths = 1000;
+                            auto accept = [&](int k) { return etaOf(k) / cm.correlationPaths; };
+                            auto shared = [&](double x, int k) { return ref.delta[k] ? 1.0 : std::min(x, 1.0); };
+                            std::vector<double> cc(n, 1.0);
+                            for (int i = 1; i < n - 2; ++i) {
+                                double cam = 1, lig = std::min(ref.pL[0] * accept(0) * accept(0), 1.0);
+                                for (int k = i; k <= n - 2; ++k) cam *= shared(ref.pC[k] * accept(k), k);
+                                for (int k = 1; k <= i; ++k) lig *= shared(ref.pL[k] * accept(k), k);
+                                if (cam > 0 || lig > 0) cc[i] = std::max(cam / (cam + lig - cam * lig), 1.0 / cm.correlationPaths);
+                            }
+                            double caden = 0, casum = 0;
+                            for (int i = 0; i < n; ++i) {
+                                if (vcValid(i)) caden += std::pow(pc[i], beta);
+                                if (vmValid(i)) caden += std::pow(p[i] * ref.pL[i] * etaOf(i) * cc[i], beta);
+                            }
+                            for (int i = 0; i < n; ++i) {
+                                if (vcValid(i) && pc[i] > 0) {
+                                    const double w = tb::explicitMisWeight(ref, false, i, cm, nullptr);
+                                    EXPECT_NEAR(w, std::pow(pc[i], beta) / caden, kWeightTol) << "camis connection " << i << " of " << what;
+                                    casum += w;
+                                }
+                                if (vmValid(i) && p[i] > 0) {
+                                    const double w = tb::explicitMisWeight(ref, true, i, cm, nullptr);
+                                    EXPECT_NEAR(w, std::pow(p[i] * ref.pL[i] * etaOf(i) * cc[i], beta) / caden, kWeightTol)
+                                        << "camis merge at " << i << " of " << what;
+                                    casum += w;
+                                    correlated += cc[i] < 0.9;
+                                }
+                            }
+                            EXPECT_NEAR(casum, 1.0, kWeightTol) << "camis " << what;
                         }
                 ++checked;
                 return !::testing::Test::HasFailure();
@@ -635,6 +670,8 @@ void checkVcmWeights(const tb::Scene& scene, bool specular, int maxBounces, int 
     if (::testing::Test::HasFailure()) return;
     EXPECT_GT(checked, 500) << "too few paths exercised";
     EXPECT_GT(merges, 1000) << "too few merges exercised";
+    // camis must move some merges' weight, or its check above tests only c = 1.
+    EXPECT_GT(correlated, merges / 20) << "camis's c_i below 0.9 on too few merges";
     if (scene.features().media) {
         EXPECT_GT(volumeMerges, 300) << "too few merges at medium vertices";
     }
@@ -645,8 +682,8 @@ void checkVcmWeights(const tb::Scene& scene, bool specular, int maxBounces, int 
     if (lightChoice) {
         EXPECT_GT(s1Differs, checked / 4) << "pL0s1 close to pL[0] on most paths";
     }
-    std::printf("%d paths, %d merges checked (%d with pL0s1 off pL[0] by > 10%%), largest deviation %.2g\n", checked,
-                merges, s1Differs, worst);
+    std::printf("%d paths, %d merges checked (%d with pL0s1 off pL[0] by > 10%%; camis: %d merge terms with c < 0.9), largest deviation %.2g\n",
+                checked, merges, s1Differs, correlated, worst);
 }
 
 }  // namespace

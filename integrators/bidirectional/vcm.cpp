@@ -87,6 +87,7 @@ public:
             const std::string m = p.getString("merge");
             if (m == "first") mis_.firstHitOnly = true;
             else if (m != "all") throw ParamError(owner + ": merge '" + m + "' (valid: all, first)");
+            camis_ = p.getBool("camis");
         }
         if (strategies_) addStrategyLayers();
         // The passes where no pixel merges are bdpt's estimator with the same
@@ -163,6 +164,7 @@ public:
                           photonIndexName(index_), mis_.firstHitOnly ? "first" : "all");
             e += buf;
             if (mode_ == VcmMode::Vcm) e += std::string(" merge-choice(") + MergeChoice::name(choiceMode_) + ")";
+            if (camis_) e += " correlation-aware-merges";
         }
         e += specular_ ? " specular-paths" : " diffuse-only-paths";
         if (mis_.connect) e += footprint_ ? " emission(footprint)" : " emission(veach)";
@@ -215,6 +217,7 @@ public:
             const int at = choice_.collecting() ? MergeChoice::kHorizon - 1 : pass;
             radius_ = radiusOfPass(at);
             mis_.eta = float(double(paths_) * kPi * double(radius_) * radius_);
+            mis_.correlationPaths = camis_ ? float(paths_) : 0.0f;
             if (media_) {
                 radiusVolume_ = volumeRadiusOfPass(at);
                 mis_.etaVolume = float(double(paths_) * (4.0 / 3.0) * kPi * std::pow(double(radiusVolume_), 3));
@@ -432,7 +435,7 @@ public:
                     const int n = j + t;
                     const float* scale = vmis_ ? variance_.scales(cx, cy, n) : nullptr;
                     float w;
-                    if (scale) {
+                    if (scale || camis_) {
                         thread_local PathDensities dens;
                         mergeDensities(ctx, &vertices_[i - j], j, camera, t - 1, dens);
                         w = explicitMisWeight(dens, true, j, misC, scale);
@@ -482,11 +485,11 @@ public:
     }
 
     // Weight of connection (s, t) for the camera sample at raster (x, y): the
-    // recursion, or with variance-aware scales for this length the explicit form.
+    // recursion, or with variance-aware scales for this length (or camis) the explicit form.
     float connectionWeight(const RenderContext& ctx, const Subpath& light, const float* DL, int s, const Subpath& camera,
                            const float* DC, int t, float x, float y, const VcmMis& mis) const {
         const float* scale = vmis_ ? variance_.scales(x, y, s + t) : nullptr;
-        if (!scale) return connectionMisWeight(ctx, light, DL, s, camera, DC, t, mis);
+        if (!scale && !(mis.correlationPaths > 0 && mis.merge())) return connectionMisWeight(ctx, light, DL, s, camera, DC, t, mis);
         thread_local PathDensities dens;
         connectionDensities(ctx, light, s, camera, t, dens);
         vertex0Densities(light, s, camera, t, mis, dens);
@@ -616,6 +619,7 @@ private:
     bool footprint_ = false;
     EmissionFootprint emission_;
     bool vmis_ = false;
+    bool camis_ = false;  // correlation-aware merges (VcmMis::correlationPaths)
     VarianceMis variance_;
     MergeChoice::Mode choiceMode_ = MergeChoice::Mode::Always;  // bpm and mode=vc; vcm reads merge_choice
     MergeChoice choice_;
@@ -660,6 +664,7 @@ std::vector<ParamSpec> mergingParams() {
             photonInitialRadiusParam(),
             photonIndexParam("grid"),
             {"merge", "first", "merge at the camera path's first non-delta vertex only (first: the visible point) or at every one (all)"},
+            {"camis", "false", "correlation-aware merges (Grittmann et al. 2021): a merge behind the visible point counts c N light paths, c from the path's densities and the kernel's area (explicit O(n) weights)"},
             {"strategies", "false", "also write weighted and unweighted images of every connection (s, t) and merge (m)"},
             {"strategies_max", "5", "longest path, in vertices, with strategy images"}};
 }

@@ -1,5 +1,7 @@
 #include "integrators/bidirectional/vcm_mis.h"
 
+#include <algorithm>
+
 #include "core/lights/emission.h"
 #include "core/lights/light_sampler.h"
 
@@ -125,16 +127,36 @@ float explicitMisWeight(const PathDensities& d, bool merge, int index, const Vcm
     // Strategy 1 may choose vertex 0 by a light sampler: p_1 = c1 p^_1, c1 = pL0s1 / pL[0] (vcm_mis.h).
     const double c1 = d.pL0s1 >= 0 && d.pL[0] > 0 ? double(d.pL0s1) / d.pL[0] : 1.0;
     auto c = [scale, c1](int i) { return (scale ? double(scale[i]) : 1.0) * (i == 1 ? c1 : 1.0); };
+    double corr[kMaxPathVertices];  // camis's c_i of the merges (1: off)
+    correlationRatios(d, mis, corr);
     bool deltaAfter = false;  // some vertex of x_{i+1} .. x_{n-2} is not delta
     double den = 0;
     for (int i = n - 1; i >= 0; --i) {
         if (strategyValid(d, i) && (i == 0 || mis.connects(i, n - i))) den += pw(c(i) * r[i]);
         const bool vm = mis.merge() && i >= 1 && i <= n - 2 && !d.delta[i] && !(mis.firstHitOnly && deltaAfter);
-        if (vm) den += pw(r[i] * d.pL[i] * double(mis.etaAt(d.medium[i])));
+        if (vm) den += pw(r[i] * d.pL[i] * double(mis.etaAt(d.medium[i])) * corr[i]);
         if (i <= n - 2 && i >= 1 && !d.delta[i]) deltaAfter = true;
     }
-    const double num = merge ? pw(double(d.pL[index]) * mis.etaAt(d.medium[index])) : pw(c(index));
+    const double num = merge ? pw(double(d.pL[index]) * mis.etaAt(d.medium[index]) * corr[index]) : pw(c(index));
     return den > 0 ? weightFinite(float(num / den)) : 0.0f;
+}
+
+void correlationRatios(const PathDensities& d, const VcmMis& mis, double* c) {
+    const int n = d.n;
+    std::fill(c, c + n, 1.0);
+    const double N = mis.correlationPaths;
+    if (!(N > 0) || !mis.merge()) return;
+    auto area = [&](int k) { return double(mis.etaAt(d.medium[k])) / N; };
+    auto share = [&](double x, int k) { return d.delta[k] ? 1.0 : std::min(x, 1.0); };
+    double light[kMaxPathVertices];
+    light[0] = std::min(double(d.pL[0]) * area(0) * area(0), 1.0);
+    for (int k = 1; k <= n - 2; ++k) light[k] = light[k - 1] * share(double(d.pL[k]) * area(k), k);
+    double cam = 1;
+    for (int i = n - 2; i >= 1; --i) {
+        cam *= share(double(d.pC[i]) * area(i), i);
+        if (i == n - 2 || (cam == 0 && light[i] == 0)) continue;
+        c[i] = std::max(cam / (cam + light[i] - cam * light[i]), 1.0 / N);
+    }
 }
 
 void vertex0Densities(const Subpath& light, int s, const Subpath& camera, int t, const VcmMis& mis, PathDensities& d) {

@@ -122,6 +122,13 @@ struct VcmMis {
     // only where x_{i+1} .. x_{n-2} are all delta: on the light side of a
     // connection only at its light vertex when t = 1, and never beside another merge.
     bool firstHitOnly = false;
+    // Correlation-aware merges (camis; Grittmann, Georgiev and Slusallek 2021,
+    // "Correlation-aware multiple importance sampling for bidirectional
+    // rendering algorithms"): N, the light paths of a pass, which every
+    // pixel's merges share (0: off). A merge at x_i is weighed as if it drew
+    // c_i N independent light paths, c_i from correlationRatios; the explicit
+    // form only (vcm computes every weight in it when this is on).
+    float correlationPaths = 0;
     bool merge() const { return eta > 0; }
     float pw(float x) const { return exponent == 1 ? x : x * x; }
 };
@@ -155,6 +162,21 @@ float mergeMisWeight(const PathVertex& lightPrev, const PathVertex& lightVertex,
 // (variance_mis.h; nullptr: 1), merges' by 1. The strategy is the merge at
 // vertex `index` if `merge`, else the connection s = index.
 float explicitMisWeight(const PathDensities& d, bool merge, int index, const VcmMis& mis, const float* scale);
+
+// camis's c_i for a merge at each vertex x_i of the path (c[i], i < d.n; 1
+// where mis.correlationPaths = 0). A merge's kernel covers A_k = eta_k / N
+// around x_k (pi r^2 on a surface, (4/3) pi r_v^3 at a medium vertex); the
+// chance that another camera path comes within it of each of x_i .. x_{n-2}
+// (its vertices from the visible point to x_i) is about
+//   cam_i = prod_{k=i}^{n-2} min(pC_k A_k, 1),
+// and that another light path comes within it of x_0 .. x_i
+//   light_i = min(pL_0 A_0^2, 1) prod_{k=1}^{i} min(pL_k A_k, 1)
+// (x_0's A squared for its emitted direction, as the authors' code does;
+// delta vertices count 1: a path that shares the vertex before shares them).
+// Light paths merged at x_i by many pixels are correlated when light_i is the
+// larger: c_i = max(cam_i / (cam_i + light_i - cam_i light_i), 1 / N). The
+// visible point's merges (i = n - 2) are not correlated: c = 1.
+void correlationRatios(const PathDensities& d, const VcmMis& mis, double* c);
 
 // Vertex 0's densities under `mis`'s light choices, after connectionDensities
 // of (s, t): pL[0] of s = 0 from mis.emission, and PathDensities::pL0s1 (the
