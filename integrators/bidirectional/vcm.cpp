@@ -1,6 +1,7 @@
 #include "integrators/bidirectional/vcm.h"
 
 #include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
@@ -35,7 +36,7 @@ double secondsSince(Clock::time_point t0) { return std::chrono::duration<double>
 // Light subpath k of pass i draws from the run's sampler at (seed, kLightPathStream + k, i): with
 // sobol or stratified, path k's passes are stratified as a pixel's samples are.
 constexpr uint64_t kLightPathStream = uint64_t(3) << 48;
-constexpr int kTimedEvery = 8;   // samples per one whose merging is timed
+constexpr int kTimedEvery = 8;   // samples per one that is timed (its merges too)
 constexpr int64_t kChunk = 1024;  // light paths per task (fixed: the result does not depend on scheduling)
 
 enum class VcmMode { Vcm, Vc, Bpm };
@@ -318,7 +319,9 @@ public:
         thread_local Subpath camera, light, light1;
         thread_local float DC[kMaxPathVertices], DC0[kMaxPathVertices];
         thread_local std::vector<PhotonNeighbor> nb;
-        const auto t0 = Clock::now();
+        // The sample's time (and its merges') is read in one pixel of every kTimedEvery (the sidecar's estimate).
+        const bool timed = (px + py) % kTimedEvery == 0;
+        const auto t0 = timed ? Clock::now() : Clock::time_point{};
         const uint64_t raysBefore = threadCounters().rays + threadCounters().shadowRays;
         const int maxVertices = ctx.maxBounces + 2;
         const Vec2 uf = sampler.get2D(dims::kFilm);
@@ -408,8 +411,6 @@ public:
             // Merges at camera vertex j = t - 1 >= 1 with light vertices i, i + j + 1 <= maxVertices
             // (none where this pixel does not merge: misC.eta = 0).
             if (t + 1 <= maxVertices && cameraMergeStrategy(camera, t - 1, misC)) {
-                // Merging time is sampled: the clock is read in one pixel of every 8 (the sidecar's estimate).
-                const bool timed = (px + py) % kTimedEvery == 0;
                 const auto m0 = timed ? Clock::now() : Clock::time_point{};
                 // A medium vertex merges with the light's medium vertices within r_v (a 3-D ball).
                 const bool volume = pv.inMedium();
@@ -469,11 +470,14 @@ public:
             sink.stat(choice_.slot(cx, cy, MergeChoice::kQueries), float(queries));
             sink.stat(choice_.slot(cx, cy, MergeChoice::kPhotons), float(visited));
         }
-        connections_.fetch_add(connections, std::memory_order_relaxed);
-        merges_.fetch_add(merges, std::memory_order_relaxed);
-        volumeMerges_.fetch_add(volumeMerges, std::memory_order_relaxed);
-        mergeNs_.fetch_add(int64_t(mergeSeconds * 1e9), std::memory_order_relaxed);
-        sampleNs_.fetch_add(int64_t(secondsSince(t0) * 1e9), std::memory_order_relaxed);
+        Tally& tally = tally_.local();
+        tally.connections += connections;
+        tally.merges += merges;
+        tally.volumeMerges += volumeMerges;
+        if (timed) {
+            tally.mergeNs += int64_t(mergeSeconds * 1e9);
+            tally.sampleNs += int64_t(kTimedEvery * secondsSince(t0) * 1e9);
+        }
         return measure ? Lvc : L;
     }
 
@@ -533,9 +537,10 @@ public:
         st.numbers["light_paths_per_pass"] = double(paths_);
         st.numbers["light_vertices_traced"] = double(vertices_.size());  // the last pass
         st.numbers["light_path_rays"] = double(lightRays_);  // beside the driver's camera and shadow rays
-        st.numbers["connections"] = double(connections_.load());
+        const Tally all = tallies();
+        st.numbers["connections"] = double(all.connections);
         st.numbers["seconds_light_paths"] = traceSeconds_;
-        const double sampleS = double(sampleNs_.load()) * 1e-9, mergeS = double(mergeNs_.load()) * 1e-9;
+        const double sampleS = double(all.sampleNs) * 1e-9, mergeS = double(all.mergeNs) * 1e-9;
         st.numbers["seconds_camera_paths_and_connections"] = sampleS - mergeS;  // summed over threads
         if (mode_ == VcmMode::Vc) return;
         st.numbers["radius_initial"] = r1_;
@@ -543,12 +548,12 @@ public:
         st.numbers["radius_final"] = radius_;
         if (media_) {
             st.numbers["radius_volume_final"] = radiusVolume_;
-            st.numbers["merges_in_volume"] = double(volumeMerges_.load());  // of "merges"
+            st.numbers["merges_in_volume"] = double(all.volumeMerges);  // of "merges"
             st.numbers["light_vertices_stored_in_volume"] = double(volumeStored_);
             st.text["radius_volume_schedule"] = "r_v,i = r_1 i^((alpha - 1) / 3)";
         }
         st.numbers["light_vertices_stored"] = double(stored_);  // over all passes
-        st.numbers["merges"] = double(merges_.load());
+        st.numbers["merges"] = double(all.merges);
         st.numbers["seconds_build"] = buildSeconds_;
         st.numbers["seconds_merging"] = mergeS;  // summed over threads
         st.text["index"] = photonIndexName(index_);
@@ -655,7 +660,20 @@ private:
     double traceSeconds_ = 0, buildSeconds_ = 0;
     int64_t stored_ = 0;
     uint64_t lightRays_ = 0;
-    mutable std::atomic<int64_t> connections_{0}, merges_{0}, volumeMerges_{0}, mergeNs_{0}, sampleNs_{0};
+    // The sidecar's counts, per thread (a shared counter's cache line, bounced
+    // between cores on every sample, was 2.7% of a merging pass, perf, scene5).
+    struct Tally {
+        int64_t connections = 0, merges = 0, volumeMerges = 0, mergeNs = 0, sampleNs = 0;
+    };
+    mutable tbb::enumerable_thread_specific<Tally> tally_;
+    Tally tallies() const {
+        Tally t;
+        for (const Tally& x : tally_) {
+            t.connections += x.connections, t.merges += x.merges, t.volumeMerges += x.volumeMerges;
+            t.mergeNs += x.mergeNs, t.sampleNs += x.sampleNs;
+        }
+        return t;
+    }
     int64_t volumeStored_ = 0;
 };
 
