@@ -64,15 +64,14 @@
 // and with the flag off eta = 0 for every strategy of that path, so the
 // weights of each path's strategies still sum to one.
 //
-// Correlation-aware MIS (Grittmann, Georgiev and Slusallek 2021) multiplies a
-// merge's density by c = cam / (cam + light - cam light) >= 1 / N, but their
-// code (CorrelAwareVcm.cs) leaves primary merges uncorrected (c = 1), and with
-// merge=first (vcm's default) every other merge lies behind delta vertices
-// only, whose camera prefix has cam = min(p_0 A, 1) times min(p A, 1) = 1 per
-// delta vertex, ~1 with their pixel-footprint radius, so c ~ 1: it would
-// change almost nothing with merge=first. It is not implemented: merge=all
-// (where merges behind diffuse vertices are correlated across pixels) is
-// where it would be measured first.
+// Correlation-aware MIS (Grittmann, Georgiev and Slusallek 2021) is vcm's
+// camis key (vcm_mis.h's correlationRatios), off by default: measured against
+// this choice in results/merge_weights (96 x 72, 4 s, scenes 1, 2, 3, 5) it
+// leaves the variance per pass within 1% and costs 2-4% of the passes
+// (0.96-0.98x the same variant without it, merge=first and merge=all); with
+// merge=first it changes no weight on scene5 (behind the glass cam is the
+// visible point's chance and light is smaller: c = 1). The choice here is
+// 0.95-0.99x bdpt on all four, merges everywhere 0.37-1.03x.
 //
 // Modes: always (every block merges from the first pass), moments (the choice
 // above), checker (blocks merge in a fixed checkerboard from the first pass:

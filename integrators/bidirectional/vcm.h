@@ -75,6 +75,10 @@
 // the connection weight adds with the landing pixel's eta), so one array
 // serves both; with merge=all a second one with eta = 0 is kept. When no
 // block merges, no map is built and no range query made.
+// camis=true (vcm and bpm; off by default): correlation-aware merges
+// (Grittmann, Georgiev and Slusallek 2021; vcm_mis.h's correlationRatios),
+// every weight in the explicit form; measured against the choice above in
+// results/merge_weights.
 // Parameters and defaults: vcmParams(), bpmParams() (`testbed --list`).
 // --max-bounces N: connections and merges form paths of at most N events.
 #pragma once
