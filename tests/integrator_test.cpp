@@ -133,10 +133,11 @@ const std::vector<std::string> kPhotonVariants = {"ppm:estimate=nee",   "ppm:est
 // and 64 spp see both phases; checker with merge=all needs the light side's eta = 0 sums. The
 // merging keys (mis=power's merge weights, index, merge=all) with merge_choice=always: under
 // moments no pass of a furnace merges into the image. camis (correlation-aware merges) with
-// merge=all, where its c_i moves merges behind the visible point.
+// merge=all, where its c_i moves merges behind the visible point. light_subpaths=2: twice the
+// light subpaths of a pass merged (and in vcm splatted to the camera), the MIS counting them.
 const std::vector<std::string> kMergingVariants = {"vcm:mode=vc",      "vcm:mis=power,merge_choice=always", "vcm:index=flann,merge_choice=always",
                                                    "vcm:merge=all,merge_choice=always", "vcm:merge=all,merge_choice=always,camis=true",
-                                                   "bpm:merge=all,camis=true",
+                                                   "bpm:merge=all,camis=true", "vcm:merge_choice=always,light_subpaths=2", "bpm:light_subpaths=2",
                                                    "vcm:vmis=false",   "vcm:emission=veach", "bpm:index=flann", "bpm:merge=all",
                                                    "vcm:light_sampler=power", "vcm:light_paths=power",
                                                    "vcm:light_sampler=power,light_paths=power", "bpm:light_paths=power", "bpm:light_sampler=power", "bpm:nee=false",
@@ -461,10 +462,12 @@ void expectChainsAgreeWithBdpt(const tb::Scene& scene, const std::string& sceneN
 // moments (vcm's default) below, where merges pay (MergeChoice tests). The
 // agreement blocks (12 x 12) are finer than the choice's, so a block whose
 // flag is wrongly applied to its t = 1 splats or its merges shows. And camis
-// with merge=all on scene3: every weight in the explicit form with its c_i.
+// with merge=all on scene3: every weight in the explicit form with its c_i;
+// and three light subpaths per pixel (their splats each a third, t = 1 counted 3x).
 INSTANTIATE_TEST_SUITE_P(Vcm, AgreesWithBdpt,
                          testing::Values(AgreementCase{"scene3.geom", {"vcm:mode=vc", "vcm", "bpm", "vcm:merge_choice=checker",
-                                                                       "vcm:merge=all,merge_choice=always,camis=true", "pssmlt", "mmlt"}},
+                                                                       "vcm:merge=all,merge_choice=always,camis=true",
+                                                                       "vcm:merge_choice=always,light_subpaths=3", "pssmlt", "mmlt"}},
                                          AgreementCase{"scene4.geom", {"pssmlt", "mmlt"}},
                                          AgreementCase{"scene5.geom", {"vcm:mode=vc", "vcm", "bpm", "vcm:merge=all,merge_choice=always",
                                                                        "vcm:merge_choice=checker", "vcm:merge=all,merge_choice=checker",

@@ -533,6 +533,10 @@ void checkVcmWeights(const tb::Scene& scene, bool specular, int maxBounces, int 
                             mis.exponent = beta, mis.eta = eta, mis.connect = connect, mis.nee = nee, mis.firstHitOnly = firstHit;
                             // Medium vertices merge in 3-D balls, with an eta of their own.
                             mis.etaVolume = 0.37f * eta;
+                            // vcm's light_subpaths = 3 at eta 3: strategy t = 1 (n >= 3) counted 3 times.
+                            mis.splatPaths = eta == 3.0f && connect ? 3.0f : 1.0f;
+                            std::vector<double> pcm = pc;
+                            if (n >= 3) pcm[n - 1] *= mis.splatPaths;
                             auto etaOf = [&](int i) { return double(mis.etaAt(ref.medium[i])); };
                             mis.lights = nee ? lights.get() : nullptr;  // bpm with nee=false has no strategy s = 1
                             mis.emission = emission.get();
@@ -547,7 +551,7 @@ void checkVcmWeights(const tb::Scene& scene, bool specular, int maxBounces, int 
                             };
                             double denom = 0;
                             for (int i = 0; i < n; ++i) {
-                                if (vcValid(i)) denom += std::pow(pc[i], beta);
+                                if (vcValid(i)) denom += std::pow(pcm[i], beta);
                                 if (vmValid(i)) denom += std::pow(p[i] * ref.pL[i] * etaOf(i), beta);
                             }
                             double sum = 0;
@@ -574,7 +578,7 @@ void checkVcmWeights(const tb::Scene& scene, bool specular, int maxBounces, int 
                                         for (int q = 0; q < L.size; ++q) EXPECT_EQ(DL[q], DL0[q]) << "light sum " << q << " of " << what;
                                     }
                                     const double w = tb::connectionMisWeight(ctx, L, DL, i, C, DC, n - i, mis);
-                                    const double expected = std::pow(pc[i], beta) / denom;
+                                    const double expected = std::pow(pcm[i], beta) / denom;
                                     EXPECT_NEAR(w, expected, kWeightTol) << "connection " << i << " of " << what;
                                     worst = std::max(worst, std::fabs(w - expected));
                                     // The explicit form on the densities vcm assembles (connectionDensities, vertex0Densities).
@@ -616,13 +620,13 @@ void checkVcmWeights(const tb::Scene& scene, bool specular, int maxBounces, int 
                             for (float& ci : c) ci = std::exp(float(rng.rng().uniform()) * 13.8f);
                             double cden = 0, csum = 0;
                             for (int i = 0; i < n; ++i) {
-                                if (vcValid(i)) cden += std::pow(pc[i] * c[i], beta);
+                                if (vcValid(i)) cden += std::pow(pcm[i] * c[i], beta);
                                 if (vmValid(i)) cden += std::pow(p[i] * ref.pL[i] * etaOf(i), beta);
                             }
                             for (int i = 0; i < n; ++i) {
                                 if (vcValid(i) && pc[i] > 0) {
                                     const double w = tb::explicitMisWeight(ref, false, i, mis, c.data());
-                                    EXPECT_NEAR(w, std::pow(pc[i] * c[i], beta) / cden, kWeightTol) << "scaled connection " << i << " of " << what;
+                                    EXPECT_NEAR(w, std::pow(pcm[i] * c[i], beta) / cden, kWeightTol) << "scaled connection " << i << " of " << what;
                                     csum += w;
                                 }
                                 if (vmValid(i) && p[i] > 0) csum += tb::explicitMisWeight(ref, true, i, mis, c.data());
@@ -645,13 +649,13 @@ void checkVcmWeights(const tb::Scene& scene, bool specular, int maxBounces, int 
                             }
                             double caden = 0, casum = 0;
                             for (int i = 0; i < n; ++i) {
-                                if (vcValid(i)) caden += std::pow(pc[i], beta);
+                                if (vcValid(i)) caden += std::pow(pcm[i], beta);
                                 if (vmValid(i)) caden += std::pow(p[i] * ref.pL[i] * etaOf(i) * cc[i], beta);
                             }
                             for (int i = 0; i < n; ++i) {
                                 if (vcValid(i) && pc[i] > 0) {
                                     const double w = tb::explicitMisWeight(ref, false, i, cm, nullptr);
-                                    EXPECT_NEAR(w, std::pow(pc[i], beta) / caden, kWeightTol) << "camis connection " << i << " of " << what;
+                                    EXPECT_NEAR(w, std::pow(pcm[i], beta) / caden, kWeightTol) << "camis connection " << i << " of " << what;
                                     casum += w;
                                 }
                                 if (vmValid(i) && p[i] > 0) {

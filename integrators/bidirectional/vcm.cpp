@@ -89,6 +89,11 @@ public:
             if (m == "first") mis_.firstHitOnly = true;
             else if (m != "all") throw ParamError(owner + ": merge '" + m + "' (valid: all, first)");
             camis_ = p.getBool("camis");
+            perPixel_ = p.getInt("light_subpaths");
+            if (perPixel_ < 1 || perPixel_ > 16) throw ParamError(owner + ": light_subpaths: expected 1..16");
+            // The choice weighs vcm's merging passes against passes bdpt renders with one light subpath per pixel.
+            if (perPixel_ > 1 && mode_ == VcmMode::Vcm && choiceMode_ != MergeChoice::Mode::Always)
+                throw ParamError("vcm: light_subpaths > 1 needs merge_choice=always");
         }
         if (strategies_) addStrategyLayers();
         // The passes where no pixel merges are bdpt's estimator with the same
@@ -106,7 +111,9 @@ public:
         if (ctx.maxBounces + 2 > kMaxPathVertices) throw ParamError(name() + " supports --max-bounces up to 64");
         specular_ = ctx.scene.features().specular() || ctx.forced.specular;
         media_ = !ctx.scene.media().empty();
-        paths_ = int64_t(ctx.camera.width()) * ctx.camera.height();
+        pixels_ = int64_t(ctx.camera.width()) * ctx.camera.height();
+        paths_ = pixels_ * perPixel_;
+        mis_.splatPaths = float(perPixel_);
         r1_ = initialRadius(ctx.scene, initialRadius_);
         // bpm with nee=false has no strategy s = 1, so no light sampler beside
         // the luminaire choice of its light paths (whose estimate uses the
@@ -138,9 +145,9 @@ public:
         // Per light path at most --max-bounces + 1 vertices with their D, photon and index entry.
         const uint64_t perVertex = sizeof(PathVertex) + sizeof(float) * (choiceMode_ != MergeChoice::Mode::Always && !mis_.firstHitOnly ? 2 : 1) + sizeof(uint32_t) +
                                    (mode_ == VcmMode::Vc ? 0 : uint64_t(kPhotonBytesEstimate) + sizeof(uint32_t));
-        return uint64_t(ctx.camera.width()) * ctx.camera.height() * uint64_t(ctx.maxBounces + 1) * perVertex +
+        return uint64_t(ctx.camera.width()) * ctx.camera.height() * uint64_t(perPixel_) * uint64_t(ctx.maxBounces + 1) * perVertex +
                // the driver's splat buffer: one t = 1 splat per light vertex and sample (three with strategy images)
-               uint64_t(ctx.camera.width()) * ctx.camera.height() * uint64_t(ctx.maxBounces + 1) * sizeof(Splat) *
+               uint64_t(ctx.camera.width()) * ctx.camera.height() * uint64_t(perPixel_) * uint64_t(ctx.maxBounces + 1) * sizeof(Splat) *
                    (strategies_ ? 3 : 1) +
                (footprint_ ? EmissionFootprint::bytesFor(ctx.camera.width(), ctx.camera.height()) : 0) +
                // variance-aware MIS: one moments splat per camera strategy and sample, and its sums (as bdpt)
@@ -166,6 +173,7 @@ public:
             e += buf;
             if (mode_ == VcmMode::Vcm) e += std::string(" merge-choice(") + MergeChoice::name(choiceMode_) + ")";
             if (camis_) e += " correlation-aware-merges";
+            if (perPixel_ > 1) e += " light-subpaths(" + std::to_string(perPixel_) + "-per-pixel)";
         }
         e += specular_ ? " specular-paths" : " diffuse-only-paths";
         if (mis_.connect) e += footprint_ ? " emission(footprint)" : " emission(veach)";
@@ -316,7 +324,7 @@ public:
 
     float sample(const RenderContext& ctx, int px, int py, Sampler& sampler, SampleSink& sink) const override {
         if (delegating_) return bdpt_->sample(ctx, px, py, sampler, sink);
-        thread_local Subpath camera, light, light1;
+        thread_local Subpath camera, light, light1, extra;
         thread_local float DC[kMaxPathVertices], DC0[kMaxPathVertices];
         thread_local std::vector<PhotonNeighbor> nb;
         // The sample's time (and its merges') is read in one pixel of every kTimedEvery (the sidecar's estimate).
@@ -339,7 +347,7 @@ public:
         subpathMisSums(camera, false, misC, DC);
         if (measure) subpathMisSums(camera, false, mis0, DC0);
         // This pixel's light subpath.
-        const size_t k = size_t(py) * ctx.camera.width() + size_t(px);
+        const size_t k = size_t(py) * ctx.camera.width() + size_t(px);  // its light subpath (and k + j N, j < light_subpaths)
         const uint32_t b = start_[k];
         light.size = int(start_[k + 1] - b);
         std::copy(vertices_.begin() + b, vertices_.begin() + b + light.size, light.v.begin());
@@ -368,8 +376,9 @@ public:
                     if (t == 1) {
                         // Where the footprint model gives the (1, 1) splat weight 0 it is not traced.
                         if (s == 1 && footprint_ && !strategies_ && emission_.cameraOnlyAt(ctx.camera, light.v[0].p)) continue;
-                        const CameraSplat c = connectToCamera(ctx, light, s, &sampler.rng());
+                        CameraSplat c = connectToCamera(ctx, light, s, &sampler.rng());
                         if (!(c.value > 0)) continue;
+                        if (s >= 2) c.value /= float(perPixel_);  // one of K = light_subpaths x N splats (We has 1 / N)
                         // The landing pixel's flag: its camera paths would (or would not) merge this path.
                         const VcmMis misL = misForPixel(c.x, c.y);
                         const float w = s == 1 ? twoVertexMis(ctx, light, 1, camera, c.x, c.y)
@@ -462,6 +471,28 @@ public:
                 if (timed) mergeSeconds += kTimedEvery * secondsSince(m0);
             }
         }
+        // light_subpaths = m > 1: the pass's light subpaths k + j N (j = 1 .. m - 1) splat
+        // to the camera here too (t = 1, s >= 2; the (1, 1) splat stays subpath k's, so the
+        // two-vertex weights keep one light subpath per pixel), each as one of K = m N.
+        if (perPixel_ > 1 && mis_.connects(2, 1))
+            for (int j = 1; j < perPixel_; ++j) {
+                const size_t kj = k + size_t(j) * size_t(pixels_);
+                const uint32_t bj = start_[kj];
+                extra.size = int(start_[kj + 1] - bj);
+                std::copy(vertices_.begin() + bj, vertices_.begin() + bj + extra.size, extra.v.begin());
+                for (int s = 2; s <= extra.size && s + 1 <= maxVertices; ++s) {
+                    CameraSplat c = connectToCamera(ctx, extra, s, &sampler.rng());
+                    if (!(c.value > 0)) continue;
+                    c.value /= float(perPixel_);
+                    const float w = connectionWeight(ctx, extra, D_.data() + bj, s, camera, DC, 1, c.x, c.y, misForPixel(c.x, c.y));
+                    sink.splat(0, c.x, c.y, w * c.value);
+                    if (const int li = layerOf(s, 1)) {
+                        sink.splat(li, c.x, c.y, w * c.value);
+                        sink.splat(li + 1, c.x, c.y, c.value);
+                    }
+                    ++connections;
+                }
+            }
         if (measure) {  // F_vcm, F_vc and the counted cost of this sample (merge_choice.h)
             sink.stat(choice_.slot(cx, cy, MergeChoice::kCamVcm), L);
             sink.stat(choice_.slot(cx, cy, MergeChoice::kCamVc), Lvc);
@@ -625,6 +656,8 @@ private:
     EmissionFootprint emission_;
     bool vmis_ = false;
     bool camis_ = false;  // correlation-aware merges (VcmMis::correlationPaths)
+    int perPixel_ = 1;    // light subpaths per pixel and pass (light_subpaths)
+    int64_t pixels_ = 0;
     VarianceMis variance_;
     MergeChoice::Mode choiceMode_ = MergeChoice::Mode::Always;  // bpm and mode=vc; vcm reads merge_choice
     MergeChoice choice_;
@@ -682,6 +715,7 @@ std::vector<ParamSpec> mergingParams() {
             photonInitialRadiusParam(),
             photonIndexParam("grid"),
             {"merge", "first", "merge at the camera path's first non-delta vertex only (first: the visible point) or at every one (all)"},
+            {"light_subpaths", "1", "light subpaths per pixel and pass, m: K = m N of them merged and splatted to the camera (t = 1, s >= 2; the MIS counts them), connections with one; m > 1 needs merge_choice=always in vcm"},
             {"camis", "false", "correlation-aware merges (Grittmann et al. 2021): a merge behind the visible point counts c N light paths, c from the path's densities and the kernel's area (explicit O(n) weights)"},
             {"strategies", "false", "also write weighted and unweighted images of every connection (s, t) and merge (m)"},
             {"strategies_max", "5", "longest path, in vertices, with strategy images"}};

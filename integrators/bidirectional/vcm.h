@@ -3,21 +3,24 @@
 // unified path sampling, 2012), and bpm, bidirectional photon mapping (its
 // merging half; Vorba 2011).
 //
-// Pass i traces one light subpath per pixel (bdpt's light subpaths, their
+// Pass i traces one light subpath per pixel (light_subpaths = m: m of them,
+// K = m N; m > 1 is measured in results/merge_weights) (bdpt's light subpaths, their
 // luminaires chosen as bdpt's: light_paths=image by an estimate of each
 // one's contribution to the image from a short camera pass in pass 0, with a
 // power floor, light_paths.h), keeps its vertices, and builds a range search
 // over the non-delta ones after the luminaire (a hashed grid or FLANN's k-d
 // tree, integrators/photon's maps). The camera subpath of pixel p then, at
 // each of its vertices,
-//   - connects to light subpath p: every bdpt strategy (s, t), the camera
+//   - connects to light subpath p (and, with m > 1, splats subpaths
+//     p + j N, j < m, to the camera: t = 1, s >= 2, counted m times by the
+//     MIS, each splat 1 / m of its value): every bdpt strategy (s, t), the camera
 //     reaching a luminaire (s = 0) and light vertices splatted to the camera
 //     (t = 1) included; s = 1 (t >= 2) with a fresh luminaire point chosen by
 //     the light sampler at the camera vertex (light_sampler, spatial by
 //     default, as bdpt's), wherever that choice differs from the light
 //     subpath's (several luminaires, not both by power);
 //   - merges with every stored light vertex of any subpath within r_i:
-//     beta_C f beta_L / (N pi r_i^2), N light paths per pass (a box kernel);
+//     beta_C f beta_L / (K pi r_i^2), K light paths per pass (a box kernel);
 //     by default (merge=first) only at its first non-delta vertex, the
 //     visible point as photon mapping gathers (behind mirrors and glass),
 //     with merge=all at every non-delta vertex;

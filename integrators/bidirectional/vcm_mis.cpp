@@ -24,10 +24,12 @@ float strategy1Factor(const PathVertex& x0, const VcmMis& mis) {
     return mis.pw(x0.pdfS1 / x0.pdfFwd);
 }
 
-// vc_k as a weight: the flag, times c^beta on the light side at k = 1.
+// vc_k as a weight: the flag, times c^beta on the light side at k = 1 and the
+// count m^beta of the splats to the camera (t = 1) on the camera side at k = 1.
 float connectionTerm(const Subpath& path, bool lightSide, int k, const VcmMis& mis) {
     if (!connectionStrategy(path, lightSide, k, mis)) return 0.0f;
-    return lightSide && k == 1 ? strategy1Factor(path.v[0], mis) : 1.0f;
+    if (k == 1) return lightSide ? strategy1Factor(path.v[0], mis) : mis.pw(mis.splatPaths);
+    return 1.0f;
 }
 
 // One step of the recursion: D_k from D_{k-1}, b[k-1] and f[k] (raw densities);
@@ -89,6 +91,7 @@ float connectionMisWeight(const RenderContext& ctx, const Subpath& light, const 
                                      : pdfArea(ctx, p, nullptr, *pPrev, true, p.Tprev);
         // vc'_{t-1} is strategy (s + 1, t - 1): next-event estimation for s = 0, t >= 3.
         float vc = mis.connects(s + 1, t - 1) && !camera.v[t - 2].delta && !p.delta ? 1.0f : 0.0f;
+        if (t == 2 && s >= 1) vc *= mis.pw(mis.splatPaths);  // strategy (s + 1, 1): m splats per camera path
         // s = 0: strategy 1 would choose x_0 by the light sampler at camera vertex t - 2.
         if (s == 0 && t >= 3 && vc > 0 && mis.lights && pLp > 0)
             vc = mis.pw(mis.lights->pdfA(pPrev->p, pPrev->ng, p.prim) / pLp);
@@ -96,6 +99,8 @@ float connectionMisWeight(const RenderContext& ctx, const Subpath& light, const 
         cameraSide = mis.pw(pLp) * misStep(vc, pLpPrev, DC[t - 2], p.pdfFwd, vm ? mis.etaAt(p.inMedium()) : 0.0f, mis);
         if (s1Chosen) cameraSide *= mis.pw(light.v[0].pdfFwd / light.v[0].pdfS1);
     }
+    // t = 1, s >= 2: the splat is one of m per camera path, its density counted m times.
+    if (t == 1 && s >= 2) lightSide /= mis.pw(mis.splatPaths);
     return weightFinite(1.0f / (1.0f + lightSide + cameraSide));
 }
 
@@ -109,7 +114,8 @@ float mergeMisWeight(const PathVertex& lightPrev, const PathVertex& lightVertex,
     // vc_k is strategy s' = k (k = 1 where lightPrev is the luminaire) with t' >= 2.
     const int sL = lightPrev.type == PathVertex::Type::Light ? 1 : 2;
     const float vcL = mis.connects(sL, 2) && !lightPrev.delta ? strategy1Factor(lightPrev, mis) : 0.0f;
-    const float vcC = mis.connects(2, 2) && !cameraPrev.delta ? 1.0f : 0.0f;  // strategy s' = k + 1 >= 2
+    float vcC = mis.connects(2, 2) && !cameraPrev.delta ? 1.0f : 0.0f;  // strategy s' = k + 1 >= 2
+    if (cameraPrev.type == PathVertex::Type::Camera) vcC *= mis.pw(mis.splatPaths);  // it is t' = 1: m splats
     const float fL = mis.pw(lightVertex.pdfFwd) * etaPw, fC = mis.pw(cameraVertex.pdfFwd) * etaPw;
     const float lightSide = fL > 0 ? (vcL + mis.pw(pCprev) * DLprev) / fL : 0.0f;
     const float cameraSide = fC > 0 ? (vcC + mis.pw(pLprev) * DCprev) / fC : 0.0f;
@@ -126,7 +132,9 @@ float explicitMisWeight(const PathDensities& d, bool merge, int index, const Vcm
     auto pw = [&mis](double x) { return mis.exponent == 1 ? x : x * x; };
     // Strategy 1 may choose vertex 0 by a light sampler: p_1 = c1 p^_1, c1 = pL0s1 / pL[0] (vcm_mis.h).
     const double c1 = d.pL0s1 >= 0 && d.pL[0] > 0 ? double(d.pL0s1) / d.pL[0] : 1.0;
-    auto c = [scale, c1](int i) { return (scale ? double(scale[i]) : 1.0) * (i == 1 ? c1 : 1.0); };
+    // Strategy n - 1 (t = 1; n >= 3) splats m light subpaths per camera path: p_{n-1} counted m times.
+    const double m = n >= 3 ? double(mis.splatPaths) : 1.0;
+    auto c = [scale, c1, m, n](int i) { return (scale ? double(scale[i]) : 1.0) * (i == 1 ? c1 : 1.0) * (i == n - 1 ? m : 1.0); };
     double corr[kMaxPathVertices];  // camis's c_i of the merges (1: off)
     correlationRatios(d, mis, corr);
     bool deltaAfter = false;  // some vertex of x_{i+1} .. x_{n-2} is not delta

@@ -129,6 +129,11 @@ struct VcmMis {
     // c_i N independent light paths, c_i from correlationRatios; the explicit
     // form only (vcm computes every weight in it when this is on).
     float correlationPaths = 0;
+    // Splats to the camera (strategies t = 1 of n >= 3 vertices) per camera
+    // path: m with vcm's light_subpaths = m, so many light subpaths per pixel
+    // and pass (each splat's estimate divided by m); eta carries K = m N. The
+    // connections (t >= 2) and the (1, 1) splat keep one light subpath each.
+    float splatPaths = 1;
     bool merge() const { return eta > 0; }
     float pw(float x) const { return exponent == 1 ? x : x * x; }
 };
