@@ -67,11 +67,13 @@
 // Correlation-aware MIS (Grittmann, Georgiev and Slusallek 2021) is vcm's
 // camis key (vcm_mis.h's correlationRatios), off by default: measured against
 // this choice in results/merge_weights (96 x 72, 4 s, scenes 1, 2, 3, 5) it
-// leaves the variance per pass within 1% and costs 2-4% of the passes
-// (0.96-0.98x the same variant without it, merge=first and merge=all); with
+// leaves the variance per pass within 2% and costs 1-4% of the passes
+// (0.96-1.02x the same variant without it, merge=first and merge=all); with
 // merge=first it changes no weight on scene5 (behind the glass cam is the
 // visible point's chance and light is smaller: c = 1). The choice here is
-// 0.95-0.99x bdpt on all four, merges everywhere 0.37-1.03x.
+// 0.96-0.99x bdpt on all four, merges everywhere 0.36-1.03x; more light
+// subpaths per pixel (vcm's light_subpaths, efficiency-aware MIS's global
+// count) 0.78x (2) and 0.56x (4) on scene5.
 //
 // Modes: always (every block merges from the first pass), moments (the choice
 // above), checker (blocks merge in a fixed checkerboard from the first pass:
