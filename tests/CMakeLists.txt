@@ -13,14 +13,20 @@ set_tests_properties(cli PROPERTIES TIMEOUT 300)
 add_test(NAME harness COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/harness_test.sh ${CMAKE_SOURCE_DIR} $<TARGET_FILE:testbed>)
 set_tests_properties(harness PROPERTIES TIMEOUT 600)
 
+# The atlas's --quick variant (the README's command), rendered once for the two
+# tests that read it (each copies it and runs report.py on its copy).
+set(atlas_quick_out ${CMAKE_CURRENT_BINARY_DIR}/atlas_quick_out)
+add_test(NAME atlas_quick_render COMMAND bash -c "rm -rf '${atlas_quick_out}' && '$<TARGET_FILE:testbed>' --experiment '${CMAKE_SOURCE_DIR}/experiments/configs/atlas.toml' --quick --out '${atlas_quick_out}' -q")
+set_tests_properties(atlas_quick_render PROPERTIES TIMEOUT 300 FIXTURES_SETUP atlas_quick_out)
+
 # The atlas's --quick variant and its report (well under a minute).
-add_test(NAME atlas_quick COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/atlas_quick_test.sh ${CMAKE_SOURCE_DIR} $<TARGET_FILE:testbed>)
-set_tests_properties(atlas_quick PROPERTIES TIMEOUT 300)
+add_test(NAME atlas_quick COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/atlas_quick_test.sh ${CMAKE_SOURCE_DIR} $<TARGET_FILE:testbed> ${atlas_quick_out})
+set_tests_properties(atlas_quick PROPERTIES TIMEOUT 300 FIXTURES_REQUIRED atlas_quick_out)
 
 # The atlas page (atlas_page.py) opened in headless Chromium: what it lists, loads and
 # shows at one pixel against the EXRs; its screenshot lands in this build folder.
-add_test(NAME atlas_page COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/atlas_page_test.sh ${CMAKE_SOURCE_DIR} $<TARGET_FILE:testbed> ${CMAKE_CURRENT_BINARY_DIR})
-set_tests_properties(atlas_page PROPERTIES TIMEOUT 300)
+add_test(NAME atlas_page COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/atlas_page_test.sh ${CMAKE_SOURCE_DIR} $<TARGET_FILE:testbed> ${CMAKE_CURRENT_BINARY_DIR} ${atlas_quick_out})
+set_tests_properties(atlas_page PROPERTIES TIMEOUT 300 FIXTURES_REQUIRED atlas_quick_out)
 
 # The cluster path (experiments/cluster.py, slurm_experiment.sh) under a
 # one-node Slurm that the test starts and stops itself: submit, pre-emption,
@@ -76,3 +82,4 @@ set_tests_properties(extra_integrator PROPERTIES COST 600)
 # later, each would wait with one core idle for the longest running test to end.
 set_tests_properties(demo python_module PROPERTIES COST 2000)
 set_tests_properties(atlas_page cli atlas_quick PROPERTIES COST 500)
+set_tests_properties(atlas_quick_render PROPERTIES COST 900)

@@ -8,10 +8,11 @@
 # per-class table equal to runs.csv's medians. A screenshot is written to
 # OUT_DIR/atlas_page.png. Rungs are left out to keep the size limit, and past
 # it the generator fails loudly.
-# Usage: atlas_page_test.sh SOURCE_DIR PATH/TO/testbed OUT_DIR
+# Usage: atlas_page_test.sh SOURCE_DIR PATH/TO/testbed OUT_DIR [RENDERED]
+# (RENDERED: a folder the atlas's --quick command wrote, copied instead of rendering again.)
 set -u
 source "$(dirname "${BASH_SOURCE[0]}")/checks.sh"
-src=$(realpath "$1") TB=$(realpath "$2") out=$(realpath "$3")
+src=$(realpath "$1") TB=$(realpath "$2") out=$(realpath "$3") rendered=${4:-}
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 py=/usr/bin/python3
@@ -37,8 +38,13 @@ print(f"table at {sys.argv[4]}: {n - bad} of {n} cells equal runs.csv's medians"
 sys.exit(1 if bad else 0)
 EOF
 }
-"$TB" --experiment "$src/experiments/configs/atlas.toml" --quick --out "$work/atlas" -q > "$work/run.log" 2>&1
-check test $? -eq 0
+if [[ -n $rendered ]]; then
+  cp -r "$rendered" "$work/atlas"
+  check test -s "$work/atlas/runs.csv"
+else
+  "$TB" --experiment "$src/experiments/configs/atlas.toml" --quick --out "$work/atlas" -q > "$work/run.log" 2>&1
+  check test $? -eq 0
+fi
 $py "$src/experiments/report.py" "$work/atlas" > "$work/report.log" 2>&1
 check test $? -eq 0
 check grep -q "wrote $work/atlas/index.html" "$work/report.log"

@@ -4,15 +4,21 @@
 # with lt too), every label's runs, runs.csv with the bias^2 interval, precision.csv,
 # then report.py's atlas view (report.md, the overview, the Parts table).
 # Well under a minute.
-# Usage: atlas_quick_test.sh SOURCE_DIR PATH/TO/testbed
+# Usage: atlas_quick_test.sh SOURCE_DIR PATH/TO/testbed [RENDERED]
+# (RENDERED: a folder the same command wrote, which is copied instead of rendering again.)
 set -u
 source "$(dirname "${BASH_SOURCE[0]}")/checks.sh"
-src=$(realpath "$1") TB=$(realpath "$2")
+src=$(realpath "$1") TB=$(realpath "$2") rendered=${3:-}
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 start=$(date +%s)
-"$TB" --experiment "$src/experiments/configs/atlas.toml" --quick --out "$work/atlas" -q > "$work/run.log" 2>&1
-check test $? -eq 0
+if [[ -n $rendered ]]; then
+  cp -r "$rendered" "$work/atlas"
+  check test -s "$work/atlas/runs.csv"
+else
+  "$TB" --experiment "$src/experiments/configs/atlas.toml" --quick --out "$work/atlas" -q > "$work/run.log" 2>&1
+  check test $? -eq 0
+fi
 # 11 labels on scene5, 4 on the cloud (pssmlt too), 3 repeats, 3 budgets: one row each, plus the header.
 check test "$(wc -l < "$work/atlas/runs.csv")" -eq $(( (11 + 10) * 3 * 3 + 1 ))
 check grep -q '"integrator": "bdpt"' "$work/atlas/references/scene5.json"  # the combination's second estimator

@@ -19,9 +19,12 @@ check() {  # check NAME COMMAND...
 # The README's testbed examples, verbatim, in a scratch directory (experiment configs as in the repository).
 mkdir -p "$work/examples/results"
 ln -s "$src/experiments" "$work/examples/experiments"
+# (The atlas's --quick command is the atlas_quick_render test, run once for the
+# tests that read its folder.)
 n=0
 while IFS= read -r line; do
   n=$((n + 1))
+  [[ $line == "build/testbed --experiment experiments/configs/atlas.toml --quick" ]] && continue
   check "README example: $line" bash -c "cd '$work/examples' && ${line/#build\/testbed/$build/testbed} -q"
 done < <(grep -E '^build/testbed ' "$src/README.md")
 [[ $n -ge 4 ]] && pass=$((pass + 1)) || { fail=$((fail + 1)); echo "FAIL: only $n README examples found"; }
