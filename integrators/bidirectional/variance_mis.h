@@ -38,6 +38,14 @@
 // heuristic on all nine seed scenes 0-8. The variant c_i = 1 / V_i was better
 // on scenes 0, 3, 4, 6 and 7 but 7-15% worse in MSE on scenes 1 and 2.
 //
+// vcm's merges (vmis in vcm) keep c = 1, as the t = 1 splats do and for the
+// same reason: a camera sample's merge sums over all N light subpaths of the
+// pass, each within the radius rarely, a compound sum whose variance is its
+// second moment; the mu^2 that c corrects belongs to strategies drawn once
+// per pixel and pass. How much merges count against the connections is
+// vcm's per-block choice (merge_choice.h) and, measured and left off,
+// correlation-aware MIS (camis; results/merge_weights).
+//
 // Determinism: the sums of v and v^2 are film statistics merged in tile
 // order, so the image is bit-identical for any thread count.
 //
