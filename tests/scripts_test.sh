@@ -25,7 +25,8 @@ n=0
 while IFS= read -r line; do
   n=$((n + 1))
   [[ $line == "build/testbed --experiment experiments/configs/atlas.toml --quick" ]] && continue
-  check "README example: $line" bash -c "cd '$work/examples' && ${line/#build\/testbed/$build/testbed} -q"
+  # At 160 x 120 (the flags after the README's own; its 640 x 480 costs 4x the time and checks nothing more).
+  check "README example: $line" bash -c "cd '$work/examples' && ${line/#build\/testbed/$build/testbed} --width 160 --height 120 -q"
 done < <(grep -E '^build/testbed ' "$src/README.md")
 [[ $n -ge 4 ]] && pass=$((pass + 1)) || { fail=$((fail + 1)); echo "FAIL: only $n README examples found"; }
 
