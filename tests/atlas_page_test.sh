@@ -38,13 +38,7 @@ print(f"table at {sys.argv[4]}: {n - bad} of {n} cells equal runs.csv's medians"
 sys.exit(1 if bad else 0)
 EOF
 }
-if [[ -n $rendered ]]; then
-  cp -r "$rendered" "$work/atlas"
-  check test -s "$work/atlas/runs.csv"
-else
-  "$TB" --experiment "$src/experiments/configs/atlas.toml" --quick --out "$work/atlas" -q > "$work/run.log" 2>&1
-  check test $? -eq 0
-fi
+atlas_quick "$work/atlas" "$src" "$TB" "$rendered"
 $py "$src/experiments/report.py" "$work/atlas" > "$work/report.log" 2>&1
 check test $? -eq 0
 check grep -q "wrote $work/atlas/index.html" "$work/report.log"

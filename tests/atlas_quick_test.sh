@@ -12,13 +12,7 @@ src=$(realpath "$1") TB=$(realpath "$2") rendered=${3:-}
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 start=$(date +%s)
-if [[ -n $rendered ]]; then
-  cp -r "$rendered" "$work/atlas"
-  check test -s "$work/atlas/runs.csv"
-else
-  "$TB" --experiment "$src/experiments/configs/atlas.toml" --quick --out "$work/atlas" -q > "$work/run.log" 2>&1
-  check test $? -eq 0
-fi
+atlas_quick "$work/atlas" "$src" "$TB" "$rendered"
 # 11 labels on scene5, 4 on the cloud (pssmlt too), 3 repeats, 3 budgets: one row each, plus the header.
 check test "$(wc -l < "$work/atlas/runs.csv")" -eq $(( (11 + 10) * 3 * 3 + 1 ))
 check grep -q '"integrator": "bdpt"' "$work/atlas/references/scene5.json"  # the combination's second estimator
