@@ -461,14 +461,14 @@ void expectChainsAgreeWithBdpt(const tb::Scene& scene, const std::string& sceneN
 // light-side sums differ with eta), and merging everywhere; the choice from
 // moments (vcm's default) below, where merges pay (MergeChoice tests). The
 // agreement blocks (12 x 12) are finer than the choice's, so a block whose
-// flag is wrongly applied to its t = 1 splats or its merges shows. And three
-// light subpaths per pixel on scene3 (their splats each a third, t = 1
-// counted 3x). (camis's weights: VcmMisWeights and the registry variants;
-// here, at c = 0.9-1 on scene3's few merges behind the visible point, its
-// agreement was z 2.27, no sharper a check than the furnaces'.)
+// flag is wrongly applied to its t = 1 splats or its merges shows. And on
+// scene3 one run of both new keys, with merge=all (where camis's c_i moves
+// merges behind the visible point): three light subpaths per pixel (their
+// splats each a third, t = 1 counted 3x) and every weight in the explicit
+// form with its c_i.
 INSTANTIATE_TEST_SUITE_P(Vcm, AgreesWithBdpt,
                          testing::Values(AgreementCase{"scene3.geom", {"vcm:mode=vc", "vcm", "bpm", "vcm:merge_choice=checker",
-                                                                       "vcm:merge_choice=always,light_subpaths=3", "pssmlt", "mmlt"}},
+                                                                       "vcm:merge=all,merge_choice=always,camis=true,light_subpaths=3", "pssmlt", "mmlt"}},
                                          AgreementCase{"scene4.geom", {"pssmlt", "mmlt"}},
                                          AgreementCase{"scene5.geom", {"vcm:mode=vc", "vcm", "bpm", "vcm:merge=all,merge_choice=always",
                                                                        "vcm:merge_choice=checker", "vcm:merge=all,merge_choice=checker",
