@@ -445,7 +445,7 @@ public:
                     const int n = j + t;
                     const float* scale = vmis_ ? variance_.scales(cx, cy, n) : nullptr;
                     float w;
-                    if (scale || camis_) {
+                    if (scale || misC.correlated()) {
                         thread_local PathDensities dens;
                         mergeDensities(ctx, &vertices_[i - j], j, camera, t - 1, dens);
                         w = explicitMisWeight(dens, true, j, misC, scale);
@@ -524,7 +524,7 @@ public:
     float connectionWeight(const RenderContext& ctx, const Subpath& light, const float* DL, int s, const Subpath& camera,
                            const float* DC, int t, float x, float y, const VcmMis& mis) const {
         const float* scale = vmis_ ? variance_.scales(x, y, s + t) : nullptr;
-        if (!scale && !(mis.correlationPaths > 0 && mis.merge())) return connectionMisWeight(ctx, light, DL, s, camera, DC, t, mis);
+        if (!scale && !mis.correlated()) return connectionMisWeight(ctx, light, DL, s, camera, DC, t, mis);
         thread_local PathDensities dens;
         connectionDensities(ctx, light, s, camera, t, dens);
         vertex0Densities(light, s, camera, t, mis, dens);

@@ -135,17 +135,19 @@ float explicitMisWeight(const PathDensities& d, bool merge, int index, const Vcm
     // Strategy n - 1 (t = 1; n >= 3) splats m light subpaths per camera path: p_{n-1} counted m times.
     const double m = n >= 3 ? double(mis.splatPaths) : 1.0;
     auto c = [scale, c1, m, n](int i) { return (scale ? double(scale[i]) : 1.0) * (i == 1 ? c1 : 1.0) * (i == n - 1 ? m : 1.0); };
-    double corr[kMaxPathVertices];  // camis's c_i of the merges (1: off)
-    correlationRatios(d, mis, corr);
+    double corr[kMaxPathVertices];  // camis's c_i of the merges
+    const bool correlated = mis.correlated();
+    if (correlated) correlationRatios(d, mis, corr);
+    auto cm = [&](int i) { return correlated ? corr[i] : 1.0; };
     bool deltaAfter = false;  // some vertex of x_{i+1} .. x_{n-2} is not delta
     double den = 0;
     for (int i = n - 1; i >= 0; --i) {
         if (strategyValid(d, i) && (i == 0 || mis.connects(i, n - i))) den += pw(c(i) * r[i]);
         const bool vm = mis.merge() && i >= 1 && i <= n - 2 && !d.delta[i] && !(mis.firstHitOnly && deltaAfter);
-        if (vm) den += pw(r[i] * d.pL[i] * double(mis.etaAt(d.medium[i])) * corr[i]);
+        if (vm) den += pw(r[i] * d.pL[i] * double(mis.etaAt(d.medium[i])) * cm(i));
         if (i <= n - 2 && i >= 1 && !d.delta[i]) deltaAfter = true;
     }
-    const double num = merge ? pw(double(d.pL[index]) * mis.etaAt(d.medium[index]) * corr[index]) : pw(c(index));
+    const double num = merge ? pw(double(d.pL[index]) * mis.etaAt(d.medium[index]) * cm(index)) : pw(c(index));
     return den > 0 ? weightFinite(float(num / den)) : 0.0f;
 }
 
@@ -153,7 +155,7 @@ void correlationRatios(const PathDensities& d, const VcmMis& mis, double* c) {
     const int n = d.n;
     std::fill(c, c + n, 1.0);
     const double N = mis.correlationPaths;
-    if (!(N > 0) || !mis.merge()) return;
+    if (!mis.correlated()) return;
     auto area = [&](int k) { return double(mis.etaAt(d.medium[k])) / N; };
     auto share = [&](double x, int k) { return d.delta[k] ? 1.0 : std::min(x, 1.0); };
     double light[kMaxPathVertices];

@@ -129,6 +129,8 @@ struct VcmMis {
     // c_i N independent light paths, c_i from correlationRatios; the explicit
     // form only (vcm computes every weight in it when this is on).
     float correlationPaths = 0;
+    // camis applies (it is on and this pixel merges): the explicit form then weighs every strategy.
+    bool correlated() const { return correlationPaths > 0 && merge(); }
     // Splats to the camera (strategies t = 1 of n >= 3 vertices) per camera
     // path: m with vcm's light_subpaths = m, so many light subpaths per pixel
     // and pass (each splat's estimate divided by m); eta carries K = m N. The
