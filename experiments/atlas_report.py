@@ -21,6 +21,12 @@ of fewer than 32 pixels is left out of the per-class rankings (too few pixels
 to estimate either figure). "hard" in the overview = luminaire,
 luminaire_edge, specular and caustic pooled.
 
+The Markov chains (pssmlt, mmlt) are set against the histogram bound: the
+efficiency over their base method (pt, bdpt) that a chain whose image is its
+states' histogram could reach at its measured mutation rate, even drawing
+independent samples of its target (histogram_floor), and their measured
+correlation time tau against it.
+
 The Parts table says, per label, which shared parts its runs used (light
 choice, light paths, sampler, MIS, media: each run's sidecar "parts", from
 integrators/registry.h's declarations), so that a ranking can be read
@@ -93,6 +99,82 @@ def read_precision(d):
         return {}
     with open(p, newline="") as f:
         return {(r["scene"], r["pixels"]): r for r in csv.DictReader(f)}
+
+
+# The Markov chains and the method each runs on (their paths, its strategies).
+CHAINS = [("pssmlt", "pt"), ("mmlt", "bdpt")]
+
+
+def histogram_floor(ref, chain, mask):
+    """F such that a histogram of M = mpp x pixels independent draws from a chain's
+    target has E[relMSE over mask] = F / mpp: the best a chain whose image is its
+    states' histogram can do (correlation only raises it: tau = relMSE mpp / F >= 1).
+    ref: the reference per pixel; chain: the part the chain renders (its target's
+    image, whose mean is b). A pixel's count is Binomial(M, p_j), p_j = chain_j /
+    sum chain, and its estimate b pixels count_j / M has variance
+    b chain_j (1 - p_j) / mpp; relMSE divides by ref_j^2 + 0.01 (the harness's)."""
+    ref, chain, mask = np.asarray(ref, float), np.asarray(chain, float), np.asarray(mask, bool)
+    p = chain / chain.sum()
+    return float(np.mean((chain.mean() * chain * (1 - p) / (ref * ref + 0.01))[mask]))
+
+
+def mutations_per_pixel(row, pixels):
+    """A chain's mutations per pixel from its runs.csv row: spp counts passes, and a
+    pass moves each chain max(1, round(mutations pixels / chains)) steps (metropolis.cpp)."""
+    p = dict(kv.split("=", 1) for kv in row["params"].split())
+    chains = int(p["chains"])
+    steps = max(1, int(math.floor(float(p["mutations"]) * pixels / chains + 0.5)))
+    return row["spp"] * steps * chains / pixels
+
+
+def chain_bound_lines(d, last, pixels):
+    """Per scene and class, each chain's relMSE efficiency over its base method's
+    against the histogram bound at the chain's own mutation rate (tau = 1), and tau."""
+    table = []
+    for s in tb.ordered(r["scene"] for r in last):
+        sl = [r for r in last if r["scene"] == s]
+        ref_path = os.path.normpath(os.path.join(d, sl[0]["reference"]))
+        classes_path = os.path.join(d, "references", s + ".classes.exr")
+        if not (os.path.exists(ref_path) and os.path.exists(classes_path)):
+            continue
+        ref = np.array(tb.read_exr(ref_path)[0])
+        cls = np.array(tb.read_classes(d, s)[0])
+        # The chains render the emission seen directly apart (metropolis.h): their part is the
+        # rest. Taken as 0 on a luminaire's pixels, it lowers F and b, so the bound stays an upper one.
+        seen = np.isin(cls, [tb.CLASSES.index("luminaire"), tb.CLASSES.index("luminaire_edge")])
+        chain_part = np.where(seen, 0.0, ref)
+        if not chain_part.sum() > 0:
+            continue
+        for chain, base in CHAINS:
+            cr = [r for r in sl if r["label"] == chain]
+            br = [r for r in sl if r["label"] == base]
+            if not cr or not br:
+                continue
+            for c in [None, "specular", "caustic"]:
+                if c is not None and sl[0].get("pixels_" + c, 0) < MIN_PIXELS:
+                    continue
+                mask = np.ones(len(cls), bool) if c is None else cls == tb.CLASSES.index(c)
+                F = histogram_floor(ref, chain_part, mask)
+                err = lambda r: error(r, "rel_mse", c)  # noqa: E731
+                measured = tb.efficiency_ratio(cr, br, err)
+                bound = [1.0 / (F / mutations_per_pixel(r, pixels) * r["time_s"]) for r in cr if r["time_s"] > 0]
+                tau = statistics.median(err(r) * mutations_per_pixel(r, pixels) / F for r in cr)
+                cost = statistics.median(r["time_s"] / mutations_per_pixel(r, pixels) for r in cr) / statistics.median(
+                    r["time_s"] / r["spp"] for r in br)
+                table.append([s, c or "image", f"{chain} / {base}", tb.ratio_cell(*measured),
+                              tb.fmt(statistics.median(bound) / statistics.median(tb.efficiencies(br, err))),
+                              tb.fmt(tau), tb.fmt(cost)])
+    if not table:
+        return []
+    return ["## The Markov chains against the histogram bound", "",
+            "A chain's image is its states' histogram, so even exact independent draws from its target leave a pixel "
+            "the count noise of a binomial: E[relMSE] = F / (mutations per pixel) (atlas_report.histogram_floor, from "
+            "the reference and the class mask; the emission seen directly, which the chains render apart, left out). "
+            "\"bound\": the relMSE efficiency a chain would have over its base method with that error at its own "
+            "measured mutations per second; \"measured\": its efficiency ratio at the largest budget (95% interval); "
+            "tau = relMSE x mutations per pixel / F, the chain's cost of correlation (1: independent draws); "
+            "\"mutation cost\": seconds per mutation per pixel over the base method's per sample per pixel.", ""] + \
+        tb.md_table(["scene", "class", "chain / base", "measured", "bound", "tau", "mutation cost"], table) + [""]
 
 
 PARTS = [("light_choice", "light choice"), ("light_paths", "light paths"), ("sampler", "sampler"), ("mis", "MIS"),
@@ -240,6 +322,7 @@ def atlas(d, rows, cfg, spec):
               "<= 0.1 x the smallest MSE it ranks; otherwise the ratio).", ""]
     lines += tb.md_table(["scene", "class", "pixels", "best (relMSE)", "margin", "best (MSE)", "reference precise"], win)
     lines.append("")
+    lines += chain_bound_lines(d, last, cfg["width"] * cfg["height"])
     for s in scenes:
         srows = [r for r in rows if r["scene"] == s]
         sl = [r for r in last if r["scene"] == s]

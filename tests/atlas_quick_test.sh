@@ -22,6 +22,11 @@ check grep -q '^scene5,image,432,' "$work/atlas/precision.csv"
 check test $? -eq 0
 check grep -q '^## Who wins where' "$work/atlas/report.md"
 check grep -q '^| scene5 | image | 432 |' "$work/atlas/report.md"
+# The chains against the histogram bound: each chain over its base method, per scene
+# and class, with a finite bound and tau (the chains render both scenes).
+check grep -q '^## The Markov chains against the histogram bound' "$work/atlas/report.md"
+check grep -Eq '^\| scene5 \| caustic \| mmlt / bdpt \| [0-9.e-]+x .* \| [0-9.e-]+ \| [0-9.e-]+ \| [0-9.e-]+ \|$' "$work/atlas/report.md"
+check grep -Eq '^\| cloud_small \| image \| pssmlt / pt \| ' "$work/atlas/report.md"
 check test -s "$work/atlas/plots/overview.png"
 # The Parts table, from the runs' sidecars: a row per label, bdpt_power's own MIS,
 # pt's media on the cloud but not on scene5, the one luminaire's light choice.
