@@ -107,8 +107,10 @@ CHAINS = [("pssmlt", "pt"), ("mmlt", "bdpt")]
 
 def histogram_floor(ref, chain, mask):
     """F such that a histogram of M = mpp x pixels independent draws from a chain's
-    target has E[relMSE over mask] = F / mpp: the best a chain whose image is its
-    states' histogram can do (correlation only raises it: tau = relMSE mpp / F >= 1).
+    target has E[relMSE over mask] = F / mpp: what a chain whose image is its
+    states' histogram would reach with independent states (tau = relMSE mpp / F = 1;
+    only negatively correlated states go below it, and the measured tau of both chains is
+    above 1.1 on every scene and class of the atlas).
     ref: the reference per pixel; chain: the part the chain renders (its target's
     image, whose mean is b). A pixel's count is Binomial(M, p_j), p_j = chain_j /
     sum chain, and its estimate b pixels count_j / M has variance
