@@ -621,10 +621,7 @@ TEST(LightChoiceParams, UnknownValuesAreErrors) {
 // rooms the camera sees, and keeps every light possible (the power floor).
 TEST(ImageEmission, ConcentratesOnVisibleRoomsAndKeepsEveryLight) {
     const auto scene = tbtest::loadScene("scene10.geom");
-    const tb::Camera camera(tb::CameraParams{}, 64, 48);
-    const tb::RenderContext ctx{*scene, camera, 5, {}, 1};
-    const tb::LightSampler tree(*scene, tb::LightSamplerKind::Tree);
-    const auto emission = tb::imageDrivenEmission(ctx, tree, 4096, 0.1f);
+    const auto emission = tbtest::imageEmission(*scene);
     const tb::EmissionDistribution& e = *emission;
     ASSERT_EQ(e.kind(), tb::EmissionKind::Image);
     double sum = 0;
@@ -646,10 +643,7 @@ TEST(ImageEmission, ConcentratesOnVisibleRoomsAndKeepsEveryLight) {
 // sample variance of 400000 emissions drawn from Rng(kSeed, 0xE3, i).
 TEST(ImageEmission, KeepsTheFloorAndEmitsEachLuminairesPower) {
     const auto scene = tbtest::loadScene("scene10.geom");
-    const tb::Camera camera(tb::CameraParams{}, 64, 48);
-    const tb::RenderContext ctx{*scene, camera, 5, {}, 1};
-    const tb::LightSampler tree(*scene, tb::LightSamplerKind::Tree);
-    const auto emission = tb::imageDrivenEmission(ctx, tree, 4096, 0.1f);
+    const auto emission = tbtest::imageEmission(*scene);
     const tb::EmissionDistribution& e = *emission;
     ASSERT_EQ(e.kind(), tb::EmissionKind::Image);
     ASSERT_LE(e.lightsHolding(0.8), 10) << "the estimate did not concentrate: the test would not tell image from power";

@@ -309,10 +309,7 @@ TEST(PhotonTracer, FirstHitsCarryTheTotalPower) {
 // the power pdf instead would put about 90 times the camera room's share there.
 TEST(PhotonTracer, ImageEmissionDepositsTheFluxPowerEmissionDoes) {
     const auto scene = tbtest::loadScene("scene9.geom");
-    const tb::Camera camera(tb::CameraParams{}, 64, 48);
-    const tb::RenderContext ctx{*scene, camera, 5, {}, 1};
-    const tb::LightSampler tree(*scene, tb::LightSamplerKind::Tree);
-    const auto image = tb::imageDrivenEmission(ctx, tree, 4096, 0.1f);
+    const auto image = tbtest::imageEmission(*scene);
     ASSERT_EQ(image->kind(), tb::EmissionKind::Image);
     ASSERT_LE(image->lightsHolding(0.8), 10);
     const int64_t n = 300000;

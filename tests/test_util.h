@@ -15,6 +15,8 @@
 #include <vector>
 
 #include "core/input/parser.h"
+#include "core/lights/image_emission.h"
+#include "core/lights/light_sampler.h"
 #include "core/render/render.h"
 #include "core/scene/scene.h"
 #include "integrators/registry.h"
@@ -35,6 +37,16 @@ inline std::unique_ptr<tb::Scene> loadScene(const std::string& nameOrText, bool 
     const tb::SceneDesc d = isText ? tb::parseSceneText(nameOrText, "inline.geom")
                                    : tb::parseSceneFile(tb::resolveScenePath(nameOrText));
     return std::make_unique<tb::Scene>(d);
+}
+
+// The emission distribution light_paths=image builds for a scene, as the
+// tests of it take it: 4096 camera paths of the default view at 64 x 48 and
+// 5 bounces over the tree light sampler, power floor 0.1 (it keeps only the scene).
+inline std::unique_ptr<tb::EmissionDistribution> imageEmission(const tb::Scene& scene) {
+    const tb::Camera camera(tb::CameraParams{}, 64, 48);
+    const tb::RenderContext ctx{scene, camera, 5, {}, 1};
+    const tb::LightSampler tree(scene, tb::LightSamplerKind::Tree);
+    return tb::imageDrivenEmission(ctx, tree, 4096, 0.1f);
 }
 
 struct BlockImage {
