@@ -391,10 +391,7 @@ public:
                             continue;
                         }
                         sink.splat(0, c.x, c.y, w * c.value);
-                        if (const int li = layerOf(s, 1)) {
-                            sink.splat(li, c.x, c.y, w * c.value);
-                            sink.splat(li + 1, c.x, c.y, c.value);
-                        }
+                        splatStrategy(sink, layerOf(s, 1), c, w);
                     } else {
                         const Subpath* lightPath = &light;
                         if (resample_ && s == 1) {
@@ -486,10 +483,7 @@ public:
                     c.value /= float(perPixel_);
                     const float w = connectionWeight(ctx, extra, D_.data() + bj, s, camera, DC, 1, c.x, c.y, misForPixel(c.x, c.y));
                     sink.splat(0, c.x, c.y, w * c.value);
-                    if (const int li = layerOf(s, 1)) {
-                        sink.splat(li, c.x, c.y, w * c.value);
-                        sink.splat(li + 1, c.x, c.y, c.value);
-                    }
+                    splatStrategy(sink, layerOf(s, 1), c, w);
                     ++connections;
                 }
             }
@@ -642,6 +636,12 @@ private:
         if (layer == 0) return;
         sink.addPixel(layer, weighted);
         sink.addPixel(layer + 1, unweighted);
+    }
+    // A splat to the camera (t = 1) in its strategy's weighted and unweighted layers.
+    static void splatStrategy(SampleSink& sink, int layer, const CameraSplat& c, float w) {
+        if (layer == 0) return;
+        sink.splat(layer, c.x, c.y, w * c.value);
+        sink.splat(layer + 1, c.x, c.y, c.value);
     }
 
     VcmMode mode_;
